@@ -1,0 +1,53 @@
+"""condperc: conductive percolation in ordered nanowire arrays.
+
+condperc simulates how an ordered array of nanowires clumps while the
+alumina template around it is etched away, and what that does to the
+array's conductance between two electrodes on opposite edges.  It follows
+J. L. Silverberg, "A Model for Conductive Percolation in Ordered Nanowire
+Arrays" (2008), arXiv:0810.3048, and corrects its numerical slips.
+
+The concepts, in the order data flows through them:
+
+Parameters
+    :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
+Contact histories (the plain data every analysis consumes)
+    :class:`ContactHistory`, :class:`Contacts`
+Errors
+    :class:`CondpercError` and its subclasses
+"""
+
+from ._errors import (
+    BackendUnavailableError,
+    CondpercError,
+    ConvergenceError,
+    IllPosedFitError,
+    InputFileError,
+    NetlistError,
+    ParameterError,
+)
+from ._history import ContactHistory, Contacts
+from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
+from ._version import __version__
+from . import physics, units
+
+__all__ = [
+    "MATERIALS",
+    "PRESETS",
+    "Material",
+    "Params",
+    "load_params",
+    "physics",
+    "preset",
+    "save_params",
+    "units",
+    "BackendUnavailableError",
+    "CondpercError",
+    "ContactHistory",
+    "Contacts",
+    "ConvergenceError",
+    "IllPosedFitError",
+    "InputFileError",
+    "NetlistError",
+    "ParameterError",
+    "__version__",
+]

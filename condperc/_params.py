@@ -1,0 +1,414 @@
+"""Model parameters: the frozen :class:`Params`, presets, materials and TOML files."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import physics
+from ._errors import InputFileError, ParameterError
+from .units import to_si
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Params", "preset", "PRESETS", "MATERIALS", "Material", "load_params",
+           "save_params", "params_from_dict"]
+
+
+def _p(default, unit="", *, lo=None, hi=None, lo_open=True, hi_open=False, doc="",
+       choices=None, kind=float):
+    """A dataclass field with its SI unit, accepted range and description."""
+    return field(default=default, metadata=dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open,
+                                                hi_open=hi_open, doc=doc, choices=choices,
+                                                kind=kind))
+
+
+@dataclass(frozen=True)
+class Params:
+    """Every parameter of the model, in SI (etch time in the paper's units).
+
+    Build one with :func:`preset` (``preset("paper", rows=30, radius="25 nm")``)
+    and vary it with :func:`dataclasses.replace` or :meth:`replace`, which
+    both validate.  Each field's unit, range and meaning are in
+    ``Params.describe()``.
+    """
+
+    # array
+    rows: int = _p(20, lo=1, hi=100_000, lo_open=False, kind=int,
+                   doc="rows of the square array (the paper does not give its size)")
+    cols: int = _p(20, lo=1, hi=100_000, lo_open=False, kind=int,
+                   doc="columns; the electrodes touch the first and the last column")
+    radius: float = _p(20e-9, "m", lo=0, hi=1e-5, doc="wire radius R")
+    wall_gap: float = _p(10e-9, "m", lo=0, hi=1e-5,
+                         doc="gap between neighbouring wires (paper's interpore separation d)")
+    # materials and forces
+    youngs_modulus: float = _p(7.8e7, "Pa", lo=0, hi=1e13, doc="Young's modulus E")
+    hamaker: float = _p(1e-20, "J", lo=0, hi=1e-17, doc="Hamaker constant A")
+    contact_distance: float = _p(0.165e-9, "m", lo=0, hi=1e-6,
+                                 doc="gap at which two tips adhere (Hamaker cut-off D0)")
+    interaction_cutoff: float = _p(25e-9, "m", lo=0, hi=1e-5,
+                                   doc="tips further apart than this gap do not attract")
+    bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
+                      doc="cantilever compliance: small deflection or the elastica")
+    # etch
+    v0: float = _p(50e-9, "m", lo=0, hi=1e-3,
+                   doc="exposed length per unit of etch time (not in the paper; see preset)")
+    length_spread: float = _p(0.15, lo=0, hi=1, lo_open=False, hi_open=True,
+                              doc="wire k is exposed by v0 t s_k, s_k ~ U[1 - spread, 1]")
+    boundary: str = _p("rigid", choices=("rigid", "free", "periodic"), kind=str,
+                       doc="outer ring infinitely stiff, free, or a periodic array")
+    t_max: float = _p(13.0, lo=0, hi=1e6, doc="last etch time (paper: 13)")
+    dt: float = _p(0.05, lo=0, hi=1e6, doc="etch step between mechanical relaxations")
+    # electrical
+    contact_resistance: float = _p(100.0, "ohm", lo=0, hi=1e15,
+                                   doc="resistance of one wire-wire contact (not in the paper)")
+    contact_resistance_model: str = _p(
+        "fixed", choices=("fixed", "lognormal", "two_population"), kind=str,
+        doc="fixed value, log-normal spread, or good and poor junctions")
+    contact_resistance_sigma: float = _p(0.5, lo=0, hi=10, lo_open=False,
+                                         doc="standard deviation of ln R for 'lognormal'")
+    poor_contact_fraction: float = _p(0.1, lo=0, hi=1, lo_open=False,
+                                      doc="fraction of poor junctions for 'two_population'")
+    poor_contact_resistance: float = _p(1e5, "ohm", lo=0, hi=1e15,
+                                        doc="resistance of a poor junction")
+    electrode_resistance: float = _p(10.0, "ohm", lo=0, hi=1e15, lo_open=False,
+                                     doc="resistance from an electrode to each wire it touches")
+    wire_resistance: bool = _p(False, kind=bool,
+                               doc="add each wire's own resistance (resistivity x length)")
+    wire_resistivity: float = _p(2.2e-8, "ohm*m", lo=0, hi=1.0,
+                                 doc="resistivity of the wire metal (bulk Au: 2.2e-8)")
+    bias_voltage: float = _p(0.1, "V", lo=-1e6, hi=1e6, lo_open=False,
+                             doc="bias between the electrodes; I(t) = V G(t)")
+    material: str = _p("Au (paper, as printed)", kind=str, doc="label of the material")
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _check(f, getattr(self, f.name)))
+        if self.contact_distance >= self.wall_gap:
+            raise ParameterError(
+                f"contact_distance: must be smaller than wall_gap ({self.wall_gap:g} m), "
+                f"got {self.contact_distance:g} m"
+            )
+        if self.dt > self.t_max:
+            raise ParameterError(f"dt: must not exceed t_max ({self.t_max:g}), got {self.dt:g}")
+        if self.bias_voltage == 0:
+            raise ParameterError("bias_voltage: must be non-zero")
+
+    # -- derived quantities ---------------------------------------------
+    @property
+    def pitch(self) -> float:
+        """Distance between neighbouring wire axes, ``2 R + wall_gap`` (m)."""
+        return 2.0 * self.radius + self.wall_gap
+
+    @property
+    def n_wires(self) -> int:
+        return self.rows * self.cols
+
+    @property
+    def pair_snap_in_length(self) -> float:
+        """Analytic pair snap-in length L* (m), :func:`condperc.physics.pair_snap_in_length`."""
+        return float(physics.pair_snap_in_length(self.radius, self.wall_gap,
+                                                 self.youngs_modulus, self.hamaker))
+
+    @property
+    def lattice_instability_length(self) -> float:
+        """Analytic instability length of the infinite uniform lattice (m)."""
+        return float(physics.lattice_instability_length(self.radius, self.wall_gap,
+                                                        self.youngs_modulus, self.hamaker))
+
+    def replace(self, **changes) -> Params:
+        """A copy with some fields changed; values may be strings with units."""
+        return params_from_dict({**self.to_dict(), **changes})
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a plain dict of SI values."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def describe(cls) -> str:
+        """A table of every field: name, SI unit, accepted range and meaning."""
+        lines = []
+        for f in dataclasses.fields(cls):
+            m = f.metadata
+            lines.append(f"{f.name:26s} {m['unit'] or '-':7s} {_range_text(m):28s} {m['doc']}")
+        return "\n".join(lines)
+
+
+_FIELDS = {f.name: f for f in dataclasses.fields(Params)}
+
+
+def _range_text(m) -> str:
+    if m["choices"]:
+        return "one of " + ", ".join(m["choices"])
+    if m["kind"] is bool:
+        return "true or false"
+    if m["kind"] is str:
+        return "text"
+    lo = "(" if m["lo_open"] else "["
+    hi = ")" if m["hi_open"] else "]"
+    unit = f" {m['unit']}" if m["unit"] else ""
+    return f"{lo}{m['lo']:g}, {m['hi']:g}{hi}{unit}"
+
+
+def _check(f, value):
+    """Validate and normalise one field value; raise ParameterError naming it."""
+    m, name = f.metadata, f.name
+    kind = m["kind"]
+    if kind is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{name}: expected text, got {value!r}")
+        if m["choices"] and value not in m["choices"]:
+            raise ParameterError(f"{name}: must be {_range_text(m)}, got {value!r}")
+        return value
+    if kind is bool:
+        if isinstance(value, str) and value.strip().lower() in ("true", "false", "1", "0",
+                                                                "yes", "no", "on", "off"):
+            return value.strip().lower() in ("true", "1", "yes", "on")
+        if not isinstance(value, bool):
+            raise ParameterError(f"{name}: expected true or false, got {value!r}")
+        return value
+    if kind is int:
+        if isinstance(value, str):
+            try:
+                value = int(value.strip())
+            except ValueError:
+                raise ParameterError(f"{name}: expected an integer, got {value!r}") from None
+        elif isinstance(value, numbers.Real) and not isinstance(value, bool):
+            if isinstance(value, numbers.Integral):
+                value = int(value)
+            elif math.isfinite(value) and float(value).is_integer():
+                value = int(value)
+            else:
+                raise ParameterError(f"{name}: expected an integer, got {value!r}")
+        else:
+            raise ParameterError(f"{name}: expected an integer, got {value!r}")
+    else:
+        value = to_si(value, m["unit"], name=name)
+        if not math.isfinite(value):
+            raise ParameterError(f"{name}: must be finite, got {value!r}")
+    lo, hi = m["lo"], m["hi"]
+    bad_lo = value <= lo if m["lo_open"] else value < lo
+    bad_hi = value >= hi if m["hi_open"] else value > hi
+    if bad_lo or bad_hi:
+        raise ParameterError(f"{name}: must lie in {_range_text(m)}, got {value!r}")
+    return value
+
+
+# -- materials and presets -----------------------------------------------
+
+@dataclass(frozen=True)
+class Material:
+    """Bulk properties of a wire metal, with where each number comes from."""
+
+    name: str
+    youngs_modulus: float
+    hamaker: float
+    resistivity: float
+    source: str
+
+
+#: Metals for ``preset("gold", material=...)``.  Hamaker constants are for the
+#: metal across water (the etchant).  Sources: see ``Material.source`` and
+#: shared/references.md.
+MATERIALS: dict[str, Material] = {
+    "Au": Material("Au", 78e9, 2.5e-19, 2.2e-8,
+                   "E: bulk textbook 78-79 GPa; A (Au-water-Au): AFM, Biggs & Mulvaney 1994; "
+                   "rho: bulk 2.2 uOhm cm"),
+    "Ag": Material("Ag", 83e9, 2.5e-19, 1.6e-8,
+                   "E: bulk textbook 83 GPa; A: mid-range of 1-4e-19 J (Tolias 2020 gives the "
+                   "Lifshitz table); rho: bulk 1.6 uOhm cm"),
+    "Ni": Material("Ni", 200e9, 1.5e-19, 6.9e-8,
+                   "E: bulk textbook 200 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); "
+                   "rho: bulk 6.9 uOhm cm"),
+    "Co": Material("Co", 209e9, 1.5e-19, 6.2e-8,
+                   "E: bulk textbook 209 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); "
+                   "rho: bulk 6.2 uOhm cm"),
+}
+_MATERIAL_ALIASES = {"gold": "Au", "silver": "Ag", "nickel": "Ni", "cobalt": "Co"}
+
+#: Exposed length per etch-time unit of the paper preset.  The paper gives no
+#: etch rate.  50 nm per unit puts the paper's example length L = 500 nm at
+#: t = 10, and the analytic pair snap-in length (213 nm with the printed
+#: constants) at t = 4.3 for the longest wires and t = 5.0 for the shortest,
+#: where the paper's fit puts its onset (t_c = 4).
+PAPER_V0 = 50e-9
+
+_PAPER = dict(
+    rows=20, cols=20, radius=20e-9, wall_gap=10e-9, youngs_modulus=7.8e7, hamaker=1e-20,
+    contact_distance=0.165e-9, v0=PAPER_V0, length_spread=0.15, boundary="rigid",
+    t_max=13.0, material="Au (paper, as printed)",
+)
+
+
+def _onset_matched_v0(radius, wall_gap, youngs_modulus, hamaker) -> float:
+    """v0 that puts the pair snap-in at the same etch time as in the paper preset.
+
+    The clumping depends on lambda = C L^4 / (E I g0^3.5) only (plus R/g0,
+    D0/g0 and the spread), so scaling v0 by L*/L*_paper gives the same
+    lambda(t): the same clumping on the same etch-time axis.
+    """
+    ref = physics.pair_snap_in_length(_PAPER["radius"], _PAPER["wall_gap"],
+                                      _PAPER["youngs_modulus"], _PAPER["hamaker"])
+    new = physics.pair_snap_in_length(radius, wall_gap, youngs_modulus, hamaker)
+    return float(PAPER_V0 * new / ref)
+
+
+def _material_values(material: str) -> dict[str, Any]:
+    key = _MATERIAL_ALIASES.get(str(material).lower(), material)
+    if key not in MATERIALS:
+        raise ParameterError(
+            f"material: must be one of {', '.join(MATERIALS)}, got {material!r}"
+        )
+    m = MATERIALS[key]
+    return dict(youngs_modulus=m.youngs_modulus, hamaker=m.hamaker,
+                wire_resistivity=m.resistivity, material=m.name)
+
+
+def _paper_preset() -> dict[str, Any]:
+    return dict(_PAPER)
+
+
+def _material_preset(material: str) -> dict[str, Any]:
+    values = {**_PAPER, **_material_values(material), "contact_resistance": 10.0}
+    return values
+
+
+PRESETS = {
+    "paper": "the paper's values as printed (E = 7.8e7 Pa, A = 1e-20 J), 20x20, v0 = 50 nm",
+    "gold": "corrected Au: E = 78 GPa, A = 2.5e-19 J (Au-water-Au), v0 matched to the onset",
+}
+
+
+def preset(name: str = "paper", **overrides) -> Params:
+    """Parameters of a named preset, with overrides.
+
+    Parameters
+    ----------
+    name : {"paper", "gold"}
+        ``"paper"``: the source paper's values as printed (R = 20 nm,
+        wall gap 10 nm, A = 1e-20 J, E = 7.8e7 Pa, 15 % length spread,
+        t = 1..13, rigid boundary, D0 = 0.165 nm).  The paper gives neither
+        the array size nor the etch rate: condperc uses 20 x 20 and
+        ``v0 = 50 nm`` per unit (see :data:`PAPER_V0`).
+        ``"gold"``: physically corrected gold, E = 78 GPa and A = 2.5e-19 J,
+        with clean cold-welded junctions (10 ohm).  Its ``v0`` is scaled by
+        the ratio of pair snap-in lengths so that the onset falls at the
+        same etch time as in the paper preset (same dimensionless group
+        lambda(t)).  ``material="Ag" | "Ni" | "Co"`` (or the English name)
+        takes that metal's constants from :data:`MATERIALS`, with ``v0``
+        matched the same way.
+    **overrides
+        Any :class:`Params` field, as an SI number or a string with units
+        (``radius="25 nm"``).  Unless ``v0`` is given, the material presets
+        re-match ``v0`` to the overridden geometry and constants.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown preset, an unknown key or a bad value.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> p = cp.preset("paper", rows=10, radius="25 nm")
+    >>> p.radius, p.rows
+    (2.5e-08, 10)
+    >>> round(cp.preset("gold").v0 * 1e9, 1)
+    125.7
+    """
+    if name == "paper":
+        base = _paper_preset()
+        if "material" in overrides:
+            raise ParameterError("material: the paper preset has its own constants; "
+                                 "use preset('gold', material=...)")
+    elif name == "gold":
+        base = _material_preset(overrides.pop("material", "Au"))
+    else:
+        raise ParameterError(f"preset: unknown preset {name!r}; choose one of "
+                             f"{', '.join(PRESETS)}")
+    params = params_from_dict({**base, **overrides})
+    if name != "paper" and "v0" not in overrides:
+        params = dataclasses.replace(params, v0=_onset_matched_v0(
+            params.radius, params.wall_gap, params.youngs_modulus, params.hamaker))
+    return params
+
+
+def params_from_dict(values: dict[str, Any]) -> Params:
+    """A :class:`Params` from a mapping of field names to values (strings with units allowed)."""
+    unknown = sorted(set(values) - set(_FIELDS))
+    if unknown:
+        raise ParameterError(
+            f"{unknown[0]}: unknown parameter; known parameters are {', '.join(_FIELDS)}"
+        )
+    return Params(**values)
+
+
+# -- TOML ----------------------------------------------------------------
+
+def load_params(path: str | os.PathLike) -> Params:
+    """Read parameters from a TOML file.
+
+    The file holds :class:`Params` keys at top level, as SI numbers or
+    strings with units; an optional ``preset = "gold"`` (and ``material``)
+    picks the base the other keys override (default: ``"paper"``).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputFileError(f"{path}: no such parameter file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"{path}: cannot read ({exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputFileError(f"{path}: malformed TOML: {exc}") from None
+    for key, value in data.items():
+        if isinstance(value, (dict, list)):
+            raise ParameterError(f"{key}: expected a single value in {path}, got a table or array")
+    name = data.pop("preset", "paper")
+    if not isinstance(name, str):
+        raise ParameterError(f"preset: expected text in {path}, got {name!r}")
+    return preset(name, **data)
+
+
+def save_params(params: Params, path: str | os.PathLike) -> None:
+    """Write ``params`` to a TOML file, every field in SI; exact round trip.
+
+    The file is written atomically (temporary file, then rename).
+    """
+    import tomli_w
+
+    text = (
+        "# condperc parameters, every value in SI (etch time in the model's units)\n"
+        + tomli_w.dumps(params.to_dict())
+    )
+    atomic_write_text(Path(path), text)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise

@@ -1,0 +1,1 @@
+"""The ``condperc`` command line: one small module per subcommand."""

@@ -1,0 +1,87 @@
+"""Entry point of the ``condperc`` command.
+
+Each subcommand lives in its own module ``condperc.cli.<name>`` that defines
+``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
+Modules import their heavy dependencies inside ``run``, so ``condperc
+--help`` stays fast.  Any :class:`~condperc.CondpercError` is printed as one
+line on stderr with exit status 2, unless ``--traceback`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+
+from .._errors import CondpercError
+from .._version import __version__
+
+# Subcommands, in the order ``--help`` lists them.
+COMMANDS = (
+    "run",
+    "paper",
+    "audit",
+    "validate",
+    "netlist",
+    "solve",
+    "compare",
+    "sweep",
+)
+
+
+def _available_commands():
+    for name in COMMANDS:
+        modname = f"condperc.cli.{name}"
+        if importlib.util.find_spec(modname) is not None:
+            yield name, importlib.import_module(modname)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors exit with status 2 in one line."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="condperc",
+        description=(
+            "Conductive percolation in ordered nanowire arrays: etch-driven "
+            "clumping, contact graphs and resistor networks."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"condperc {__version__}")
+    parser.add_argument(
+        "--traceback", action="store_true", help="show the full traceback of an error"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, module in _available_commands():
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``condperc`` with ``argv`` (default: ``sys.argv[1:]``); return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except CondpercError as exc:
+        if args.traceback:
+            raise
+        print(f"condperc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"condperc {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

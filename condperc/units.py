@@ -1,0 +1,93 @@
+"""Units at the edges: parsing quantities into SI and formatting them back.
+
+condperc computes in SI throughout.  Strings with units (``"20 nm"``,
+``"78 GPa"``, ``"2.5e-19 J"``) are parsed with pint only where values enter
+(presets, TOML files, the command line) and formatted only where they leave
+(tables, plots).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import numbers
+
+from ._errors import ParameterError
+
+__all__ = ["registry", "to_si", "format_si"]
+
+
+@functools.lru_cache(maxsize=1)
+def registry():
+    """The pint ``UnitRegistry`` condperc uses (created once, on first use)."""
+    import pint
+
+    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+def to_si(value, unit: str, *, name: str) -> float:
+    """Convert ``value`` to a float in the SI unit ``unit``.
+
+    Parameters
+    ----------
+    value : float, int or str
+        A number (taken to be in SI already) or a string that pint parses,
+        such as ``"20 nm"``.  A bare number in a string is taken as SI.
+    unit : str
+        The SI unit the result is expressed in, e.g. ``"m"``, ``"Pa"``,
+        ``"J"``, ``"ohm"``, or ``""`` for a dimensionless quantity.
+    name : str
+        The parameter's name, used in error messages.
+
+    Raises
+    ------
+    ParameterError
+        If the string does not parse, or its unit has the wrong dimension.
+    """
+    if isinstance(value, bool):
+        raise ParameterError(f"{name}: expected a number, got {value!r}")
+    if isinstance(value, numbers.Real):
+        return float(value)
+    if not isinstance(value, str):
+        raise ParameterError(f"{name}: expected a number or a string with units, got {value!r}")
+    text = value.strip()
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    import pint
+
+    ureg = registry()
+    try:
+        q = ureg.Quantity(text)
+    except (pint.errors.PintError, SyntaxError, ValueError, TypeError, AttributeError,
+            KeyError, IndexError, ZeroDivisionError, OverflowError) as exc:
+        raise ParameterError(f"{name}: cannot parse {value!r} as a quantity ({exc})") from None
+    target = ureg.Quantity(1, unit or "dimensionless")
+    if not isinstance(q, ureg.Quantity):
+        q = ureg.Quantity(q, "dimensionless")
+    if q.dimensionality != target.dimensionality:
+        want = unit or "dimensionless"
+        raise ParameterError(
+            f"{name}: {value!r} has the wrong dimension, expected a quantity in {want}"
+        )
+    mag = q.to(target.units).magnitude
+    try:
+        return float(mag)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}: {value!r} is not a single real number") from None
+
+
+_PREFIXES = ((1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, "m"),
+             (1e-6, "µ"), (1e-9, "n"), (1e-12, "p"), (1e-15, "f"), (1e-18, "a"))
+
+
+def format_si(value: float, unit: str, digits: int = 4) -> str:
+    """Format ``value`` (in SI ``unit``) with an engineering prefix, e.g. ``4.42 pN``."""
+    if value == 0 or not math.isfinite(value) or not unit:
+        return f"{value:.{digits}g} {unit}".strip()
+    a = abs(value)
+    for scale, prefix in _PREFIXES:
+        if a >= scale * 0.9995:
+            break
+    return f"{value / scale:.{digits}g} {prefix}{unit}"
