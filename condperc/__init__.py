@@ -16,6 +16,7 @@ Errors
     :class:`CondpercError` and its subclasses
 """
 
+from . import physics, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -28,18 +29,10 @@ from ._errors import (
 from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
-from . import physics, units
 
 __all__ = [
     "MATERIALS",
     "PRESETS",
-    "Material",
-    "Params",
-    "load_params",
-    "physics",
-    "preset",
-    "save_params",
-    "units",
     "BackendUnavailableError",
     "CondpercError",
     "ContactHistory",
@@ -47,7 +40,14 @@ __all__ = [
     "ConvergenceError",
     "IllPosedFitError",
     "InputFileError",
+    "Material",
     "NetlistError",
     "ParameterError",
+    "Params",
     "__version__",
+    "load_params",
+    "physics",
+    "preset",
+    "save_params",
+    "units",
 ]

@@ -6,13 +6,13 @@ prints its message as one line and exits with status 2.
 """
 
 __all__ = [
+    "BackendUnavailableError",
     "CondpercError",
-    "ParameterError",
+    "ConvergenceError",
+    "IllPosedFitError",
     "InputFileError",
     "NetlistError",
-    "ConvergenceError",
-    "BackendUnavailableError",
-    "IllPosedFitError",
+    "ParameterError",
 ]
 
 

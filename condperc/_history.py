@@ -16,7 +16,7 @@ import numpy as np
 
 from ._errors import CondpercError
 
-__all__ = ["Contacts", "ContactHistory"]
+__all__ = ["ContactHistory", "Contacts"]
 
 _BOUNDARIES = ("rigid", "free", "periodic")
 

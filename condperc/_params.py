@@ -21,8 +21,16 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Params", "preset", "PRESETS", "MATERIALS", "Material", "load_params",
-           "save_params", "params_from_dict"]
+__all__ = [
+    "MATERIALS",
+    "PRESETS",
+    "Material",
+    "Params",
+    "load_params",
+    "params_from_dict",
+    "preset",
+    "save_params",
+]
 
 
 def _p(default, unit="", *, lo=None, hi=None, lo_open=True, hi_open=False, doc="",

@@ -18,19 +18,19 @@ import math
 import numpy as np
 
 __all__ = [
+    "cantilever_deflection",
+    "cantilever_stiffness",
     "cylinder_energy",
     "cylinder_force",
-    "tip_force",
-    "tip_energy",
-    "force_constant",
-    "second_moment",
-    "cantilever_stiffness",
-    "cantilever_deflection",
+    "dimensionless_group",
     "elastica_deflection",
     "elastica_load",
-    "pair_snap_in_length",
+    "force_constant",
     "lattice_instability_length",
-    "dimensionless_group",
+    "pair_snap_in_length",
+    "second_moment",
+    "tip_energy",
+    "tip_force",
 ]
 
 

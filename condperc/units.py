@@ -14,7 +14,7 @@ import numbers
 
 from ._errors import ParameterError
 
-__all__ = ["registry", "to_si", "format_si"]
+__all__ = ["format_si", "registry", "to_si"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -73,9 +73,13 @@ def to_si(value, unit: str, *, name: str) -> float:
         )
     mag = q.to(target.units).magnitude
     try:
-        return float(mag)
+        mag = float(mag)
     except (TypeError, ValueError):
         raise ParameterError(f"{name}: {value!r} is not a single real number") from None
+    # Unit conversion multiplies by a power of ten and can leave a last-bit
+    # artefact ("25 nm" -> 2.5000000000000002e-08); what the user wrote has
+    # far fewer than 15 significant digits, so round those artefacts away.
+    return float(f"{mag:.15g}")
 
 
 _PREFIXES = ((1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, "m"),
