@@ -148,6 +148,6 @@ class ContactHistory:
         c = self.contacts
         g.add_edges_from(
             (int(a), int(b), {"t_on": float(tt)})
-            for a, b, tt in zip(c.i[:m], c.j[:m], c.t_on[:m])
+            for a, b, tt in zip(c.i[:m], c.j[:m], c.t_on[:m], strict=True)
         )
         return g

@@ -91,7 +91,5 @@ def format_si(value: float, unit: str, digits: int = 4) -> str:
     if value == 0 or not math.isfinite(value) or not unit:
         return f"{value:.{digits}g} {unit}".strip()
     a = abs(value)
-    for scale, prefix in _PREFIXES:
-        if a >= scale * 0.9995:
-            break
+    scale, prefix = next(((s, p) for s, p in _PREFIXES if a >= s * 0.9995), _PREFIXES[-1])
     return f"{value / scale:.{digits}g} {prefix}{unit}"
