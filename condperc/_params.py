@@ -367,8 +367,10 @@ def load_params(path: str | os.PathLike) -> Params:
     """Read parameters from a TOML file.
 
     The file holds :class:`Params` keys at top level, as SI numbers or
-    strings with units; an optional ``preset = "gold"`` (and ``material``)
-    picks the base the other keys override (default: ``"paper"``).
+    strings with units.  A file that sets every field (as
+    :func:`save_params` writes it) is read as it stands.  Otherwise an
+    optional ``preset = "gold"`` (and ``material``) picks the base that the
+    keys override (default: ``"paper"``).
     """
     path = Path(path)
     try:
@@ -384,7 +386,11 @@ def load_params(path: str | os.PathLike) -> Params:
     for key, value in data.items():
         if isinstance(value, (dict, list)):
             raise ParameterError(f"{key}: expected a single value in {path}, got a table or array")
-    name = data.pop("preset", "paper")
+    name = data.pop("preset", None)
+    if name is None and set(data) >= set(_FIELDS):
+        return params_from_dict(data)  # a complete set, as save_params writes it
+    if name is None:
+        name = "paper"
     if not isinstance(name, str):
         raise ParameterError(f"preset: expected text in {path}, got {name!r}")
     return preset(name, **data)
@@ -398,7 +404,8 @@ def save_params(params: Params, path: str | os.PathLike) -> None:
     import tomli_w
 
     text = (
-        "# condperc parameters, every value in SI (etch time in the model's units)\n"
+        "# condperc parameters: the complete set, every value in SI (etch time in\n"
+        "# the model's units).  Read back with condperc.load_params or --config.\n"
         + tomli_w.dumps(params.to_dict())
     )
     atomic_write_text(Path(path), text)

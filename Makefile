@@ -1,0 +1,43 @@
+# The two commands of the README, each doing all of its own set-up:
+#   make run    the virtual etch experiment with the paper's parameters
+#   make test   the test suite
+# Set-up: a virtualenv in .venv with condperc and every extra installed, and
+# Debian's ngspice (the second circuit backend), installed with apt-get when
+# running as root, otherwise named in one line.
+
+PYTHON ?= python3
+VENV   ?= .venv
+OUT    ?= out
+APT_PACKAGES = ngspice libngspice0-dev
+
+.PHONY: run test setup system-packages clean
+
+run: setup
+	$(VENV)/bin/condperc audit
+
+test: setup
+	$(VENV)/bin/python -m pytest
+
+setup: system-packages $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "condperc needs Python >= 3.10, found " + sys.version.split()[0])'
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --upgrade "pip>=23,<27"
+	$(VENV)/bin/python -m pip install --quiet -e ".[all]"
+	@touch $@
+
+system-packages:
+	@missing=""; for p in $(APT_PACKAGES); do \
+	  dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "installing Debian packages:$$missing"; \
+	  DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
+	else \
+	  echo "condperc: the ngspice backend needs Debian packages:$$missing (sudo apt-get install$$missing); continuing without them"; \
+	fi
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache
