@@ -12,6 +12,8 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Mechanics (etch-driven clumping)
+    :func:`simulate_etch` -> :class:`EtchRun`, :func:`load_run`
 Errors
     :class:`CondpercError` and its subclasses
 """
@@ -29,6 +31,7 @@ from ._errors import (
 from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
+from .mechanics import EtchRun, load_run, simulate_etch
 
 __all__ = [
     "MATERIALS",
@@ -38,6 +41,7 @@ __all__ = [
     "ContactHistory",
     "Contacts",
     "ConvergenceError",
+    "EtchRun",
     "IllPosedFitError",
     "InputFileError",
     "Material",
@@ -46,8 +50,10 @@ __all__ = [
     "Params",
     "__version__",
     "load_params",
+    "load_run",
     "physics",
     "preset",
     "save_params",
+    "simulate_etch",
     "units",
 ]

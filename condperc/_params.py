@@ -77,6 +77,9 @@ class Params:
                        doc="outer ring infinitely stiff, free, or a periodic array")
     t_max: float = _p(13.0, lo=0, hi=1e6, doc="last etch time (paper: 13)")
     dt: float = _p(0.05, lo=0, hi=1e6, doc="etch step between mechanical relaxations")
+    relax_tolerance: float = _p(1e-9, lo=0, hi=1e-2,
+                                doc="largest net force on a free bundle at equilibrium, over "
+                                    "the force 3EI g0/L^3 that bends the longest wire by g0")
     # electrical
     contact_resistance: float = _p(100.0, "ohm", lo=0, hi=1e15,
                                    doc="resistance of one wire-wire contact (not in the paper)")

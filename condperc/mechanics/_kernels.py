@@ -1,0 +1,180 @@
+"""Compiled kernels of the mechanics: tip-tip van der Waals terms and Hessian assembly.
+
+Everything here works in the dimensionless units of :mod:`._model` (lengths
+over the wall gap, forces over ``k_ref * wall_gap``) and trusts its input:
+the callers in :mod:`._model` and :mod:`._relax` validate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["assemble_hessian", "pair_terms"]
+
+
+@njit(cache=True, fastmath=False)
+def _switch(g, g_on, width):
+    """C2 switch S(g) = 1 for g <= g_on, 0 for g >= g_on + width, and S', S''."""
+    if g <= g_on:
+        return 1.0, 0.0, 0.0
+    x = (g - g_on) / width
+    if x >= 1.0:
+        return 0.0, 0.0, 0.0
+    s = 1.0 - x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
+    ds = -30.0 * x * x * (1.0 - x) * (1.0 - x) / width
+    d2s = -60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (width * width)
+    return s, ds, d2s
+
+
+@njit(cache=True)
+def pair_terms(pi, pj, x, box_x, box_y, bundle, coef, two_r, g_on, width, want_hessian):
+    """Energy, wire gradients and 2x2 Hessian blocks of the listed tip pairs.
+
+    Parameters
+    ----------
+    pi, pj : int64 arrays (P,)
+        Listed pairs.
+    x : float64 array (N, 2)
+        Tip positions.
+    box_x, box_y : float
+        Periodic box lengths, or 0 for an open array.
+    bundle : int64 array (N,)
+        Bundle label of every wire.  Pairs inside one bundle are skipped:
+        the rigid bundle feels neither their net force nor their stiffness.
+    coef : float64 array (P,)
+        ``a_ij = C L_ov / (k_ref g0^3.5)`` of each pair.
+    two_r : float
+        Twice the radius (centre distance at zero gap).
+    g_on, width : float
+        The attraction is switched off smoothly between ``g_on`` and
+        ``g_on + width`` (the interaction cut-off).
+    want_hessian : bool
+
+    Returns
+    -------
+    energy : float
+    grad : (N, 2) gradient of the energy with respect to each tip
+    hess : (P, 3) blocks (xx, xy, yy) of d2E/dx_i^2 for each pair (zeros when
+        the pair is inactive)
+    gap : (P,) gap of every pair, inactive ones included
+    dvec : (P, 2) unit vectors from tip j to tip i
+    """
+    n = x.shape[0]
+    p = pi.shape[0]
+    grad = np.zeros((n, 2))
+    hess = np.zeros((p, 3))
+    gap = np.empty(p)
+    dvec = np.empty((p, 2))
+    energy = 0.0
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        if box_x > 0.0:
+            dx -= box_x * np.rint(dx / box_x)
+            dy -= box_y * np.rint(dy / box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        g = r - two_r
+        gap[k] = g
+        nx = dx / r
+        ny = dy / r
+        dvec[k, 0] = nx
+        dvec[k, 1] = ny
+        if bundle[i] == bundle[j] or g >= g_on + width:
+            continue
+        a = coef[k]
+        if g <= 0.0:
+            g = 1e-12  # never reached: contact events stop every gap at D0 > 0
+        gm15 = g ** -1.5
+        u = -2.0 / 3.0 * a * gm15
+        du = a * gm15 / g
+        s, ds, d2s = _switch(g, g_on, width)
+        energy += u * s
+        dphi = du * s + u * ds
+        grad[i, 0] += dphi * nx
+        grad[i, 1] += dphi * ny
+        grad[j, 0] -= dphi * nx
+        grad[j, 1] -= dphi * ny
+        if want_hessian:
+            d2u = -2.5 * du / g
+            d2phi = d2u * s + 2.0 * du * ds + u * d2s
+            t = dphi / r
+            hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
+            hess[k, 1] = (d2phi - t) * nx * ny
+            hess[k, 2] = d2phi * ny * ny + t * (1.0 - ny * ny)
+    return energy, grad, hess, gap, dvec
+
+
+@njit(cache=True)
+def assemble_hessian(dof, spring, pi, pj, hess, bundle):
+    """COO triplets of the Hessian with respect to the bundle translations.
+
+    ``dof[k]`` is the bundle degree of freedom of wire k (-1: fixed bundle);
+    ``spring`` holds each wire's own 2x2 block (xx, xy, yy).  A pair (i, j)
+    in two different bundles adds ``+h`` to both diagonal blocks and ``-h``
+    to the off-diagonal ones.
+    """
+    n = dof.shape[0]
+    p = pi.shape[0]
+    cap = 4 * n + 16 * p
+    rows = np.empty(cap, np.int64)
+    cols = np.empty(cap, np.int64)
+    vals = np.empty(cap)
+    m = 0
+    for k in range(n):
+        b = dof[k]
+        if b < 0:
+            continue
+        r0 = 2 * b
+        rows[m] = r0
+        cols[m] = r0
+        vals[m] = spring[k, 0]
+        rows[m + 1] = r0
+        cols[m + 1] = r0 + 1
+        vals[m + 1] = spring[k, 1]
+        rows[m + 2] = r0 + 1
+        cols[m + 2] = r0
+        vals[m + 2] = spring[k, 1]
+        rows[m + 3] = r0 + 1
+        cols[m + 3] = r0 + 1
+        vals[m + 3] = spring[k, 2]
+        m += 4
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        if bundle[i] == bundle[j]:
+            continue
+        h0 = hess[k, 0]
+        h1 = hess[k, 1]
+        h2 = hess[k, 2]
+        if h0 == 0.0 and h1 == 0.0 and h2 == 0.0:
+            continue
+        bi = dof[i]
+        bj = dof[j]
+        for a in range(2):
+            ba = bi if a == 0 else bj
+            if ba < 0:
+                continue
+            for c in range(2):
+                bc = bi if c == 0 else bj
+                if bc < 0:
+                    continue
+                sign = 1.0 if a == c else -1.0
+                ra = 2 * ba
+                rc = 2 * bc
+                rows[m] = ra
+                cols[m] = rc
+                vals[m] = sign * h0
+                rows[m + 1] = ra
+                cols[m + 1] = rc + 1
+                vals[m + 1] = sign * h1
+                rows[m + 2] = ra + 1
+                cols[m + 2] = rc
+                vals[m + 2] = sign * h1
+                rows[m + 3] = ra + 1
+                cols[m + 3] = rc + 1
+                vals[m + 3] = sign * h2
+                m += 4
+    return rows[:m], cols[:m], vals[:m]

@@ -1,0 +1,205 @@
+"""The physical model of the etched array in dimensionless form.
+
+Units inside the mechanics: lengths over the wall gap ``g0``; forces over
+``k_ref * g0`` with ``k_ref = 3 E I / L_ref^3`` the tip stiffness of the
+longest wire at the current etch time (``L_ref = max_k L_k``); energies over
+``k_ref * g0^2``.  In these units
+
+* the restoring energy of wire k is ``|u_k|^2 / (2 l_k^3)`` with
+  ``l_k = L_k / L_ref`` (linear cantilever), or the elastica energy
+  (:func:`condperc.physics.elastica_load` integrated);
+* a pair of tips a gap ``g`` apart has ``U = -(2/3) a_ij / g^1.5`` with
+  ``a_ij = (lambda_ref / 3) min(l_i, l_j)`` and
+  ``lambda_ref = C L_ref^4 / (E I g0^3.5)`` (:func:`condperc.physics.dimensionless_group`),
+  switched off smoothly (C2) over the last fifth of the interaction cut-off.
+
+So the mechanics depends on ``lambda(t)``, ``R/g0``, ``D0/g0``, the cut-off
+over ``g0`` and the length factors only, as the design requires.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .. import physics
+from .._errors import ParameterError
+from .._params import Params
+from ._kernels import pair_terms
+
+__all__ = ["ArrayModel"]
+
+#: Fraction of the interaction cut-off over which the attraction is switched
+#: off (C2 quintic).  Nearest neighbours (gap <= g0) are never inside the
+#: switching window for the default cut-off (25 nm = 2.5 g0).
+SWITCH_FRACTION = 0.2
+
+#: Verlet skin of the neighbour list, in units of g0: the list holds pairs
+#: within cut-off + skin and is rebuilt once any tip has moved skin/2.
+SKIN = 0.5
+
+
+class _Elastica:
+    """Tip force-deflection law of the elastica, tabulated once.
+
+    ``alpha(delta)`` is the load ``F L^2 / (E I)`` that bends the tip by
+    ``delta = |u| / L`` (:func:`condperc.physics.elastica_load`), ``A`` its
+    integral (the bending energy over ``E I / L``).
+    """
+
+    def __init__(self):
+        from scipy.interpolate import PchipInterpolator
+
+        _, dmax = 0.0, float(physics.elastica_deflection(physics._ALPHA_MAX))
+        self.delta_max = 0.999 * dmax
+        delta = np.linspace(0.0, self.delta_max, 2001)
+        alpha = physics.elastica_load(delta)
+        self.alpha = PchipInterpolator(delta, alpha)
+        self.dalpha = self.alpha.derivative()
+        self.energy = self.alpha.antiderivative()
+
+
+class ArrayModel:
+    """Geometry, lengths and forces of one array (dimensionless units).
+
+    Parameters
+    ----------
+    params : Params
+    length_factors : ndarray (N,)
+        ``s_k``; wire k is exposed by ``v0 t s_k``.
+    """
+
+    def __init__(self, params: Params, length_factors: np.ndarray):
+        p = params
+        g0 = p.wall_gap
+        self.params = p
+        self.g0 = g0
+        self.rows, self.cols = p.rows, p.cols
+        self.n = p.rows * p.cols
+        self.two_r = 2.0 * p.radius / g0
+        self.pitch = p.pitch / g0
+        self.d0 = p.contact_distance / g0
+        cut = p.interaction_cutoff / g0
+        self.width = SWITCH_FRACTION * cut
+        self.g_on = cut - self.width
+        self.s = np.asarray(length_factors, dtype=float)
+        r, c = np.divmod(np.arange(self.n), p.cols)
+        self.sites = np.column_stack((c * self.pitch, r * self.pitch)).astype(float)
+        if p.boundary == "rigid":
+            self.fixed = (r == 0) | (r == p.rows - 1) | (c == 0) | (c == p.cols - 1)
+        else:
+            self.fixed = np.zeros(self.n, bool)
+        self.list_radius = self.two_r + cut + SKIN
+        if p.boundary == "periodic":
+            self.box = (p.cols * self.pitch, p.rows * self.pitch)
+            if min(self.box) <= 2.0 * (self.list_radius + SKIN):
+                raise ParameterError(
+                    f"rows, cols: a periodic array of {p.rows} x {p.cols} wires is smaller "
+                    f"than twice the interaction range; use at least "
+                    f"{int(np.ceil(2 * (self.list_radius + SKIN) / self.pitch)) + 1} per side"
+                )
+        else:
+            self.box = (0.0, 0.0)
+        self.elastica = _Elastica() if p.bending == "elastica" else None
+        self._list_u = None
+        self.pi = np.empty(0, np.int64)
+        self.pj = np.empty(0, np.int64)
+        self.set_time(1.0)
+
+    # -- time dependence --------------------------------------------------
+    def set_time(self, t: float) -> None:
+        """Set the exposed lengths to those at etch time ``t``."""
+        p = self.params
+        self.t = float(t)
+        self.lengths = p.v0 * self.t * self.s  # metres
+        self.l_ref = float(self.lengths.max())
+        self.ell = self.lengths / self.l_ref
+        self.lam_ref = float(physics.dimensionless_group(self.l_ref, p.radius, p.wall_gap,
+                                                         p.youngs_modulus, p.hamaker))
+        self.k_ref = float(physics.cantilever_stiffness(self.l_ref, p.radius,
+                                                        p.youngs_modulus))
+        self.q = self.l_ref / self.g0
+        self._coef = None
+
+    def force_unit(self) -> float:
+        """Newtons per dimensionless force unit at the current time."""
+        return self.k_ref * self.g0
+
+    # -- neighbour list ---------------------------------------------------
+    def positions(self, u: np.ndarray) -> np.ndarray:
+        return self.sites + u
+
+    def update_list(self, u: np.ndarray, force: bool = False) -> bool:
+        """Rebuild the neighbour list if a tip moved more than SKIN/2; True if rebuilt."""
+        if not force and self._list_u is not None:
+            moved = np.max(np.abs(u - self._list_u)) if u.size else 0.0
+            if moved < 0.5 * SKIN / np.sqrt(2.0):
+                return False
+        x = self.positions(u)
+        if self.box[0] > 0:
+            box = np.array(self.box)
+            tree = cKDTree(np.mod(x, box), boxsize=box)
+        else:
+            tree = cKDTree(x)
+        pairs = tree.query_pairs(self.list_radius, output_type="ndarray")
+        if pairs.size:
+            pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        else:
+            pairs = np.empty((0, 2), np.int64)
+        self.pi = np.ascontiguousarray(pairs[:, 0], dtype=np.int64)
+        self.pj = np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
+        self._list_u = u.copy()
+        self._coef = None
+        return True
+
+    def coef(self) -> np.ndarray:
+        if self._coef is None:
+            self._coef = (self.lam_ref / 3.0) * np.minimum(self.ell[self.pi],
+                                                           self.ell[self.pj])
+        return self._coef
+
+    # -- energy -----------------------------------------------------------
+    def springs(self, u: np.ndarray, want_hessian: bool = True):
+        """Bending energy, its gradient (N, 2) and 2x2 blocks (N, 3)."""
+        if self.elastica is None:
+            kappa = self.ell**-3
+            energy = 0.5 * float(np.sum(kappa * np.einsum("ij,ij->i", u, u)))
+            grad = kappa[:, None] * u
+            blocks = None
+            if want_hessian:
+                blocks = np.zeros((self.n, 3))
+                blocks[:, 0] = kappa
+                blocks[:, 2] = kappa
+            return energy, grad, blocks
+        el = self.elastica
+        q, ell = self.q, self.ell
+        r = np.sqrt(np.einsum("ij,ij->i", u, u))
+        delta = r / (ell * q)
+        if np.any(delta > el.delta_max):
+            k = int(np.argmax(delta))
+            raise ParameterError(
+                f"bending: wire {k} is bent by {delta[k]:.2f} of its length, beyond the "
+                f"tabulated elastica ({el.delta_max:.2f}); use bending='linear'"
+            )
+        energy = float(np.sum(q * q / (3.0 * ell) * el.energy(delta)))
+        f = q / (3.0 * ell**2) * el.alpha(delta)
+        df = el.dalpha(delta) / (3.0 * ell**3)
+        safe = np.where(r > 0, r, 1.0)
+        nvec = np.where(r[:, None] > 0, u / safe[:, None], 0.0)
+        grad = f[:, None] * nvec
+        blocks = None
+        if want_hessian:
+            f_over_r = np.where(r > 1e-12 * ell * q, f / safe, df)
+            nx, ny = nvec[:, 0], nvec[:, 1]
+            blocks = np.column_stack((
+                df * nx * nx + f_over_r * (1 - nx * nx),
+                (df - f_over_r) * nx * ny,
+                df * ny * ny + f_over_r * (1 - ny * ny),
+            ))
+        return energy, grad, blocks
+
+    def pairs(self, u: np.ndarray, bundle: np.ndarray, want_hessian: bool = True):
+        """Van der Waals energy, gradient, pair blocks, gaps and directions."""
+        x = self.positions(u)
+        return pair_terms(self.pi, self.pj, x, self.box[0], self.box[1], bundle,
+                          self.coef(), self.two_r, self.g_on, self.width, want_hessian)

@@ -1,0 +1,351 @@
+"""The etch: :func:`simulate_etch`, its result :class:`EtchRun`, and its file format."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+
+from .._errors import CondpercError, InputFileError, ParameterError
+from .._history import ContactHistory, Contacts, _readonly
+from .._params import Params, params_from_dict
+from ._model import ArrayModel
+from ._relax import Bundles, relax
+
+__all__ = ["EtchRun", "load_run", "simulate_etch"]
+
+_FORMAT = "condperc.EtchRun"
+_FORMAT_VERSION = 1
+_TIME_MATCH = 1e-9  # snapshot times are matched to this absolute tolerance
+
+
+@dataclass(frozen=True)
+class EtchRun(ContactHistory):
+    """One simulated etch: the contact history plus the mechanics behind it.
+
+    Attributes
+    ----------
+    rows, cols, contacts, times, boundary
+        As in :class:`condperc.ContactHistory`; ``contacts.t_on`` is the
+        etch step at which each contact formed.
+    params : Params
+        The parameters of the run.
+    length_factors : ndarray (N,)
+        ``s_k``: wire k is exposed by ``v0 * t * s_k``.
+    displacements : ndarray (T, N, 2)
+        In-plane tip displacement of every wire at every snapshot time (m).
+    residual : ndarray (T,)
+        Largest net force on a free bundle at each snapshot (N).
+    min_gap : ndarray (T,)
+        Smallest tip-tip gap in the array at each snapshot (m), contacts
+        included (so it is the contact distance once a contact exists).
+    iterations : ndarray of int (T,)
+        Relaxation iterations spent since the previous snapshot.
+    converged : ndarray of bool (T,)
+        Whether every relaxation up to that snapshot reached its tolerance
+        (a run that fails raises :class:`ConvergenceError` instead, so this
+        is all True for a run that exists).
+    """
+
+    params: Params | None = None
+    length_factors: np.ndarray = field(default_factory=lambda: np.empty(0))
+    displacements: np.ndarray = field(default_factory=lambda: np.empty((0, 0, 2)))
+    residual: np.ndarray = field(default_factory=lambda: np.empty(0))
+    min_gap: np.ndarray = field(default_factory=lambda: np.empty(0))
+    iterations: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    converged: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not isinstance(self.params, Params):
+            raise CondpercError("params: an EtchRun needs its Params")
+        n, nt = self.rows * self.cols, self.times.size
+        arrays = dict(
+            length_factors=(np.float64, (n,)),
+            displacements=(np.float64, (nt, n, 2)),
+            residual=(np.float64, (nt,)),
+            min_gap=(np.float64, (nt,)),
+            iterations=(np.int64, (nt,)),
+            converged=(np.bool_, (nt,)),
+        )
+        for name, (dtype, shape) in arrays.items():
+            a = np.asarray(getattr(self, name), dtype=dtype)
+            if a.shape != shape:
+                raise CondpercError(f"{name}: expected shape {shape}, got {a.shape}")
+            object.__setattr__(self, name, _readonly(a))
+
+    # -- queries ------------------------------------------------------------
+    def _index(self, t: float) -> int:
+        hit = np.flatnonzero(np.abs(self.times - float(t)) <= _TIME_MATCH)
+        if hit.size == 0:
+            raise CondpercError(
+                f"t: {t!r} is not a snapshot time of this run; snapshots are at "
+                f"{', '.join(f'{x:g}' for x in self.times)}"
+            )
+        return int(hit[0])
+
+    @property
+    def sites(self) -> np.ndarray:
+        """(N, 2) rest positions (m): wire (r, c) at (c * pitch, r * pitch)."""
+        r, c = np.divmod(np.arange(self.n_wires), self.cols)
+        return np.column_stack((c, r)) * self.params.pitch
+
+    def tip_positions(self, t: float) -> np.ndarray:
+        """(N, 2) tip positions (m) at snapshot time ``t``, rest site plus displacement.
+
+        Raises
+        ------
+        CondpercError
+            If ``t`` is not one of :attr:`times`.
+        """
+        return self.sites + self.displacements[self._index(t)]
+
+    def exposed_lengths(self, t: float) -> np.ndarray:
+        """(N,) exposed length of every wire at etch time ``t`` (m): ``v0 t s_k``."""
+        return self.params.v0 * float(t) * self.length_factors
+
+    def diagnostics(self, t: float) -> dict:
+        """Force residual (N), smallest gap (m), iterations and convergence at ``t``."""
+        k = self._index(t)
+        return dict(residual=float(self.residual[k]), min_gap=float(self.min_gap[k]),
+                    iterations=int(self.iterations[k]), converged=bool(self.converged[k]))
+
+    def graph(self, t: float | None = None) -> nx.Graph:
+        """The contacts present at ``t`` as a :class:`networkx.Graph`.
+
+        Nodes carry ``row``, ``col``, ``site`` (rest position, m) and ``pos``:
+        the tip position (m) when ``t`` is a snapshot time, else the site.
+        Edges carry ``t_on``.
+        """
+        g = super().graph(t)
+        sites = self.sites
+        tips = sites
+        if t is not None and np.any(np.abs(self.times - float(t)) <= _TIME_MATCH):
+            tips = self.tip_positions(t)
+        for k in range(self.n_wires):
+            g.nodes[k]["site"] = (float(sites[k, 0]), float(sites[k, 1]))
+            g.nodes[k]["pos"] = (float(tips[k, 0]), float(tips[k, 1]))
+        return g
+
+    # -- files --------------------------------------------------------------
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the run to ``path`` (npz, no pickle), atomically; exact round trip.
+
+        Read it back with :func:`condperc.load_run`; the file is a plain zip
+        of ``.npy`` arrays plus the parameters as JSON, readable with
+        ``numpy.load(path, allow_pickle=False)``.
+        """
+        path = Path(path)
+        arrays = dict(
+            format=np.array(_FORMAT), format_version=np.array(_FORMAT_VERSION),
+            params_json=np.array(json.dumps(self.params.to_dict(), sort_keys=True)),
+            rows=np.array(self.rows), cols=np.array(self.cols),
+            boundary=np.array(self.boundary),
+            contact_i=self.contacts.i, contact_j=self.contacts.j,
+            contact_t_on=self.contacts.t_on, times=self.times,
+            length_factors=self.length_factors, displacements=self.displacements,
+            residual=self.residual, min_gap=self.min_gap, iterations=self.iterations,
+            converged=self.converged,
+        )
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez_compressed(fh, **arrays)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            try:
+                os.unlink(tmp)
+            except FileNotFoundError:
+                pass
+            raise
+
+
+def load_run(path: str | os.PathLike) -> EtchRun:
+    """Read an :class:`EtchRun` written by :meth:`EtchRun.save`.
+
+    Raises
+    ------
+    InputFileError
+        If the file is missing, not an npz written by condperc, or malformed.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["format"]) != _FORMAT:
+                raise InputFileError(f"{path}: not a condperc etch run")
+            if int(z["format_version"]) != _FORMAT_VERSION:
+                raise InputFileError(f"{path}: unsupported etch-run format version "
+                                     f"{int(z['format_version'])}")
+            params = params_from_dict(json.loads(str(z["params_json"])))
+            return EtchRun(
+                rows=int(z["rows"]), cols=int(z["cols"]), boundary=str(z["boundary"]),
+                contacts=Contacts(z["contact_i"], z["contact_j"], z["contact_t_on"]),
+                times=z["times"], params=params, length_factors=z["length_factors"],
+                displacements=z["displacements"], residual=z["residual"],
+                min_gap=z["min_gap"], iterations=z["iterations"], converged=z["converged"],
+            )
+    except InputFileError:
+        raise
+    except FileNotFoundError:
+        raise InputFileError(f"{path}: no such etch-run file") from None
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError, TypeError,
+            json.JSONDecodeError, EOFError) as exc:
+        raise InputFileError(f"{path}: malformed etch-run file ({exc})") from None
+
+
+def _snapshot_times(params: Params, times) -> np.ndarray:
+    if times is None:
+        out = np.arange(1.0, np.floor(params.t_max) + 1.0)
+        return out if out.size else np.array([params.t_max])
+    out = np.asarray(times, dtype=float).ravel()
+    if out.size == 0 or not np.all(np.isfinite(out)):
+        raise ParameterError("times: must be a non-empty list of finite etch times")
+    if np.any(out <= 0) or np.any(out > params.t_max * (1 + 1e-12)):
+        raise ParameterError(f"times: every snapshot time must lie in (0, t_max = "
+                             f"{params.t_max:g}], got {out.min():g}..{out.max():g}")
+    if np.any(np.diff(out) <= 0):
+        raise ParameterError("times: must be strictly increasing")
+    return out
+
+
+def _step_times(params: Params, snapshots: np.ndarray) -> np.ndarray:
+    grid = np.arange(1, int(np.floor(params.t_max / params.dt + 1e-9)) + 1) * params.dt
+    grid = np.concatenate((grid, snapshots))
+    grid = np.unique(np.round(grid, 12))
+    return grid[grid <= snapshots[-1] + 1e-12]
+
+
+def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = False) -> EtchRun:
+    """Simulate the etch of one array and return its contact history.
+
+    The exposed length of wire k grows as ``v0 * t * s_k`` with
+    ``s_k ~ U[1 - length_spread, 1]``; at each etch step ``dt`` (and at each
+    snapshot time) the tips are relaxed to mechanical equilibrium under
+    their cantilever restoring forces and the tip van der Waals attraction
+    of every pair within ``interaction_cutoff``.  A gap that closes to
+    ``contact_distance`` becomes a permanent contact; wires in contact move
+    together as one rigid bundle.  See :mod:`condperc.mechanics` for the
+    model and the method.
+
+    Parameters
+    ----------
+    params : Params
+        The model (array size, material, etch rate, boundary, ``dt``,
+        ``t_max``, ``relax_tolerance``...).
+    rng : int, Generator or None, keyword-only
+        Seed of the length factors (and of the tiny kicks that break exact
+        symmetry); the same seed gives the identical history.
+    times : array_like, optional
+        Snapshot times in ``(0, t_max]``, increasing; default every integer
+        ``1..floor(t_max)``.  The etch stops at the last one.
+    progress : bool
+        Show a tqdm progress bar over the etch steps.
+
+    Returns
+    -------
+    EtchRun
+
+    Raises
+    ------
+    ParameterError
+        For bad ``times`` or a periodic array smaller than the interaction range.
+    ConvergenceError
+        If a relaxation does not reach equilibrium.
+
+    Notes
+    -----
+    Cost: per etch step one or two sparse factorisations of the bundle
+    Hessian (2 per free bundle), plus a few per contact event; see
+    BENCHMARKS.md.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=6, cols=6, t_max=6), rng=1)
+    >>> run.times
+    array([1., 2., 3., 4., 5., 6.])
+    >>> run.tip_positions(6).shape
+    (36, 2)
+    """
+    if not isinstance(params, Params):
+        raise ParameterError(f"params: expected a condperc Params, got {type(params).__name__}")
+    snapshots = _snapshot_times(params, times)
+    steps = _step_times(params, snapshots)
+    gen = np.random.default_rng(rng)
+    n = params.n_wires
+    s = gen.uniform(1.0 - params.length_spread, 1.0, n)
+    model = ArrayModel(params, s)
+    u = np.zeros((n, 2))
+    bundles = Bundles(model.fixed)
+    contacts: list[tuple[int, int, float]] = []
+    nt = snapshots.size
+    disp = np.zeros((nt, n, 2))
+    residual = np.zeros(nt)
+    min_gap = np.zeros(nt)
+    iterations = np.zeros(nt, np.int64)
+    converged = np.zeros(nt, bool)
+    snap_index = {round(float(x), 12): k for k, x in enumerate(snapshots)}
+    iters = 0
+    ok = True
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=steps.size, desc="etch", unit="step")
+    model.update_list(u, force=True)
+    history: list[tuple[float, np.ndarray]] = []  # the last two equilibria on a smooth path
+    for t in steps:
+        model.set_time(t)
+        if len(history) == 2:
+            # secant predictor along the smooth equilibrium path (fixed wires stay put)
+            (ta, ua), (tb, ub) = history
+            guess = ub + (ub - ua) * ((t - tb) / (tb - ta))
+            if _gaps_ok(model, guess, bundles):
+                u[:] = guess
+        ncont = len(contacts)
+        info = relax(model, u, bundles, float(t), contacts, gen, params.relax_tolerance)
+        history = [] if len(contacts) != ncont else [*history[-1:], (float(t), u.copy())]
+        iters += info.iterations
+        ok &= info.converged
+        key = round(float(t), 12)
+        if key in snap_index:
+            k = snap_index[key]
+            disp[k] = u * model.g0
+            residual[k] = info.residual * model.force_unit()
+            min_gap[k] = _min_gap(model, u) * model.g0
+            iterations[k] = iters
+            converged[k] = ok
+            iters = 0
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    ci, cj, ct = (np.array(v) for v in zip(*contacts, strict=True)) if contacts else (
+        np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0))
+    return EtchRun(rows=params.rows, cols=params.cols, boundary=params.boundary,
+                   contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
+                   length_factors=s, displacements=disp, residual=residual,
+                   min_gap=min_gap, iterations=iterations, converged=converged)
+
+
+def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles) -> bool:
+    """True if no inter-bundle gap is within twice the contact distance (safe predictor)."""
+    model.update_list(u)
+    lab = bundles.labels()
+    gap = model.pairs(u, lab, want_hessian=False)[3]
+    inter = lab[model.pi] != lab[model.pj]
+    return not np.any(inter & (gap < 2.0 * model.d0))
+
+
+def _min_gap(model: ArrayModel, u: np.ndarray) -> float:
+    model.update_list(u)
+    gap = model.pairs(u, np.arange(model.n), want_hessian=False)[3]
+    return float(gap.min()) if gap.size else np.inf
