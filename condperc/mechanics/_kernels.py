@@ -178,3 +178,43 @@ def assemble_hessian(dof, spring, pi, pj, hess, bundle):
                 vals[m + 3] = sign * h2
                 m += 4
     return rows[:m], cols[:m], vals[:m]
+
+
+@njit(cache=True)
+def contact_fractions(pi, pj, x, dw, box_x, box_y, bundle, contact_r, amax):
+    """Fraction ``a`` of the step ``dw`` at which each pair first touches.
+
+    Tips move on straight lines ``x + a dw``; the pair (i, j) touches when
+    its centre distance reaches ``contact_r`` (2 R + D0).  Returns ``inf``
+    for pairs inside one bundle, moving apart, or not touching before
+    ``amax``.
+    """
+    p = pi.shape[0]
+    out = np.full(p, np.inf)
+    c2 = contact_r * contact_r
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        if bundle[i] == bundle[j]:
+            continue
+        rx = x[i, 0] - x[j, 0]
+        ry = x[i, 1] - x[j, 1]
+        if box_x > 0.0:
+            rx -= box_x * np.rint(rx / box_x)
+            ry -= box_y * np.rint(ry / box_y)
+        dx = dw[i, 0] - dw[j, 0]
+        dy = dw[i, 1] - dw[j, 1]
+        a2 = dx * dx + dy * dy
+        b = rx * dx + ry * dy
+        if a2 == 0.0 or b >= 0.0:
+            continue
+        c = rx * rx + ry * ry - c2
+        disc = b * b - a2 * c
+        if disc < 0.0:
+            continue
+        a = c / (-b + np.sqrt(disc))  # the smaller root, computed stably
+        if a < 0.0:
+            a = 0.0
+        if a <= amax:
+            out[k] = a
+    return out

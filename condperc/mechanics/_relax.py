@@ -45,16 +45,14 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian
+from ._kernels import assemble_hessian, contact_fractions
 from ._model import SKIN, ArrayModel
 
-__all__ = ["Bundles", "RelaxInfo", "relax"]
+__all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
 
 #: Largest translation of a bundle in one step (wall gaps).  Halving it
 #: leaves the contact statistics unchanged (tests/test_mechanics_invariance.py).
 TRUST = 0.1
-#: Largest fraction of a gap's distance to contact that one step may close.
-GAP_FRACTION = 0.5
 #: A gap within this distance of contact (wall gaps) becomes a contact
 #: (1e-4 g0 = 0.001 nm for the paper's 10 nm wall gap).
 CONTACT_EPS = 1e-4
@@ -64,51 +62,56 @@ MAX_ITERATIONS = 5000
 
 
 class Bundles:
-    """Union-find over wires: bundles (connected components of the contacts)."""
+    """Bundles (connected components of the contacts), as a label per wire.
+
+    ``label[k]`` is the bundle of wire k (a wire index); ``size`` and
+    ``fixed`` are indexed by label.  A union relabels the smaller bundle,
+    ``O(N)`` vectorised work per contact event.
+    """
 
     def __init__(self, fixed: np.ndarray):
         n = fixed.size
-        self.parent = np.arange(n)
+        self.label = np.arange(n, dtype=np.int64)
         self.size = np.ones(n, np.int64)
-        self.fixed = fixed.copy()  # indexed by root
-        self._labels = None
-
-    def find(self, k: int) -> int:
-        parent = self.parent
-        root = k
-        while parent[root] != root:
-            root = parent[root]
-        while parent[k] != root:
-            parent[k], k = root, parent[k]
-        return int(root)
+        self.fixed = fixed.copy()
 
     def union(self, a: int, b: int) -> int:
-        ra, rb = self.find(a), self.find(b)
+        ra, rb = int(self.label[a]), int(self.label[b])
         if ra == rb:
             return ra
         if self.size[ra] < self.size[rb]:
             ra, rb = rb, ra
-        self.parent[rb] = ra
+        self.label[self.label == rb] = ra
         self.size[ra] += self.size[rb]
         self.fixed[ra] = self.fixed[ra] or self.fixed[rb]
-        self._labels = None
         return ra
-
-    def labels(self) -> np.ndarray:
-        """Root of every wire (cached until the next union)."""
-        if self._labels is None:
-            self._labels = np.array([self.find(k) for k in range(self.parent.size)],
-                                    dtype=np.int64)
-        return self._labels
 
     def dof(self):
         """(dof of every wire, -1 if fixed; number of free bundles; wires per dof)."""
-        lab = self.labels()
-        roots = np.unique(lab)
+        roots = np.unique(self.label)
         free = roots[~self.fixed[roots]]
-        index = np.full(self.parent.size, -1, np.int64)
+        index = np.full(self.label.size, -1, np.int64)
         index[free] = np.arange(free.size)
-        return index[lab], free.size, self.size[free]
+        return index[self.label], free.size, self.size[free]
+
+
+class ContactLog:
+    """Contacts in the order they formed, with a set for membership tests."""
+
+    def __init__(self):
+        self.items: list[tuple[int, int, float]] = []
+        self.pairs: set[tuple[int, int]] = set()
+
+    def add(self, i: int, j: int, t: float) -> bool:
+        key = (min(i, j), max(i, j))
+        if key in self.pairs:
+            return False
+        self.pairs.add(key)
+        self.items.append((key[0], key[1], t))
+        return True
+
+    def __len__(self) -> int:
+        return len(self.items)
 
 
 @dataclass
@@ -136,11 +139,12 @@ def _factor(a):
     return lu
 
 
-def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float, contacts: list) -> int:
+def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
+                    contacts: ContactLog) -> int:
     """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed."""
     formed = 0
     while True:
-        lab = bundles.labels()
+        lab = bundles.label
         _, _, _, gap, dvec = model.pairs(u, lab, want_hessian=False)
         inter = lab[model.pi] != lab[model.pj]
         cand = np.flatnonzero(inter & (gap < model.d0 + CONTACT_EPS))
@@ -157,21 +161,15 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float, contacts: 
             u[lab == rj] += excess * dvec[k]
         else:
             u[lab == ri] -= excess * dvec[k]
+        members = (lab == ri) | (lab == rj)
         bundles.union(i, j)
-        contacts.append((i, j, t))
-        formed += 1
+        formed += contacts.add(i, j, t)
         # other pairs of the two bundles that touch too (within CONTACT_EPS)
-        lab = bundles.labels()
-        _, _, _, gap, _ = model.pairs(u, lab, want_hessian=False)
-        root = lab[i]
-        both = (lab[model.pi] == root) & (lab[model.pj] == root)
-        near = np.flatnonzero(both & (gap < model.d0 + CONTACT_EPS))
-        known = {(a, b) for a, b, _ in contacts}
+        _, _, _, gap, _ = model.pairs(u, bundles.label, want_hessian=False)
+        near = np.flatnonzero(members[model.pi] & members[model.pj]
+                              & (gap < model.d0 + CONTACT_EPS))
         for q in near:
-            a, b = int(model.pi[q]), int(model.pj[q])
-            if (a, b) not in known:
-                contacts.append((a, b, t))
-                formed += 1
+            formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
 
 
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
@@ -212,74 +210,104 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     """
     info = RelaxInfo()
     sigma = 0.0
-    dof, nb, mass = bundles.dof()
+    pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
-    if info.contacts:
-        dof, nb, mass = bundles.dof()
+    dof, nb, mass = bundles.dof()
     while info.iterations < MAX_ITERATIONS:
         if nb == 0:
             info.converged = True
             return info
         model.update_list(u)
-        lab = bundles.labels()
+        lab = bundles.label
+        free = dof >= 0
         e_s, g_s, h_s = model.springs(u)
-        e_p, g_p, h_p, gap, _ = model.pairs(u, lab)
+        e_p, g_p, h_p, _, _ = model.pairs(u, lab)
         energy = e_s + e_p
         gw = g_s + g_p
-        free = dof >= 0
         grad = np.zeros((nb, 2))
         np.add.at(grad, dof[free], gw[free])
         grad = grad.ravel()
         res = float(np.max(np.abs(grad)))
+        info.residual = res
         rows, cols, vals = assemble_hessian(dof, h_s, model.pi, model.pj, h_p, lab)
         hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
-        mdiag = np.repeat(mass.astype(float), 2)
-        scale = float(np.mean(np.abs(hess.diagonal()) / mdiag))
-        while True:
-            lu = _factor(hess + sp.diags(sigma * mdiag, format="csc") if sigma else hess)
-            if lu is not None:
-                break
-            sigma = max(10.0 * sigma, 1e-3 * scale)
-        info.iterations += 1
-        info.residual = res
         if res < tol:
-            if sigma == 0.0 or _factor(hess) is not None:
+            if pd_here or _factor(hess) is not None:
                 info.converged = True
                 return info
             # a stationary point that is not a minimum: kick off it
             u[free] += KICK * rng.standard_normal((int(free.sum()), 2))
             info.kicks += 1
             continue
+        info.iterations += 1
+        mdiag = np.repeat(mass.astype(float), 2)
+        scale = float(np.mean(np.abs(hess.diagonal()) / mdiag))
+        if 0.0 < sigma < 4e-3 * scale:
+            sigma = 0.0
+        while True:
+            lu = _factor(hess + sp.diags(sigma * mdiag, format="csc") if sigma else hess)
+            if lu is not None:
+                break
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+        newton = sigma == 0.0
         d = -lu.solve(grad).reshape(nb, 2)
-        # step limits: trust radius and no gap closing by more than GAP_FRACTION
         dmax = float(np.max(np.abs(d)))
-        alpha = min(1.0, TRUST / dmax, 0.25 * SKIN / dmax) if dmax > 0 else 1.0
+        if dmax == 0.0:
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+            continue
+        # Newton: the full step, or less within the trust radius.  Damped (a
+        # snap): the direction of the implicit overdamped flow, stepped to
+        # the trust radius, so a snap takes a few steps whatever sigma is.
+        alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
+        alpha = min(alpha, 0.25 * SKIN / dmax)
         dw = np.zeros_like(u)
         dw[free] = d[dof[free]]
-        inter = (lab[model.pi] != lab[model.pj]) & (gap < model.g_on + model.width + SKIN)
-        if np.any(inter):
-            rel = np.linalg.norm(dw[model.pi[inter]] - dw[model.pj[inter]], axis=1)
-            room = GAP_FRACTION * (gap[inter] - model.d0)
-            with np.errstate(divide="ignore"):
-                lim = np.where(rel > 0, room / np.where(rel > 0, rel, 1.0), np.inf)
-            alpha = min(alpha, float(lim.min()))
-        trial = u + alpha * dw
-        e_t = model.springs(trial, want_hessian=False)[0]
-        e_t += model.pairs(trial, lab, want_hessian=False)[0]
-        slope = float(grad @ d.ravel())
-        decrease = e_t <= energy + 1e-4 * alpha * slope
-        tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
-        if decrease or tiny:
-            u[:] = trial
-            if alpha == 1.0 and sigma > 0:
-                sigma = 0.0 if sigma < 1e-2 * scale else 0.25 * sigma
+        x = model.positions(u)
+        slope0 = float(grad @ d.ravel())
+        for _ in range(40):  # backtracking line search
+            frac = contact_fractions(model.pi, model.pj, x, dw, model.box[0], model.box[1],
+                                     lab, model.two_r + model.d0, alpha)
+            hit = np.flatnonzero(np.isfinite(frac))
+            step = np.full(nb, alpha)
+            if hit.size:
+                # contact events: each bundle stops where its first contact forms
+                for side in (model.pi[hit], model.pj[hit]):
+                    b = dof[side]
+                    ok = b >= 0
+                    np.minimum.at(step, b[ok], frac[hit][ok])
+            sw = np.zeros_like(u)
+            sw[free] = step[dof[free], None] * dw[free]
+            trial = u + sw
+            if hit.size:
+                g_t = model.pairs(trial, lab, want_hessian=False)[3]
+                inter = lab[model.pi] != lab[model.pj]
+                if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
+                    # separate stops made another pair cross: all stop at the first contact
+                    step[:] = float(frac[hit].min())
+                    sw[free] = step[dof[free], None] * dw[free]
+                    trial = u + sw
+            e_t = model.springs(trial, want_hessian=False)[0]
+            e_t += model.pairs(trial, lab, want_hessian=False)[0]
+            slope = float(grad @ (step[:, None] * d).ravel())
+            tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
+            if e_t <= energy + 1e-4 * slope or tiny or (hit.size and e_t <= energy):
+                break
+            alpha *= 0.5
+        else:
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+            pd_here = False
+            continue
+        del slope0
+        u[:] = trial
+        pd_here = newton and float(np.max(np.abs(sw))) < 1e-6
+        if not newton:
+            sigma *= 0.25
+        if hit.size:
             n_new = _merge_contacts(model, u, bundles, t, contacts)
             if n_new:
                 info.contacts += n_new
                 dof, nb, mass = bundles.dof()
-                sigma = 0.0
-        else:
-            sigma = max(10.0 * sigma, 1e-3 * scale)
+                pd_here = False
     raise ConvergenceError(
         f"relaxation: no equilibrium at etch time {t:g} after {MAX_ITERATIONS} iterations "
         f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"

@@ -16,7 +16,7 @@ from .._errors import CondpercError, InputFileError, ParameterError
 from .._history import ContactHistory, Contacts, _readonly
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
-from ._relax import Bundles, relax
+from ._relax import Bundles, ContactLog, relax
 
 __all__ = ["EtchRun", "load_run", "simulate_etch"]
 
@@ -285,7 +285,7 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     model = ArrayModel(params, s)
     u = np.zeros((n, 2))
     bundles = Bundles(model.fixed)
-    contacts: list[tuple[int, int, float]] = []
+    contacts = ContactLog()
     nt = snapshots.size
     disp = np.zeros((nt, n, 2))
     residual = np.zeros(nt)
@@ -328,8 +328,8 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
             bar.update(1)
     if bar is not None:
         bar.close()
-    ci, cj, ct = (np.array(v) for v in zip(*contacts, strict=True)) if contacts else (
-        np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0))
+    log = np.array(contacts.items, dtype=float).reshape(-1, 3)
+    ci, cj, ct = log[:, 0].astype(np.int64), log[:, 1].astype(np.int64), log[:, 2]
     return EtchRun(rows=params.rows, cols=params.cols, boundary=params.boundary,
                    contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
                    length_factors=s, displacements=disp, residual=residual,
@@ -339,7 +339,7 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
 def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles) -> bool:
     """True if no inter-bundle gap is within twice the contact distance (safe predictor)."""
     model.update_list(u)
-    lab = bundles.labels()
+    lab = bundles.label
     gap = model.pairs(u, lab, want_hessian=False)[3]
     inter = lab[model.pi] != lab[model.pj]
     return not np.any(inter & (gap < 2.0 * model.d0))
