@@ -218,3 +218,106 @@ def contact_fractions(pi, pj, x, dw, box_x, box_y, bundle, contact_r, amax):
         if a <= amax:
             out[k] = a
     return out
+
+
+@njit(cache=True)
+def _matvec(v, dspring, qi, qj, qh, shift, out):
+    """out = (H + diag(shift)) v for bundle vectors v (nb, 2), H matrix-free."""
+    nb = v.shape[0]
+    for b in range(nb):
+        out[b, 0] = (dspring[b, 0] + shift[b]) * v[b, 0] + dspring[b, 1] * v[b, 1]
+        out[b, 1] = dspring[b, 1] * v[b, 0] + (dspring[b, 2] + shift[b]) * v[b, 1]
+    for k in range(qi.shape[0]):
+        bi = qi[k]
+        bj = qj[k]
+        wx = 0.0
+        wy = 0.0
+        if bi >= 0:
+            wx += v[bi, 0]
+            wy += v[bi, 1]
+        if bj >= 0:
+            wx -= v[bj, 0]
+            wy -= v[bj, 1]
+        hx = qh[k, 0] * wx + qh[k, 1] * wy
+        hy = qh[k, 1] * wx + qh[k, 2] * wy
+        if bi >= 0:
+            out[bi, 0] += hx
+            out[bi, 1] += hy
+        if bj >= 0:
+            out[bj, 0] -= hx
+            out[bj, 1] -= hy
+
+
+@njit(cache=True)
+def pcg(rhs, dspring, ddiag, qi, qj, qh, shift, rtol, maxit):
+    """Solve ``(H + diag(shift)) x = rhs`` by block-Jacobi preconditioned CG.
+
+    ``H`` is the bundle Hessian given matrix-free: per-bundle spring blocks
+    ``dspring`` (nb, 3) plus pair blocks ``qh`` (Q, 3) between bundle
+    degrees of freedom ``qi``, ``qj`` (-1: fixed bundle).  ``ddiag`` holds
+    the full diagonal blocks, used as the preconditioner where they are
+    positive definite (else the spring block).
+
+    Returns ``(x, status, iterations)``; status 0: converged to ``rtol``,
+    1: negative curvature met (the shifted matrix is not positive
+    definite), 2: not converged in ``maxit`` iterations.
+    """
+    nb = rhs.shape[0]
+    pinv = np.empty((nb, 3))
+    for b in range(nb):
+        a = ddiag[b, 0] + shift[b]
+        c = ddiag[b, 1]
+        d = ddiag[b, 2] + shift[b]
+        det = a * d - c * c
+        if a <= 0.0 or det <= 0.0:
+            a = dspring[b, 0] + shift[b]
+            c = dspring[b, 1]
+            d = dspring[b, 2] + shift[b]
+            det = a * d - c * c
+        pinv[b, 0] = d / det
+        pinv[b, 1] = -c / det
+        pinv[b, 2] = a / det
+    x = np.zeros((nb, 2))
+    r = rhs.copy()
+    z = np.empty((nb, 2))
+    ap = np.empty((nb, 2))
+    bnorm = 0.0
+    for b in range(nb):
+        bnorm += r[b, 0] * r[b, 0] + r[b, 1] * r[b, 1]
+    bnorm = np.sqrt(bnorm)
+    if bnorm == 0.0:
+        return x, 0, 0
+    rz = 0.0
+    for b in range(nb):
+        z[b, 0] = pinv[b, 0] * r[b, 0] + pinv[b, 1] * r[b, 1]
+        z[b, 1] = pinv[b, 1] * r[b, 0] + pinv[b, 2] * r[b, 1]
+        rz += r[b, 0] * z[b, 0] + r[b, 1] * z[b, 1]
+    p = z.copy()
+    for it in range(maxit):
+        _matvec(p, dspring, qi, qj, qh, shift, ap)
+        pap = 0.0
+        for b in range(nb):
+            pap += p[b, 0] * ap[b, 0] + p[b, 1] * ap[b, 1]
+        if pap <= 0.0:
+            return x, 1, it + 1
+        alpha = rz / pap
+        rr = 0.0
+        for b in range(nb):
+            x[b, 0] += alpha * p[b, 0]
+            x[b, 1] += alpha * p[b, 1]
+            r[b, 0] -= alpha * ap[b, 0]
+            r[b, 1] -= alpha * ap[b, 1]
+            rr += r[b, 0] * r[b, 0] + r[b, 1] * r[b, 1]
+        if np.sqrt(rr) <= rtol * bnorm:
+            return x, 0, it + 1
+        rz_new = 0.0
+        for b in range(nb):
+            z[b, 0] = pinv[b, 0] * r[b, 0] + pinv[b, 1] * r[b, 1]
+            z[b, 1] = pinv[b, 1] * r[b, 0] + pinv[b, 2] * r[b, 1]
+            rz_new += r[b, 0] * z[b, 0] + r[b, 1] * z[b, 1]
+        beta = rz_new / rz
+        rz = rz_new
+        for b in range(nb):
+            p[b, 0] = z[b, 0] + beta * p[b, 0]
+            p[b, 1] = z[b, 1] + beta * p[b, 1]
+    return x, 2, maxit

@@ -45,7 +45,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian, contact_fractions
+from ._kernels import assemble_hessian, contact_fractions, pcg
 from ._model import SKIN, ArrayModel
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
@@ -139,6 +139,72 @@ def _factor(a):
     return lu
 
 
+#: Largest number of bundle unknowns solved by sparse LU; above it, CG.
+#: SuperLU costs 2 ms at 20 x 20 but 105 ms at 100 x 100 and 1.3 s at
+#: 300 x 300 per factorisation (measured), preconditioned CG a few ms.
+DIRECT_MAX = 200
+#: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
+CG_RTOL_NEWTON = 1e-6
+CG_RTOL_FLOW = 1e-3
+CG_MAXIT = 2000
+
+
+def _bundle_sum(index: np.ndarray, values: np.ndarray, nb: int) -> np.ndarray:
+    """Sum the rows of ``values`` (n, k) into ``nb`` bundles by ``index``."""
+    return np.column_stack([np.bincount(index, values[:, c], minlength=nb)
+                            for c in range(values.shape[1])]).reshape(nb, values.shape[1])
+
+
+class _Linear:
+    """The bundle Hessian at one point, and solves with ``H + sigma M``.
+
+    Small systems use SuperLU in symmetric mode, whose pivots give the
+    inertia exactly; large ones use matrix-free block-Jacobi preconditioned
+    CG, which meets negative curvature when ``H + sigma M`` is not positive
+    definite.
+    """
+
+    def __init__(self, dof, nb, mass, h_s, h_p, lab, model):
+        self.nb = nb
+        self.mdiag = mass.astype(float)
+        free = dof >= 0
+        dspring = _bundle_sum(dof[free], h_s[free], nb)
+        bi, bj = dof[model.pi], dof[model.pj]
+        keep = (lab[model.pi] != lab[model.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
+        self.qi = np.ascontiguousarray(bi[keep])
+        self.qj = np.ascontiguousarray(bj[keep])
+        self.qh = np.ascontiguousarray(h_p[keep])
+        ddiag = dspring.copy()
+        for side in (self.qi, self.qj):
+            ok = side >= 0
+            ddiag += _bundle_sum(side[ok], self.qh[ok], nb)
+        self.dspring, self.ddiag = dspring, ddiag
+        self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
+        self.direct = 2 * nb <= DIRECT_MAX
+        if self.direct:
+            rows, cols, vals = assemble_hessian(dof, h_s, model.pi, model.pj, h_p, lab)
+            self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
+
+    def solve(self, rhs: np.ndarray, sigma: float):
+        """``(H + sigma M)^-1 rhs`` (nb, 2), or None if that matrix is not positive definite."""
+        if self.direct:
+            a = self.hess
+            if sigma:
+                a = a + sp.diags(np.repeat(sigma * self.mdiag, 2), format="csc")
+            lu = _factor(a)
+            return None if lu is None else lu.solve(rhs.ravel()).reshape(self.nb, 2)
+        rtol = CG_RTOL_NEWTON if sigma == 0.0 else CG_RTOL_FLOW
+        x, status, _ = pcg(rhs, self.dspring, self.ddiag, self.qi, self.qj, self.qh,
+                           sigma * self.mdiag, rtol, CG_MAXIT)
+        return x if status == 0 else None
+
+    def positive_definite(self, rng: np.random.Generator) -> bool:
+        if self.direct:
+            return _factor(self.hess) is not None
+        probe = rng.standard_normal((self.nb, 2))
+        return self.solve(probe, 0.0) is not None
+
+
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
                     contacts: ContactLog) -> int:
     """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed."""
@@ -209,7 +275,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     neighbour graph, plus ``O(N)`` kernel work.
     """
     info = RelaxInfo()
-    sigma = 0.0
+    sigma = sigma_mem = 0.0
     pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
     dof, nb, mass = bundles.dof()
@@ -224,15 +290,12 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         e_p, g_p, h_p, _, _ = model.pairs(u, lab)
         energy = e_s + e_p
         gw = g_s + g_p
-        grad = np.zeros((nb, 2))
-        np.add.at(grad, dof[free], gw[free])
-        grad = grad.ravel()
+        grad = _bundle_sum(dof[free], gw[free], nb).ravel()
         res = float(np.max(np.abs(grad)))
         info.residual = res
-        rows, cols, vals = assemble_hessian(dof, h_s, model.pi, model.pj, h_p, lab)
-        hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
+        lin = _Linear(dof, nb, mass, h_s, h_p, lab, model)
         if res < tol:
-            if pd_here or _factor(hess) is not None:
+            if pd_here or lin.positive_definite(rng):
                 info.converged = True
                 return info
             # a stationary point that is not a minimum: kick off it
@@ -240,17 +303,19 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             info.kicks += 1
             continue
         info.iterations += 1
-        mdiag = np.repeat(mass.astype(float), 2)
-        scale = float(np.mean(np.abs(hess.diagonal()) / mdiag))
+        scale = lin.scale
         if 0.0 < sigma < 4e-3 * scale:
             sigma = 0.0
         while True:
-            lu = _factor(hess + sp.diags(sigma * mdiag, format="csc") if sigma else hess)
-            if lu is not None:
+            d = lin.solve(-grad.reshape(nb, 2), sigma)
+            if d is not None:
                 break
-            sigma = max(4.0 * sigma, 1e-3 * scale)
+            # not positive definite: restart the damping from the last one that worked
+            sigma = max(4.0 * sigma, 1e-3 * scale) if sigma else max(0.25 * sigma_mem,
+                                                                     1e-3 * scale)
+        if sigma:
+            sigma_mem = sigma
         newton = sigma == 0.0
-        d = -lu.solve(grad).reshape(nb, 2)
         dmax = float(np.max(np.abs(d)))
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
@@ -299,7 +364,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             continue
         del slope0
         u[:] = trial
-        pd_here = newton and float(np.max(np.abs(sw))) < 1e-6
+        pd_here = newton and lin.direct and float(np.max(np.abs(sw))) < 1e-6
         if not newton:
             sigma *= 0.25
         if hit.size:
@@ -308,6 +373,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                 info.contacts += n_new
                 dof, nb, mass = bundles.dof()
                 pd_here = False
+                sigma = 0.0  # try Newton on the new bundles first
     raise ConvergenceError(
         f"relaxation: no equilibrium at etch time {t:g} after {MAX_ITERATIONS} iterations "
         f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"
