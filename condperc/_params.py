@@ -68,6 +68,9 @@ class Params:
                                    doc="tips further apart than this gap do not attract")
     bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
                       doc="cantilever compliance: small deflection or the elastica")
+    zipping: bool = _p(True, kind=bool,
+                       doc="close pairs inside a new bundle that cannot stay open "
+                           "(e.g. the fourth side of a 2x2 bundle); false: rigid bundles")
     # etch
     v0: float = _p(50e-9, "m", lo=0, hi=1e-3,
                    doc="exposed length per unit of etch time (not in the paper; see preset)")

@@ -101,6 +101,7 @@ class ContactLog:
     def __init__(self):
         self.items: list[tuple[int, int, float]] = []
         self.pairs: set[tuple[int, int]] = set()
+        self.neighbours: dict[int, list[int]] = {}
 
     def add(self, i: int, j: int, t: float) -> bool:
         key = (min(i, j), max(i, j))
@@ -108,7 +109,18 @@ class ContactLog:
             return False
         self.pairs.add(key)
         self.items.append((key[0], key[1], t))
+        self.neighbours.setdefault(key[0], []).append(key[1])
+        self.neighbours.setdefault(key[1], []).append(key[0])
         return True
+
+    def near(self, seeds, hops: int) -> set[int]:
+        """Wires within ``hops`` contacts of ``seeds``."""
+        seen = set(seeds)
+        front = list(seeds)
+        for _ in range(hops):
+            front = [b for a in front for b in self.neighbours.get(a, ()) if b not in seen]
+            seen.update(front)
+        return seen
 
     def __len__(self) -> int:
         return len(self.items)
@@ -205,6 +217,100 @@ class _Linear:
         return self.solve(probe, 0.0) is not None
 
 
+#: Zipping: after a merge, the wires of this many contacts around a pair
+#: that closes inside the new bundle may adjust to close it.
+ZIP_HOPS = 2
+ZIP_ROUNDS = 64
+
+
+def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.ndarray):
+    """Smallest displacement of the ``movable`` tips that puts every pair in ``cons``
+    at the contact distance (Gauss-Newton on the constraints); None if infeasible."""
+    target = model.two_r + model.d0
+    col = {int(k): c for c, k in enumerate(movable)}
+    uu = u.copy()
+    box = np.array(model.box)
+    for _ in range(30):
+        x = model.positions(uu)
+        d = x[cons[:, 0]] - x[cons[:, 1]]
+        if box[0] > 0:
+            d -= box * np.rint(d / box)
+        r = np.sqrt((d * d).sum(1))
+        c = r - target
+        if np.abs(c).max() < 1e-13:
+            return uu
+        n = d / r[:, None]
+        jac = np.zeros((cons.shape[0], 2 * movable.size))
+        for m, (a, b) in enumerate(cons):
+            if a in col:
+                jac[m, 2 * col[a]:2 * col[a] + 2] += n[m]
+            if b in col:
+                jac[m, 2 * col[b]:2 * col[b] + 2] -= n[m]
+        y, *_ = np.linalg.lstsq(jac @ jac.T, c, rcond=1e-12)
+        step = -(jac.T @ y).reshape(-1, 2)
+        if np.abs(step).max() > 0.5:  # not a small adjustment: refuse
+            return None
+        uu[movable] += step
+    return None
+
+
+def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float,
+         contacts: ContactLog) -> int:
+    """Close the pairs of a freshly merged bundle that cannot stay open.
+
+    A rigid bundle would freeze the fourth side of a 2 x 2 bundle open (the
+    two pairs meet at one contact first).  In the etchant the tips of such a
+    pair pull together as soon as the van der Waals stiffness
+    ``2.5 a / g^3.5`` exceeds the series stiffness of their two
+    cantilevers (the same tangency that sets the pair snap-in; fixed
+    boundary wires count as infinitely stiff), so such a pair is closed:
+    the tips within ``ZIP_HOPS`` contacts of it take the smallest
+    displacement that puts it, and every contact among them, at the contact
+    distance.  A closure that would need more than half a wall gap, or
+    bring any other pair below contact, is not made.
+    """
+    formed = 0
+    rejected: set[tuple[int, int]] = set()
+    compliance = np.where(model.fixed, 0.0, model.ell**3)
+    for _ in range(ZIP_ROUNDS):
+        lab = bundles.label
+        mem = lab == root
+        _, _, _, gap, _ = model.pairs(u, lab, want_hessian=False)
+        inside = mem[model.pi] & mem[model.pj] & (gap < model.g_on)
+        idx = np.flatnonzero(inside)
+        if idx.size == 0:
+            return formed
+        cinv = compliance[model.pi[idx]] + compliance[model.pj[idx]]
+        g = gap[idx]
+        closing = (cinv > 0) & (2.5 * model.coef()[idx] / g**3.5 * cinv >= 1.0)
+        order = idx[closing][np.argsort(g[closing])]
+        pick = None
+        for q in order:
+            key = (int(model.pi[q]), int(model.pj[q]))
+            if key not in contacts.pairs and key not in rejected:
+                pick = key
+                break
+        if pick is None:
+            return formed
+        a, b = pick
+        movable = np.array(sorted(k for k in contacts.near((a, b), ZIP_HOPS)
+                                  if not model.fixed[k]), dtype=np.int64)
+        ms = set(movable.tolist())
+        cons = [(x, y) for x in ms for y in contacts.neighbours.get(x, ()) if x < y or y not in ms]
+        cons = np.array([*sorted(set(cons)), pick], dtype=np.int64).reshape(-1, 2)
+        trial = _project(model, u, movable, cons) if movable.size else None
+        if trial is not None:
+            g_t = model.pairs(trial, lab, want_hessian=False)[3]
+            if g_t.min() < model.d0 * (1.0 - 1e-9):
+                trial = None
+        if trial is None:
+            rejected.add(pick)
+            continue
+        u[:] = trial
+        formed += contacts.add(a, b, t)
+    return formed
+
+
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
                     contacts: ContactLog) -> int:
     """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed."""
@@ -236,6 +342,8 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
                               & (gap < model.d0 + CONTACT_EPS))
         for q in near:
             formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
+        if model.params.zipping:
+            formed += _zip(model, u, bundles, int(bundles.label[i]), t, contacts)
 
 
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
