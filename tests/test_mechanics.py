@@ -294,3 +294,20 @@ def test_non_convergence_is_reported(monkeypatch):
     monkeypatch.setattr(_relax, "MAX_ITERATIONS", 1)
     with pytest.raises(cp.ConvergenceError, match="etch time"):
         cp.simulate_etch(PAPER.replace(rows=4, cols=4, boundary="free", t_max=2.0))
+
+
+def test_zipping_closes_a_two_by_two_bundle():
+    # four free wires: two pairs meet at one contact; the fourth side then closes
+    # (zipping) into a rhombus of side 2R + D0, or stays open with rigid bundles
+    params = PAPER.replace(rows=2, cols=2, boundary="free", t_max=8.0)
+    for seed in range(3):
+        zipped = cp.simulate_etch(params, rng=seed)
+        rigid = cp.simulate_etch(params.replace(zipping=False), rng=seed)
+        assert len(zipped.contacts) == 4 and len(rigid.contacts) == 3
+        gaps = _all_gaps(zipped, 8.0)
+        sides = gaps[[0, 0, 1, 2], [1, 2, 3, 3]]
+        np.testing.assert_allclose(sides, PAPER.contact_distance, atol=1e-15)
+        # a rhombus of side s = 2R + D0: its diagonals obey d1^2 + d2^2 = 4 s^2
+        side = 2 * PAPER.radius + PAPER.contact_distance
+        d1, d2 = gaps[[0, 1], [3, 2]] + 2 * PAPER.radius
+        assert d1**2 + d2**2 == pytest.approx(4 * side**2, rel=1e-9)

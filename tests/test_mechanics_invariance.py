@@ -1,0 +1,64 @@
+"""The clumping statistics must not depend on the numerical method's knobs.
+
+Halving the etch step, halving the trust radius of the relaxation and
+tightening the force tolerance 100-fold must leave the contact fraction
+p(t) and the mean bundle size unchanged within statistical error.  The
+comparison is paired (same seeds, so the same wire lengths); the
+tolerance is three standard errors of the paired differences, plus 0.01
+for the few seeds where the cascades at the onset differ at all.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+
+import condperc as cp
+from condperc.mechanics import _relax
+
+SEEDS = range(6)
+TIMES = (5.0, 6.0, 7.0, 8.0)
+BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
+
+
+def _stats(params, monkeypatch=None, trust=None):
+    if trust is not None:
+        monkeypatch.setattr(_relax, "TRUST", trust)
+    bonds = 2 * BASE.rows * (BASE.cols - 1)
+    out = []
+    for seed in SEEDS:
+        run = cp.simulate_etch(params, rng=seed, times=TIMES)
+        row = []
+        for t in TIMES:
+            sizes = [len(c) for c in nx.connected_components(run.graph(t))]
+            row += [run.contacts.count_at(t) / bonds, float(np.mean(sizes))]
+        out.append(row)
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return _stats(BASE)
+
+
+def _assert_same(a, b):
+    diff = b - a
+    se = diff.std(axis=0, ddof=1) / np.sqrt(diff.shape[0])
+    assert np.all(np.abs(diff.mean(axis=0)) <= 3 * se + 0.01), (a.mean(0), b.mean(0))
+    # the clumping is under way: p(8) is well above zero (paper preset, 10 x 10)
+    assert a[:, -2].mean() > 0.3
+
+
+@pytest.mark.slow
+def test_half_the_etch_step(reference):
+    _assert_same(reference, _stats(BASE.replace(dt=BASE.dt / 2)))
+
+
+@pytest.mark.slow
+def test_half_the_trust_radius(reference, monkeypatch):
+    _assert_same(reference, _stats(BASE, monkeypatch, trust=_relax.TRUST / 2))
+
+
+def test_tighter_force_tolerance(reference):
+    _assert_same(reference, _stats(BASE.replace(relax_tolerance=BASE.relax_tolerance / 100)))
