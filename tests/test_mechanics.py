@@ -86,7 +86,7 @@ def _uniform_hessian_min(params: cp.Params, t: float):
     lab = np.arange(model.n)
     _, _, h_s = model.springs(u)
     _, _, h_p, _, _ = model.pairs(u, lab)
-    rows, cols, vals = assemble_hessian(lab, h_s, model.pi, model.pj, h_p, lab)
+    rows, cols, vals = assemble_hessian(h_s, model.pi, model.pj, h_p)
     h = np.zeros((2 * model.n, 2 * model.n))
     np.add.at(h, (rows, cols), vals)
     w, v = np.linalg.eigh(h)

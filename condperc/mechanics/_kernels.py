@@ -108,51 +108,42 @@ def pair_terms(pi, pj, x, box_x, box_y, bundle, coef, two_r, g_on, width, want_h
 
 
 @njit(cache=True)
-def assemble_hessian(dof, spring, pi, pj, hess, bundle):
+def assemble_hessian(dspring, qi, qj, qh):
     """COO triplets of the Hessian with respect to the bundle translations.
 
-    ``dof[k]`` is the bundle degree of freedom of wire k (-1: fixed bundle);
-    ``spring`` holds each wire's own 2x2 block (xx, xy, yy).  A pair (i, j)
-    in two different bundles adds ``+h`` to both diagonal blocks and ``-h``
-    to the off-diagonal ones.
+    ``dspring`` (nb, 3) holds each bundle's own 2x2 block (xx, xy, yy) from
+    the springs of its wires; a pair between bundle degrees of freedom
+    ``qi``, ``qj`` (-1: a fixed bundle) with block ``qh`` adds ``+h`` to both
+    diagonal blocks and ``-h`` to the off-diagonal ones.
     """
-    n = dof.shape[0]
-    p = pi.shape[0]
-    cap = 4 * n + 16 * p
+    nb = dspring.shape[0]
+    p = qi.shape[0]
+    cap = 4 * nb + 16 * p
     rows = np.empty(cap, np.int64)
     cols = np.empty(cap, np.int64)
     vals = np.empty(cap)
     m = 0
-    for k in range(n):
-        b = dof[k]
-        if b < 0:
-            continue
+    for b in range(nb):
         r0 = 2 * b
         rows[m] = r0
         cols[m] = r0
-        vals[m] = spring[k, 0]
+        vals[m] = dspring[b, 0]
         rows[m + 1] = r0
         cols[m + 1] = r0 + 1
-        vals[m + 1] = spring[k, 1]
+        vals[m + 1] = dspring[b, 1]
         rows[m + 2] = r0 + 1
         cols[m + 2] = r0
-        vals[m + 2] = spring[k, 1]
+        vals[m + 2] = dspring[b, 1]
         rows[m + 3] = r0 + 1
         cols[m + 3] = r0 + 1
-        vals[m + 3] = spring[k, 2]
+        vals[m + 3] = dspring[b, 2]
         m += 4
     for k in range(p):
-        i = pi[k]
-        j = pj[k]
-        if bundle[i] == bundle[j]:
-            continue
-        h0 = hess[k, 0]
-        h1 = hess[k, 1]
-        h2 = hess[k, 2]
-        if h0 == 0.0 and h1 == 0.0 and h2 == 0.0:
-            continue
-        bi = dof[i]
-        bj = dof[j]
+        bi = qi[k]
+        bj = qj[k]
+        h0 = qh[k, 0]
+        h1 = qh[k, 1]
+        h2 = qh[k, 2]
         for a in range(2):
             ba = bi if a == 0 else bj
             if ba < 0:
@@ -321,3 +312,22 @@ def pcg(rhs, dspring, ddiag, qi, qj, qh, shift, rtol, maxit):
             p[b, 0] = z[b, 0] + beta * p[b, 0]
             p[b, 1] = z[b, 1] + beta * p[b, 1]
     return x, 2, maxit
+
+
+@njit(cache=True)
+def pair_gaps(pi, pj, x, box_x, box_y, two_r):
+    """Gaps and unit vectors (from tip j to tip i) of the listed pairs."""
+    p = pi.shape[0]
+    gap = np.empty(p)
+    dvec = np.empty((p, 2))
+    for k in range(p):
+        dx = x[pi[k], 0] - x[pj[k], 0]
+        dy = x[pi[k], 1] - x[pj[k], 1]
+        if box_x > 0.0:
+            dx -= box_x * np.rint(dx / box_x)
+            dy -= box_y * np.rint(dy / box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        gap[k] = r - two_r
+        dvec[k, 0] = dx / r
+        dvec[k, 1] = dy / r
+    return gap, dvec

@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 from .. import physics
 from .._errors import ParameterError
 from .._params import Params
-from ._kernels import pair_terms
+from ._kernels import pair_gaps, pair_terms
 
 __all__ = ["ArrayModel"]
 
@@ -35,8 +35,11 @@ __all__ = ["ArrayModel"]
 SWITCH_FRACTION = 0.2
 
 #: Verlet skin of the neighbour list, in units of g0: the list holds pairs
-#: within cut-off + skin and is rebuilt once any tip has moved skin/2.
-SKIN = 0.5
+#: within cut-off + skin and is rebuilt once any tip has moved skin/2.  A
+#: wide skin (2 g0: the list then also holds the diagonal neighbours) makes
+#: rebuilds rare during cascades, when the relaxation is local and an O(N)
+#: rebuild would dominate its cost.
+SKIN = 2.0
 
 
 class _Elastica:
@@ -102,6 +105,7 @@ class ArrayModel:
             self.box = (0.0, 0.0)
         self.elastica = _Elastica() if p.bending == "elastica" else None
         self._list_u = None
+        self.list_id = 0
         self.pi = np.empty(0, np.int64)
         self.pj = np.empty(0, np.int64)
         self.set_time(1.0)
@@ -150,6 +154,7 @@ class ArrayModel:
         self.pj = np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
         self._list_u = u.copy()
         self._coef = None
+        self.list_id += 1
         return True
 
     def coef(self) -> np.ndarray:
@@ -159,15 +164,26 @@ class ArrayModel:
         return self._coef
 
     # -- energy -----------------------------------------------------------
-    def springs(self, u: np.ndarray, want_hessian: bool = True):
-        """Bending energy, its gradient (N, 2) and 2x2 blocks (N, 3)."""
+    def springs(self, u: np.ndarray, want_hessian: bool = True, wires=None):
+        """Bending energy, its gradient (N, 2) and 2x2 blocks (N, 3).
+
+        With ``wires`` (indices), only those wires: energy of their springs,
+        and arrays of their length.
+        """
+        if wires is not None:
+            full = self.ell
+            try:
+                self.ell = full[wires]
+                return self.springs(u[wires], want_hessian)
+            finally:
+                self.ell = full
         if self.elastica is None:
             kappa = self.ell**-3
             energy = 0.5 * float(np.sum(kappa * np.einsum("ij,ij->i", u, u)))
             grad = kappa[:, None] * u
             blocks = None
             if want_hessian:
-                blocks = np.zeros((self.n, 3))
+                blocks = np.zeros((u.shape[0], 3))
                 blocks[:, 0] = kappa
                 blocks[:, 2] = kappa
             return energy, grad, blocks
@@ -198,8 +214,20 @@ class ArrayModel:
             ))
         return energy, grad, blocks
 
-    def pairs(self, u: np.ndarray, bundle: np.ndarray, want_hessian: bool = True):
-        """Van der Waals energy, gradient, pair blocks, gaps and directions."""
+    def gaps(self, u: np.ndarray, subset=None):
+        """Gaps and unit vectors (j to i) of the listed pairs, or of ``subset``."""
+        pi, pj = (self.pi, self.pj) if subset is None else (self.pi[subset], self.pj[subset])
+        return pair_gaps(pi, pj, self.positions(u), self.box[0], self.box[1], self.two_r)
+
+    def pairs(self, u: np.ndarray, bundle: np.ndarray, want_hessian: bool = True,
+              subset=None):
+        """Van der Waals energy, gradient, pair blocks, gaps and directions.
+
+        With ``subset`` (indices into the pair list), only those pairs.
+        """
         x = self.positions(u)
-        return pair_terms(self.pi, self.pj, x, self.box[0], self.box[1], bundle,
-                          self.coef(), self.two_r, self.g_on, self.width, want_hessian)
+        pi, pj, coef = self.pi, self.pj, self.coef()
+        if subset is not None:
+            pi, pj, coef = pi[subset], pj[subset], coef[subset]
+        return pair_terms(pi, pj, x, self.box[0], self.box[1], bundle,
+                          coef, self.two_r, self.g_on, self.width, want_hessian)

@@ -176,13 +176,13 @@ class _Linear:
     definite.
     """
 
-    def __init__(self, dof, nb, mass, h_s, h_p, lab, model):
-        self.nb = nb
-        self.mdiag = mass.astype(float)
-        free = dof >= 0
-        dspring = _bundle_sum(dof[free], h_s[free], nb)
-        bi, bj = dof[model.pi], dof[model.pj]
-        keep = (lab[model.pi] != lab[model.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
+    def __init__(self, view, h_s, h_p, lab):
+        nb = self.nb = view.nb
+        self.mdiag = view.mass.astype(float)
+        wd = view.wire_dof
+        dspring = _bundle_sum(wd[wd >= 0], h_s[wd >= 0], nb)
+        bi, bj = view.dof[view.pi], view.dof[view.pj]
+        keep = (lab[view.pi] != lab[view.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
         self.qi = np.ascontiguousarray(bi[keep])
         self.qj = np.ascontiguousarray(bj[keep])
         self.qh = np.ascontiguousarray(h_p[keep])
@@ -194,7 +194,7 @@ class _Linear:
         self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
         self.direct = 2 * nb <= DIRECT_MAX
         if self.direct:
-            rows, cols, vals = assemble_hessian(dof, h_s, model.pi, model.pj, h_p, lab)
+            rows, cols, vals = assemble_hessian(dspring, self.qi, self.qj, self.qh)
             self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
 
     def solve(self, rhs: np.ndarray, sigma: float):
@@ -275,13 +275,14 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
     for _ in range(ZIP_ROUNDS):
         lab = bundles.label
         mem = lab == root
-        _, _, _, gap, _ = model.pairs(u, lab, want_hessian=False)
-        inside = mem[model.pi] & mem[model.pj] & (gap < model.g_on)
-        idx = np.flatnonzero(inside)
+        both = np.flatnonzero(mem[model.pi] & mem[model.pj])
+        gap = model.gaps(u, both)[0]
+        idx = both[gap < model.g_on]
+        gap = gap[gap < model.g_on]
         if idx.size == 0:
             return formed
         cinv = compliance[model.pi[idx]] + compliance[model.pj[idx]]
-        g = gap[idx]
+        g = gap
         closing = (cinv > 0) & (2.5 * model.coef()[idx] / g**3.5 * cinv >= 1.0)
         order = idx[closing][np.argsort(g[closing])]
         pick = None
@@ -300,8 +301,10 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
         cons = np.array([*sorted(set(cons)), pick], dtype=np.int64).reshape(-1, 2)
         trial = _project(model, u, movable, cons) if movable.size else None
         if trial is not None:
-            g_t = model.pairs(trial, lab, want_hessian=False)[3]
-            if g_t.min() < model.d0 * (1.0 - 1e-9):
+            moved = np.zeros(model.n, bool)
+            moved[movable] = True
+            g_t = model.gaps(trial, np.flatnonzero(moved[model.pi] | moved[model.pj]))[0]
+            if g_t.size and g_t.min() < model.d0 * (1.0 - 1e-9):
                 trial = None
         if trial is None:
             rejected.add(pick)
@@ -311,39 +314,125 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
     return formed
 
 
+#: A failed Newton step localises the relaxation to the wires whose damped
+#: step exceeds this fraction of the largest, plus LOCAL_HOPS neighbours.
+LOCAL_FRACTION = 1e-2
+LOCAL_HOPS = 2
+#: Localise only if the region holds at most this fraction of the wires.
+LOCAL_MAX = 0.5
+
+
+class _View:
+    """The degrees of freedom being relaxed: every free bundle, or a region.
+
+    ``wires`` are the wires whose springs count, ``pi``/``pj`` (``sel`` into
+    the neighbour list) the pairs that touch them, ``dof`` maps every wire to
+    its bundle unknown (-1: fixed or outside the region).
+    """
+
+    def __init__(self, model: ArrayModel, bundles: Bundles, region=None):
+        dof, nb, mass = bundles.dof()
+        if region is not None:
+            roots = np.unique(bundles.label[region])
+            inside = np.isin(bundles.label, roots)
+            keep = np.unique(dof[inside & (dof >= 0)])
+            remap = np.full(nb, -1, np.int64)
+            remap[keep] = np.arange(keep.size)
+            dof = np.where(inside & (dof >= 0), remap[np.maximum(dof, 0)], -1)
+            nb, mass = keep.size, mass[keep]
+            self.wires = np.flatnonzero(inside)
+            self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+        else:
+            self.wires = None
+            self.sel = None
+        self.local = region is not None
+        self.dof, self.nb, self.mass = dof, nb, mass
+        self.list_id = model.list_id
+        self._set_pairs(model)
+
+    def _set_pairs(self, model):
+        if self.sel is None:
+            self.pi, self.pj = model.pi, model.pj
+        else:
+            self.pi, self.pj = model.pi[self.sel], model.pj[self.sel]
+        self.wire_dof = self.dof if self.wires is None else self.dof[self.wires]
+
+    def refresh(self, model: ArrayModel, bundles: Bundles):
+        """Follow a rebuilt neighbour list."""
+        if self.list_id != model.list_id:
+            if self.local:
+                inside = np.zeros(model.n, bool)
+                inside[self.wires] = True
+                self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+            self.list_id = model.list_id
+            self._set_pairs(model)
+
+    def evaluate(self, model: ArrayModel, u, lab, want_hessian=True):
+        """Energy (of the view's springs and pairs), wire-gradient rows, blocks."""
+        e_s, g_s, h_s = model.springs(u, want_hessian, wires=self.wires)
+        e_p, g_p, h_p, gap, _ = model.pairs(u, lab, want_hessian, subset=self.sel)
+        if self.wires is not None:
+            g_p = g_p[self.wires]
+        return e_s + e_p, g_s + g_p, h_s, h_p, gap
+
+    def energy(self, model: ArrayModel, u, lab) -> float:
+        return (model.springs(u, False, wires=self.wires)[0]
+                + model.pairs(u, lab, False, subset=self.sel)[0])
+
+
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
-                    contacts: ContactLog) -> int:
-    """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed."""
+                    contacts: ContactLog, subset=None) -> int:
+    """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed.
+
+    Only the pairs in ``subset`` (indices into the neighbour list; default
+    all) can be new contacts: those touching the wires that moved.
+    """
     formed = 0
+    pool = np.arange(model.pi.size) if subset is None else np.asarray(subset)
     while True:
         lab = bundles.label
-        _, _, _, gap, dvec = model.pairs(u, lab, want_hessian=False)
-        inter = lab[model.pi] != lab[model.pj]
-        cand = np.flatnonzero(inter & (gap < model.d0 + CONTACT_EPS))
-        if cand.size == 0:
+        pool = pool[lab[model.pi[pool]] != lab[model.pj[pool]]]
+        gap, dvec = model.gaps(u, pool)
+        near = gap < model.d0 + CONTACT_EPS
+        pool, gap, dvec = pool[near], gap[near], dvec[near]
+        if pool.size == 0:
             return formed
-        k = cand[np.argmin(gap[cand])]
+        best = int(np.argmin(gap))
+        k = int(pool[best])
+        gap_k, dvec_k = gap[best], dvec[best]
         i, j = int(model.pi[k]), int(model.pj[k])
         ri, rj = lab[i], lab[j]
-        excess = gap[k] - model.d0
+        excess = gap_k - model.d0
         # move the free, lighter bundle by the remaining gap, along the line of centres
         move_j = bundles.fixed[ri] or (not bundles.fixed[rj]
                                        and bundles.size[rj] <= bundles.size[ri])
         if move_j:
-            u[lab == rj] += excess * dvec[k]
+            u[lab == rj] += excess * dvec_k
         else:
-            u[lab == ri] -= excess * dvec[k]
+            u[lab == ri] -= excess * dvec_k
         members = (lab == ri) | (lab == rj)
         bundles.union(i, j)
         formed += contacts.add(i, j, t)
         # other pairs of the two bundles that touch too (within CONTACT_EPS)
-        _, _, _, gap, _ = model.pairs(u, bundles.label, want_hessian=False)
-        near = np.flatnonzero(members[model.pi] & members[model.pj]
-                              & (gap < model.d0 + CONTACT_EPS))
-        for q in near:
+        touching = np.flatnonzero(members[model.pi] | members[model.pj])
+        both = touching[members[model.pi[touching]] & members[model.pj[touching]]]
+        g_b = model.gaps(u, both)[0]
+        for q in both[g_b < model.d0 + CONTACT_EPS]:
             formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
         if model.params.zipping:
             formed += _zip(model, u, bundles, int(bundles.label[i]), t, contacts)
+        # the moved wires may now touch others
+        pool = np.union1d(pool, touching)
+
+
+def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
+    """Wires moving by more than LOCAL_FRACTION of the largest move, plus neighbours."""
+    inside = np.sqrt((dw * dw).sum(1)) > LOCAL_FRACTION * dmax
+    for _ in range(LOCAL_HOPS):
+        grow = inside[model.pi] | inside[model.pj]
+        inside[model.pi[grow]] = True
+        inside[model.pj[grow]] = True
+    return np.flatnonzero(inside)
 
 
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
@@ -386,27 +475,35 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     sigma = sigma_mem = 0.0
     pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
-    dof, nb, mass = bundles.dof()
+    view = _View(model, bundles)
     while info.iterations < MAX_ITERATIONS:
-        if nb == 0:
-            info.converged = True
-            return info
+        if view.nb == 0:
+            if not view.local:
+                info.converged = True
+                return info
+            view = _View(model, bundles)
+            continue
         model.update_list(u)
+        view.refresh(model, bundles)
         lab = bundles.label
-        free = dof >= 0
-        e_s, g_s, h_s = model.springs(u)
-        e_p, g_p, h_p, _, _ = model.pairs(u, lab)
-        energy = e_s + e_p
-        gw = g_s + g_p
-        grad = _bundle_sum(dof[free], gw[free], nb).ravel()
+        nb, dof = view.nb, view.dof
+        energy, gw, h_s, h_p, _ = view.evaluate(model, u, lab)
+        wd = view.wire_dof
+        ok = wd >= 0
+        grad = _bundle_sum(wd[ok], gw[ok], nb).ravel()
         res = float(np.max(np.abs(grad)))
         info.residual = res
-        lin = _Linear(dof, nb, mass, h_s, h_p, lab, model)
+        lin = _Linear(view, h_s, h_p, lab)
         if res < tol:
+            if view.local:
+                # the region is at equilibrium: back to the whole array
+                view, sigma, pd_here = _View(model, bundles), 0.0, False
+                continue
             if pd_here or lin.positive_definite(rng):
                 info.converged = True
                 return info
             # a stationary point that is not a minimum: kick off it
+            free = dof >= 0
             u[free] += KICK * rng.standard_normal((int(free.sum()), 2))
             info.kicks += 1
             continue
@@ -428,39 +525,45 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
+        free = dof >= 0
+        dw = np.zeros_like(u)
+        dw[free] = d[dof[free]]
+        if not newton and not view.local:
+            # a snap somewhere: relax only around it (the rest is at equilibrium
+            # up to the small adjustment of the etch step, done afterwards)
+            region = _region(model, dw, dmax)
+            if region.size <= LOCAL_MAX * model.n:
+                view = _View(model, bundles, region)
+                continue
         # Newton: the full step, or less within the trust radius.  Damped (a
         # snap): the direction of the implicit overdamped flow, stepped to
         # the trust radius, so a snap takes a few steps whatever sigma is.
         alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
         alpha = min(alpha, 0.25 * SKIN / dmax)
-        dw = np.zeros_like(u)
-        dw[free] = d[dof[free]]
         x = model.positions(u)
-        slope0 = float(grad @ d.ravel())
         for _ in range(40):  # backtracking line search
-            frac = contact_fractions(model.pi, model.pj, x, dw, model.box[0], model.box[1],
+            frac = contact_fractions(view.pi, view.pj, x, dw, model.box[0], model.box[1],
                                      lab, model.two_r + model.d0, alpha)
             hit = np.flatnonzero(np.isfinite(frac))
             step = np.full(nb, alpha)
             if hit.size:
                 # contact events: each bundle stops where its first contact forms
-                for side in (model.pi[hit], model.pj[hit]):
+                for side in (view.pi[hit], view.pj[hit]):
                     b = dof[side]
-                    ok = b >= 0
-                    np.minimum.at(step, b[ok], frac[hit][ok])
+                    okb = b >= 0
+                    np.minimum.at(step, b[okb], frac[hit][okb])
             sw = np.zeros_like(u)
             sw[free] = step[dof[free], None] * dw[free]
             trial = u + sw
             if hit.size:
-                g_t = model.pairs(trial, lab, want_hessian=False)[3]
-                inter = lab[model.pi] != lab[model.pj]
+                g_t = model.pairs(trial, lab, want_hessian=False, subset=view.sel)[3]
+                inter = lab[view.pi] != lab[view.pj]
                 if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
                     # separate stops made another pair cross: all stop at the first contact
                     step[:] = float(frac[hit].min())
                     sw[free] = step[dof[free], None] * dw[free]
                     trial = u + sw
-            e_t = model.springs(trial, want_hessian=False)[0]
-            e_t += model.pairs(trial, lab, want_hessian=False)[0]
+            e_t = view.energy(model, trial, lab)
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
             if e_t <= energy + 1e-4 * slope or tiny or (hit.size and e_t <= energy):
@@ -470,18 +573,17 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             sigma = max(4.0 * sigma, 1e-3 * scale)
             pd_here = False
             continue
-        del slope0
         u[:] = trial
-        pd_here = newton and lin.direct and float(np.max(np.abs(sw))) < 1e-6
+        pd_here = newton and lin.direct and not view.local and float(np.max(np.abs(sw))) < 1e-6
         if not newton:
             sigma *= 0.25
         if hit.size:
-            n_new = _merge_contacts(model, u, bundles, t, contacts)
+            n_new = _merge_contacts(model, u, bundles, t, contacts, view.sel)
             if n_new:
                 info.contacts += n_new
-                dof, nb, mass = bundles.dof()
                 pd_here = False
                 sigma = 0.0  # try Newton on the new bundles first
+                view = _View(model, bundles, view.wires if view.local else None)
     raise ConvergenceError(
         f"relaxation: no equilibrium at etch time {t:g} after {MAX_ITERATIONS} iterations "
         f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"
