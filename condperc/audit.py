@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from . import physics
 from ._params import preset
 
-__all__ = ["AuditRow", "paper_audit", "audit_dict"]
+__all__ = ["AuditRow", "audit_dict", "paper_audit"]
 
 # The paper's printed values (arXiv:0810.3048, Sec. 2 and Sec. 4).
 PAPER_TIP_FORCE = 44e-12          # N, "44 pN"

@@ -1,0 +1,82 @@
+"""``condperc run``: the virtual etch-conductance experiment."""
+
+from __future__ import annotations
+
+import sys
+
+from ._common import add_param_arguments, non_negative_int, params_from_args, positive_int
+
+HELP = "run the virtual etch experiment: an ensemble of etch runs, P_span(t), G(t), I(t)"
+
+
+def add_arguments(parser):
+    add_param_arguments(parser)
+    parser.add_argument("--runs", type=positive_int, default=100, help="ensemble size (100)")
+    parser.add_argument("--rng", type=non_negative_int, default=1, help="root seed (1)")
+    parser.add_argument("--out", default="out", help="output folder (out)")
+    parser.add_argument("--workers", type=positive_int, default=None,
+                        help="local worker processes (default: serial)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
+    parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
+    parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def summary_table(summary) -> str:
+    from ..units import format_si
+
+    head = (f"{'t':>5s} {'P_span':>7s} {'95 % interval':>15s} {'p':>6s} {'S':>7s} "
+            f"{'G mean':>10s} {'I mean':>10s}")
+    lines = [head]
+    for row in summary.itertuples():
+        lines.append(
+            f"{row.t:5g} {row.p_span:7.3f}  [{row.p_span_low:5.3f}, {row.p_span_high:5.3f}] "
+            f"{row.p_contact:6.3f} {row.mean_size:7.2f} "
+            f"{format_si(row.conductance_mean_S, 'S', 3):>10s} "
+            f"{format_si(row.current_mean_A, 'A', 3):>10s}")
+    return "\n".join(lines)
+
+
+def _client(address):
+    if address is None:
+        return None
+    from .._errors import BackendUnavailableError
+
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise BackendUnavailableError(
+            "--scheduler needs dask.distributed: pip install 'condperc[distributed]'") from None
+    try:
+        return Client(address, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        from .._errors import CondpercError
+
+        raise CondpercError(f"--scheduler: cannot reach {address} ({exc})") from None
+
+
+def run(args) -> int:
+    from ..experiment import run_experiment
+
+    params = params_from_args(args)
+    client = _client(args.scheduler)
+    try:
+        result = run_experiment(params, runs=args.runs, rng=args.rng, backend=args.backend,
+                                workers=args.workers, client=client, out=args.out,
+                                progress=not args.quiet, figures=not args.no_figures)
+    finally:
+        if client is not None:
+            client.close()
+    print(f"condperc run: {args.runs} runs of a {params.rows}x{params.cols} array "
+          f"({params.material}), seed {args.rng}, backend {args.backend}")
+    print(summary_table(result.summary))
+    t = result.timings
+    if t:
+        print("mean time per run: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
+    out = result.out
+    print(f"data: {out / 'summary.csv'}, {out / 'runs.nc'}, {out / 'contacts'}/")
+    if not args.no_figures:
+        print(f"figures: {out / 'figures'}/")
+    sys.stdout.flush()
+    return 0

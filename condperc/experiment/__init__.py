@@ -1,0 +1,13 @@
+"""The virtual etch-conductance experiment: ensembles of etch runs.
+
+:func:`run_experiment` runs an ensemble (serially, on a process pool or a
+Dask cluster), checkpoints it in an output folder, and returns an
+:class:`ExperimentResult` with an xarray ``dataset`` over (run, t) and a
+pandas ``summary`` per etch time.
+"""
+
+from ._engine import VARIABLES, ExperimentResult, RunRecord, default_times, run_experiment, run_one
+from ._output import wilson_interval
+
+__all__ = ["VARIABLES", "ExperimentResult", "RunRecord", "default_times", "run_experiment",
+           "run_one", "wilson_interval"]

@@ -1,0 +1,219 @@
+"""The output folder of an experiment: checkpoints, data files, figures.
+
+Layout of ``DIR``::
+
+    manifest.json     what the folder holds: parameters, seed, times, backend
+    params.toml       the complete parameter set (re-run with --config)
+    summary.csv       one row per etch time
+    runs.nc           NetCDF, every variable over (run, t); attributes: parameters, seed
+    contacts/run-K.npz  run K's EtchRun (condperc.load_run)
+    runs/run-K.npz      run K's per-time statistics (the checkpoint)
+    figures/          PNG figures and a GIF of one run's etch
+
+Every file is written to a temporary name in the same folder and renamed
+into place, so an interrupted experiment never leaves a partial file that a
+later run would take as complete.  Run K counts as finished when
+``runs/run-K.npz`` exists; running the same experiment again resumes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .._errors import CondpercError, InputFileError
+from .._params import Params, atomic_write_text, save_params
+from .._version import __version__
+from ._engine import VARIABLES, RunRecord
+
+__all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_interval"]
+
+MANIFEST = "manifest.json"
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path):
+    """Yield a temporary path beside ``path``; rename it into place on success."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> dict:
+    return dict(params=params.to_dict(), seed=str(root.entropy),
+                spawn_key=list(root.spawn_key), times=[float(t) for t in times],
+                backend=backend)
+
+
+class RunStore:
+    """Checkpoints of one experiment in its output folder."""
+
+    def __init__(self, path: Path, identity: dict, runs: int):
+        self.path = path
+        self.identity = identity
+        self.runs = runs
+
+    @classmethod
+    def open(cls, out, params, root, times, runs, backend) -> RunStore:
+        """Create ``out`` or reopen it to resume; refuse a folder of another experiment."""
+        path = Path(out)
+        identity = _identity(params, root, times, backend)
+        if path.exists() and not path.is_dir():
+            raise InputFileError(f"{path}: exists and is not a folder")
+        manifest = path / MANIFEST
+        if path.is_dir() and manifest.exists():
+            try:
+                old = json.loads(manifest.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise InputFileError(f"{manifest}: unreadable manifest ({exc})") from None
+            if old.get("identity") != identity:
+                diff = _first_difference(old.get("identity", {}), identity)
+                raise CondpercError(
+                    f"{path}: holds an experiment with other settings ({diff}); "
+                    "choose another --out folder"
+                )
+        elif path.is_dir() and any(path.iterdir()):
+            raise CondpercError(f"{path}: is not empty and is not a condperc output folder")
+        try:
+            for sub in ("", "contacts", "runs", "figures"):
+                (path / sub).mkdir(parents=True, exist_ok=True)
+            if not os.access(path, os.W_OK):
+                raise PermissionError("not writable")
+        except OSError as exc:
+            raise InputFileError(f"{path}: cannot write the output folder ({exc})") from None
+        store = cls(path, identity, runs)
+        store._clean_temporaries()
+        atomic_write_text(manifest, json.dumps(
+            dict(condperc=__version__, identity=identity, runs=runs), indent=1))
+        return store
+
+    def _clean_temporaries(self):
+        for tmp in self.path.rglob(".*.tmp"):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+    def _stats_path(self, k: int) -> Path:
+        return self.path / "runs" / f"run-{k:05d}.npz"
+
+    def contacts_path(self, k: int) -> Path:
+        return self.path / "contacts" / f"run-{k:05d}.npz"
+
+    def finished(self) -> dict[int, dict[str, np.ndarray]]:
+        """Per-time values of every finished run (index < runs)."""
+        done = {}
+        for k in range(self.runs):
+            p = self._stats_path(k)
+            if p.exists() and self.contacts_path(k).exists():
+                try:
+                    with np.load(p, allow_pickle=False) as data:
+                        done[k] = {name: data[name] for name in VARIABLES}
+                except (OSError, ValueError, KeyError) as exc:
+                    raise InputFileError(f"{p}: damaged checkpoint ({exc}); delete it to "
+                                         "re-run that run") from None
+        return done
+
+    def save_run(self, rec: RunRecord) -> None:
+        # contacts first: a stats file is the mark of a finished run
+        rec.run.save(self.contacts_path(rec.k))
+        with atomic_path(self._stats_path(rec.k)) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, **rec.values)
+
+    def load_run(self, k: int):
+        from ..mechanics import load_run
+
+        p = self.contacts_path(k)
+        return load_run(p) if p.exists() else None
+
+    def finalize(self, result, *, figures: bool = True) -> None:
+        """Write params.toml, summary.csv, runs.nc and the figures."""
+        save_params(result.params, self.path / "params.toml")
+        with atomic_path(self.path / "summary.csv") as tmp:
+            result.summary.to_csv(tmp, index=False, float_format="%.10g")
+        with atomic_path(self.path / "runs.nc") as tmp:
+            result.dataset.to_netcdf(tmp)
+        if figures:
+            from ._figures import draw_all
+
+            draw_all(result, self.path / "figures")
+
+
+def _first_difference(old: dict, new: dict) -> str:
+    for key in ("params", "seed", "spawn_key", "times", "backend"):
+        a, b = old.get(key), new.get(key)
+        if key == "params" and isinstance(a, dict) and isinstance(b, dict):
+            for name in b:
+                if a.get(name) != b[name]:
+                    return f"{name} = {a.get(name)!r} there, {b[name]!r} now"
+        elif a != b:
+            return f"{key} differs"
+    return "unknown difference"
+
+
+def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root, times,
+                 backend: str):
+    """An xarray Dataset over (run, t) from per-run values."""
+    import xarray as xr
+
+    ks = sorted(records)
+    data_vars = {}
+    for name, (unit, doc) in VARIABLES.items():
+        arr = np.stack([records[k][name] for k in ks])
+        data_vars[name] = (("run", "t"), arr, {"units": unit or "1", "long_name": doc})
+    attrs = {f"param_{k}": (int(v) if isinstance(v, bool) else v)
+             for k, v in params.to_dict().items()}
+    attrs.update(seed=str(root.entropy), condperc_version=__version__, backend=backend,
+                 title="condperc virtual etch-conductance experiment",
+                 source="condperc (model of Silverberg 2008, arXiv:0810.3048)")
+    return xr.Dataset(data_vars, coords={"run": np.array(ks, dtype=np.int64),
+                                         "t": ("t", np.asarray(times, dtype=float),
+                                               {"long_name": "etch time", "units": "1"})},
+                      attrs=attrs)
+
+
+def wilson_interval(successes, n, z: float = 1.959963984540054):
+    """Wilson score interval of a binomial proportion (default 95 %)."""
+    successes = np.asarray(successes, dtype=float)
+    p = successes / n
+    denom = 1.0 + z**2 / n
+    centre = (p + z**2 / (2 * n)) / denom
+    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / denom
+    return centre - half, centre + half
+
+
+def make_summary(ds, params: Params):
+    """One row per etch time: the columns of ``summary.csv``."""
+    import pandas as pd
+
+    n = ds.sizes["run"]
+    spans = ds["spans"].values.astype(float)
+    lo, hi = wilson_interval(spans.sum(axis=0), n)
+    g = ds["conductance_S"].values
+    cur = ds["current_A"].values
+    ddof = 1 if n > 1 else 0
+    return pd.DataFrame({
+        "t": ds["t"].values,
+        "p_span": spans.mean(axis=0),
+        "p_span_low": lo,
+        "p_span_high": hi,
+        "p_contact": ds["p_contact"].values.mean(axis=0),
+        "mean_size": ds["mean_size"].values.mean(axis=0),
+        "largest_fraction": ds["largest"].values.mean(axis=0) / params.n_wires,
+        "strength": ds["strength"].values.mean(axis=0),
+        "conductance_mean_S": g.mean(axis=0),
+        "conductance_std_S": g.std(axis=0, ddof=ddof),
+        "current_mean_A": cur.mean(axis=0),
+        "current_std_A": cur.std(axis=0, ddof=ddof),
+        "runs": np.full(ds.sizes["t"], n),
+    })

@@ -1,0 +1,82 @@
+"""Where the runs of an ensemble execute: serially, on a process pool, or on Dask.
+
+Whatever the mode, :func:`execute` yields one :class:`RunRecord` per run
+index in ``todo``; the numbers depend only on each run's seed.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from .._errors import BackendUnavailableError
+from ._engine import RunRecord, run_one
+
+__all__ = ["execute"]
+
+
+def _progress_bar(total: int, initial: int, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, initial=initial, desc="etch runs", unit="run",
+                disable=not enabled, file=sys.stderr, dynamic_ncols=True)
+
+
+def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
+            todo: Sequence[int], *, backend: str, workers: int | None, client,
+            progress: bool, total: int, initial: int = 0) -> Iterator[RunRecord]:
+    """Run ``run_one`` for each index in ``todo``, yielding records as they finish."""
+    bar = _progress_bar(total, initial, progress)
+    try:
+        if client is not None:
+            yield from _dask(client, params, seeds, times, todo, backend, bar)
+        elif workers is None or workers == 1 or len(todo) <= 1:
+            for k in todo:
+                rec = run_one(params, seeds[k], times, k, backend)
+                bar.update(1)
+                yield rec
+        else:
+            yield from _pool(workers, params, seeds, times, todo, backend, bar)
+    finally:
+        bar.close()
+
+
+def _pool(workers, params, seeds, times, todo, backend, bar):
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending = {pool.submit(run_one, params, seeds[k], times, k, backend) for k in todo}
+        try:
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    bar.update(1)
+                    yield fut.result()
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+
+
+def _dask(client, params, seeds, times, todo, backend, bar):
+    try:
+        from dask.distributed import as_completed
+    except ImportError:  # pragma: no cover - dask is an extra
+        raise BackendUnavailableError(
+            "dask.distributed is not installed: pip install 'condperc[distributed]'"
+        ) from None
+    futures = [client.submit(run_one, params, seeds[k], times, k, backend, pure=False)
+               for k in todo]
+    try:
+        for fut in as_completed(futures):
+            rec = fut.result()
+            bar.update(1)
+            yield rec
+    except BaseException:
+        client.cancel(futures)
+        raise
