@@ -356,7 +356,7 @@ def params_from_dict(values: dict[str, Any]) -> Params:
     unknown = sorted(set(values) - set(_FIELDS))
     if unknown:
         raise ParameterError(
-            f"{unknown[0]}: unknown parameter; known parameters are {', '.join(_FIELDS)}"
+            f"{unknown[0]!r}: unknown parameter; known parameters are {', '.join(_FIELDS)}"
         )
     return Params(**values)
 
@@ -378,11 +378,11 @@ def load_params(path: str | os.PathLike) -> Params:
     except FileNotFoundError:
         raise InputFileError(f"{path}: no such parameter file") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot read ({exc})") from None
+        raise InputFileError(f"{path}: cannot read ({_one_line(exc)})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputFileError(f"{path}: malformed TOML: {exc}") from None
+        raise InputFileError(f"{path}: malformed TOML: {_one_line(exc)}") from None
     for key, value in data.items():
         if isinstance(value, (dict, list)):
             raise ParameterError(f"{key}: expected a single value in {path}, got a table or array")
@@ -394,6 +394,10 @@ def load_params(path: str | os.PathLike) -> Params:
     if not isinstance(name, str):
         raise ParameterError(f"preset: expected text in {path}, got {name!r}")
     return preset(name, **data)
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split())
 
 
 def save_params(params: Params, path: str | os.PathLike) -> None:

@@ -55,14 +55,14 @@ def to_si(value, unit: str, *, name: str) -> float:
         return float(text)
     except ValueError:
         pass
-    import pint
-
     ureg = registry()
     try:
         q = ureg.Quantity(text)
-    except (pint.errors.PintError, SyntaxError, ValueError, TypeError, AttributeError,
-            KeyError, IndexError, ZeroDivisionError, OverflowError) as exc:
-        raise ParameterError(f"{name}: cannot parse {value!r} as a quantity ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - pint's parser raises anything on garbage
+        # (AssertionError on ':', TypeError, tokenize errors...): all mean "not a quantity".
+        raise ParameterError(
+            f"{name}: cannot parse {value!r} as a quantity ({' '.join(str(exc).split())})"
+        ) from None
     target = ureg.Quantity(1, unit or "dimensionless")
     if not isinstance(q, ureg.Quantity):
         q = ureg.Quantity(q, "dimensionless")

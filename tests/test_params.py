@@ -78,7 +78,7 @@ def test_replace_validates():
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        ({"rowz": 3}, r"rowz: unknown parameter"),
+        ({"rowz": 3}, r"'rowz': unknown parameter"),
         ({"rows": "ten"}, r"rows: expected an integer"),
         ({"rows": 2.5}, r"rows: expected an integer"),
         ({"rows": True}, r"rows: expected an integer"),
@@ -138,7 +138,7 @@ def test_toml_with_units_and_preset(tmp_path):
     [
         ("radius = \n", r"malformed TOML: .*line 1"),
         ("rows = 3\nrows = 4\n", r"malformed TOML"),
-        ("colour = 3\n", r"colour: unknown parameter"),
+        ("colour = 3\n", r"'colour': unknown parameter"),
         ('radius = "3 s"\n', r"radius: .*wrong dimension"),
         ("rows = [1, 2]\n", r"rows: expected a single value"),
         ("preset = 3\n", r"preset: expected text"),
