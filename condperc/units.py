@@ -58,7 +58,7 @@ def to_si(value, unit: str, *, name: str) -> float:
     ureg = registry()
     try:
         q = ureg.Quantity(text)
-    except Exception as exc:  # noqa: BLE001 - pint's parser raises anything on garbage
+    except Exception as exc:  # pint raises anything on garbage input
         # (AssertionError on ':', TypeError, tokenize errors...): all mean "not a quantity".
         raise ParameterError(
             f"{name}: cannot parse {value!r} as a quantity ({' '.join(str(exc).split())})"
