@@ -8,6 +8,7 @@ pandas ``summary`` per etch time.
 
 from ._engine import VARIABLES, ExperimentResult, RunRecord, default_times, run_experiment, run_one
 from ._output import wilson_interval
+from ._sweep import run_sweep, sweep_points
 
 __all__ = ["VARIABLES", "ExperimentResult", "RunRecord", "default_times", "run_experiment",
-           "run_one", "wilson_interval"]
+           "run_one", "run_sweep", "sweep_points", "wilson_interval"]

@@ -1,0 +1,68 @@
+"""``condperc sweep``: experiments over a grid of parameter values."""
+
+from __future__ import annotations
+
+from ._common import non_negative_int, positive_int
+
+HELP = "run the experiment for every combination of --set key=v1,v2,... values"
+
+
+def add_arguments(parser):
+    parser.add_argument("--preset", default="paper", help="base preset (paper)")
+    parser.add_argument("--config", metavar="FILE.toml", default=None, help="base parameters")
+    parser.add_argument("--set", dest="grid", metavar="KEY=V1,V2,...", action="append",
+                        default=[], required=True, help="values of one swept parameter")
+    parser.add_argument("--runs", type=positive_int, default=100)
+    parser.add_argument("--rng", type=non_negative_int, default=1)
+    parser.add_argument("--out", default="sweep")
+    parser.add_argument("--workers", type=positive_int, default=None)
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None)
+    parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
+    parser.add_argument("--figures", action="store_true", help="draw each point's figures")
+    parser.add_argument("--quiet", action="store_true")
+
+
+def parse_grid(items):
+    from .._errors import ParameterError
+
+    grid = {}
+    for item in items:
+        key, sep, values = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"--set: expected KEY=V1,V2,..., got {item!r}")
+        if key in grid:
+            raise ParameterError(f"--set: {key} given twice")
+        vals = [v.strip() for v in values.split(",")]
+        if any(not v for v in vals):
+            raise ParameterError(f"{key}: empty value in {values!r}")
+        grid[key] = vals
+    return grid
+
+
+def run(args) -> int:
+    from .._params import load_params, preset
+    from ..experiment import run_sweep
+    from .run import _client
+
+    base = load_params(args.config) if args.config else preset(args.preset)
+    grid = parse_grid(args.grid)
+    from ..experiment._sweep import sweep_points
+
+    sweep_points(base, grid)  # validate every point before anything is written
+    client = _client(args.scheduler)
+    try:
+        table = run_sweep(base, grid, runs=args.runs, rng=args.rng, out=args.out,
+                          workers=args.workers, client=client, backend=args.backend,
+                          progress=not args.quiet, figures=args.figures)
+    finally:
+        if client is not None:
+            client.close()
+    last = table.groupby("point").tail(1)
+    cols = ["point", *[f"{k}_given" for k in grid], "p_span", "p_contact",
+            "conductance_mean_S"]
+    print(f"condperc sweep: {table['point'].nunique()} points x {args.runs} runs; "
+          f"last etch time of each:")
+    print(last[cols].to_string(index=False))
+    print(f"table: {args.out}/sweep.csv")
+    return 0

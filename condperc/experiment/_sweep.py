@@ -1,0 +1,72 @@
+"""Parameter sweeps: one experiment per point of a grid, on the same engine."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import re
+from pathlib import Path
+
+from .._errors import ParameterError
+from .._params import Params
+from ._engine import run_experiment
+
+__all__ = ["run_sweep", "sweep_points"]
+
+
+def sweep_points(base: Params, grid: dict[str, list]) -> list[tuple[dict, Params]]:
+    """Every combination of the grid's values, validated before anything runs.
+
+    Returns ``(changes, params)`` pairs in the order of
+    :func:`itertools.product` over the keys as given.
+    """
+    if not grid:
+        raise ParameterError("sweep: give at least one --set key=v1,v2,...")
+    for key, values in grid.items():
+        if not values:
+            raise ParameterError(f"{key}: the sweep needs at least one value")
+    points = []
+    for combo in itertools.product(*grid.values()):
+        changes = dict(zip(grid, combo, strict=True))
+        points.append((changes, base.replace(**changes)))
+    return points
+
+
+def _folder_name(index: int, changes: dict) -> str:
+    text = "_".join(f"{k}={v}" for k, v in changes.items())
+    text = re.sub(r"[^A-Za-z0-9._=+-]+", "", text.replace(" ", ""))
+    return f"point-{index:03d}_{text}"[:120]
+
+
+def run_sweep(base: Params, grid: dict[str, list], *, runs: int, rng=1,
+              out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
+              progress: bool = True, figures: bool = False):
+    """Run one experiment per grid point; return the combined summary table.
+
+    Every point uses the same root seed (common random numbers), so that
+    differences between points are not blurred by different random draws.
+    Each point's folder is a complete experiment folder (and resumes like
+    one); ``out/sweep.csv`` holds all their summaries, one row per point and
+    etch time, with a column per swept key.
+    """
+    import pandas as pd
+
+    from ._output import atomic_path
+
+    points = sweep_points(base, grid)
+    out = Path(out)
+    frames = []
+    for index, (changes, params) in enumerate(points):
+        result = run_experiment(params, runs=runs, rng=rng, backend=backend, workers=workers,
+                                client=client, out=out / _folder_name(index, changes),
+                                progress=progress, figures=figures)
+        frame = result.summary.copy()
+        for pos, (key, value) in enumerate(changes.items()):
+            frame.insert(pos, key, getattr(params, key))
+            frame.insert(pos + 1, f"{key}_given", str(value))
+        frame.insert(0, "point", index)
+        frames.append(frame)
+    table = pd.concat(frames, ignore_index=True)
+    with atomic_path(out / "sweep.csv") as tmp:
+        table.to_csv(tmp, index=False, float_format="%.10g")
+    return table
