@@ -12,11 +12,16 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+The experiment (ensembles, checkpoints, figures)
+    :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
+The paper's arithmetic
+    :mod:`condperc.audit`
 Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import physics, units
+from . import experiment, physics, units
+from .experiment import ExperimentResult, run_experiment
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -31,6 +36,9 @@ from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, 
 from ._version import __version__
 
 __all__ = [
+    "ExperimentResult",
+    "experiment",
+    "run_experiment",
     "MATERIALS",
     "PRESETS",
     "BackendUnavailableError",
