@@ -21,7 +21,6 @@ Errors
 """
 
 from . import experiment, physics, units
-from .experiment import ExperimentResult, run_experiment
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -34,11 +33,9 @@ from ._errors import (
 from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
+from .experiment import ExperimentResult, run_experiment
 
 __all__ = [
-    "ExperimentResult",
-    "experiment",
-    "run_experiment",
     "MATERIALS",
     "PRESETS",
     "BackendUnavailableError",
@@ -46,6 +43,7 @@ __all__ = [
     "ContactHistory",
     "Contacts",
     "ConvergenceError",
+    "ExperimentResult",
     "IllPosedFitError",
     "InputFileError",
     "Material",
@@ -53,9 +51,11 @@ __all__ = [
     "ParameterError",
     "Params",
     "__version__",
+    "experiment",
     "load_params",
     "physics",
     "preset",
+    "run_experiment",
     "save_params",
     "units",
 ]
