@@ -12,11 +12,18 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Percolation analysis (:mod:`condperc.percolation`)
+    :func:`cluster_stats` / :class:`ClusterStats` for one contact graph;
+    ``percolation.history_stats`` over a whole history in one pass;
+    ``percolation.random_bond_history`` for validation
+Fits and scaling (:mod:`condperc.scaling`)
+    onset fits P ∝ (t - t_c)^x, β and γ fits, the scaling relations,
+    finite-size scaling by data collapse
 Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import physics, units
+from . import percolation, physics, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -29,11 +36,13 @@ from ._errors import (
 from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
+from .percolation import ClusterStats, cluster_stats
 
 __all__ = [
     "MATERIALS",
     "PRESETS",
     "BackendUnavailableError",
+    "ClusterStats",
     "CondpercError",
     "ContactHistory",
     "Contacts",
@@ -45,7 +54,9 @@ __all__ = [
     "ParameterError",
     "Params",
     "__version__",
+    "cluster_stats",
     "load_params",
+    "percolation",
     "physics",
     "preset",
     "save_params",
