@@ -1,0 +1,333 @@
+"""Critical exponents from P(p), S(p) and from the size dependence at p_c."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import OptimizeWarning, curve_fit
+
+from .._errors import CondpercError, IllPosedFitError
+from ._onset import fit_onset
+from ._validation import check_curve, check_sigma
+
+__all__ = ["ExponentFit", "PowerLawFit", "fit_beta", "fit_gamma", "fit_power_law"]
+
+
+@dataclass(frozen=True)
+class ExponentFit:
+    """Result of :func:`fit_beta` or :func:`fit_gamma`.
+
+    Attributes
+    ----------
+    exponent, exponent_err : float
+        The exponent (β or γ) and its standard error.
+    p_c, p_c_err : float
+        The critical point (fitted, or fixed with error 0).
+    amplitude, amplitude_err : float
+        Prefactor of the power law.
+    n_points : int
+        Points used.
+    chi2 : float
+        Sum of squared (weighted) residuals at the optimum.
+    quantity : str
+        ``"beta"`` or ``"gamma"``.
+    """
+
+    exponent: float
+    exponent_err: float
+    p_c: float
+    p_c_err: float
+    amplitude: float
+    amplitude_err: float
+    n_points: int
+    chi2: float
+    quantity: str
+
+
+def fit_beta(
+    p,
+    P,
+    *,
+    p_c: float | None = None,
+    sigma=None,
+    absolute_sigma: bool = False,
+    p_max: float | None = None,
+    P_max: float | None = None,
+) -> ExponentFit:
+    """Fit ``P = a (p - p_c)^β`` above the threshold, as the paper did.
+
+    Parameters
+    ----------
+    p : array_like of float
+        Fraction of lattice bonds in contact (``ClusterStats.p_contact``).
+    P : array_like of float
+        The order parameter.  The exponent β belongs to the strength of the
+        spanning cluster, P∞ (``ClusterStats.strength``).  The paper fitted
+        its probability of a spanning cluster instead; that curve is a
+        finite-size crossing function whose rise is not β, which is one
+        reason its β = 2.1 is far from 2D percolation's 5/36.
+    p_c : float, optional
+        Fix the threshold (e.g. 1/2 for bond percolation).
+    sigma, absolute_sigma, p_max, P_max
+        As ``sigma``, ``absolute_sigma``, ``t_max`` and ``P_max`` of
+        :func:`fit_onset`.
+
+    Returns
+    -------
+    ExponentFit
+
+    Raises
+    ------
+    CondpercError, IllPosedFitError
+        As :func:`fit_onset`.
+
+    Notes
+    -----
+    The same bounded least-squares fit as :func:`fit_onset` with p in
+    place of t.
+    """
+    f = fit_onset(
+        p,
+        P,
+        sigma=sigma,
+        absolute_sigma=absolute_sigma,
+        t_c=p_c,
+        t_max=p_max,
+        P_max=P_max,
+        names=("p", "P"),
+    )
+    return ExponentFit(
+        exponent=f.exponent,
+        exponent_err=f.exponent_err,
+        p_c=f.t_c,
+        p_c_err=f.t_c_err,
+        amplitude=f.amplitude,
+        amplitude_err=f.amplitude_err,
+        n_points=f.n_points,
+        chi2=f.chi2,
+        quantity="beta",
+    )
+
+
+def fit_gamma(
+    p,
+    S,
+    *,
+    p_c: float | None = None,
+    side: str = "below",
+    sigma=None,
+    absolute_sigma: bool = False,
+    window: float | None = None,
+) -> ExponentFit:
+    """Fit ``S = a |p - p_c|^(-γ)`` on one side of the peak of the mean size.
+
+    Parameters
+    ----------
+    p : array_like of float
+        Fraction of lattice bonds in contact.
+    S : array_like of float
+        Mean cluster size (``ClusterStats.mean_size``), positive on the
+        points used.
+    p_c : float, optional
+        Fix the singular point.  Default: fitted, constrained to lie beyond
+        the last point used (``side="below"``) or before the first
+        (``side="above"``); the points used are those on that side of the
+        maximum of ``S``.
+    side : {"below", "above"}, optional
+        Which side of the singularity to fit (the paper: below, p < p_c).
+    sigma : array_like of float, optional
+        Standard errors of ``S``.
+    absolute_sigma : bool, optional
+        As :func:`scipy.optimize.curve_fit`.
+    window : float, optional
+        Use only points with ``|p - p_ref| <= window``, ``p_ref`` being
+        ``p_c`` if fixed, else the position of the maximum of ``S``.
+
+    Returns
+    -------
+    ExponentFit
+
+    Raises
+    ------
+    CondpercError
+        If the input is malformed or ``S`` is not positive where fitted.
+    IllPosedFitError
+        If fewer than 3 points (4 with ``p_c`` free) are on the chosen
+        side, or the covariance is undefined.
+
+    Notes
+    -----
+    Least squares on ``log S = log a - γ log|p - p_c|`` (errors
+    ``sigma / S``), so every decade of S weighs alike, with
+    :func:`scipy.optimize.curve_fit`.
+    """
+    if side not in ("below", "above"):
+        raise CondpercError(f"side: must be 'below' or 'above', got {side!r}")
+    p_raw = p
+    p, S = check_curve(p, S, "p", "S")
+    sigma = check_sigma(sigma, p, p_raw)
+    sgn = -1.0 if side == "below" else 1.0  # sign of p - p_c on the fitted side
+    if p_c is not None:
+        p_ref = float(p_c)
+        use = (p < p_ref) if side == "below" else (p > p_ref)
+    else:
+        k = int(np.argmax(S))
+        p_ref = float(p[k])
+        idx = np.arange(p.size)
+        use = (idx < k) if side == "below" else (idx > k)
+    if window is not None:
+        use &= np.abs(p - p_ref) <= window
+    p, S = p[use], S[use]
+    sigma = None if sigma is None else sigma[use]
+    need = 3 if p_c is not None else 4
+    if p.size < need:
+        raise IllPosedFitError(f"too few points {side} the peak of S: need {need}, got {p.size}")
+    if np.any(S <= 0):
+        raise CondpercError("S: must be positive where fitted")
+    y = np.log(S)
+    sig_y = None if sigma is None else sigma / S
+    with warnings.catch_warnings():
+        # A singular covariance is reported below as an ill-posed fit.
+        warnings.simplefilter("ignore", OptimizeWarning)
+        try:
+            if p_c is not None:
+                X = np.log(np.abs(p - p_ref))
+                slope, icpt = np.polyfit(X, y, 1)
+                fixed = p_ref
+
+                def model(pp, g, loga):
+                    return loga - g * np.log(np.abs(pp - fixed))
+
+                popt, pcov = curve_fit(
+                    model, p, y, p0=[-slope, icpt], sigma=sig_y, absolute_sigma=absolute_sigma
+                )
+                (g, loga), (g_err, loga_err) = popt, np.sqrt(np.diag(pcov))
+                c, c_err = p_ref, 0.0
+            else:
+                edge = p.max() if side == "below" else p.min()
+                span = p.max() - p.min()
+                c0 = p_ref if p_ref != edge else edge - sgn * 0.05 * span
+                X = np.log(np.abs(p - c0))
+                slope, icpt = np.polyfit(X, y, 1)
+
+                def model(pp, c, g, loga):
+                    return loga - g * np.log(np.abs(pp - c))
+
+                tiny = 1e-9 * max(span, 1e-300)
+                lo_c, hi_c = (
+                    (edge + tiny, edge + span)
+                    if side == "below"
+                    else (
+                        edge - span,
+                        edge - tiny,
+                    )
+                )
+                c0 = min(max(c0, lo_c), hi_c)
+                popt, pcov = curve_fit(
+                    model,
+                    p,
+                    y,
+                    p0=[c0, max(-slope, 1e-3), icpt],
+                    sigma=sig_y,
+                    absolute_sigma=absolute_sigma,
+                    bounds=([lo_c, -50.0, -np.inf], [hi_c, 50.0, np.inf]),
+                    method="trf",
+                    max_nfev=10_000,
+                )
+                (c, g, loga), (c_err, g_err, loga_err) = popt, np.sqrt(np.diag(pcov))
+        except (RuntimeError, ValueError) as exc:
+            raise IllPosedFitError(f"gamma fit did not converge ({exc})") from None
+    if not np.all(np.isfinite([c_err, g_err, loga_err])):
+        raise IllPosedFitError("gamma fit: the covariance is undefined (degenerate data)")
+    r = (y - model(p, *popt)) / (1.0 if sig_y is None else sig_y)
+    a = float(np.exp(loga))
+    return ExponentFit(
+        exponent=float(g),
+        exponent_err=float(g_err),
+        p_c=float(c),
+        p_c_err=float(c_err),
+        amplitude=a,
+        amplitude_err=a * float(loga_err),
+        n_points=int(p.size),
+        chi2=float(r @ r),
+        quantity="gamma",
+    )
+
+
+@dataclass(frozen=True)
+class PowerLawFit:
+    """Result of :func:`fit_power_law`: ``y = amplitude * x**exponent``.
+
+    Attributes
+    ----------
+    exponent, exponent_err, amplitude, amplitude_err : float
+    n_points : int
+    chi2 : float
+        Weighted sum of squared residuals of log y.
+    dof : int
+        Degrees of freedom, ``n_points - 2``.
+    """
+
+    exponent: float
+    exponent_err: float
+    amplitude: float
+    amplitude_err: float
+    n_points: int
+    chi2: float
+    dof: int
+
+
+def fit_power_law(x, y, *, sigma=None) -> PowerLawFit:
+    """Weighted least-squares fit of ``log y = log a + k log x``.
+
+    Parameters
+    ----------
+    x, y : array_like of float
+        Positive data (e.g. array sizes L and a statistic at p_c).
+    sigma : array_like of float, optional
+        Standard errors of ``y``, taken as absolute (errors of log y are
+        ``sigma / y``).  Without them the errors are scaled by the
+        residuals, which needs 3 points or more.
+
+    Returns
+    -------
+    PowerLawFit
+
+    Raises
+    ------
+    CondpercError
+        If the data are malformed or not positive.
+    IllPosedFitError
+        If there are fewer than 2 distinct x (3 points without ``sigma``).
+    """
+    x_raw = x
+    x, y = check_curve(x, y, "x", "y")
+    sigma = check_sigma(sigma, x, x_raw)
+    if np.any(x <= 0) or np.any(y <= 0):
+        raise CondpercError("x, y: must be positive for a power-law fit")
+    need = 2 if sigma is not None else 3
+    if x.size < need or np.unique(x).size < 2:
+        raise IllPosedFitError(f"too few points for a power law: need {need}, got {x.size}")
+    X = np.column_stack((np.ones(x.size), np.log(x)))
+    Y = np.log(y)
+    w = np.ones(x.size) if sigma is None else y / sigma  # 1 / sigma of log y
+    coef, *_ = np.linalg.lstsq(X * w[:, None], Y * w, rcond=None)
+    r = (Y - X @ coef) * w
+    chi2 = float(r @ r)
+    cov = np.linalg.inv((X * w[:, None]).T @ (X * w[:, None]))
+    dof = x.size - 2
+    if sigma is None:
+        cov = cov * chi2 / dof
+    err = np.sqrt(np.diag(cov))
+    a = float(np.exp(coef[0]))
+    return PowerLawFit(
+        exponent=float(coef[1]),
+        exponent_err=float(err[1]),
+        amplitude=a,
+        amplitude_err=a * float(err[0]),
+        n_points=int(x.size),
+        chi2=chi2,
+        dof=int(dof),
+    )
