@@ -12,6 +12,13 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Percolation analysis (:mod:`condperc.percolation`)
+    :func:`cluster_stats` / :class:`ClusterStats` for one contact graph;
+    ``percolation.history_stats`` over a whole history in one pass;
+    ``percolation.random_bond_history`` for validation
+Fits and scaling (:mod:`condperc.scaling`)
+    onset fits P ∝ (t - t_c)^x, β and γ fits, the scaling relations,
+    finite-size scaling by data collapse
 The experiment (ensembles, checkpoints, figures)
     :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
 The paper's arithmetic
@@ -20,7 +27,7 @@ Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import experiment, physics, units
+from . import experiment, percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -34,11 +41,13 @@ from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
 from .experiment import ExperimentResult, run_experiment
+from .percolation import ClusterStats, cluster_stats
 
 __all__ = [
     "MATERIALS",
     "PRESETS",
     "BackendUnavailableError",
+    "ClusterStats",
     "CondpercError",
     "ContactHistory",
     "Contacts",
@@ -51,11 +60,14 @@ __all__ = [
     "ParameterError",
     "Params",
     "__version__",
+    "cluster_stats",
     "experiment",
     "load_params",
+    "percolation",
     "physics",
     "preset",
     "run_experiment",
     "save_params",
+    "scaling",
     "units",
 ]
