@@ -12,6 +12,8 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Mechanics (etch-driven clumping)
+    :func:`simulate_etch` -> :class:`EtchRun`, :func:`load_run`
 Percolation analysis (:mod:`condperc.percolation`)
     :func:`cluster_stats` / :class:`ClusterStats` for one contact graph;
     ``percolation.history_stats`` over a whole history in one pass;
@@ -27,7 +29,7 @@ Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import experiment, percolation, physics, scaling, units
+from . import experiment, mechanics, percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -41,6 +43,7 @@ from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
 from .experiment import ExperimentResult, run_experiment
+from .mechanics import EtchRun, load_run, simulate_etch
 from .percolation import ClusterStats, cluster_stats
 
 __all__ = [
@@ -52,6 +55,7 @@ __all__ = [
     "ContactHistory",
     "Contacts",
     "ConvergenceError",
+    "EtchRun",
     "ExperimentResult",
     "IllPosedFitError",
     "InputFileError",
@@ -63,11 +67,14 @@ __all__ = [
     "cluster_stats",
     "experiment",
     "load_params",
+    "load_run",
+    "mechanics",
     "percolation",
     "physics",
     "preset",
     "run_experiment",
     "save_params",
     "scaling",
+    "simulate_etch",
     "units",
 ]
