@@ -1,0 +1,44 @@
+"""``condperc paper``: the source paper's numerical study, beside the exact values."""
+
+from __future__ import annotations
+
+from ._common import non_negative_int, positive_int
+
+HELP = "reproduce the paper's study (Figs. 4-8, exponents) and write a report"
+
+
+def _sizes(text: str):
+    import argparse
+
+    try:
+        sizes = tuple(int(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected sizes like 16,32,64, got {text!r}") from None
+    return sizes
+
+
+def add_arguments(parser):
+    parser.add_argument("--runs", type=positive_int, default=500,
+                        help="runs per 20x20 ensemble (the paper: 500)")
+    parser.add_argument("--sizes", type=_sizes, default=(16, 32, 64),
+                        help="array sizes of the finite-size-scaling part (16,32,64)")
+    parser.add_argument("--fss-runs", type=positive_int, default=None,
+                        help="runs per finite-size-scaling size")
+    parser.add_argument("--out", default="paper", help="report folder (paper)")
+    parser.add_argument("--rng", type=non_negative_int, default=1)
+    parser.add_argument("--workers", type=positive_int, default=None)
+    parser.add_argument("--quiet", action="store_true")
+
+
+def run(args) -> int:
+    from ..study import run_paper_study
+
+    study = run_paper_study(runs=args.runs, sizes=args.sizes, fss_runs=args.fss_runs,
+                            out=args.out, rng=args.rng, workers=args.workers,
+                            progress=not args.quiet)
+    n = study.numbers
+    for name in study.analyses:
+        print(f"{name:6s} t_c = {n[name]['t_c']}, x = {n[name]['onset_exponent']}, "
+              f"beta = {n[name]['beta_paper_method']}, gamma = {n[name]['gamma']}")
+    print(f"report: {study.out / 'report.md'} and report.html")
+    return 0

@@ -1,0 +1,408 @@
+"""The source paper's numerical study, reproduced beside the exact answers.
+
+:func:`run_paper_study` repeats what Silverberg (2008) did: ensembles of
+etch runs at t = 1..13, the probability of a spanning cluster against etch
+time fitted as P ∝ (t - t_c)^x (its Fig. 6), P and S against the contact
+probability p with the fits that gave its β and γ (Figs. 7 and 8), and the
+scaling relations of its Eq. 14.  It does so for the paper preset (the
+constants as printed) and the gold preset (corrected constants), adds a
+finite-size-scaling analysis over several array sizes, and writes a report
+(Markdown and HTML) that sets the paper's numbers, condperc's fits by the
+paper's method, condperc's finite-size-scaling estimates and the exact 2D
+percolation values side by side.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._errors import IllPosedFitError, ParameterError
+from ._params import atomic_write_text, preset
+from .audit import EXACT_2D_EXPONENTS, PAPER_EXPONENTS, paper_audit
+
+__all__ = ["PaperStudy", "run_paper_study"]
+
+#: The paper's onset fit (its Fig. 6): t_c = 4, x = 2.8.
+PAPER_ONSET = dict(t_c=4.0, exponent=2.8)
+
+
+@dataclass(frozen=True)
+class PresetAnalysis:
+    """Fits of one preset's ensemble, the paper's way and the exact way."""
+
+    name: str
+    result: Any
+    onset: Any = None
+    beta_paper: Any = None      # P_span against p, as the paper fitted it
+    beta_strength: Any = None   # the order parameter P_inf against p
+    gamma: Any = None
+    relations: Any = None
+    problems: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PaperStudy:
+    """Everything :func:`run_paper_study` computed; the report is in ``out``."""
+
+    out: Path
+    analyses: dict
+    collapse: Any
+    size_onsets: dict
+    numbers: dict
+
+
+def _binomial_sigma(p, n):
+    p = np.asarray(p, dtype=float)
+    return np.sqrt(np.maximum(p * (1 - p), 1.0 / n) / n)
+
+
+def _fit(problems, key, func, *args, **kwargs):
+    try:
+        return func(*args, **kwargs)
+    except IllPosedFitError as exc:
+        problems[key] = str(exc)
+        return None
+
+
+def analyse(name: str, result) -> PresetAnalysis:
+    """The paper's fits on one experiment's summary."""
+    from . import scaling
+
+    s = result.summary
+    n = int(s["runs"].iloc[0])
+    t = s["t"].to_numpy()
+    P = s["p_span"].to_numpy()
+    p = s["p_contact"].to_numpy()
+    S = s["mean_size"].to_numpy()
+    strength = s["strength"].to_numpy()
+    problems: dict[str, str] = {}
+    onset = _fit(problems, "onset", scaling.fit_onset, t, P, sigma=_binomial_sigma(P, n),
+                 absolute_sigma=True)
+    # P and p are both functions of t: take the points where p grows, so p is a valid abscissa
+    keep = np.concatenate(([True], np.diff(p) > 0))
+    beta_paper = _fit(problems, "beta_paper", scaling.fit_beta, p[keep], P[keep],
+                      sigma=_binomial_sigma(P[keep], n), absolute_sigma=True)
+    beta_strength = _fit(problems, "beta_strength", scaling.fit_beta, p[keep], strength[keep])
+    gamma = _fit(problems, "gamma", scaling.fit_gamma, p[keep], S[keep])
+    relations = None
+    if beta_paper is not None and gamma is not None:
+        relations = scaling.scaling_relations(beta_paper.exponent, gamma.exponent,
+                                              beta_err=beta_paper.exponent_err,
+                                              gamma_err=gamma.exponent_err)
+    return PresetAnalysis(name, result, onset, beta_paper, beta_strength, gamma, relations,
+                          problems)
+
+
+def _check_study_args(runs, sizes, fss_runs):
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
+        raise ParameterError(f"runs: must be an integer >= 2, got {runs!r}")
+    sizes = tuple(sizes)
+    if any(isinstance(L, bool) or not isinstance(L, int) or L < 3 for L in sizes):
+        raise ParameterError(f"sizes: array sizes must be integers >= 3, got {sizes!r}")
+    if len(set(sizes)) != len(sizes):
+        raise ParameterError(f"sizes: each size once, got {sizes!r}")
+    if fss_runs is not None and (not isinstance(fss_runs, int) or fss_runs < 2):
+        raise ParameterError(f"fss_runs: must be an integer >= 2, got {fss_runs!r}")
+    return sizes
+
+
+def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None = None,
+                    out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
+                    client=None, progress: bool = True) -> PaperStudy:
+    """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
+
+    Parameters
+    ----------
+    runs : int
+        Ensemble size of the 20 x 20 studies (the paper: 500).
+    sizes : sequence of int
+        Array sizes L (L x L) of the finite-size-scaling part; empty to skip it.
+    fss_runs : int, optional
+        Ensemble size of each finite-size-scaling point (default: ``runs``,
+        divided by 4 for sizes above 32, at least 20).
+    out : path
+        Report folder; each ensemble is a resumable experiment folder inside.
+    rng : int
+        Root seed of every ensemble.
+    workers, client
+        As :func:`condperc.run_experiment`.
+    progress : bool
+        Progress bars on stderr.
+    """
+    from .experiment import run_experiment
+
+    sizes = _check_study_args(runs, sizes, fss_runs)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = out / "figures"
+    figs.mkdir(exist_ok=True)
+
+    analyses = {}
+    for name in ("paper", "gold"):
+        res = run_experiment(preset(name), runs=runs, rng=rng, out=out / name,
+                             workers=workers, client=client, progress=progress)
+        analyses[name] = analyse(name, res)
+
+    collapse, size_onsets, fss_results = None, {}, {}
+    if len(sizes) >= 2:
+        from . import scaling
+
+        crossings, times = [], None
+        for L in sizes:
+            n = fss_runs or max(20, runs if L <= 32 else runs // 4)
+            res = run_experiment(preset("paper", rows=L, cols=L), runs=n, rng=rng,
+                                 out=out / f"size-{L}", workers=workers, client=client,
+                                 progress=progress, figures=False)
+            fss_results[L] = res
+            crossings.append(res.dataset["spans"].values.astype(float))
+            times = res.times
+            size_onsets[L] = _fit({}, "onset", scaling.fit_onset, res.times,
+                                  res.summary["p_span"].to_numpy(),
+                                  sigma=_binomial_sigma(res.summary["p_span"].to_numpy(), n),
+                                  absolute_sigma=True)
+        try:
+            collapse = scaling.fit_collapse(list(sizes), times, crossings, rng=rng)
+        except IllPosedFitError as exc:
+            collapse = str(exc)
+
+    _figures(out, figs, analyses, fss_results, collapse)
+    numbers = _numbers(analyses, collapse, size_onsets)
+    study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
+    _write_report(study, runs, sizes)
+    return study
+
+
+# -- figures -----------------------------------------------------------------
+
+def _figure(**kw):
+    from matplotlib.figure import Figure
+
+    return Figure(layout="constrained", **kw)
+
+
+def _savefig(fig, path: Path):
+    from .experiment._output import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+
+
+def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
+    from .plotting import plot_snapshots
+
+    # Fig. 4: a 5 x 5 array etched to t_max = 3
+    from .mechanics import simulate_etch
+
+    small = preset("paper", rows=5, cols=5, t_max=3.0)
+    run5 = simulate_etch(small, rng=4, times=[1.0, 2.0, 3.0])
+    _savefig(plot_snapshots(run5, [1.0, 2.0, 3.0]), figs / "fig4_5x5.png")
+
+    for name, a in analyses.items():
+        res = a.result
+        s = res.summary
+        if res.example_run is not None:
+            wanted = [t for t in (3.0, 6.0, 8.0, 13.0) if np.any(np.isclose(res.times, t))]
+            _savefig(plot_snapshots(res.example_run, wanted), figs / f"fig5_{name}.png")
+        # Fig. 6
+        fig = _figure(figsize=(5.5, 4))
+        ax = fig.add_subplot()
+        t = s["t"].to_numpy()
+        ax.fill_between(t, s["p_span_low"], s["p_span_high"], alpha=0.25, label="95 % interval")
+        ax.plot(t, s["p_span"], "o", label="condperc")
+        if a.onset is not None:
+            tt = np.linspace(t.min(), t.max(), 300)
+            ax.plot(tt, a.onset(tt), "-", label=f"fit: t_c = {a.onset.t_c:.2f}, "
+                    f"x = {a.onset.exponent:.2f}")
+        tt = np.linspace(PAPER_ONSET["t_c"], t.max(), 100)
+        ax.set_xlabel("etch time t")
+        ax.set_ylabel("P (spanning probability)")
+        ax.set_title(f"Fig. 6, {name} preset (paper: t_c = 4, x = 2.8)")
+        ax.legend(fontsize=8)
+        _savefig(fig, figs / f"fig6_{name}.png")
+        # Figs. 7 and 8
+        p = s["p_contact"].to_numpy()
+        for fname, col, fit, ylabel, paper_val, sym in (
+            ("fig7", "p_span", a.beta_paper, "P (spanning probability)", 2.1, "β"),
+            ("fig8", "mean_size", a.gamma, "S (mean cluster size)", 0.57, "γ"),
+        ):
+            fig = _figure(figsize=(5.5, 4))
+            ax = fig.add_subplot()
+            ax.plot(p, s[col], "o", label="condperc")
+            if col == "p_span":
+                ax.plot(p, s["strength"], "s", mfc="none", label="strength P∞")
+            if fit is not None:
+                pp = np.linspace(p.min(), p.max(), 300)
+                if sym == "β":
+                    yy = fit.amplitude * np.maximum(pp - fit.p_c, 0) ** fit.exponent
+                    sel = np.ones_like(pp, dtype=bool)
+                else:
+                    sel = pp < fit.p_c
+                    yy = fit.amplitude * np.abs(pp - fit.p_c) ** (-fit.exponent)
+                ax.plot(pp[sel], yy[sel], "-", label=f"fit {sym} = {fit.exponent:.2f} ± "
+                        f"{fit.exponent_err:.2f}, p_c = {fit.p_c:.3f}")
+            ax.set_xlabel("contact probability p")
+            ax.set_ylabel(ylabel)
+            ax.set_title(f"{'Fig. 7' if sym == 'β' else 'Fig. 8'}, {name} preset "
+                         f"(paper: {sym} = {paper_val})")
+            ax.legend(fontsize=8)
+            _savefig(fig, figs / f"{fname}_{name}.png")
+        # G(t), I(t)
+        from .experiment._figures import plot_conductance
+
+        _savefig(plot_conductance(s, res.dataset), figs / f"conductance_{name}.png")
+
+    if fss_results:
+        fig = _figure(figsize=(10, 4))
+        ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+        for L, res in fss_results.items():
+            s = res.summary
+            ax1.plot(s["t"], s["p_span"], "o-", ms=3, label=f"L = {L}")
+            if not isinstance(collapse, str) and collapse is not None:
+                ax2.plot(collapse.scaled(s["t"], L), s["p_span"], "o", ms=3, label=f"L = {L}")
+        ax1.set_xlabel("etch time t")
+        ax1.set_ylabel("P_span")
+        ax1.legend(fontsize=8)
+        if not isinstance(collapse, str) and collapse is not None:
+            ax2.set_xlabel("(t - t_c) L^(1/ν)")
+            ax2.set_title(f"collapse: t_c = {collapse.p_c:.2f} ± {collapse.p_c_err:.2f}, "
+                          f"ν = {collapse.nu:.2f} ± {collapse.nu_err:.2f}")
+        _savefig(fig, figs / "fss.png")
+
+
+# -- numbers and report ----------------------------------------------------------
+
+def _val(fit, attr="exponent"):
+    if fit is None:
+        return None
+    return [float(getattr(fit, attr)), float(getattr(fit, attr + "_err"))]
+
+
+def _numbers(analyses, collapse, size_onsets) -> dict:
+    out: dict[str, Any] = {}
+    for name, a in analyses.items():
+        r = a.relations
+        out[name] = dict(
+            t_c=_val(a.onset, "t_c"), onset_exponent=_val(a.onset),
+            beta_paper_method=_val(a.beta_paper), beta_strength=_val(a.beta_strength),
+            gamma=_val(a.gamma),
+            p_c_from_gamma=_val(a.gamma, "p_c"),
+            relations=None if r is None else dict(Delta=[r.gap, r.gap_err],
+                                                  alpha=[r.alpha, r.alpha_err],
+                                                  nu=[r.nu, r.nu_err],
+                                                  delta=[r.delta, r.delta_err]),
+            problems=a.problems,
+            p_span_final=float(a.result.summary["p_span"].iloc[-1]),
+            p_contact_final=float(a.result.summary["p_contact"].iloc[-1]),
+        )
+    if collapse is not None and not isinstance(collapse, str):
+        out["fss"] = dict(t_c=[collapse.p_c, collapse.p_c_err], nu=[collapse.nu, collapse.nu_err],
+                          chi2_per_dof=collapse.chi2_per_dof, sizes=list(collapse.sizes))
+    elif isinstance(collapse, str):
+        out["fss"] = dict(problem=collapse)
+    out["onset_by_size"] = {str(L): _val(f, "t_c") for L, f in size_onsets.items()}
+    return out
+
+
+def _fmt(pair, digits=2):
+    if pair is None:
+        return "ill-posed"
+    v, e = pair
+    if not math.isfinite(e):
+        return f"{v:.{digits}f}"
+    return f"{v:.{digits}f} ± {e:.{digits}f}"
+
+
+def _write_report(study: PaperStudy, runs: int, sizes) -> None:
+    import json
+
+    from ._report import Report
+    from .cli.audit import format_table
+
+    rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
+    rep.paragraph(f"{runs} etch runs of a 20 x 20 array per preset, etch times 1..13; "
+                  "the paper preset uses the constants as printed, the gold preset the "
+                  "corrected ones (E = 78 GPa, A = 2.5e-19 J) with v0 matched to the onset.")
+    rep.heading("The paper's arithmetic")
+    rep.code(format_table(paper_audit()))
+    rep.heading("Fig. 4: a 5 x 5 array at t_max = 3")
+    rep.figure("figures/fig4_5x5.png", "5 x 5 array, paper preset, t = 1, 2, 3")
+    n = study.numbers
+    for name in study.analyses:
+        rep.heading(f"Fig. 5: snapshots, {name} preset")
+        rep.figure(f"figures/fig5_{name}.png", f"{name} preset at t = 3, 6, 8, 13; "
+                   "contacts as segments, the largest cluster highlighted")
+        rep.heading(f"Figs. 6-8, {name} preset")
+        rep.figure(f"figures/fig6_{name}.png", "P against t with the fit P ∝ (t - t_c)^x")
+        rep.figure(f"figures/fig7_{name}.png", "P against p with the β fit")
+        rep.figure(f"figures/fig8_{name}.png", "S against p with the γ fit")
+        rep.figure(f"figures/conductance_{name}.png", "G(t) and the I-t curve of the proposed "
+                   "etching experiment")
+        if n[name]["problems"]:
+            rep.bullets([f"{k}: {v}" for k, v in n[name]["problems"].items()])
+    rep.heading("Exponents, side by side")
+    header = ["quantity", "paper", *[f"condperc, {k} preset (paper's method)"
+                                     for k in study.analyses], "exact 2D percolation"]
+    rows = [["t_c (onset fit)", "4", *[_fmt(n[k]["t_c"]) for k in study.analyses], "-"],
+            ["x (onset exponent)", "2.8", *[_fmt(n[k]["onset_exponent"]) for k in
+                                            study.analyses], "-"]]
+    exact = EXACT_2D_EXPONENTS
+    for sym, key in (("β", "beta"), ("γ", "gamma")):
+        src = "beta_paper_method" if key == "beta" else "gamma"
+        rows.append([sym, f"{PAPER_EXPONENTS[key]}", *[_fmt(n[k][src]) for k in study.analyses],
+                     f"{exact[key]:.4f}"])
+    rows.append(["β from the strength P∞", "-", *[_fmt(n[k]["beta_strength"]) for k in
+                                                 study.analyses], f"{exact['beta']:.4f}"])
+    for sym, key, rel in (("Δ", "Delta", "Delta"), ("α", "alpha", "alpha"), ("ν", "nu", "nu"),
+                          ("δ", "delta", "delta")):
+        rows.append([sym, f"{PAPER_EXPONENTS[key]}",
+                     *[_fmt(None if n[k]["relations"] is None else n[k]["relations"][rel])
+                       for k in study.analyses], f"{exact[key]:.4f}"])
+    rep.table(header, rows)
+    rep.heading("Finite-size scaling")
+    fss = n.get("fss")
+    if fss and "t_c" in fss:
+        rep.paragraph(f"Collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
+                      f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])} (exact 2D percolation: "
+                      f"ν = 4/3 = 1.333), χ²/dof = {fss['chi2_per_dof']:.2f}.")
+        rep.figure("figures/fss.png", "P_span(t) for several sizes and their collapse")
+    elif fss:
+        rep.paragraph(f"The collapse is ill-posed: {fss['problem']}")
+    else:
+        rep.paragraph("Skipped (fewer than two sizes).")
+    if n["onset_by_size"]:
+        rep.table(["L", "t_c from the onset fit"],
+                  [[L, _fmt(v)] for L, v in n["onset_by_size"].items()])
+    rep.heading("Where the paper and condperc differ, and why")
+    rep.bullets(_differences(n))
+    atomic_write_text(study.out / "report.md", rep.to_markdown())
+    atomic_write_text(study.out / "report.html", rep.to_html())
+    atomic_write_text(study.out / "report.json", json.dumps(n, indent=1))
+
+
+def _differences(n) -> list[str]:
+    items = [
+        "The paper's tip force (44 pN) is ten times what its Eq. 6 gives (4.42 pN); its "
+        "deflection (19 nm) used the correct force. Its Young's modulus (7.8e7 Pa) is 1000x "
+        "too small; with the real modulus the same clumping needs 2.5x longer wires (the "
+        "gold preset), on a rescaled time axis: the two presets have the same "
+        "dimensionless group lambda(t), so their statistics agree run for run.",
+        "Critical exponents cannot be read from P(t) or P(p) of one 20 x 20 array: "
+        "P_span is a finite-size crossing function, and the exponent of its rise is not β. "
+        "Reparametrising p(t) cannot change exponents. The paper's β = 2.1 and γ = 0.57 "
+        "are fit artefacts of that kind; exact 2D percolation has β = 5/36, γ = 43/18.",
+        "The paper's scaling relations are arithmetically consistent with its β and γ "
+        "(Δ = 2.67, α = -2.77, ν = 2.39, δ = 1.27), but inherit their error.",
+    ]
+    fss = n.get("fss", {})
+    if "nu" in fss:
+        items.append(f"Finite-size scaling over array sizes gives ν = {_fmt(fss['nu'])}; "
+                     "2D percolation has ν = 4/3. Mechanical clumping is correlated "
+                     "(bundles, not independent bonds), so agreement is not guaranteed; the "
+                     "sizes here are small, which the error bars show.")
+    return items
