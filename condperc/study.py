@@ -194,10 +194,9 @@ def _savefig(fig, path: Path):
 
 
 def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
-    from .plotting import plot_snapshots
-
     # Fig. 4: a 5 x 5 array etched to t_max = 3
     from .mechanics import simulate_etch
+    from .plotting import plot_snapshots
 
     small = preset("paper", rows=5, cols=5, t_max=3.0)
     run5 = simulate_etch(small, rng=4, times=[1.0, 2.0, 3.0])
