@@ -12,11 +12,15 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Lab curves
+    :mod:`condperc.labdata`: read a measured I–t curve, fit the model's
+    time scale, offset and current scale to it, or predict it from an etch
+    rate
 Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import physics, units
+from . import labdata, physics, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -45,6 +49,7 @@ __all__ = [
     "ParameterError",
     "Params",
     "__version__",
+    "labdata",
     "load_params",
     "physics",
     "preset",

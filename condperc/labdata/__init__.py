@@ -1,0 +1,52 @@
+"""Measured current-versus-time curves, compared with the model.
+
+The etching experiment records the current across the array while the
+alumina template is etched.  This package reads such a curve, puts the
+model's ensemble curve on the lab's axes and says how well it fits.
+
+Reading
+    :func:`read_curve` -> :class:`LabCurve` (times and currents in SI,
+    sorted, with the source's columns and units); :class:`LabDataWarning`
+    when rows had to be sorted or dropped; :data:`MIN_POINTS`.
+The model's curve
+    :class:`ModelCurve` (mean current and spread band of an ensemble
+    against etch time, PCHIP-interpolated; from an experiment result, an
+    output folder or a summary table), :func:`as_model`;
+    :class:`ScaledModel`, the curve on lab axes,
+    I(τ_lab) = a · Ī((τ_lab − t0) / τ).
+Fitting and predicting
+    :func:`fit` (robust least squares for τ, t0, a) -> :class:`LabFit`;
+    :func:`predict` (τ = v0 / etch rate, no fit) -> :class:`ScaledModel`;
+    :func:`compare` scores a prediction against a lab curve;
+    :func:`lab_onset`, :func:`estimate_noise`.
+Figures
+    :func:`plot_overlay` (lab curve, model and band),
+    :func:`plot_residuals`, :func:`save_figures`.
+"""
+
+from ._fit import LOSSES, LabFit, compare, estimate_noise, fit, lab_onset, predict
+from ._model import ModelCurve, ScaledModel, as_model
+from ._plot import plot_overlay, plot_residuals, save_figures
+from ._read import CURRENT_NAMES, MIN_POINTS, TIME_NAMES, LabCurve, LabDataWarning, read_curve
+
+__all__ = [
+    "CURRENT_NAMES",
+    "LOSSES",
+    "MIN_POINTS",
+    "TIME_NAMES",
+    "LabCurve",
+    "LabDataWarning",
+    "LabFit",
+    "ModelCurve",
+    "ScaledModel",
+    "as_model",
+    "compare",
+    "estimate_noise",
+    "fit",
+    "lab_onset",
+    "plot_overlay",
+    "plot_residuals",
+    "predict",
+    "read_curve",
+    "save_figures",
+]

@@ -1,0 +1,493 @@
+"""Fitting the model's current curve to a lab curve, and predicting it from an etch rate.
+
+The model gives the mean current Ī(t) against the dimensionless etch time
+t.  A lab records I against real time τ_lab.  :func:`fit` finds the time
+scale τ (lab seconds per etch-time unit), the offset t0 (s) and the current
+scale a of
+
+    I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ)
+
+by robust least squares.  :func:`predict` goes the other way: a known etch
+rate fixes τ = v0 / etch_rate, and the model's curve is placed on the lab's
+time axis without fitting; :func:`compare` scores such a fixed prediction
+against a lab curve.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._errors import IllPosedFitError, ParameterError
+from ._model import ModelCurve, ScaledModel, as_model
+from ._read import LabCurve
+
+__all__ = ["LOSSES", "LabFit", "compare", "estimate_noise", "fit", "lab_onset", "predict"]
+
+#: Robust losses of :func:`scipy.optimize.least_squares` that :func:`fit` accepts.
+LOSSES = ("soft_l1", "huber", "cauchy", "arctan", "linear")
+
+# Onset threshold: the lab current has risen clearly above its baseline once
+# it exceeds it by the larger of _ONSET_SIGMAS noise standard deviations and
+# _ONSET_FRACTION of the total rise, for _PERSIST points in a row.
+_ONSET_SIGMAS = 5.0
+_ONSET_FRACTION = 0.05
+_PERSIST = 3
+
+
+@dataclass(frozen=True)
+class LabFit:
+    """The comparison of a lab curve with the model: fitted or predicted scales, quality.
+
+    Attributes
+    ----------
+    time_scale_s, time_scale_s_err : float
+        τ, lab seconds per etch-time unit, and its standard error.
+    time_offset_s, time_offset_s_err : float
+        t0 (s): the lab time of etch time 0, and its standard error.
+    current_scale, current_scale_err : float
+        a, lab current per model current, and its standard error.
+    covariance : ndarray, shape (3, 3)
+        Covariance of (τ, t0, a).  Errors and covariance are NaN for a
+        prediction (:func:`compare`), whose scales are given, not fitted.
+    r_squared : float
+        1 − Σ(I_lab − I_model)² / Σ(I_lab − mean I_lab)².
+    n_points : int
+        Lab points compared.
+    outside_band : tuple of (float, float)
+        Lab time intervals (s, first and last point) where the lab curve
+        lies outside the model's scaled spread band by more than
+        ``noise_k`` times its noise.
+    noise_A : float
+        Robust estimate of the lab curve's noise standard deviation (A).
+    lab_onset_s : float
+        Where the lab current first rises clearly above its baseline (s).
+    model_onset : float
+        Etch time where the model's mean current leaves zero.
+    n_beyond_model : int
+        Lab points whose etch time lies outside the model's snapshot range
+        (there the model is held at its end values).
+    fitted : bool
+        True for :func:`fit`, False for a prediction scored by :func:`compare`.
+    loss, f_scale_A : str, float
+        The robust loss and its soft margin (A).
+    band : str
+        What the spread band is.
+    nfev : int
+        Model evaluations of the fit.
+    residuals_A : ndarray
+        I_lab − I_model at the lab times (A).
+    curve : LabCurve
+    model : ModelCurve
+    """
+
+    time_scale_s: float
+    time_scale_s_err: float
+    time_offset_s: float
+    time_offset_s_err: float
+    current_scale: float
+    current_scale_err: float
+    covariance: np.ndarray = field(repr=False)
+    r_squared: float
+    n_points: int
+    outside_band: tuple[tuple[float, float], ...]
+    noise_A: float
+    lab_onset_s: float
+    model_onset: float
+    n_beyond_model: int
+    fitted: bool
+    loss: str
+    f_scale_A: float
+    band: str
+    nfev: int
+    residuals_A: np.ndarray = field(repr=False)
+    curve: LabCurve = field(repr=False)
+    model: ModelCurve = field(repr=False)
+
+    @property
+    def scaled(self) -> ScaledModel:
+        """The model on the lab's axes with these scales."""
+        return ScaledModel(self.model, self.time_scale_s, self.time_offset_s,
+                           self.current_scale)
+
+    def to_dict(self) -> dict:
+        """A JSON-ready summary (NaN becomes None)."""
+        def num(x):
+            x = float(x)
+            return x if math.isfinite(x) else None
+
+        return {
+            "time_scale_s": num(self.time_scale_s),
+            "time_scale_s_err": num(self.time_scale_s_err),
+            "time_offset_s": num(self.time_offset_s),
+            "time_offset_s_err": num(self.time_offset_s_err),
+            "current_scale": num(self.current_scale),
+            "current_scale_err": num(self.current_scale_err),
+            "r_squared": num(self.r_squared),
+            "n_points": int(self.n_points),
+            "outside_band": [[num(a), num(b)] for a, b in self.outside_band],
+            "noise_A": num(self.noise_A),
+            "lab_onset_s": num(self.lab_onset_s),
+            "model_onset": num(self.model_onset),
+            "n_beyond_model": int(self.n_beyond_model),
+            "fitted": bool(self.fitted),
+            "loss": self.loss,
+            "f_scale_A": num(self.f_scale_A),
+            "band": self.band,
+            "covariance": [[num(c) for c in row] for row in np.asarray(self.covariance)],
+            "lab_file": str(self.curve.source) if self.curve.source else None,
+            "lab_columns": list(self.curve.columns),
+            "lab_units": list(self.curve.units),
+            "lab_rows_dropped": int(self.curve.n_dropped),
+            "model_source": self.model.source,
+            "model_runs": self.model.runs,
+        }
+
+
+# ------------------------------------------------------------------ onset and noise
+
+def estimate_noise(current_A) -> float:
+    """Robust noise standard deviation of a sampled curve (A).
+
+    From the second differences d_k = I_{k+1} − 2 I_k + I_{k−1}, which
+    remove any locally linear signal and have variance 6 σ² for white
+    noise: σ = 1.4826 · MAD(d) / √6.  O(n log n).
+    """
+    i = np.asarray(current_A, dtype=float)
+    if i.size < 3:
+        return 0.0
+    d = np.diff(i, 2)
+    mad = np.median(np.abs(d - np.median(d)))
+    return float(1.482602218505602 * mad / math.sqrt(6.0))
+
+
+def _first_persistent(mask: np.ndarray, run: int = _PERSIST) -> int | None:
+    """First index from which ``run`` consecutive entries of ``mask`` are True."""
+    run = min(run, mask.size)
+    if run == 0:
+        return None
+    ok = np.convolve(mask.astype(int), np.ones(run, dtype=int), mode="valid") == run
+    idx = np.flatnonzero(ok)
+    return int(idx[0]) if idx.size else None
+
+
+def _rise(curve: LabCurve, noise: float):
+    """Baseline, polarity, total rise and onset threshold of a lab curve."""
+    i = curve.current_A
+    m = max(3, i.size // 10)
+    base = float(np.median(i[:m]))
+    up = float(np.quantile(i, 0.98)) - base
+    down = base - float(np.quantile(i, 0.02))
+    sign = 1.0 if up >= down else -1.0
+    rise = max(up, down)
+    thr = max(_ONSET_SIGMAS * noise, _ONSET_FRACTION * rise)
+    return base, sign, rise, thr
+
+
+def lab_onset(curve: LabCurve, *, noise_A: float | None = None) -> float:
+    """Lab time (s) where the current first rises clearly above its baseline.
+
+    The baseline is the median of the first tenth of the points (at least
+    3); the current has risen clearly once it exceeds the baseline by
+    max(5 σ, 5 % of the total rise) for 3 points in a row (σ from
+    :func:`estimate_noise`).  A falling curve (reversed polarity) is
+    treated alike.
+
+    Raises
+    ------
+    IllPosedFitError
+        If the curve never rises clearly above its baseline.
+    """
+    noise = estimate_noise(curve.current_A) if noise_A is None else float(noise_A)
+    base, sign, rise, thr = _rise(curve, noise)
+    k = _first_persistent(sign * (curve.current_A - base) > thr) if rise > thr else None
+    if k is None:
+        raise IllPosedFitError(
+            f"{curve._name}: the lab current never rises clearly above its baseline "
+            f"(rise {rise:.3g} A, noise {noise:.3g} A); there is no onset to fit")
+    return float(curve.time_s[k])
+
+
+def _starts(curve: LabCurve, model: ModelCurve, noise: float) -> list[np.ndarray]:
+    """Starting points (τ, t0, a) from matching the onset and the half rise."""
+    t, i = curve.time_s, curve.current_A
+    base, sign, rise, thr = _rise(curve, noise)
+    k1 = _first_persistent(sign * (i - base) > thr) if rise > thr else None
+    if k1 is None:
+        lab_onset(curve, noise_A=noise)  # raises the error that says why
+    k2 = _first_persistent(sign * (i - base) > max(0.5 * rise, thr))
+    k2 = k1 if k2 is None else k2
+    u = np.linspace(model.t[0], model.t[-1], 4001)
+    mu = model.mean(u)
+    mb = float(mu[0])
+    mrise = float(np.max(mu) - mb)
+    frac = thr / rise
+    u1 = float(u[np.argmax(mu - mb > frac * mrise)])
+    u2 = float(u[np.argmax(mu - mb > max(0.5, frac) * mrise)])
+    t1, t2 = float(t[k1]), float(t[k2])
+    span_model = model.t[-1] - model.t[0]
+    if u2 > u1 and t2 > t1:
+        tau = (t2 - t1) / (u2 - u1)
+    else:
+        tau = (t[-1] - t1) / max(model.t[-1] - u1, 0.5 * span_model)
+    tau = max(tau, (t[-1] - t[0]) / (100.0 * span_model))
+    a = sign * rise / mrise
+    return [np.array([tau * f, t1 - tau * f * u1, a]) for f in (1.0, 0.6, 1.7)]
+
+
+def _loss_derivatives(loss: str, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ρ'(z) and ρ''(z) of scipy's robust losses, z = (r / f_scale)²."""
+    if loss == "linear":
+        return np.ones_like(z), np.zeros_like(z)
+    if loss == "soft_l1":
+        return (1 + z) ** -0.5, -0.5 * (1 + z) ** -1.5
+    if loss == "huber":
+        inner = z <= 1
+        zs = np.where(inner, 1.0, z)
+        return np.where(inner, 1.0, zs**-0.5), np.where(inner, 0.0, -0.5 * zs**-1.5)
+    if loss == "cauchy":
+        return 1 / (1 + z), -1 / (1 + z) ** 2
+    return 1 / (1 + z**2), -2 * z / (1 + z**2) ** 2  # arctan
+
+
+def _covariance(jm: np.ndarray, r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
+    """Asymptotic covariance of an M-estimate (Huber 1981, Sec. 7.6).
+
+    ψ(r) = r ρ'((r/f)²) is the influence of a residual and ψ'(r) = ρ' + 2 z ρ'';
+    cov = [Σψ² / (n − p)] / [Σψ' / n]² · (JᵀJ)⁻¹, which for the linear
+    loss is the least-squares s² (JᵀJ)⁻¹ with s² = Σr² / (n − p).
+    """
+    n, p = jm.shape
+    z = (r / f_scale) ** 2
+    d1, d2 = _loss_derivatives(loss, z)
+    psi = r * d1
+    dpsi = d1 + 2 * z * d2
+    factor = (np.sum(psi**2) / (n - p)) / (np.mean(dpsi) ** 2)
+    return factor * np.linalg.inv(jm.T @ jm)
+
+
+# ------------------------------------------------------------------ assessment
+
+def _intervals(time_s: np.ndarray, mask: np.ndarray) -> tuple[tuple[float, float], ...]:
+    """Maximal runs of True in ``mask`` as (first time, last time)."""
+    if not mask.any():
+        return ()
+    m = np.concatenate(([False], mask, [False])).astype(np.int8)
+    edges = np.flatnonzero(np.diff(m))
+    starts, ends = edges[::2], edges[1::2]
+    return tuple((float(time_s[a]), float(time_s[b - 1]))
+                 for a, b in zip(starts, ends, strict=True))
+
+
+def _assess(curve: LabCurve, scaled: ScaledModel, noise: float, noise_k: float):
+    t, i = curve.time_s, curve.current_A
+    pred = scaled.current(t)
+    resid = i - pred
+    ss_res = float(np.sum(resid**2))
+    ss_tot = float(np.sum((i - i.mean()) ** 2))
+    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else float("nan")
+    lo, hi = scaled.band(t)
+    tol = noise_k * noise
+    outside = (i < lo - tol) | (i > hi + tol)
+    u = scaled.etch_time(t)
+    beyond = int(np.count_nonzero((u < scaled.model.t[0]) | (u > scaled.model.t[-1])))
+    resid.flags.writeable = False
+    return resid, r2, _intervals(t, outside), beyond
+
+
+def _check_common(curve, noise_k):
+    if not isinstance(curve, LabCurve):
+        raise ParameterError(f"curve: expected a LabCurve (condperc.labdata.read_curve), "
+                             f"got {type(curve).__name__}")
+    if isinstance(noise_k, bool) or not (np.isfinite(noise_k) and noise_k >= 0):
+        raise ParameterError(f"noise_k: must be a non-negative number, got {noise_k!r}")
+
+
+# ------------------------------------------------------------------ public entries
+
+def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
+        band_k: float = 1.0, noise_k: float = 3.0) -> LabFit:
+    """Fit the model's mean current curve to a lab curve.
+
+    Finds τ, t0 and a in I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ).
+
+    Parameters
+    ----------
+    curve : LabCurve
+        The lab curve (:func:`read_curve`).
+    model : ModelCurve, ExperimentResult, path or table
+        The model: a :class:`ModelCurve`, an experiment result, an output
+        folder of ``condperc run``, or a table with columns ``t``,
+        ``current_mean_A``, ``current_std_A`` (:func:`as_model`).
+    loss : str
+        Loss of :func:`scipy.optimize.least_squares` (default ``soft_l1``,
+        robust against outlying points), one of :data:`LOSSES`.
+    band : {"auto", "percentile", "std"}
+        The model's spread band: 10–90 % of the runs if the per-run
+        currents are known (``auto``), or mean ± ``band_k`` · std.
+    band_k : float
+        Width of the std band.
+    noise_k : float
+        A lab point is outside the band when it misses it by more than
+        ``noise_k`` times the lab noise (the band is the spread of the
+        arrays, the lab curve adds its own measurement noise).
+
+    Returns
+    -------
+    LabFit
+
+    Raises
+    ------
+    IllPosedFitError
+        The model's mean current is zero everywhere, the lab curve has no
+        clear onset, or the data do not determine the three scales (for
+        instance when the lab curve covers none of the model's rise).
+    ParameterError
+        For a bad option.
+
+    Notes
+    -----
+    The start is the match of two features: the lab onset (the current
+    first exceeds its baseline by max(5 σ, 5 % of the rise), see
+    :func:`lab_onset`) and the half rise, against the etch times where the
+    model's mean crosses the same fractions of its own rise; the scale a
+    starts as the ratio of the rises.  The fit runs from that start and
+    from τ × 0.6 and τ × 1.7 (onset kept) and keeps the lowest cost.  The
+    loss is soft at ``f_scale = 2 σ``, σ the lab noise from
+    :func:`estimate_noise`.  Standard errors are the square roots of the
+    diagonal of the covariance K · s² (JᵀJ)⁻¹: J is the Jacobian of the
+    model at the solution (analytic, from the PCHIP interpolant's
+    derivative), s² = Σ r² / (n − 3) the residual variance, and K the
+    robust loss's correction (Huber 1981, Sec. 7.6), with s² K = [Σψ(r)² /
+    (n − 3)] / [mean ψ'(r)]², ψ the loss's influence function; K = 1 for
+    the linear loss, and about 1.1 for soft_l1 with Gaussian noise.  Each evaluation costs
+    O(n) for n lab points; a fit takes a few dozen evaluations.
+    """
+    from scipy.optimize import least_squares
+
+    _check_common(curve, noise_k)
+    if loss not in LOSSES:
+        raise ParameterError(f"loss: must be one of {', '.join(LOSSES)}, got {loss!r}")
+    model = as_model(model, band=band, band_k=band_k)
+    if not np.any(model.mean_A != 0):
+        raise IllPosedFitError(f"{model.source}: the model's mean current is zero at every "
+                               "etch time (no run conducts); there is nothing to fit")
+    t, i = curve.time_s, curve.current_A
+    noise = estimate_noise(i)
+    scale = float(np.max(np.abs(i)))
+    if scale == 0:
+        raise IllPosedFitError(f"{curve._name}: the lab current is zero everywhere")
+    f_scale = max(2.0 * noise, 1e-9 * scale)
+
+    def resid(x):
+        tau, t0, a = x
+        return (a * model.mean((t - t0) / tau) - i) / scale
+
+    def jac(x):
+        tau, t0, a = x
+        u = (t - t0) / tau
+        d = model.mean_derivative(u)
+        return np.column_stack((-a * d * u / tau, -a * d / tau, model.mean(u))) / scale
+
+    starts = _starts(curve, model, noise)
+    lower = np.array([starts[0][0] * 1e-6, -np.inf, -np.inf])
+    best = None
+    nfev = 0
+    for x0 in starts:
+        res = least_squares(resid, x0, jac=jac, bounds=(lower, np.inf), loss=loss,
+                            f_scale=f_scale / scale, x_scale="jac", method="trf")
+        nfev += int(res.nfev)
+        if best is None or res.cost < best.cost:
+            best = res
+    x = best.x
+    r = resid(x)
+    jm = jac(x)
+    n = t.size
+    sv = np.linalg.svd(jm, compute_uv=False)
+    if sv[-1] <= 1e-10 * sv[0] or not np.all(np.isfinite(sv)):
+        raise IllPosedFitError(
+            f"{curve._name}: the lab curve does not determine τ, t0 and a (the fit ends "
+            f"with the lab points at etch times {(t[0] - x[1]) / x[0]:.3g} to "
+            f"{(t[-1] - x[1]) / x[0]:.3g}, where the model's curve is flat)")
+    cov = _covariance(jm, r, loss, f_scale / scale)
+    cov.flags.writeable = False
+    err = np.sqrt(np.diag(cov))
+    scaled = ScaledModel(model, x[0], x[1], x[2])
+    residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k)
+    return LabFit(float(x[0]), float(err[0]), float(x[1]), float(err[1]), float(x[2]),
+                  float(err[2]), cov, r2, n, outside, noise, lab_onset(curve, noise_A=noise),
+                  model.onset, beyond, True, loss, f_scale, model.band, nfev, residuals,
+                  curve, model)
+
+
+def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: float = 1.0,
+            v0: float | None = None, band: str = "auto", band_k: float = 1.0) -> ScaledModel:
+    """The model's I–t curve in real time, from a known etch rate (no fit).
+
+    One etch-time unit exposes ``v0`` of wire; an etch that removes the
+    template at ``etch_rate`` takes τ = v0 / etch_rate seconds for it.
+
+    Parameters
+    ----------
+    model : ModelCurve, ExperimentResult, path or table
+        As for :func:`fit`.
+    etch_rate : float or str
+        The etch rate, in m/s, or a string with units (``"2 nm/s"``).
+    time_offset_s : float
+        t0 (s): the lab time at which the etch starts (default 0).
+    current_scale : float
+        a (default 1: the model's own bias and resistances).
+    v0 : float, optional
+        Exposed length per etch-time unit (m); default the model's (from
+        its parameters).
+
+    Returns
+    -------
+    ScaledModel
+        ``.current(time_s)`` and ``.band(time_s)`` give the predicted curve.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive etch rate, or no ``v0`` known.
+    """
+    from ..units import to_si
+
+    rate = to_si(etch_rate, "m/s", name="etch_rate")
+    if not (math.isfinite(rate) and rate > 0):
+        raise ParameterError(f"etch_rate: must be positive, got {etch_rate!r}")
+    model = as_model(model, band=band, band_k=band_k)
+    v0 = model.v0 if v0 is None else to_si(v0, "m", name="v0")
+    if v0 is None:
+        raise ParameterError(f"v0: {model.source} does not record v0 (no params.toml); "
+                             "give v0 (m per etch-time unit)")
+    if not (math.isfinite(v0) and v0 > 0):
+        raise ParameterError(f"v0: must be positive, got {v0!r}")
+    return ScaledModel(model, v0 / rate, time_offset_s, current_scale)
+
+
+def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0) -> LabFit:
+    """Score a fixed model curve (from :func:`predict`) against a lab curve.
+
+    Returns a :class:`LabFit` with ``fitted=False``: the given scales, NaN
+    errors, and R², the band exits and the residuals as for :func:`fit`.
+    """
+    _check_common(curve, noise_k)
+    if not isinstance(scaled, ScaledModel):
+        raise ParameterError(f"scaled: expected a ScaledModel (condperc.labdata.predict), "
+                             f"got {type(scaled).__name__}")
+    noise = estimate_noise(curve.current_A)
+    try:
+        onset = lab_onset(curve, noise_A=noise)
+    except IllPosedFitError:
+        onset = float("nan")
+    residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k)
+    nan = float("nan")
+    cov = np.full((3, 3), nan)
+    cov.flags.writeable = False
+    return LabFit(scaled.time_scale_s, nan, scaled.time_offset_s, nan, scaled.current_scale,
+                  nan, cov, r2, curve.n_points, outside, noise, onset, scaled.model.onset,
+                  beyond, False, "none", nan, scaled.model.band, 0, residuals, curve,
+                  scaled.model)
