@@ -25,11 +25,15 @@ The experiment (ensembles, checkpoints, figures)
     :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
 The paper's arithmetic
     :mod:`condperc.audit`
+Lab curves
+    :mod:`condperc.labdata`: read a measured I–t curve, fit the model's
+    time scale, offset and current scale to it, or predict it from an etch
+    rate
 Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import experiment, mechanics, percolation, physics, scaling, units
+from . import experiment, labdata, mechanics, percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -66,6 +70,7 @@ __all__ = [
     "__version__",
     "cluster_stats",
     "experiment",
+    "labdata",
     "load_params",
     "load_run",
     "mechanics",
