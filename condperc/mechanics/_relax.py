@@ -45,7 +45,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian, contact_fractions
+from ._kernels import assemble_hessian, contact_fractions, pcg
 from ._model import SKIN, ArrayModel
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
@@ -101,6 +101,7 @@ class ContactLog:
     def __init__(self):
         self.items: list[tuple[int, int, float]] = []
         self.pairs: set[tuple[int, int]] = set()
+        self.neighbours: dict[int, list[int]] = {}
 
     def add(self, i: int, j: int, t: float) -> bool:
         key = (min(i, j), max(i, j))
@@ -108,7 +109,18 @@ class ContactLog:
             return False
         self.pairs.add(key)
         self.items.append((key[0], key[1], t))
+        self.neighbours.setdefault(key[0], []).append(key[1])
+        self.neighbours.setdefault(key[1], []).append(key[0])
         return True
+
+    def near(self, seeds, hops: int) -> set[int]:
+        """Wires within ``hops`` contacts of ``seeds``."""
+        seen = set(seeds)
+        front = list(seeds)
+        for _ in range(hops):
+            front = [b for a in front for b in self.neighbours.get(a, ()) if b not in seen]
+            seen.update(front)
+        return seen
 
     def __len__(self) -> int:
         return len(self.items)
@@ -137,6 +149,166 @@ def _factor(a):
     if not np.all(lu.U.diagonal() > 0):
         return None
     return lu
+
+
+#: Largest number of bundle unknowns solved by sparse LU; above it, CG.
+#: SuperLU costs 2 ms at 20 x 20 but 105 ms at 100 x 100 and 1.3 s at
+#: 300 x 300 per factorisation (measured), preconditioned CG a few ms.
+DIRECT_MAX = 200
+#: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
+CG_RTOL_NEWTON = 1e-6
+CG_RTOL_FLOW = 1e-3
+CG_MAXIT = 2000
+
+
+def _bundle_sum(index: np.ndarray, values: np.ndarray, nb: int) -> np.ndarray:
+    """Sum the rows of ``values`` (n, k) into ``nb`` bundles by ``index``."""
+    return np.column_stack([np.bincount(index, values[:, c], minlength=nb)
+                            for c in range(values.shape[1])]).reshape(nb, values.shape[1])
+
+
+class _Linear:
+    """The bundle Hessian at one point, and solves with ``H + sigma M``.
+
+    Small systems use SuperLU in symmetric mode, whose pivots give the
+    inertia exactly; large ones use matrix-free block-Jacobi preconditioned
+    CG, which meets negative curvature when ``H + sigma M`` is not positive
+    definite.
+    """
+
+    def __init__(self, dof, nb, mass, h_s, h_p, lab, model):
+        self.nb = nb
+        self.mdiag = mass.astype(float)
+        free = dof >= 0
+        dspring = _bundle_sum(dof[free], h_s[free], nb)
+        bi, bj = dof[model.pi], dof[model.pj]
+        keep = (lab[model.pi] != lab[model.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
+        self.qi = np.ascontiguousarray(bi[keep])
+        self.qj = np.ascontiguousarray(bj[keep])
+        self.qh = np.ascontiguousarray(h_p[keep])
+        ddiag = dspring.copy()
+        for side in (self.qi, self.qj):
+            ok = side >= 0
+            ddiag += _bundle_sum(side[ok], self.qh[ok], nb)
+        self.dspring, self.ddiag = dspring, ddiag
+        self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
+        self.direct = 2 * nb <= DIRECT_MAX
+        if self.direct:
+            rows, cols, vals = assemble_hessian(dof, h_s, model.pi, model.pj, h_p, lab)
+            self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
+
+    def solve(self, rhs: np.ndarray, sigma: float):
+        """``(H + sigma M)^-1 rhs`` (nb, 2), or None if that matrix is not positive definite."""
+        if self.direct:
+            a = self.hess
+            if sigma:
+                a = a + sp.diags(np.repeat(sigma * self.mdiag, 2), format="csc")
+            lu = _factor(a)
+            return None if lu is None else lu.solve(rhs.ravel()).reshape(self.nb, 2)
+        rtol = CG_RTOL_NEWTON if sigma == 0.0 else CG_RTOL_FLOW
+        x, status, _ = pcg(rhs, self.dspring, self.ddiag, self.qi, self.qj, self.qh,
+                           sigma * self.mdiag, rtol, CG_MAXIT)
+        return x if status == 0 else None
+
+    def positive_definite(self, rng: np.random.Generator) -> bool:
+        if self.direct:
+            return _factor(self.hess) is not None
+        probe = rng.standard_normal((self.nb, 2))
+        return self.solve(probe, 0.0) is not None
+
+
+#: Zipping: after a merge, the wires of this many contacts around a pair
+#: that closes inside the new bundle may adjust to close it.
+ZIP_HOPS = 2
+ZIP_ROUNDS = 64
+
+
+def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.ndarray):
+    """Smallest displacement of the ``movable`` tips that puts every pair in ``cons``
+    at the contact distance (Gauss-Newton on the constraints); None if infeasible."""
+    target = model.two_r + model.d0
+    col = {int(k): c for c, k in enumerate(movable)}
+    uu = u.copy()
+    box = np.array(model.box)
+    for _ in range(30):
+        x = model.positions(uu)
+        d = x[cons[:, 0]] - x[cons[:, 1]]
+        if box[0] > 0:
+            d -= box * np.rint(d / box)
+        r = np.sqrt((d * d).sum(1))
+        c = r - target
+        if np.abs(c).max() < 1e-13:
+            return uu
+        n = d / r[:, None]
+        jac = np.zeros((cons.shape[0], 2 * movable.size))
+        for m, (a, b) in enumerate(cons):
+            if a in col:
+                jac[m, 2 * col[a]:2 * col[a] + 2] += n[m]
+            if b in col:
+                jac[m, 2 * col[b]:2 * col[b] + 2] -= n[m]
+        y, *_ = np.linalg.lstsq(jac @ jac.T, c, rcond=1e-12)
+        step = -(jac.T @ y).reshape(-1, 2)
+        if np.abs(step).max() > 0.5:  # not a small adjustment: refuse
+            return None
+        uu[movable] += step
+    return None
+
+
+def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float,
+         contacts: ContactLog) -> int:
+    """Close the pairs of a freshly merged bundle that cannot stay open.
+
+    A rigid bundle would freeze the fourth side of a 2 x 2 bundle open (the
+    two pairs meet at one contact first).  In the etchant the tips of such a
+    pair pull together as soon as the van der Waals stiffness
+    ``2.5 a / g^3.5`` exceeds the series stiffness of their two
+    cantilevers (the same tangency that sets the pair snap-in; fixed
+    boundary wires count as infinitely stiff), so such a pair is closed:
+    the tips within ``ZIP_HOPS`` contacts of it take the smallest
+    displacement that puts it, and every contact among them, at the contact
+    distance.  A closure that would need more than half a wall gap, or
+    bring any other pair below contact, is not made.
+    """
+    formed = 0
+    rejected: set[tuple[int, int]] = set()
+    compliance = np.where(model.fixed, 0.0, model.ell**3)
+    for _ in range(ZIP_ROUNDS):
+        lab = bundles.label
+        mem = lab == root
+        _, _, _, gap, _ = model.pairs(u, lab, want_hessian=False)
+        inside = mem[model.pi] & mem[model.pj] & (gap < model.g_on)
+        idx = np.flatnonzero(inside)
+        if idx.size == 0:
+            return formed
+        cinv = compliance[model.pi[idx]] + compliance[model.pj[idx]]
+        g = gap[idx]
+        closing = (cinv > 0) & (2.5 * model.coef()[idx] / g**3.5 * cinv >= 1.0)
+        order = idx[closing][np.argsort(g[closing])]
+        pick = None
+        for q in order:
+            key = (int(model.pi[q]), int(model.pj[q]))
+            if key not in contacts.pairs and key not in rejected:
+                pick = key
+                break
+        if pick is None:
+            return formed
+        a, b = pick
+        movable = np.array(sorted(k for k in contacts.near((a, b), ZIP_HOPS)
+                                  if not model.fixed[k]), dtype=np.int64)
+        ms = set(movable.tolist())
+        cons = [(x, y) for x in ms for y in contacts.neighbours.get(x, ()) if x < y or y not in ms]
+        cons = np.array([*sorted(set(cons)), pick], dtype=np.int64).reshape(-1, 2)
+        trial = _project(model, u, movable, cons) if movable.size else None
+        if trial is not None:
+            g_t = model.pairs(trial, lab, want_hessian=False)[3]
+            if g_t.min() < model.d0 * (1.0 - 1e-9):
+                trial = None
+        if trial is None:
+            rejected.add(pick)
+            continue
+        u[:] = trial
+        formed += contacts.add(a, b, t)
+    return formed
 
 
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
@@ -170,6 +342,8 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
                               & (gap < model.d0 + CONTACT_EPS))
         for q in near:
             formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
+        if model.params.zipping:
+            formed += _zip(model, u, bundles, int(bundles.label[i]), t, contacts)
 
 
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
@@ -209,7 +383,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     neighbour graph, plus ``O(N)`` kernel work.
     """
     info = RelaxInfo()
-    sigma = 0.0
+    sigma = sigma_mem = 0.0
     pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
     dof, nb, mass = bundles.dof()
@@ -224,15 +398,12 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         e_p, g_p, h_p, _, _ = model.pairs(u, lab)
         energy = e_s + e_p
         gw = g_s + g_p
-        grad = np.zeros((nb, 2))
-        np.add.at(grad, dof[free], gw[free])
-        grad = grad.ravel()
+        grad = _bundle_sum(dof[free], gw[free], nb).ravel()
         res = float(np.max(np.abs(grad)))
         info.residual = res
-        rows, cols, vals = assemble_hessian(dof, h_s, model.pi, model.pj, h_p, lab)
-        hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
+        lin = _Linear(dof, nb, mass, h_s, h_p, lab, model)
         if res < tol:
-            if pd_here or _factor(hess) is not None:
+            if pd_here or lin.positive_definite(rng):
                 info.converged = True
                 return info
             # a stationary point that is not a minimum: kick off it
@@ -240,17 +411,19 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             info.kicks += 1
             continue
         info.iterations += 1
-        mdiag = np.repeat(mass.astype(float), 2)
-        scale = float(np.mean(np.abs(hess.diagonal()) / mdiag))
+        scale = lin.scale
         if 0.0 < sigma < 4e-3 * scale:
             sigma = 0.0
         while True:
-            lu = _factor(hess + sp.diags(sigma * mdiag, format="csc") if sigma else hess)
-            if lu is not None:
+            d = lin.solve(-grad.reshape(nb, 2), sigma)
+            if d is not None:
                 break
-            sigma = max(4.0 * sigma, 1e-3 * scale)
+            # not positive definite: restart the damping from the last one that worked
+            sigma = max(4.0 * sigma, 1e-3 * scale) if sigma else max(0.25 * sigma_mem,
+                                                                     1e-3 * scale)
+        if sigma:
+            sigma_mem = sigma
         newton = sigma == 0.0
-        d = -lu.solve(grad).reshape(nb, 2)
         dmax = float(np.max(np.abs(d)))
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
@@ -299,7 +472,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             continue
         del slope0
         u[:] = trial
-        pd_here = newton and float(np.max(np.abs(sw))) < 1e-6
+        pd_here = newton and lin.direct and float(np.max(np.abs(sw))) < 1e-6
         if not newton:
             sigma *= 0.25
         if hit.size:
@@ -308,6 +481,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                 info.contacts += n_new
                 dof, nb, mass = bundles.dof()
                 pd_here = False
+                sigma = 0.0  # try Newton on the new bundles first
     raise ConvergenceError(
         f"relaxation: no equilibrium at etch time {t:g} after {MAX_ITERATIONS} iterations "
         f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"
