@@ -119,9 +119,7 @@ class ContactHistory:
         c = self.contacts
         n = self.rows * self.cols
         if len(c) and (c.i.min() < 0 or c.j.max() >= n or np.any(c.i == c.j)):
-            raise CondpercError(
-                f"contacts: node indices must be distinct and in [0, {n - 1}]"
-            )
+            raise CondpercError(f"contacts: node indices must be distinct and in [0, {n - 1}]")
         object.__setattr__(
             self, "times", _readonly(np.asarray(self.times, dtype=np.float64).ravel())
         )

@@ -33,12 +33,32 @@ __all__ = [
 ]
 
 
-def _p(default, unit="", *, lo=None, hi=None, lo_open=True, hi_open=False, doc="",
-       choices=None, kind=float):
+def _p(
+    default,
+    unit="",
+    *,
+    lo=None,
+    hi=None,
+    lo_open=True,
+    hi_open=False,
+    doc="",
+    choices=None,
+    kind=float,
+):
     """A dataclass field with its SI unit, accepted range and description."""
-    return field(default=default, metadata=dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open,
-                                                hi_open=hi_open, doc=doc, choices=choices,
-                                                kind=kind))
+    return field(
+        default=default,
+        metadata=dict(
+            unit=unit,
+            lo=lo,
+            hi=hi,
+            lo_open=lo_open,
+            hi_open=hi_open,
+            doc=doc,
+            choices=choices,
+            kind=kind,
+        ),
+    )
 
 
 @dataclass(frozen=True)
@@ -52,51 +72,105 @@ class Params:
     """
 
     # array
-    rows: int = _p(20, lo=1, hi=100_000, lo_open=False, kind=int,
-                   doc="rows of the square array (the paper does not give its size)")
-    cols: int = _p(20, lo=1, hi=100_000, lo_open=False, kind=int,
-                   doc="columns; the electrodes touch the first and the last column")
+    rows: int = _p(
+        20,
+        lo=1,
+        hi=100_000,
+        lo_open=False,
+        kind=int,
+        doc="rows of the square array (the paper does not give its size)",
+    )
+    cols: int = _p(
+        20,
+        lo=1,
+        hi=100_000,
+        lo_open=False,
+        kind=int,
+        doc="columns; the electrodes touch the first and the last column",
+    )
     radius: float = _p(20e-9, "m", lo=0, hi=1e-5, doc="wire radius R")
-    wall_gap: float = _p(10e-9, "m", lo=0, hi=1e-5,
-                         doc="gap between neighbouring wires (paper's interpore separation d)")
+    wall_gap: float = _p(
+        10e-9,
+        "m",
+        lo=0,
+        hi=1e-5,
+        doc="gap between neighbouring wires (paper's interpore separation d)",
+    )
     # materials and forces
     youngs_modulus: float = _p(7.8e7, "Pa", lo=0, hi=1e13, doc="Young's modulus E")
     hamaker: float = _p(1e-20, "J", lo=0, hi=1e-17, doc="Hamaker constant A")
-    contact_distance: float = _p(0.165e-9, "m", lo=0, hi=1e-6,
-                                 doc="gap at which two tips adhere (Hamaker cut-off D0)")
-    interaction_cutoff: float = _p(25e-9, "m", lo=0, hi=1e-5,
-                                   doc="tips further apart than this gap do not attract")
-    bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
-                      doc="cantilever compliance: small deflection or the elastica")
+    contact_distance: float = _p(
+        0.165e-9, "m", lo=0, hi=1e-6, doc="gap at which two tips adhere (Hamaker cut-off D0)"
+    )
+    interaction_cutoff: float = _p(
+        25e-9, "m", lo=0, hi=1e-5, doc="tips further apart than this gap do not attract"
+    )
+    bending: str = _p(
+        "linear",
+        choices=("linear", "elastica"),
+        kind=str,
+        doc="cantilever compliance: small deflection or the elastica",
+    )
     # etch
-    v0: float = _p(50e-9, "m", lo=0, hi=1e-3,
-                   doc="exposed length per unit of etch time (not in the paper; see preset)")
-    length_spread: float = _p(0.15, lo=0, hi=1, lo_open=False, hi_open=True,
-                              doc="wire k is exposed by v0 t s_k, s_k ~ U[1 - spread, 1]")
-    boundary: str = _p("rigid", choices=("rigid", "free", "periodic"), kind=str,
-                       doc="outer ring infinitely stiff, free, or a periodic array")
+    v0: float = _p(
+        50e-9,
+        "m",
+        lo=0,
+        hi=1e-3,
+        doc="exposed length per unit of etch time (not in the paper; see preset)",
+    )
+    length_spread: float = _p(
+        0.15,
+        lo=0,
+        hi=1,
+        lo_open=False,
+        hi_open=True,
+        doc="wire k is exposed by v0 t s_k, s_k ~ U[1 - spread, 1]",
+    )
+    boundary: str = _p(
+        "rigid",
+        choices=("rigid", "free", "periodic"),
+        kind=str,
+        doc="outer ring infinitely stiff, free, or a periodic array",
+    )
     t_max: float = _p(13.0, lo=0, hi=1e6, doc="last etch time (paper: 13)")
     dt: float = _p(0.05, lo=0, hi=1e6, doc="etch step between mechanical relaxations")
     # electrical
-    contact_resistance: float = _p(100.0, "ohm", lo=0, hi=1e15,
-                                   doc="resistance of one wire-wire contact (not in the paper)")
+    contact_resistance: float = _p(
+        100.0, "ohm", lo=0, hi=1e15, doc="resistance of one wire-wire contact (not in the paper)"
+    )
     contact_resistance_model: str = _p(
-        "fixed", choices=("fixed", "lognormal", "two_population"), kind=str,
-        doc="fixed value, log-normal spread, or good and poor junctions")
-    contact_resistance_sigma: float = _p(0.5, lo=0, hi=10, lo_open=False,
-                                         doc="standard deviation of ln R for 'lognormal'")
-    poor_contact_fraction: float = _p(0.1, lo=0, hi=1, lo_open=False,
-                                      doc="fraction of poor junctions for 'two_population'")
-    poor_contact_resistance: float = _p(1e5, "ohm", lo=0, hi=1e15,
-                                        doc="resistance of a poor junction")
-    electrode_resistance: float = _p(10.0, "ohm", lo=0, hi=1e15, lo_open=False,
-                                     doc="resistance from an electrode to each wire it touches")
-    wire_resistance: bool = _p(False, kind=bool,
-                               doc="add each wire's own resistance (resistivity x length)")
-    wire_resistivity: float = _p(2.2e-8, "ohm*m", lo=0, hi=1.0,
-                                 doc="resistivity of the wire metal (bulk Au: 2.2e-8)")
-    bias_voltage: float = _p(0.1, "V", lo=-1e6, hi=1e6, lo_open=False,
-                             doc="bias between the electrodes; I(t) = V G(t)")
+        "fixed",
+        choices=("fixed", "lognormal", "two_population"),
+        kind=str,
+        doc="fixed value, log-normal spread, or good and poor junctions",
+    )
+    contact_resistance_sigma: float = _p(
+        0.5, lo=0, hi=10, lo_open=False, doc="standard deviation of ln R for 'lognormal'"
+    )
+    poor_contact_fraction: float = _p(
+        0.1, lo=0, hi=1, lo_open=False, doc="fraction of poor junctions for 'two_population'"
+    )
+    poor_contact_resistance: float = _p(
+        1e5, "ohm", lo=0, hi=1e15, doc="resistance of a poor junction"
+    )
+    electrode_resistance: float = _p(
+        10.0,
+        "ohm",
+        lo=0,
+        hi=1e15,
+        lo_open=False,
+        doc="resistance from an electrode to each wire it touches",
+    )
+    wire_resistance: bool = _p(
+        False, kind=bool, doc="add each wire's own resistance (resistivity x length)"
+    )
+    wire_resistivity: float = _p(
+        2.2e-8, "ohm*m", lo=0, hi=1.0, doc="resistivity of the wire metal (bulk Au: 2.2e-8)"
+    )
+    bias_voltage: float = _p(
+        0.1, "V", lo=-1e6, hi=1e6, lo_open=False, doc="bias between the electrodes; I(t) = V G(t)"
+    )
     material: str = _p("Au (paper, as printed)", kind=str, doc="label of the material")
 
     def __post_init__(self):
@@ -125,14 +199,20 @@ class Params:
     @property
     def pair_snap_in_length(self) -> float:
         """Analytic pair snap-in length L* (m), :func:`condperc.physics.pair_snap_in_length`."""
-        return float(physics.pair_snap_in_length(self.radius, self.wall_gap,
-                                                 self.youngs_modulus, self.hamaker))
+        return float(
+            physics.pair_snap_in_length(
+                self.radius, self.wall_gap, self.youngs_modulus, self.hamaker
+            )
+        )
 
     @property
     def lattice_instability_length(self) -> float:
         """Analytic instability length of the infinite uniform lattice (m)."""
-        return float(physics.lattice_instability_length(self.radius, self.wall_gap,
-                                                        self.youngs_modulus, self.hamaker))
+        return float(
+            physics.lattice_instability_length(
+                self.radius, self.wall_gap, self.youngs_modulus, self.hamaker
+            )
+        )
 
     def replace(self, **changes) -> Params:
         """A copy with some fields changed; values may be strings with units."""
@@ -179,8 +259,16 @@ def _check(f, value):
             raise ParameterError(f"{name}: must be {_range_text(m)}, got {value!r}")
         return value
     if kind is bool:
-        if isinstance(value, str) and value.strip().lower() in ("true", "false", "1", "0",
-                                                                "yes", "no", "on", "off"):
+        if isinstance(value, str) and value.strip().lower() in (
+            "true",
+            "false",
+            "1",
+            "0",
+            "yes",
+            "no",
+            "on",
+            "off",
+        ):
             return value.strip().lower() in ("true", "1", "yes", "on")
         if not isinstance(value, bool):
             raise ParameterError(f"{name}: expected true or false, got {value!r}")
@@ -214,6 +302,7 @@ def _check(f, value):
 
 # -- materials and presets -----------------------------------------------
 
+
 @dataclass(frozen=True)
 class Material:
     """Bulk properties of a wire metal, with where each number comes from."""
@@ -229,18 +318,36 @@ class Material:
 #: metal across water (the etchant).  Sources: see ``Material.source`` and
 #: shared/references.md.
 MATERIALS: dict[str, Material] = {
-    "Au": Material("Au", 78e9, 2.5e-19, 2.2e-8,
-                   "E: bulk textbook 78-79 GPa; A (Au-water-Au): AFM, Biggs & Mulvaney 1994; "
-                   "rho: bulk 2.2 uOhm cm"),
-    "Ag": Material("Ag", 83e9, 2.5e-19, 1.6e-8,
-                   "E: bulk textbook 83 GPa; A: mid-range of 1-4e-19 J (Tolias 2020 gives the "
-                   "Lifshitz table); rho: bulk 1.6 uOhm cm"),
-    "Ni": Material("Ni", 200e9, 1.5e-19, 6.9e-8,
-                   "E: bulk textbook 200 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); "
-                   "rho: bulk 6.9 uOhm cm"),
-    "Co": Material("Co", 209e9, 1.5e-19, 6.2e-8,
-                   "E: bulk textbook 209 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); "
-                   "rho: bulk 6.2 uOhm cm"),
+    "Au": Material(
+        "Au",
+        78e9,
+        2.5e-19,
+        2.2e-8,
+        "E: bulk textbook 78-79 GPa; A (Au-water-Au): AFM, Biggs & Mulvaney 1994; "
+        "rho: bulk 2.2 uOhm cm",
+    ),
+    "Ag": Material(
+        "Ag",
+        83e9,
+        2.5e-19,
+        1.6e-8,
+        "E: bulk textbook 83 GPa; A: mid-range of 1-4e-19 J (Tolias 2020 gives the "
+        "Lifshitz table); rho: bulk 1.6 uOhm cm",
+    ),
+    "Ni": Material(
+        "Ni",
+        200e9,
+        1.5e-19,
+        6.9e-8,
+        "E: bulk textbook 200 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); rho: bulk 6.9 uOhm cm",
+    ),
+    "Co": Material(
+        "Co",
+        209e9,
+        1.5e-19,
+        6.2e-8,
+        "E: bulk textbook 209 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); rho: bulk 6.2 uOhm cm",
+    ),
 }
 _MATERIAL_ALIASES = {"gold": "Au", "silver": "Ag", "nickel": "Ni", "cobalt": "Co"}
 
@@ -252,9 +359,18 @@ _MATERIAL_ALIASES = {"gold": "Au", "silver": "Ag", "nickel": "Ni", "cobalt": "Co
 PAPER_V0 = 50e-9
 
 _PAPER = dict(
-    rows=20, cols=20, radius=20e-9, wall_gap=10e-9, youngs_modulus=7.8e7, hamaker=1e-20,
-    contact_distance=0.165e-9, v0=PAPER_V0, length_spread=0.15, boundary="rigid",
-    t_max=13.0, material="Au (paper, as printed)",
+    rows=20,
+    cols=20,
+    radius=20e-9,
+    wall_gap=10e-9,
+    youngs_modulus=7.8e7,
+    hamaker=1e-20,
+    contact_distance=0.165e-9,
+    v0=PAPER_V0,
+    length_spread=0.15,
+    boundary="rigid",
+    t_max=13.0,
+    material="Au (paper, as printed)",
 )
 
 
@@ -265,8 +381,9 @@ def _onset_matched_v0(radius, wall_gap, youngs_modulus, hamaker) -> float:
     D0/g0 and the spread), so scaling v0 by L*/L*_paper gives the same
     lambda(t): the same clumping on the same etch-time axis.
     """
-    ref = physics.pair_snap_in_length(_PAPER["radius"], _PAPER["wall_gap"],
-                                      _PAPER["youngs_modulus"], _PAPER["hamaker"])
+    ref = physics.pair_snap_in_length(
+        _PAPER["radius"], _PAPER["wall_gap"], _PAPER["youngs_modulus"], _PAPER["hamaker"]
+    )
     new = physics.pair_snap_in_length(radius, wall_gap, youngs_modulus, hamaker)
     return float(PAPER_V0 * new / ref)
 
@@ -274,12 +391,14 @@ def _onset_matched_v0(radius, wall_gap, youngs_modulus, hamaker) -> float:
 def _material_values(material: str) -> dict[str, Any]:
     key = _MATERIAL_ALIASES.get(str(material).lower(), material)
     if key not in MATERIALS:
-        raise ParameterError(
-            f"material: must be one of {', '.join(MATERIALS)}, got {material!r}"
-        )
+        raise ParameterError(f"material: must be one of {', '.join(MATERIALS)}, got {material!r}")
     m = MATERIALS[key]
-    return dict(youngs_modulus=m.youngs_modulus, hamaker=m.hamaker,
-                wire_resistivity=m.resistivity, material=m.name)
+    return dict(
+        youngs_modulus=m.youngs_modulus,
+        hamaker=m.hamaker,
+        wire_resistivity=m.resistivity,
+        material=m.name,
+    )
 
 
 def _paper_preset() -> dict[str, Any]:
@@ -337,17 +456,24 @@ def preset(name: str = "paper", **overrides) -> Params:
     if name == "paper":
         base = _paper_preset()
         if "material" in overrides:
-            raise ParameterError("material: the paper preset has its own constants; "
-                                 "use preset('gold', material=...)")
+            raise ParameterError(
+                "material: the paper preset has its own constants; "
+                "use preset('gold', material=...)"
+            )
     elif name == "gold":
         base = _material_preset(overrides.pop("material", "Au"))
     else:
-        raise ParameterError(f"preset: unknown preset {name!r}; choose one of "
-                             f"{', '.join(PRESETS)}")
+        raise ParameterError(
+            f"preset: unknown preset {name!r}; choose one of {', '.join(PRESETS)}"
+        )
     params = params_from_dict({**base, **overrides})
     if name != "paper" and "v0" not in overrides:
-        params = dataclasses.replace(params, v0=_onset_matched_v0(
-            params.radius, params.wall_gap, params.youngs_modulus, params.hamaker))
+        params = dataclasses.replace(
+            params,
+            v0=_onset_matched_v0(
+                params.radius, params.wall_gap, params.youngs_modulus, params.hamaker
+            ),
+        )
     return params
 
 
@@ -362,6 +488,7 @@ def params_from_dict(values: dict[str, Any]) -> Params:
 
 
 # -- TOML ----------------------------------------------------------------
+
 
 def load_params(path: str | os.PathLike) -> Params:
     """Read parameters from a TOML file.

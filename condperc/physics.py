@@ -114,15 +114,15 @@ def _shoot(alpha: float):
         return [kappa, -alpha * math.cos(theta), math.sin(theta), math.cos(theta)]
 
     def end(kappa0):
-        sol = solve_ivp(rhs, (0.0, 1.0), [0.0, kappa0, 0.0, 0.0], method="DOP853",
-                        rtol=1e-12, atol=1e-14)
+        sol = solve_ivp(
+            rhs, (0.0, 1.0), [0.0, kappa0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14
+        )
         return sol.y[:, -1]
 
     if alpha == 0.0:
         return 0.0, 1.0
     # theta'(0) equals alpha * x_tip, which lies in (0, alpha].
-    kappa0 = brentq(lambda k: end(k)[1], 1e-12 * alpha, alpha * (1 + 1e-9), xtol=1e-15,
-                    rtol=1e-14)
+    kappa0 = brentq(lambda k: end(k)[1], 1e-12 * alpha, alpha * (1 + 1e-9), xtol=1e-15, rtol=1e-14)
     _, _, delta, x = end(kappa0)
     return delta, x
 
@@ -178,6 +178,7 @@ def elastica_load(deflection):
 
 
 # --- analytic instabilities ------------------------------------------------
+
 
 def pair_snap_in_length(radius, wall_gap, youngs_modulus, hamaker):
     """Length at which two free, equal wires facing each other snap together.

@@ -60,8 +60,17 @@ def to_si(value, unit: str, *, name: str) -> float:
     ureg = registry()
     try:
         q = ureg.Quantity(text)
-    except (pint.errors.PintError, SyntaxError, ValueError, TypeError, AttributeError,
-            KeyError, IndexError, ZeroDivisionError, OverflowError) as exc:
+    except (
+        pint.errors.PintError,
+        SyntaxError,
+        ValueError,
+        TypeError,
+        AttributeError,
+        KeyError,
+        IndexError,
+        ZeroDivisionError,
+        OverflowError,
+    ) as exc:
         raise ParameterError(f"{name}: cannot parse {value!r} as a quantity ({exc})") from None
     target = ureg.Quantity(1, unit or "dimensionless")
     if not isinstance(q, ureg.Quantity):
@@ -82,8 +91,19 @@ def to_si(value, unit: str, *, name: str) -> float:
     return float(f"{mag:.15g}")
 
 
-_PREFIXES = ((1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, "m"),
-             (1e-6, "µ"), (1e-9, "n"), (1e-12, "p"), (1e-15, "f"), (1e-18, "a"))
+_PREFIXES = (
+    (1e12, "T"),
+    (1e9, "G"),
+    (1e6, "M"),
+    (1e3, "k"),
+    (1.0, ""),
+    (1e-3, "m"),
+    (1e-6, "µ"),
+    (1e-9, "n"),
+    (1e-12, "p"),
+    (1e-15, "f"),
+    (1e-18, "a"),
+)
 
 
 def format_si(value: float, unit: str, digits: int = 4) -> str:

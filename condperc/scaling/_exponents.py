@@ -258,16 +258,23 @@ def fit_gamma(
 
 @dataclass(frozen=True)
 class PowerLawFit:
-    """Result of :func:`fit_power_law`: ``y = amplitude * x**exponent``.
+    """Result of :func:`fit_power_law`: ``y = a x**k (1 + b x**(-ω))``.
 
     Attributes
     ----------
-    exponent, exponent_err, amplitude, amplitude_err : float
+    exponent, exponent_err : float
+        k and its standard error.
+    amplitude, amplitude_err : float
+        a and its standard error.
+    correction_exponent : float or None
+        ω, when a correction to scaling was included (fixed, not fitted).
+    correction_amplitude, correction_amplitude_err : float
+        b and its standard error (0 without a correction).
     n_points : int
     chi2 : float
         Weighted sum of squared residuals of log y.
     dof : int
-        Degrees of freedom, ``n_points - 2``.
+        Degrees of freedom, ``n_points`` minus the number of parameters.
     """
 
     exponent: float
@@ -277,10 +284,13 @@ class PowerLawFit:
     n_points: int
     chi2: float
     dof: int
+    correction_exponent: float | None = None
+    correction_amplitude: float = 0.0
+    correction_amplitude_err: float = 0.0
 
 
-def fit_power_law(x, y, *, sigma=None) -> PowerLawFit:
-    """Weighted least-squares fit of ``log y = log a + k log x``.
+def fit_power_law(x, y, *, sigma=None, correction: float | None = None) -> PowerLawFit:
+    """Weighted least-squares fit of ``y = a x^k``, optionally ``a x^k (1 + b x^(-ω))``.
 
     Parameters
     ----------
@@ -289,7 +299,11 @@ def fit_power_law(x, y, *, sigma=None) -> PowerLawFit:
     sigma : array_like of float, optional
         Standard errors of ``y``, taken as absolute (errors of log y are
         ``sigma / y``).  Without them the errors are scaled by the
-        residuals, which needs 3 points or more.
+        residuals, which needs one point more than there are parameters.
+    correction : float, optional
+        The exponent ω > 0 of a leading correction to scaling, held fixed
+        (e.g. 1 for the analytic and free-boundary corrections of finite
+        arrays); its amplitude b is fitted.
 
     Returns
     -------
@@ -298,36 +312,81 @@ def fit_power_law(x, y, *, sigma=None) -> PowerLawFit:
     Raises
     ------
     CondpercError
-        If the data are malformed or not positive.
+        If the data are malformed or not positive, or ``correction`` is not
+        a positive number.
     IllPosedFitError
-        If there are fewer than 2 distinct x (3 points without ``sigma``).
+        If there are too few distinct x for the parameters (2, or 3 with a
+        correction; one more without ``sigma``).
+
+    Notes
+    -----
+    Without a correction, linear least squares on ``log y = log a + k log
+    x``; with one, :func:`scipy.optimize.curve_fit` on ``log y = log a +
+    k log x + log(1 + b x^(-ω))`` started from the linear fit.
     """
     x_raw = x
     x, y = check_curve(x, y, "x", "y")
     sigma = check_sigma(sigma, x, x_raw)
     if np.any(x <= 0) or np.any(y <= 0):
         raise CondpercError("x, y: must be positive for a power-law fit")
-    need = 2 if sigma is not None else 3
-    if x.size < need or np.unique(x).size < 2:
-        raise IllPosedFitError(f"too few points for a power law: need {need}, got {x.size}")
+    if correction is not None and not (np.isfinite(correction) and correction > 0):
+        raise CondpercError(f"correction: must be a positive exponent, got {correction!r}")
+    n_par = 2 if correction is None else 3
+    need = n_par if sigma is not None else n_par + 1
+    if x.size < need or np.unique(x).size < n_par:
+        raise IllPosedFitError(
+            f"too few points for a power law with {n_par} parameters: need {need}, got {x.size}"
+        )
     X = np.column_stack((np.ones(x.size), np.log(x)))
     Y = np.log(y)
     w = np.ones(x.size) if sigma is None else y / sigma  # 1 / sigma of log y
     coef, *_ = np.linalg.lstsq(X * w[:, None], Y * w, rcond=None)
-    r = (Y - X @ coef) * w
-    chi2 = float(r @ r)
-    cov = np.linalg.inv((X * w[:, None]).T @ (X * w[:, None]))
-    dof = x.size - 2
-    if sigma is None:
-        cov = cov * chi2 / dof
-    err = np.sqrt(np.diag(cov))
-    a = float(np.exp(coef[0]))
+    dof = x.size - n_par
+    b = b_err = 0.0
+    if correction is None:
+        r = (Y - X @ coef) * w
+        chi2 = float(r @ r)
+        cov = np.linalg.inv((X * w[:, None]).T @ (X * w[:, None]))
+        if sigma is None:
+            cov = cov * chi2 / dof
+        loga, k = coef
+        loga_err, k_err = np.sqrt(np.diag(cov))
+    else:
+        omega = float(correction)
+
+        def model(xx, la, kk, bb):
+            return la + kk * np.log(xx) + np.log(np.maximum(1.0 + bb * xx**-omega, 1e-300))
+
+        with warnings.catch_warnings():
+            # A singular covariance is reported below as an ill-posed fit.
+            warnings.simplefilter("ignore", OptimizeWarning)
+            try:
+                popt, pcov = curve_fit(
+                    model,
+                    x,
+                    Y,
+                    p0=[coef[0], coef[1], 0.0],
+                    sigma=1.0 / w,
+                    absolute_sigma=sigma is not None,
+                    maxfev=20_000,
+                )
+            except (RuntimeError, ValueError) as exc:
+                raise IllPosedFitError(f"power-law fit did not converge ({exc})") from None
+        r = (Y - model(x, *popt)) * w
+        chi2 = float(r @ r)
+        (loga, k, b), (loga_err, k_err, b_err) = popt, np.sqrt(np.diag(pcov))
+        if not np.all(np.isfinite([loga_err, k_err, b_err])):
+            raise IllPosedFitError("power-law fit: the covariance is undefined")
+    a = float(np.exp(loga))
     return PowerLawFit(
-        exponent=float(coef[1]),
-        exponent_err=float(err[1]),
+        exponent=float(k),
+        exponent_err=float(k_err),
         amplitude=a,
-        amplitude_err=a * float(err[0]),
+        amplitude_err=a * float(loga_err),
         n_points=int(x.size),
         chi2=chi2,
         dof=int(dof),
+        correction_exponent=None if correction is None else float(correction),
+        correction_amplitude=float(b),
+        correction_amplitude_err=float(b_err),
     )
