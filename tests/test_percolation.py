@@ -228,6 +228,24 @@ def test_crossing_probability_exactly_half_by_enumeration():
     assert crossing == 64
 
 
+def test_crossing_probability_exactly_half_by_enumeration_l3():
+    # L = 3: 3 x 4 has 3*3 + 4*2 = 17 bonds, 2**17 = 131072 configurations;
+    # exactly 65536 cross (self-duality).  The kernel behind cluster_stats
+    # is called directly to keep this under 2 s.
+    from condperc.percolation._kernels import sweep
+
+    bonds = lattice_bonds(3, 4)
+    bits = np.arange(len(bonds))
+    stop = np.zeros(1, np.int64)
+    crossing = 0
+    for m in range(2 ** len(bonds)):
+        e = bonds[((m >> bits) & 1).astype(bool)]
+        stop[0] = len(e)
+        counters, _, _ = sweep(3, 4, e[:, 0].copy(), e[:, 1].copy(), stop, False)
+        crossing += counters[0, 3] > 0
+    assert crossing == 2**16
+
+
 def test_crossing_probability_half_monte_carlo():
     # 2000 independent 16 x 17 arrays at p = 1/2: the crossing count is
     # Binomial(2000, 1/2), sigma of the fraction = sqrt(0.25/2000) = 0.0112;

@@ -19,8 +19,8 @@ import math
 HELP = "run the analysis on problems with exact answers (percolation: p_c, ν, β/ν, γ/ν)"
 
 #: Sizes and samples of the full and the quick (test) run.
-FULL = {"sizes": (16, 32, 64, 128, 256), "samples": 1000, "bootstrap": 200, "correction": 1.0}
-QUICK = {"sizes": (8, 16, 32, 64), "samples": 300, "bootstrap": 50, "correction": None}
+FULL = {"sizes": (16, 32, 64, 128, 256), "samples": 1000, "bootstrap": 200}
+QUICK = {"sizes": (16, 32, 64, 128), "samples": 300, "bootstrap": 50}
 #: The circuits are slower: their defaults (sizes capped, fewer samples).
 CIRCUIT_FULL = {"max_size": 128, "samples": 200}
 CIRCUIT_QUICK = {"max_size": 16, "samples": 20}
@@ -58,8 +58,8 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--correction",
         metavar="OMEGA",
-        help="exponent of the correction to scaling b/L^OMEGA in the fits of strength and "
-        "mean size against L, or 'none' (default 1; quick: none)",
+        help="exponent of the correction to scaling b/L^OMEGA in the fit of the mean size "
+        "against L, or 'none' (default 1; 'none' with fewer than 4 sizes)",
     )
     parser.add_argument(
         "--quick",
@@ -119,10 +119,8 @@ def _percolation(args) -> int:
         raise CondpercError(f"--bootstrap: must be at least 2, got {n_boot}")
     if args.correction is not None:
         correction = _omega(args.correction)
-    elif args.sizes and len(set(args.sizes)) < 5:
-        correction = None  # a fitted correction needs sizes to spare
-    else:
-        correction = mode["correction"]
+    else:  # a fitted correction needs sizes to spare
+        correction = 1.0 if len(set(sizes)) >= 4 else None
     res = validate_bond_percolation(
         sizes,
         samples,
@@ -164,7 +162,6 @@ def _report(d: dict) -> str:
         ("crossing probability at p = 1/2", "crossing_at_pc", "1/2 for every L"),
         ("beta/nu (strength at p_c vs L)", "beta_over_nu", "5/48 = 0.1042"),
         ("gamma/nu (mean size at p_c vs L)", "gamma_over_nu", "43/24 = 1.7917"),
-        ("  beta/nu, pure power law", "beta_over_nu_uncorrected", "5/48 = 0.1042"),
         ("  gamma/nu, pure power law", "gamma_over_nu_uncorrected", "43/24 = 1.7917"),
         ("beta = (beta/nu) nu", "beta", "5/36 = 0.1389"),
         ("gamma = (gamma/nu) nu", "gamma", "43/18 = 2.3889"),
@@ -189,12 +186,9 @@ def _report(d: dict) -> str:
         lines.append(f"{label:<34} {_pm(est, err):>22}   {exact_text:<22} {dev:>+8.1f}σ")
     lines += [
         "",
-        f"collapse chi2/dof = {d['collapse_chi2_per_dof']:.2f}; size fits "
-        + (
-            f"a L^k (1 + b/L^{d['correction']:g})"
-            if d["correction"] is not None
-            else "pure power laws a L^k"
-        )
+        f"collapse chi2/dof = {d['collapse_chi2_per_dof']:.2f}; strength fitted by a L^k, "
+        + "mean size by "
+        + (f"a L^k (1 + b/L^{d['correction']:g})" if d["correction"] is not None else "a L^k")
         + "; beta, gamma use the measured nu",
         "",
         f"{'L':>5} {'crossing at 1/2':>18} {'strength at 1/2':>18} {'mean size at 1/2':>18}",

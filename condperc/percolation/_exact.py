@@ -60,15 +60,19 @@ class BondPercolationValidation:
         Mean strength at p = 1/2 per size and its standard error.
     mean_size_at_pc, mean_size_at_pc_err : tuple of float
         Mean S at p = 1/2 per size and its standard error.
-    beta_over_nu, beta_over_nu_err, gamma_over_nu, gamma_over_nu_err : float
-        From fits of the above against L, ``a L^k (1 + b/L^ω)`` with the
-        leading correction to scaling ``correction`` (ω = 1 by default:
-        the analytic and free-boundary corrections of finite arrays), or
-        a pure power law if ``correction`` is None.
-    beta_over_nu_uncorrected, gamma_over_nu_uncorrected : float
-    beta_over_nu_uncorrected_err, gamma_over_nu_uncorrected_err : float
-        The same from pure power laws ``a L^k``, which at these sizes
-        still feel the corrections (most visibly γ/ν, low by a few %).
+    beta_over_nu, beta_over_nu_err : float
+        From a power law ``a L^(-β/ν)`` fitted to the strength at p_c (its
+        effective exponent shows no drift at these sizes).
+    gamma_over_nu, gamma_over_nu_err : float
+        From ``a L^(γ/ν) (1 + b/L^ω)`` fitted to the mean size at p_c,
+        with the leading correction to scaling of exponent ω =
+        ``correction`` (1 by default: the analytic and free-boundary
+        corrections of finite arrays); a pure power law if ``correction``
+        is None.  The effective exponent of S drifts up towards 43/24 with
+        L (about 1.59, 1.71, 1.70, 1.75 between successive doublings from
+        L = 8 to 128), so a pure power law reads γ/ν a few % low.
+    gamma_over_nu_uncorrected, gamma_over_nu_uncorrected_err : float
+        The pure power-law fit, for comparison.
     correction : float or None
         The ω used.
     beta, beta_err, gamma, gamma_err : float
@@ -100,8 +104,6 @@ class BondPercolationValidation:
     beta_over_nu_err: float
     gamma_over_nu: float
     gamma_over_nu_err: float
-    beta_over_nu_uncorrected: float
-    beta_over_nu_uncorrected_err: float
     gamma_over_nu_uncorrected: float
     gamma_over_nu_uncorrected_err: float
     correction: float | None
@@ -133,8 +135,6 @@ class BondPercolationValidation:
             "beta_over_nu_err",
             "gamma_over_nu",
             "gamma_over_nu_err",
-            "beta_over_nu_uncorrected",
-            "beta_over_nu_uncorrected_err",
             "gamma_over_nu_uncorrected",
             "gamma_over_nu_uncorrected_err",
             "correction",
@@ -189,9 +189,9 @@ def validate_bond_percolation(
     n_bootstrap : int, optional
         Bootstrap resamples for the collapse errors.
     correction : float or None, optional
-        Exponent ω of the correction to scaling in the fits of strength
-        and mean size against L (needs 3 sizes or more); None for pure
-        power laws.
+        Exponent ω of the correction to scaling in the fit of the mean
+        size against L (needs 4 sizes or more to leave a degree of
+        freedom); None for a pure power law.
     progress : bool, optional
         Show a tqdm progress bar on stderr.
 
@@ -269,13 +269,9 @@ def validate_bond_percolation(
 
     s_m, s_e = mean_sem(strength)
     m_m, m_e = mean_sem(mean_size)
-    fb0 = fit_power_law(L, s_m, sigma=s_e)
+    fb = fit_power_law(L, s_m, sigma=s_e)
     fg0 = fit_power_law(L, m_m, sigma=m_e)
-    if correction is None:
-        fb, fg = fb0, fg0
-    else:
-        fb = fit_power_law(L, s_m, sigma=s_e, correction=correction)
-        fg = fit_power_law(L, m_m, sigma=m_e, correction=correction)
+    fg = fg0 if correction is None else fit_power_law(L, m_m, sigma=m_e, correction=correction)
     b_nu, b_nu_err = -fb.exponent, fb.exponent_err
     g_nu, g_nu_err = fg.exponent, fg.exponent_err
     nu, nu_err = collapse.nu, collapse.nu_err
@@ -300,8 +296,6 @@ def validate_bond_percolation(
         beta_over_nu_err=b_nu_err,
         gamma_over_nu=g_nu,
         gamma_over_nu_err=g_nu_err,
-        beta_over_nu_uncorrected=-fb0.exponent,
-        beta_over_nu_uncorrected_err=fb0.exponent_err,
         gamma_over_nu_uncorrected=fg0.exponent,
         gamma_over_nu_uncorrected_err=fg0.exponent_err,
         correction=None if correction is None else float(correction),
