@@ -23,7 +23,7 @@ Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import percolation, physics, units
+from . import percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -60,5 +60,6 @@ __all__ = [
     "physics",
     "preset",
     "save_params",
+    "scaling",
     "units",
 ]

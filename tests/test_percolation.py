@@ -187,6 +187,26 @@ def test_history_stats_equals_cluster_stats_at_every_time(rows, cols, boundary):
             assert (s**2 * ns).sum() / (s * ns).sum() == pytest.approx(hs.mean_size[k], rel=1e-12)
 
 
+def test_history_stats_size_table_over_many_times():
+    # 300 times on a 40 x 40 bond history: the compressed size table grows
+    # past its first allocation.  Every time: the sizes account for all
+    # 1600 wires and the largest size is ``largest``; every 25th time: the
+    # table equals networkx's component sizes.
+    h = random_bond_history(40, 40, rng=8)
+    times = np.linspace(0.0, 1.0, 300)
+    hs = history_stats(h, times)
+    for k, t in enumerate(times):
+        sizes, counts = hs.cluster_sizes(k)
+        assert (sizes * counts).sum() == 1600 and sizes[-1] == hs.largest[k]
+        assert np.all(np.diff(sizes) > 0) and np.all(counts > 0)
+        if k % 25 == 0:
+            ref = cluster_sizes_reference(h.edges(t), 40, 40)
+            assert dict(zip(sizes.tolist(), counts.tolist(), strict=True)) == ref
+            s_ns, ns = hs.cluster_sizes(k, spanning=False)
+            spanning_mass = (sizes * counts).sum() - (s_ns * ns).sum()
+            assert spanning_mass == round(hs.strength[k] * 1600)
+
+
 def test_history_stats_default_times_and_arrays_read_only():
     h = random_bond_history(5, 6, rng=3, times=[0.2, 0.8])
     hs = history_stats(h)
@@ -241,7 +261,10 @@ def test_crossing_probability_exactly_half_by_enumeration_l3():
     for m in range(2 ** len(bonds)):
         e = bonds[((m >> bits) & 1).astype(bool)]
         stop[0] = len(e)
-        counters, _, _ = sweep(3, 4, e[:, 0].copy(), e[:, 1].copy(), stop, False)
+        i, j = e[:, 0].copy(), e[:, 1].copy()
+        i.setflags(write=False)  # as cluster_stats passes them: one compilation
+        j.setflags(write=False)
+        counters, _, _ = sweep(3, 4, i, j, stop, False)
         crossing += counters[0, 3] > 0
     assert crossing == 2**16
 

@@ -21,7 +21,7 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class HistoryStats:
     """Cluster statistics of a contact history at a sequence of times.
 
@@ -163,10 +163,10 @@ def history_stats(history: ContactHistory, times=None) -> HistoryStats:
     structure (union by size, path halving), as in Newman & Ziff, PRL 85,
     4104 (2000); counters of the spanning mass, of sum(s) and sum(s**2)
     over non-spanning clusters, of the spanning clusters and of the
-    cluster sizes are updated at every merge.  Cost O(N + M α(N) + T·s_max)
-    for N wires, M contacts and T times (s_max, the largest cluster, for
-    reading the size distribution), instead of O(T (N + M)) for rebuilding
-    every snapshot.
+    cluster sizes are updated at every merge.  Cost O(N + M α(N) + T·s_2)
+    time for N wires, M contacts and T times (s_2, the second-largest
+    cluster, bounds the reading of the size distribution) and O(N + T √N)
+    memory, instead of O(T (N + M)) for rebuilding every snapshot.
 
     For a periodic boundary, spanning is not defined: ``spans``,
     ``spans_vertical`` and ``strength`` are NaN and ``mean_size`` runs over

@@ -119,11 +119,10 @@ def sweep(rows, cols, i, j, stops, periodic):
     n_bonds_on = 0
     seen = np.zeros(2 * n, np.bool_)
 
+    n_distinct = 1  # distinct cluster sizes present (at most sqrt(2n): they sum to n)
     n_stops = stops.size
     counters = np.empty((n_stops, 8), np.int64)
-    # At most sqrt(2n) distinct cluster sizes can coexist (they sum to n).
-    width = int(np.sqrt(2.0 * n)) + 2
-    hist = np.empty((n_stops * width, 3), np.int64)
+    hist = np.empty((max(16, 4 * n_stops), 3), np.int64)  # grown by doubling
     hist_ptr = np.zeros(n_stops + 1, np.int64)
     e = 0
     for s in range(n_stops):
@@ -148,7 +147,11 @@ def sweep(rows, cols, i, j, stops, periodic):
             fb = flags[rb]
             # Remove the two old clusters from the counters ...
             count_all[sa] -= 1
+            if count_all[sa] == 0:
+                n_distinct -= 1
             count_all[sb] -= 1
+            if count_all[sb] == 0:
+                n_distinct -= 1
             if fa & _HORIZONTAL == _HORIZONTAL:
                 count_span[sa] -= 1
                 span_mass -= sa
@@ -174,6 +177,8 @@ def sweep(rows, cols, i, j, stops, periodic):
             size[ra] = sm
             flags[ra] = fm
             count_all[sm] += 1
+            if count_all[sm] == 1:
+                n_distinct += 1
             if fm & _HORIZONTAL == _HORIZONTAL:
                 count_span[sm] += 1
                 span_mass += sm
@@ -195,11 +200,24 @@ def sweep(rows, cols, i, j, stops, periodic):
         counters[s, 6] = sum_s2
         counters[s, 7] = n_bonds_on
         h = hist_ptr[s]
-        for sz in range(1, largest + 1):
+        if h + n_distinct > hist.shape[0]:
+            grown = np.empty((max(2 * hist.shape[0], h + n_distinct), 3), np.int64)
+            grown[:h] = hist[:h]
+            hist = grown
+        # Every size but the largest lies below it: scan up to the
+        # second-largest size only, then add the largest.
+        found = 0
+        sz = 1
+        while found < n_distinct - 1:
             if count_all[sz] > 0:
                 hist[h, 0] = sz
                 hist[h, 1] = count_all[sz]
                 hist[h, 2] = count_span[sz]
                 h += 1
-        hist_ptr[s + 1] = h
+                found += 1
+            sz += 1
+        hist[h, 0] = largest
+        hist[h, 1] = count_all[largest]
+        hist[h, 2] = count_span[largest]
+        hist_ptr[s + 1] = h + 1
     return counters, hist_ptr, hist[: hist_ptr[n_stops]].copy()

@@ -123,7 +123,9 @@ def cluster_stats(edges, rows: int, cols: int, *, boundary: str = "rigid") -> Cl
     e = check_edges(edges, rows * cols)
     from ._kernels import sweep  # numba, imported on first use
 
-    counters, _, _ = sweep(
-        rows, cols, e[:, 0].copy(), e[:, 1].copy(), np.array([len(e)], np.int64), periodic
-    )
+    i, j = e[:, 0].copy(), e[:, 1].copy()
+    # Read-only like the arrays of a ContactHistory: one compiled signature.
+    i.setflags(write=False)
+    j.setflags(write=False)
+    counters, _, _ = sweep(rows, cols, i, j, np.array([len(e)], np.int64), periodic)
     return _from_counters(counters[0], rows, cols, periodic)

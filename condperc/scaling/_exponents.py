@@ -6,7 +6,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import OptimizeWarning, curve_fit
 
 from .._errors import CondpercError, IllPosedFitError
 from ._onset import fit_onset
@@ -163,6 +162,8 @@ def fit_gamma(
     ``sigma / S``), so every decade of S weighs alike, with
     :func:`scipy.optimize.curve_fit`.
     """
+    from scipy.optimize import OptimizeWarning, curve_fit  # slow to import: only when fitting
+
     if side not in ("below", "above"):
         raise CondpercError(f"side: must be 'below' or 'above', got {side!r}")
     p_raw = p
@@ -352,6 +353,8 @@ def fit_power_law(x, y, *, sigma=None, correction: float | None = None) -> Power
         loga, k = coef
         loga_err, k_err = np.sqrt(np.diag(cov))
     else:
+        from scipy.optimize import OptimizeWarning, curve_fit  # slow to import: only when fitting
+
         omega = float(correction)
 
         def model(xx, la, kk, bb):

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .._errors import CondpercError, IllPosedFitError
 
@@ -113,6 +112,8 @@ def _chi2(params, P, w, logL, p, order):
 
 
 def _best(P, w, logL, p, order, start):
+    from scipy.optimize import minimize  # slow to import: only when fitting
+
     p_c0, th0 = start
     if th0 is None:
         grid = np.linspace(0.2, 2.5, 47)

@@ -10,7 +10,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import OptimizeWarning, curve_fit
 
 from .._errors import CondpercError, IllPosedFitError
 from ._validation import check_curve, check_sigma
@@ -114,6 +113,8 @@ def fit_onset(
     ``t_c`` values, each with a log-log linear fit of ``a`` and ``x``.
     Cost O(n) per iteration.
     """
+    from scipy.optimize import OptimizeWarning, curve_fit  # slow to import: only when fitting
+
     tn, Pn = names
     t_raw = t
     t, P = check_curve(t, P, tn, Pn)
