@@ -12,6 +12,8 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Mechanics (etch-driven clumping)
+    :func:`simulate_etch` -> :class:`EtchRun`, :func:`load_run`
 Percolation analysis (:mod:`condperc.percolation`)
     :func:`cluster_stats` / :class:`ClusterStats` for one contact graph;
     ``percolation.history_stats`` over a whole history in one pass;
@@ -19,11 +21,19 @@ Percolation analysis (:mod:`condperc.percolation`)
 Fits and scaling (:mod:`condperc.scaling`)
     onset fits P ∝ (t - t_c)^x, β and γ fits, the scaling relations,
     finite-size scaling by data collapse
+The experiment (ensembles, checkpoints, figures)
+    :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
+The paper's arithmetic
+    :mod:`condperc.audit`
+Lab curves
+    :mod:`condperc.labdata`: read a measured I–t curve, fit the model's
+    time scale, offset and current scale to it, or predict it from an etch
+    rate
 Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import percolation, physics, scaling, units
+from . import experiment, labdata, mechanics, percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -36,6 +46,8 @@ from ._errors import (
 from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
+from .experiment import ExperimentResult, run_experiment
+from .mechanics import EtchRun, load_run, simulate_etch
 from .percolation import ClusterStats, cluster_stats
 
 __all__ = [
@@ -47,6 +59,8 @@ __all__ = [
     "ContactHistory",
     "Contacts",
     "ConvergenceError",
+    "EtchRun",
+    "ExperimentResult",
     "IllPosedFitError",
     "InputFileError",
     "Material",
@@ -55,11 +69,17 @@ __all__ = [
     "Params",
     "__version__",
     "cluster_stats",
+    "experiment",
+    "labdata",
     "load_params",
+    "load_run",
+    "mechanics",
     "percolation",
     "physics",
     "preset",
+    "run_experiment",
     "save_params",
     "scaling",
+    "simulate_etch",
     "units",
 ]
