@@ -1,0 +1,182 @@
+"""condperc's own sparse Kirchhoff solver for two-terminal resistor networks.
+
+The pipeline (each step exact):
+
+1. merge parallel resistors; find the connected components; if the
+   electrodes are in different components the conductance is exactly 0;
+2. keep only the biconnected block that carries current
+   (:func:`._reduce.current_block`): dead ends and parts hanging from a
+   single node are cut off;
+3. series and parallel reduction to a fixed point
+   (:func:`._reduce.series_parallel`);
+4. solve the reduced Laplacian, source at ``V`` and sink at 0, by sparse
+   Cholesky with a nested-dissection or AMD ordering, or AMG-CG when very
+   large (:mod:`._linalg`);
+5. recover the potentials of the nodes removed in step 3 by linear
+   interpolation in resistance along their chains, round by round in
+   reverse, and give every node of a part cut off in step 2 the potential
+   of the cut vertex it hangs from;
+6. check Kirchhoff's current law on the original network.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from .._errors import CondpercError
+from ._linalg import METHODS, spd_solve
+from ._network import ResistorNetwork
+from ._reduce import current_block, merge_parallel, series_parallel, undo_series
+from ._solution import CircuitSolution, kcl_check
+
+__all__ = ["kirchhoff_solve", "reduced_size"]
+
+
+def _dirichlet_solve(n, u, v, g, known, phi, method, coords):
+    """Fill ``phi`` on the nodes of ``u, v`` not in ``known`` (bool mask).
+
+    Solves ``L_UU x = -L_UK phi_K`` for the unknown nodes U of the graph.
+    Returns (number of unknowns, method used).
+    """
+    touched = np.zeros(n, dtype=bool)
+    touched[u] = touched[v] = True
+    unknown = touched & ~known
+    idx = np.flatnonzero(unknown)
+    if idx.size == 0:
+        return 0, "exact"
+    local = np.full(n, -1, dtype=np.int64)
+    local[idx] = np.arange(idx.size)
+    lu, lv = local[u], local[v]
+    both = (lu >= 0) & (lv >= 0)
+    iu, iv = lu >= 0, lv >= 0
+    rows = np.concatenate((lu[both], lv[both], lu[iu], lv[iv]))
+    cols = np.concatenate((lv[both], lu[both], lu[iu], lv[iv]))
+    vals = np.concatenate((-g[both], -g[both], g[iu], g[iv]))
+    a = sp.csc_matrix((vals, (rows, cols)), shape=(idx.size, idx.size))
+    b = np.zeros(idx.size)
+    mu = (lu >= 0) & (lv < 0)
+    np.add.at(b, lu[mu], g[mu] * phi[v[mu]])
+    mv = (lv >= 0) & (lu < 0)
+    np.add.at(b, lv[mv], g[mv] * phi[u[mv]])
+    x, used = spd_solve(a, b, method=method,
+                        coords=None if coords is None else coords[idx])
+    phi[idx] = x
+    return idx.size, used
+
+
+def _lattice_coords(net, u, v):
+    """Wire coordinates when the reduced network is still a lattice, else None.
+
+    The geometric nested dissection only pays when the resistors join
+    neighbouring sites (cut lines are then separators); series reduction of
+    a sparse network makes long-range resistors, for which AMD is better.
+    """
+    if net.wire is None:
+        return None
+    wu, wv = net.wire[u], net.wire[v]
+    wires = (wu[:, 0] >= 0) & (wv[:, 0] >= 0)
+    if not wires.any():
+        return None
+    step = np.abs(wu[wires] - wv[wires]).sum(axis=1)
+    return net.wire if np.mean(step == 1) >= 0.95 else None
+
+
+def _reduce(net: ResistorNetwork):
+    """Steps 1-3: returns a dict describing the reduced problem."""
+    n, s, k = net.n_nodes, net.source, net.sink
+    u, v, g = merge_parallel(n, net.edges[:, 0], net.edges[:, 1], net.conductance)
+    adj = sp.coo_matrix((np.ones(u.size), (u, v)), shape=(n, n))
+    _, comp = connected_components(adj, directed=False)
+    out = dict(comp=comp, connected=bool(comp[s] == comp[k]))
+    if not out["connected"]:
+        return out
+    inside = comp[u] == comp[s]
+    u, v, g = u[inside], v[inside], g[inside]
+    block = current_block(n, u, v, s, k)
+    out["hanging"] = (u[~block], v[~block])
+    ub, vb, gb = u[block], v[block], g[block]
+    ur, vr, gr, steps = series_parallel(n, ub, vb, gb, (s, k))
+    out.update(block=(ub, vb, gb), reduced=(ur, vr, gr), steps=steps)
+    return out
+
+
+def reduced_size(net: ResistorNetwork) -> dict[str, int]:
+    """Sizes after each reduction step (for benchmarks and diagnostics).
+
+    Returns a dict with ``nodes``, ``resistors``, ``block_resistors``,
+    ``reduced_resistors`` and ``unknowns`` (size of the linear system).
+    """
+    r = _reduce(net)
+    out = dict(nodes=net.n_nodes, resistors=net.n_resistors)
+    if not r["connected"]:
+        return {**out, "block_resistors": 0, "reduced_resistors": 0, "unknowns": 0}
+    ur, vr, _ = r["reduced"]
+    nodes = np.unique(np.concatenate((ur, vr)))
+    return {**out, "block_resistors": int(r["block"][0].size),
+            "reduced_resistors": int(ur.size), "unknowns": max(int(nodes.size) - 2, 0)}
+
+
+def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
+                    method: str = "auto") -> CircuitSolution:
+    """Solve ``net`` with condperc's sparse Kirchhoff solver.
+
+    Parameters
+    ----------
+    net : ResistorNetwork
+    voltage : float
+        Potential of the source electrode (V); the sink is at 0.
+    method : {"auto", "cholmod", "splu", "amg"}
+        Linear solver for the reduced Laplacian.  ``"auto"`` takes AMG-CG
+        above :data:`condperc.circuit._linalg.AMG_THRESHOLD` unknowns,
+        else CHOLMOD when scikit-sparse is installed, else SuperLU.
+
+    Returns
+    -------
+    CircuitSolution
+
+    Notes
+    -----
+    Complexity: O(n + M) for the reductions; the factorisation of the
+    reduced Laplacian costs O(n_r^{3/2}) for a planar network of n_r
+    unknowns with nested dissection (George 1973).
+    """
+    if method not in METHODS:
+        raise CondpercError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
+    n, s, k = net.n_nodes, net.source, net.sink
+    r = _reduce(net)
+    phi = np.full(n, np.nan)
+    comp = r["comp"]
+    if not r["connected"]:
+        phi[comp == comp[s]] = voltage
+        phi[comp == comp[k]] = 0.0
+        currents, _, residual, _ = kcl_check(net, phi, voltage)
+        return CircuitSolution(0.0, 0.0, voltage, phi, currents, residual,
+                               "kirchhoff", "no path", 0)
+    known = np.zeros(n, dtype=bool)
+    known[[s, k]] = True
+    phi[s], phi[k] = voltage, 0.0
+    ur, vr, gr = r["reduced"]
+    coords = _lattice_coords(net, ur, vr)
+    n_unknowns, used = _dirichlet_solve(n, ur, vr, gr, known, phi, method, coords)
+    undo_series(phi, r["steps"])
+    hu, hv = r["hanging"]
+    if hu.size:
+        in_block = np.zeros(n, dtype=bool)
+        ub, vb, _ = r["block"]
+        in_block[ub] = in_block[vb] = True
+        in_block[[s, k]] = True
+        adj = sp.coo_matrix((np.ones(hu.size), (hu, hv)), shape=(n, n))
+        _, lab = connected_components(adj, directed=False)
+        cut = np.flatnonzero(in_block)
+        lab_phi = np.full(lab.max() + 1, np.nan)
+        lab_phi[lab[cut]] = phi[cut]
+        hang = np.zeros(n, dtype=bool)
+        hang[hu] = hang[hv] = True
+        hang &= ~in_block
+        phi[hang] = lab_phi[lab[hang]]
+    currents, current, residual, _ = kcl_check(net, phi, voltage)
+    conductance = current / voltage
+    return CircuitSolution(conductance, current, voltage, phi, currents, residual,
+                           "kirchhoff", used, n_unknowns)

@@ -1,0 +1,174 @@
+"""Symmetric positive-definite sparse solves for reduced Laplacians.
+
+Three methods, chosen by size and by what is installed:
+
+``"cholmod"``
+    Supernodal Cholesky from SuiteSparse CHOLMOD through scikit-sparse
+    (optional, the ``fast`` extra).  With node coordinates (lattice
+    networks) the matrix is first permuted by a geometric nested
+    dissection; otherwise CHOLMOD's AMD ordering is used.
+``"splu"``
+    SciPy's SuperLU in symmetric mode (no pivoting, minimum degree on
+    ``A + A^T``), always available.
+``"amg"``
+    Conjugate gradients preconditioned by smoothed-aggregation algebraic
+    multigrid (pyamg), for networks too large to factorise.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._errors import BackendUnavailableError, ConvergenceError
+
+__all__ = ["METHODS", "default_method", "nested_dissection", "spd_solve"]
+
+METHODS = ("auto", "cholmod", "splu", "amg")
+
+#: Above this many unknowns "auto" switches from a factorisation to AMG-CG.
+AMG_THRESHOLD = 3_000_000
+#: Below this many unknowns the geometric ordering is not worth its cost.
+_ND_MIN = 20_000
+
+
+def _have(module: str) -> bool:
+    return importlib.util.find_spec(module) is not None
+
+
+def default_method(n_unknowns: int) -> str:
+    """The method ``"auto"`` picks for a system of this size."""
+    if n_unknowns > AMG_THRESHOLD and _have("pyamg"):
+        return "amg"
+    return "cholmod" if _have("sksparse") else "splu"
+
+
+def nested_dissection(coords: np.ndarray, leaf: int = 64) -> np.ndarray:
+    """A nested-dissection ordering of points from their lattice coordinates.
+
+    The box of the points is cut in two along its longer side; the points on
+    the cut line are the separator, numbered after both halves, which are
+    ordered the same way recursively down to ``leaf`` points.  On a
+    lattice graph (edges between neighbouring sites) the cut lines are
+    true separators, and the Cholesky factor of an ``L x L`` lattice has
+    O(L^2 log L) entries instead of the O(L^3) of a band ordering.
+
+    Parameters
+    ----------
+    coords : ndarray of int, shape (n, 2)
+        Integer coordinates (row, col) of each unknown.
+    leaf : int
+        Size below which a box is not cut any more.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        ``perm`` such that ``A[perm][:, perm]`` is to be factorised.
+
+    Notes
+    -----
+    Complexity O(n log n).
+    """
+    r = np.asarray(coords[:, 0], dtype=np.int64)
+    c = np.asarray(coords[:, 1], dtype=np.int64)
+    out: list[np.ndarray] = []
+    stack = [(np.arange(r.size, dtype=np.int64), 0)]
+    # explicit stack; a separator is emitted after both of its halves
+    while stack:
+        idx, state = stack.pop()
+        if state == 1:
+            out.append(idx)
+            continue
+        if idx.size <= leaf:
+            out.append(idx)
+            continue
+        rr, cc = r[idx], c[idx]
+        r0, r1, c0, c1 = rr.min(), rr.max(), cc.min(), cc.max()
+        if r1 - r0 >= c1 - c0:
+            key, mid = rr, (r0 + r1) // 2
+        else:
+            key, mid = cc, (c0 + c1) // 2
+        if r1 == r0 and c1 == c0:
+            out.append(idx)
+            continue
+        stack.append((idx[key == mid], 1))
+        stack.append((idx[key > mid], 0))
+        stack.append((idx[key < mid], 0))
+    return np.concatenate(out) if out else np.empty(0, np.int64)
+
+
+def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
+              coords: np.ndarray | None = None, tol: float = 1e-13) -> tuple[np.ndarray, str]:
+    """Solve ``a x = b`` for a symmetric positive-definite sparse ``a``.
+
+    Parameters
+    ----------
+    a : sparse matrix, shape (n, n)
+    b : ndarray, shape (n,)
+    method : {"auto", "cholmod", "splu", "amg"}
+    coords : ndarray of int, shape (n, 2), optional
+        Lattice coordinates of the unknowns, for the nested-dissection
+        ordering.
+    tol : float
+        Relative residual tolerance of the iterative method.
+
+    Returns
+    -------
+    x : ndarray
+    used : str
+        The method that ran, e.g. ``"cholmod+nd"``.
+
+    Raises
+    ------
+    BackendUnavailableError
+        When the method asked for is not installed.
+    ConvergenceError
+        When AMG-CG does not reach ``tol``.
+    """
+    n = a.shape[0]
+    if method == "auto":
+        method = default_method(n)
+    if method == "cholmod":
+        if not _have("sksparse"):
+            raise BackendUnavailableError(
+                "method 'cholmod' needs scikit-sparse: apt-get install libsuitesparse-dev; "
+                "pip install 'condperc[fast]'"
+            )
+        from sksparse.cholmod import analyze
+
+        a = sp.csc_matrix(a)
+        if coords is not None and n >= _ND_MIN:
+            perm = nested_dissection(coords)
+            ap = a[perm][:, perm].tocsc()
+            factor = analyze(ap, ordering_method="natural")
+            factor.cholesky_inplace(ap)
+            x = np.empty(n)
+            x[perm] = factor(b[perm])
+            return x, "cholmod+nd"
+        factor = analyze(a, ordering_method="amd")
+        factor.cholesky_inplace(a)
+        return factor(b), "cholmod+amd"
+    if method == "splu":
+        a = sp.csc_matrix(a)
+        lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options=dict(SymmetricMode=True))
+        return lu.solve(b), "splu"
+    if method == "amg":
+        if not _have("pyamg"):
+            raise BackendUnavailableError("method 'amg' needs pyamg: pip install pyamg")
+        import pyamg
+
+        a = sp.csr_matrix(a)
+        ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric")
+        residuals: list[float] = []
+        x = ml.solve(b, tol=tol, accel="cg", maxiter=500, residuals=residuals)
+        bn = float(np.linalg.norm(b)) or 1.0
+        if float(np.linalg.norm(b - a @ x)) > 10 * tol * bn:
+            raise ConvergenceError(
+                f"AMG-CG did not reach relative residual {tol:g} in {len(residuals)} iterations"
+            )
+        return x, "amg-cg"
+    raise ValueError(f"unknown method {method!r}")  # pragma: no cover (validated by callers)

@@ -1,0 +1,153 @@
+"""The result of a circuit solve, and the dispatcher over backends."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._errors import CondpercError, ConvergenceError
+from ._network import ResistorNetwork
+
+__all__ = ["BACKENDS", "CircuitSolution", "kcl_check", "solve"]
+
+BACKENDS = ("kirchhoff", "ngspice")
+
+#: Largest relative KCL residual a solution may have (relative to the largest branch current).
+KCL_TOLERANCE = 1e-8
+
+
+@dataclass(frozen=True, eq=False)
+class CircuitSolution:
+    """The DC operating point of a :class:`ResistorNetwork` under a bias.
+
+    Attributes
+    ----------
+    conductance : float
+        Conductance between the electrodes (S); exactly 0 when no path
+        joins them.
+    current : float
+        Current (A) the bias source drives into the network at the source
+        electrode, ``conductance * voltage``.  (SPICE reports the branch
+        current of the source, ``-current``.)
+    voltage : float
+        Bias (V): the source electrode's potential; the sink is at 0.
+    potentials : ndarray of float64, shape (n_nodes,)
+        Node potentials (V).  NaN for nodes connected to neither electrode,
+        whose potential is undefined.
+    currents : ndarray of float64, shape (M,)
+        Current (A) in each resistor, from ``edges[:, 0]`` to
+        ``edges[:, 1]``; 0 in floating islands.
+    kcl_residual : float
+        Largest imbalance of Kirchhoff's current law (A) at any node other
+        than the electrodes.
+    backend : str
+        ``"kirchhoff"`` or ``"ngspice"``.
+    method : str
+        How it was solved, e.g. ``"cholmod+nd"``, ``"splu"``, ``"amg-cg"``,
+        ``"exact"`` (nothing left to factorise), ``"no path"``,
+        ``"ngspice-shared"`` or ``"ngspice-batch"``.
+    n_unknowns : int
+        Size of the linear system that was solved (after reductions for
+        the Kirchhoff backend).
+    """
+
+    conductance: float
+    current: float
+    voltage: float
+    potentials: np.ndarray
+    currents: np.ndarray
+    kcl_residual: float
+    backend: str
+    method: str
+    n_unknowns: int
+
+    @property
+    def resistance(self) -> float:
+        """``1 / conductance`` (ohm), ``inf`` without a path."""
+        return math.inf if self.conductance == 0 else 1.0 / self.conductance
+
+
+def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
+    """Branch currents, source current and KCL residual from node potentials.
+
+    Returns ``(currents, current, residual, scale)`` where ``scale`` is the
+    largest branch current.  Raises :class:`ConvergenceError` if the
+    residual exceeds ``KCL_TOLERANCE * scale``.
+    """
+    u, v = net.edges[:, 0], net.edges[:, 1]
+    pu, pv = potentials[u], potentials[v]
+    floating = np.isnan(pu) | np.isnan(pv)
+    currents = np.where(floating, 0.0, net.conductance * np.where(floating, 0.0, pu - pv))
+    n = net.n_nodes
+    net_out = np.bincount(u, weights=currents, minlength=n) - np.bincount(
+        v, weights=currents, minlength=n)
+    current = float(net_out[net.source])
+    net_out[[net.source, net.sink]] = 0.0
+    residual = float(np.abs(net_out).max()) if n else 0.0
+    scale = float(np.abs(currents).max()) if currents.size else 0.0
+    if residual > KCL_TOLERANCE * scale:
+        raise ConvergenceError(
+            f"Kirchhoff current law residual {residual:.3g} A exceeds "
+            f"{KCL_TOLERANCE:g} of the largest branch current {scale:.3g} A"
+        )
+    return currents, current, residual, scale
+
+
+def solve(net: ResistorNetwork, backend: str = "kirchhoff", bias: float | None = None,
+          *, method: str = "auto", ngspice_mode: str = "shared") -> CircuitSolution:
+    """Solve a resistor network under a DC bias between its electrodes.
+
+    Parameters
+    ----------
+    net : ResistorNetwork
+    backend : {"kirchhoff", "ngspice"}
+        condperc's sparse solver, or ngspice (PySpice shared library or the
+        ``ngspice -b`` batch program) on a deck regenerated from ``net``.
+    bias : float, optional
+        Source potential in volts (default 1 V; conductance does not depend
+        on it).
+    method : {"auto", "cholmod", "splu", "amg"}
+        Linear solver of the Kirchhoff backend (see
+        :func:`condperc.circuit.kirchhoff_solve`).
+    ngspice_mode : {"shared", "batch"}
+        How the ngspice backend runs ngspice.
+
+    Returns
+    -------
+    CircuitSolution
+
+    Raises
+    ------
+    CondpercError
+        For an unknown backend or a zero or non-finite bias.
+    BackendUnavailableError
+        When ngspice (or PySpice, in shared mode) is not installed.
+    ConvergenceError
+        When the solution fails its Kirchhoff-current-law check.
+
+    Examples
+    --------
+    A Wheatstone bridge of unit resistors (the bridge carries no current):
+
+    >>> from condperc.circuit import ResistorNetwork, solve
+    >>> net = ResistorNetwork.from_edges(
+    ...     [(0, 1), (0, 2), (1, 3), (2, 3), (1, 2)], 1.0, source=0, sink=3)
+    >>> solve(net).conductance
+    1.0
+    """
+    if not isinstance(net, ResistorNetwork):
+        raise CondpercError("net: expected a condperc ResistorNetwork")
+    voltage = 1.0 if bias is None else float(bias)
+    if not math.isfinite(voltage) or voltage == 0:
+        raise CondpercError(f"bias: must be finite and non-zero, got {bias!r}")
+    if backend == "kirchhoff":
+        from ._kirchhoff import kirchhoff_solve
+
+        return kirchhoff_solve(net, voltage, method=method)
+    if backend == "ngspice":
+        from ._spice import ngspice_solve
+
+        return ngspice_solve(net, voltage, mode=ngspice_mode)
+    raise CondpercError(f"backend: must be one of {', '.join(BACKENDS)}, got {backend!r}")
