@@ -13,29 +13,45 @@ Solving
     AMG-CG when very large) or ``backend="ngspice"`` (PySpice shared
     library or ``ngspice -b``); the result is a :class:`CircuitSolution`.
     :func:`conductance_history` gives G(t) over an etch, reusing work
-    between times.
+    between times; :func:`ngspice_transient` gives I(t) from one ngspice
+    transient run.
 Netlists
     :func:`write_netlist` (a SPICE ``.op`` deck of one network),
     :func:`write_transient_netlist` (one ``.tran`` deck of a whole etch,
     each contact a switch closing at its formation time),
-    :func:`read_netlist` (a safe parser returning a :class:`Netlist`).
+    :func:`read_netlist` (a safe parser returning a :class:`Netlist`),
+    :func:`solve_netlist` (conductance and source current of a deck).
 Validation
     :func:`conductance_exponent`: t/nu of random bond percolation at p_c.
 """
 
+from ._deck import DeckSolution, solve_netlist
+from ._exponent import ConductanceExponent, conductance_exponent
 from ._history_solve import conductance_history
 from ._kirchhoff import kirchhoff_solve, reduced_size
+from ._netlist import Netlist, read_netlist, write_netlist, write_transient_netlist
 from ._network import ResistorNetwork, build_network, contact_resistances
 from ._solution import BACKENDS, CircuitSolution, solve
+from ._spice import ngspice_available, ngspice_transient
 
 __all__ = [
     "BACKENDS",
     "CircuitSolution",
+    "ConductanceExponent",
+    "DeckSolution",
+    "Netlist",
     "ResistorNetwork",
     "build_network",
+    "conductance_exponent",
     "conductance_history",
     "contact_resistances",
     "kirchhoff_solve",
+    "ngspice_available",
+    "ngspice_transient",
+    "read_netlist",
     "reduced_size",
     "solve",
+    "solve_netlist",
+    "write_netlist",
+    "write_transient_netlist",
 ]

@@ -1,0 +1,243 @@
+"""The ngspice backend.  The only module of condperc that imports PySpice, lazily.
+
+Two ways to run ngspice:
+
+``mode="shared"``
+    ngspice as a shared library through PySpice (``NgSpiceShared``).  The
+    library holds one simulator per process, so PySpice hands out a single
+    cached instance; condperc takes it through :func:`_shared_ngspice`,
+    serialises every use with a lock (the library is not re-entrant), and
+    after each run removes the circuit (``remcirc``) and destroys all plots
+    (``destroy all``).  Without that, every run leaves its circuit and
+    vectors in the library and the process grows without bound; with it,
+    the resident size stays flat after the first runs (see
+    ``tests/test_circuit_spice.py::test_shared_mode_memory_is_flat``).
+    PySpice 1.5 knows ngspice up to version 34 and logs "Unsupported
+    Ngspice version 39" when the instance is created; that record (and only
+    that one) is filtered on PySpice's logger for the duration of the
+    call that creates the instance.
+``mode="batch"``
+    ``ngspice -b -r out.raw deck.cir`` in a temporary directory; the raw
+    file is binary, so every value comes back as the full double.
+
+Either way the deck is regenerated from a parsed network
+(:func:`condperc.circuit.deck_text`), never a user's file as is.
+
+Accuracy: a resistor network is linear, so ngspice's Newton iteration
+converges in its first step and the answer is its sparse LU solution;
+``reltol`` and ``vntol`` only decide when ngspice stops iterating and
+change nothing here, and ``gmin`` is added only across nonlinear devices
+(there are none).  The two backends agree to about 1e-13 relative on the
+test networks.
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from .._errors import BackendUnavailableError, CondpercError, ConvergenceError
+from ._netlist import _live_nodes, _node_names, deck_text, transient_deck_text
+from ._network import ResistorNetwork
+from ._solution import CircuitSolution, kcl_check
+
+__all__ = ["MODES", "ngspice_available", "ngspice_solve", "ngspice_transient", "run_deck"]
+
+MODES = ("shared", "batch")
+
+_INSTALL = ("install ngspice (Debian: apt-get install ngspice libngspice0-dev) "
+            "and PySpice (pip install 'condperc[spice]')")
+_LOCK = threading.Lock()
+
+
+def ngspice_available(mode: str = "shared") -> bool:
+    """Whether ngspice can be run in ``mode`` here."""
+    if mode == "batch":
+        return shutil.which("ngspice") is not None
+    try:
+        _shared_ngspice()
+    except BackendUnavailableError:
+        return False
+    return True
+
+
+class _DropVersionWarning(logging.Filter):
+    """Drop PySpice's "Unsupported Ngspice version N" record, and nothing else."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Unsupported Ngspice version")
+
+
+def _shared_ngspice():
+    """PySpice's one ngspice instance of this process."""
+    try:
+        from PySpice.Spice.NgSpice.Shared import NgSpiceShared
+    except ImportError:
+        raise BackendUnavailableError(f"the ngspice backend needs PySpice: {_INSTALL}") from None
+    logger = logging.getLogger("PySpice.Spice.NgSpice.Shared.NgSpiceShared")
+    drop = _DropVersionWarning()
+    logger.addFilter(drop)
+    try:
+        return NgSpiceShared.new_instance()
+    except (OSError, NameError) as exc:
+        raise BackendUnavailableError(
+            f"cannot load the ngspice shared library ({exc}): {_INSTALL}") from None
+    finally:
+        logger.removeFilter(drop)
+
+
+def _run_shared(text: str) -> dict[str, np.ndarray]:
+    from PySpice.Spice.NgSpice.Shared import NgSpiceCircuitError
+
+    ng = _shared_ngspice()
+    with _LOCK:
+        try:
+            try:
+                ng.load_circuit(text)
+            except NgSpiceCircuitError:
+                raise ConvergenceError("ngspice refused the deck: "
+                                       + " ".join(ng.stdout.split()[-12:])) from None
+            ng.run()
+            plot = ng.last_plot
+            if plot == "const":
+                raise ConvergenceError("ngspice produced no results: "
+                                       + " ".join(ng.stderr.split()[-12:]))
+            vectors = ng.plot(None, plot)
+            out = {}
+            for name, vec in vectors.items():
+                key = name.lower()
+                if key.endswith("#branch"):
+                    key = f"i({key[:-7]})"
+                out[key] = np.array(vec.to_waveform(), dtype=np.float64).ravel()
+            return out
+        finally:
+            ng.remove_circuit()
+            ng.destroy()
+
+
+def _read_raw(path: Path) -> dict[str, np.ndarray]:
+    """Vectors of a binary ngspice raw file (one real plot)."""
+    data = path.read_bytes()
+    mark = data.find(b"Binary:\n")
+    if mark < 0:
+        raise ConvergenceError(f"ngspice raw file {path.name} has no binary data")
+    header = data[:mark].decode("latin-1").splitlines()
+    n_vars = n_points = None
+    names: list[str] = []
+    in_vars = False
+    for line in header:
+        if line.startswith("No. Variables:"):
+            n_vars = int(line.split(":")[1])
+        elif line.startswith("No. Points:"):
+            n_points = int(line.split(":")[1])
+        elif line.startswith("Flags:") and "complex" in line:
+            raise ConvergenceError("complex raw data is not expected here")
+        elif line.startswith("Variables:"):
+            in_vars = True
+        elif in_vars and line.strip():
+            names.append(line.split()[1].lower())
+    if n_vars is None or n_points is None or len(names) != n_vars:
+        raise ConvergenceError(f"ngspice raw file {path.name} has a malformed header")
+    values = np.frombuffer(data, dtype="<f8", count=n_vars * n_points, offset=mark + 8)
+    values = values.reshape(n_points, n_vars)
+    return {name: values[:, k].copy() for k, name in enumerate(names)}
+
+
+def _run_batch(text: str, timeout: float | None) -> dict[str, np.ndarray]:
+    exe = shutil.which("ngspice")
+    if exe is None:
+        raise BackendUnavailableError(f"the ngspice batch mode needs the ngspice program: "
+                                      f"{_INSTALL}")
+    with tempfile.TemporaryDirectory(prefix="condperc-ngspice-") as tmp:
+        deck, raw = Path(tmp, "deck.cir"), Path(tmp, "out.raw")
+        deck.write_text(text, encoding="utf-8")
+        try:
+            proc = subprocess.run([exe, "-b", "-r", str(raw), str(deck)], cwd=tmp,
+                                  capture_output=True, text=True, timeout=timeout,
+                                  stdin=subprocess.DEVNULL, check=False)
+        except subprocess.TimeoutExpired:
+            raise ConvergenceError(f"ngspice did not finish within {timeout} s") from None
+        if proc.returncode != 0 or not raw.exists():
+            tail = " ".join((proc.stderr or proc.stdout).split()[-12:])
+            raise ConvergenceError(f"ngspice failed (exit {proc.returncode}): {tail}")
+        return _read_raw(raw)
+
+
+def run_deck(text: str, *, mode: str = "shared",
+             timeout: float | None = None) -> dict[str, np.ndarray]:
+    """Run deck text (generated by condperc) in ngspice; its vectors by lower-case name.
+
+    Node voltages are ``"v(name)"`` and source currents ``"i(name)"``.
+    """
+    if mode == "shared":
+        return _run_shared(text)
+    if mode == "batch":
+        return _run_batch(text, timeout)
+    raise CondpercError(f"ngspice mode: must be one of {', '.join(MODES)}, got {mode!r}")
+
+
+def _voltage(vectors: dict[str, np.ndarray], name: str) -> float:
+    key = f"v({name})"
+    if key not in vectors:
+        key = name  # PySpice's shared plots name node vectors by the bare node
+    return float(vectors[key][-1])
+
+
+def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
+                  mode: str = "shared") -> CircuitSolution:
+    """Solve ``net`` with ngspice on a deck regenerated from it.
+
+    Returns a :class:`CircuitSolution` with ``backend="ngspice"``; nodes
+    joined to neither electrode (left out of the deck) get NaN potentials.
+    """
+    text = deck_text(net, bias=voltage, comments=False)
+    vectors = run_deck(text, mode=mode)
+    names = _node_names(net)
+    live = _live_nodes(net)
+    phi = np.full(net.n_nodes, np.nan)
+    for k in np.flatnonzero(live):
+        phi[k] = 0.0 if names[k] == "0" else _voltage(vectors, names[k])
+    if "i(vbias)" not in vectors:
+        raise ConvergenceError("ngspice returned no current for vbias")
+    delivered = -float(vectors["i(vbias)"][-1])
+    currents, _, residual, _ = kcl_check(net, phi, voltage)
+    n_unknowns = int(np.count_nonzero(live)) - 1
+    return CircuitSolution(delivered / voltage, delivered, voltage, phi, currents, residual,
+                           "ngspice", f"ngspice-{mode}", n_unknowns)
+
+
+def ngspice_transient(history, params=None, times=None, *, mode: str = "shared",
+                      bias: float | None = None, rng=None) -> tuple[np.ndarray, np.ndarray]:
+    """I(t) of a whole etch from one ngspice transient run.
+
+    Returns ``(times, current)``: the snapshot times (etch-time units) and
+    the current (A) the bias source delivers at each, read at the time
+    points ngspice computes exactly there (the clock's PWL corners).
+    """
+    text, snap, offset = transient_deck_text(history, params, times=times, bias=bias, rng=rng)
+    vectors = run_deck(text, mode=mode)
+    time = vectors.get("time")
+    if time is None:
+        raise ConvergenceError("ngspice returned no time vector")
+    current = -vectors["i(vbias)"]
+    target = snap + offset
+    idx = np.searchsorted(time, target)
+    idx = np.clip(idx, 0, time.size - 1)
+    prev = np.clip(idx - 1, 0, time.size - 1)
+    idx = np.where(np.abs(time[prev] - target) < np.abs(time[idx] - target), prev, idx)
+    if np.any(np.abs(time[idx] - target) > 1e-9 * max(1.0, float(np.abs(target).max()))):
+        raise ConvergenceError("ngspice did not compute a time point at every snapshot time")
+    # the last point computed at a snapshot time holds the state at that time
+    out = np.empty(target.size)
+    for q, (i, t) in enumerate(zip(idx, time[idx], strict=True)):
+        j = i
+        while j + 1 < time.size and time[j + 1] == t:
+            j += 1
+        out[q] = current[j]
+    return snap, out
