@@ -22,17 +22,22 @@ Fitting and predicting
 Figures
     :func:`plot_overlay` (lab curve, model and band),
     :func:`plot_residuals`, :func:`save_figures`.
+Synthetic curves (known answers; never a measurement)
+    :func:`synthetic_curve` (marked SYNTHETIC), :func:`write_curve`,
+    :func:`demo_model` (a made-up model curve, not from the mechanics).
 """
 
 from ._fit import LOSSES, LabFit, compare, estimate_noise, fit, lab_onset, predict
 from ._model import ModelCurve, ScaledModel, as_model
 from ._plot import plot_overlay, plot_residuals, save_figures
 from ._read import CURRENT_NAMES, MIN_POINTS, TIME_NAMES, LabCurve, LabDataWarning, read_curve
+from ._synthetic import SYNTHETIC_NOTE, demo_model, synthetic_curve, write_curve
 
 __all__ = [
     "CURRENT_NAMES",
     "LOSSES",
     "MIN_POINTS",
+    "SYNTHETIC_NOTE",
     "TIME_NAMES",
     "LabCurve",
     "LabDataWarning",
@@ -41,6 +46,7 @@ __all__ = [
     "ScaledModel",
     "as_model",
     "compare",
+    "demo_model",
     "estimate_noise",
     "fit",
     "lab_onset",
@@ -49,4 +55,6 @@ __all__ = [
     "predict",
     "read_curve",
     "save_figures",
+    "synthetic_curve",
+    "write_curve",
 ]

@@ -305,7 +305,7 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "iv.csv"
     >>> _ = p.write_text("t [min], I (nA)\\n" + "".join(f"{k}, {2 * k}\\n" for k in range(6)))
     >>> curve = read_curve(p)
-    >>> curve.time_s[-1], curve.current_A[-1]
+    >>> float(curve.time_s[-1]), float(curve.current_A[-1])
     (300.0, 1e-08)
     """
     path = Path(path)
