@@ -1,4 +1,4 @@
-"""Reading measured CUR–t curves: formats, units, repairs and every bad-input case."""
+"""Reading measured I–t curves: formats, units, repairs and every bad-input case."""
 
 import numpy as np
 import pytest
@@ -26,14 +26,14 @@ def table(header, sep=",", rows=None):
 # 1 nA = 1e-9 A, 1 uA = 1 µA = 1e-6 A, 1 pA = 1e-12 A, 1 mA = 1e-3 A.
 @pytest.mark.parametrize(("header", "sep", "tf", "cf"), [
     ("time (s),current (A)", ",", 1.0, 1.0),
-    ("t [min],CUR [uA]", ",", 60.0, 1e-6),
+    ("t [min],I [uA]", ",", 60.0, 1e-6),
     ("time (s)\tcurrent (nA)", "\t", 1.0, 1e-9),
     ("Time (ms)   Current (nA)", "   ", 1e-3, 1e-9),
-    ("time [h] CUR (µA)", " ", 3600.0, 1e-6),
+    ("time [h] I (µA)", " ", 3600.0, 1e-6),
     ("Time (s);Current (A)", ";", 1.0, 1.0),
     ("Time / s,Current / pA", ",", 1.0, 1e-12),
     ("Relative Time (s),Current (mA)", ",", 1.0, 1e-3),
-    ("t [min],CUR [μA]", ",", 60.0, 1e-6),  # Greek mu rather than the micro sign
+    ("t [min],I [μA]", ",", 60.0, 1e-6),  # Greek mu rather than the micro sign
 ])
 def test_units_and_delimiters(tmp_path, header, sep, tf, cf):
     curve = read_curve(write(tmp_path, table(header, sep)))
@@ -150,7 +150,7 @@ BAD = {
                        "only 4 valid points; at least 5 are needed"),
     "header without data": ("time (s),current (A)\n", "no data rows below the header"),
     "no header": (table("0,0")[2:], "no header line naming the columns"),
-    "ambiguous current": ("time (s),CUR (A),Current (A)\n" + "".join(
+    "ambiguous current": ("time (s),I (A),Current (A)\n" + "".join(
         f"{t:g},1,1\n" for t in T), "several columns look like the current column"),
     "short row": ("time (s),current (A)\n0,0\n1\n2,2\n3,3\n4,4\n5,5\n", "line 3 has 1 fields"),
 }
