@@ -69,6 +69,8 @@ class LabFit:
     n_beyond_model : int
         Lab points whose etch time lies outside the model's snapshot range
         (there the model is held at its end values).
+    noise_k : float
+        The band tolerance in lab-noise standard deviations.
     fitted : bool
         True for :func:`fit`, False for a prediction scored by :func:`compare`.
     loss, f_scale_A : str, float
@@ -97,6 +99,7 @@ class LabFit:
     lab_onset_s: float
     model_onset: float
     n_beyond_model: int
+    noise_k: float
     fitted: bool
     loss: str
     f_scale_A: float
@@ -132,6 +135,7 @@ class LabFit:
             "lab_onset_s": num(self.lab_onset_s),
             "model_onset": num(self.model_onset),
             "n_beyond_model": int(self.n_beyond_model),
+            "noise_k": num(self.noise_k),
             "fitted": bool(self.fitted),
             "loss": self.loss,
             "f_scale_A": num(self.f_scale_A),
@@ -418,7 +422,7 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k)
     return LabFit(float(x[0]), float(err[0]), float(x[1]), float(err[1]), float(x[2]),
                   float(err[2]), cov, r2, n, outside, noise, lab_onset(curve, noise_A=noise),
-                  model.onset, beyond, True, loss, f_scale, model.band, nfev, residuals,
+                  model.onset, beyond, float(noise_k), True, loss, f_scale, model.band, nfev, residuals,
                   curve, model)
 
 
@@ -489,5 +493,5 @@ def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0) -> La
     cov.flags.writeable = False
     return LabFit(scaled.time_scale_s, nan, scaled.time_offset_s, nan, scaled.current_scale,
                   nan, cov, r2, curve.n_points, outside, noise, onset, scaled.model.onset,
-                  beyond, False, "none", nan, scaled.model.band, 0, residuals, curve,
+                  beyond, float(noise_k), False, "none", nan, scaled.model.band, 0, residuals, curve,
                   scaled.model)

@@ -24,9 +24,14 @@ def _figure(**kwargs):
     return Figure(layout="constrained", **kwargs)
 
 
+def _pretty(unit: str) -> str:
+    """``uA`` -> ``µA`` for the axis labels."""
+    return "µ" + unit[1:] if unit.startswith("u") and len(unit) > 1 else unit
+
+
 def _axes_units(fit: LabFit):
     c = fit.curve
-    return c.time_factor(), c.units[0], c.current_factor(), c.units[1]
+    return c.time_factor(), _pretty(c.units[0]), c.current_factor(), _pretty(c.units[1])
 
 
 def _default_title(fit: LabFit) -> str:
@@ -96,9 +101,9 @@ def plot_residuals(fit: LabFit, *, title: str | None = None):
     ax.fill_between(c.time_s / ft, (lo - pred) / fi, (hi - pred) / fi, color="C1", alpha=0.25,
                     label=f"model band ({fit.band}) − mean")
     ax.axhline(0.0, color="C0", lw=1)
-    for s in (-3, 3):
+    for s in (-fit.noise_k, fit.noise_k):
         ax.axhline(s * fit.noise_A / fi, color="0.5", ls="--", lw=0.8,
-                   label="± 3 × lab noise" if s > 0 else None)
+                   label=f"± {fit.noise_k:g} × lab noise (band tolerance)" if s > 0 else None)
     ax.plot(c.time_s / ft, fit.residuals_A / fi, ".", ms=3, color="k")
     for a, b in fit.outside_band:
         ax.axvspan(a / ft, b / ft, color="C3", alpha=0.12, lw=0)
