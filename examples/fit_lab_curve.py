@@ -12,6 +12,16 @@ CSV it writes says so in its header comment, and the figures say so in their
 titles.  Because the true scales are known, the example shows whether the
 fit recovers them within its standard errors.
 
+The default experiment (12 x 12 wires, 24 runs, a free boundary, etched
+to t = 26) is small enough to run in about a minute and gives the array time
+to conduct; change it with --size, --runs, --boundary and --t-max.
+
+The synthetic curve follows the ensemble's mean current, which no single
+array does: where only a few runs conduct, the mean is above zero while the
+10-90 % band of single runs is still zero, and the fit reports that the
+curve leaves the band there.  A measured curve is one array, so it should
+lie inside the band; leaving it is a finding.
+
 Steps: get a model curve (run an experiment, read a result folder, or take
 the made-up demo curve), write the synthetic "lab" curve as
 ``synthetic_lab_curve.csv`` in minutes and nanoamperes (as a source meter's
@@ -51,9 +61,10 @@ def model_curve(args) -> labdata.ModelCurve:
     run_experiment = getattr(condperc, "run_experiment", None)
     if run_experiment is None:
         from condperc.experiment import run_experiment
-    params = condperc.preset("paper", rows=args.size, cols=args.size)
+    params = condperc.preset("paper", rows=args.size, cols=args.size,
+                             boundary=args.boundary, t_max=args.t_max)
     print(f"model: running {args.runs} etch runs of a {args.size}x{args.size} array "
-          "(paper preset) ...")
+          f"(paper preset, {args.boundary} boundary, etch to t = {args.t_max:g}) ...")
     try:
         result = run_experiment(params, runs=args.runs, rng=args.rng,
                                 out=args.out / "experiment", progress=False, figures=False)
@@ -78,6 +89,10 @@ def main(argv=None) -> int:
                         help="use a made-up model curve instead of the mechanics")
     parser.add_argument("--size", type=int, default=12, help="array rows = columns (12)")
     parser.add_argument("--runs", type=int, default=24, help="ensemble size (24)")
+    parser.add_argument("--boundary", default="free", choices=("free", "rigid"),
+                        help="boundary of the array (free: a small array conducts sooner)")
+    parser.add_argument("--t-max", type=float, default=26.0,
+                        help="last etch time of the experiment (26)")
     parser.add_argument("--rng", type=int, default=1, help="seed of the experiment (1)")
     parser.add_argument("--noise-seed", type=int, default=2026, help="seed of the noise")
     parser.add_argument("--out", type=Path, default=Path("fit_lab_curve_out"),
@@ -86,6 +101,11 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
 
     model = model_curve(args)
+    if not np.any(model.mean_A > 0):
+        print(f"fit_lab_curve: no run of the model conducts by etch time {model.t[-1]:g}, so "
+              "there is no curve to fit; try a larger --t-max or --runs, or --demo-model",
+              file=sys.stderr)
+        return 2
     top = TRUE_CURRENT_SCALE * float(np.max(model.mean_A))
     t_last = model.t_range[1]
     times = np.arange(0.0, TRUE_TIME_OFFSET_S + TRUE_TIME_SCALE_S * t_last + 60.0,

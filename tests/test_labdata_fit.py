@@ -245,6 +245,19 @@ def test_band_exits_are_reported(model):
     assert result.n_beyond_model > 0  # 0..1800 s maps beyond the model's 1..13 at both ends
 
 
+def test_single_point_glitch_counts_only_with_min_run_1(model):
+    # One sample at 1500 s doubled: far outside the band, but a single point.
+    curve = synth(model, 0.01, 4)
+    i = curve.current_A.copy()
+    k = int(np.searchsorted(TIMES, 1500.0))
+    i[k] *= 2.0
+    glitch = LabCurve(curve.time_s, i)
+    assert labdata.fit(glitch, model).outside_band == ()
+    assert labdata.fit(glitch, model, min_run=1).outside_band == ((TIMES[k], TIMES[k]),)
+    with pytest.raises(ParameterError, match="min_run"):
+        labdata.fit(glitch, model, min_run=0)
+
+
 # ---------------------------------------------------------------- predict
 
 def test_predict_from_etch_rate(model):

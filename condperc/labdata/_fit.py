@@ -59,7 +59,8 @@ class LabFit:
     outside_band : tuple of (float, float)
         Lab time intervals (s, first and last point) where the lab curve
         lies outside the model's scaled spread band by more than
-        ``noise_k`` times its noise.
+        ``noise_k`` times its noise, for at least ``min_run`` consecutive
+        points.
     noise_A : float
         Robust estimate of the lab curve's noise standard deviation (A).
     lab_onset_s : float
@@ -274,18 +275,20 @@ def _covariance(jm: np.ndarray, r: np.ndarray, loss: str, f_scale: float) -> np.
 
 # ------------------------------------------------------------------ assessment
 
-def _intervals(time_s: np.ndarray, mask: np.ndarray) -> tuple[tuple[float, float], ...]:
-    """Maximal runs of True in ``mask`` as (first time, last time)."""
+def _intervals(time_s: np.ndarray, mask: np.ndarray,
+               min_run: int = 1) -> tuple[tuple[float, float], ...]:
+    """Maximal runs of at least ``min_run`` True in ``mask`` as (first time, last time)."""
     if not mask.any():
         return ()
     m = np.concatenate(([False], mask, [False])).astype(np.int8)
     edges = np.flatnonzero(np.diff(m))
     starts, ends = edges[::2], edges[1::2]
     return tuple((float(time_s[a]), float(time_s[b - 1]))
-                 for a, b in zip(starts, ends, strict=True))
+                 for a, b in zip(starts, ends, strict=True) if b - a >= min_run)
 
 
-def _assess(curve: LabCurve, scaled: ScaledModel, noise: float, noise_k: float):
+def _assess(curve: LabCurve, scaled: ScaledModel, noise: float, noise_k: float,
+            min_run: int):
     t, i = curve.time_s, curve.current_A
     pred = scaled.current(t)
     resid = i - pred
@@ -298,21 +301,23 @@ def _assess(curve: LabCurve, scaled: ScaledModel, noise: float, noise_k: float):
     u = scaled.etch_time(t)
     beyond = int(np.count_nonzero((u < scaled.model.t[0]) | (u > scaled.model.t[-1])))
     resid.flags.writeable = False
-    return resid, r2, _intervals(t, outside), beyond
+    return resid, r2, _intervals(t, outside, min_run), beyond
 
 
-def _check_common(curve, noise_k):
+def _check_common(curve, noise_k, min_run):
     if not isinstance(curve, LabCurve):
         raise ParameterError(f"curve: expected a LabCurve (condperc.labdata.read_curve), "
                              f"got {type(curve).__name__}")
     if isinstance(noise_k, bool) or not (np.isfinite(noise_k) and noise_k >= 0):
         raise ParameterError(f"noise_k: must be a non-negative number, got {noise_k!r}")
+    if isinstance(min_run, bool) or not isinstance(min_run, (int, np.integer)) or min_run < 1:
+        raise ParameterError(f"min_run: must be a positive integer, got {min_run!r}")
 
 
 # ------------------------------------------------------------------ public entries
 
 def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
-        band_k: float = 1.0, noise_k: float = 3.0) -> LabFit:
+        band_k: float = 1.0, noise_k: float = 3.0, min_run: int = 2) -> LabFit:
     """Fit the model's mean current curve to a lab curve.
 
     Finds τ, t0 and a in I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ).
@@ -337,6 +342,10 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         A lab point is outside the band when it misses it by more than
         ``noise_k`` times the lab noise (the band is the spread of the
         arrays, the lab curve adds its own measurement noise).
+    min_run : int
+        Fewest consecutive points outside the band that count as leaving
+        it (default 2: a single point beyond 3 σ is a glitch more often
+        than not; with Gaussian noise 0.27 % of the points are).
 
     Returns
     -------
@@ -371,7 +380,7 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     """
     from scipy.optimize import least_squares
 
-    _check_common(curve, noise_k)
+    _check_common(curve, noise_k, min_run)
     if loss not in LOSSES:
         raise ParameterError(f"loss: must be one of {', '.join(LOSSES)}, got {loss!r}")
     model = as_model(model, band=band, band_k=band_k)
@@ -419,11 +428,16 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     cov.flags.writeable = False
     err = np.sqrt(np.diag(cov))
     scaled = ScaledModel(model, x[0], x[1], x[2])
-    residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k)
-    return LabFit(float(x[0]), float(err[0]), float(x[1]), float(err[1]), float(x[2]),
-                  float(err[2]), cov, r2, n, outside, noise, lab_onset(curve, noise_A=noise),
-                  model.onset, beyond, float(noise_k), True, loss, f_scale, model.band, nfev, residuals,
-                  curve, model)
+    residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k, min_run)
+    return LabFit(
+        time_scale_s=float(x[0]), time_scale_s_err=float(err[0]),
+        time_offset_s=float(x[1]), time_offset_s_err=float(err[1]),
+        current_scale=float(x[2]), current_scale_err=float(err[2]), covariance=cov,
+        r_squared=r2, n_points=n, outside_band=outside, noise_A=noise,
+        lab_onset_s=lab_onset(curve, noise_A=noise), model_onset=model.onset,
+        n_beyond_model=beyond, noise_k=float(noise_k), fitted=True, loss=loss,
+        f_scale_A=f_scale, band=model.band, nfev=nfev, residuals_A=residuals, curve=curve,
+        model=model)
 
 
 def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: float = 1.0,
@@ -472,13 +486,14 @@ def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: floa
     return ScaledModel(model, v0 / rate, time_offset_s, current_scale)
 
 
-def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0) -> LabFit:
+def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0,
+            min_run: int = 2) -> LabFit:
     """Score a fixed model curve (from :func:`predict`) against a lab curve.
 
     Returns a :class:`LabFit` with ``fitted=False``: the given scales, NaN
     errors, and R², the band exits and the residuals as for :func:`fit`.
     """
-    _check_common(curve, noise_k)
+    _check_common(curve, noise_k, min_run)
     if not isinstance(scaled, ScaledModel):
         raise ParameterError(f"scaled: expected a ScaledModel (condperc.labdata.predict), "
                              f"got {type(scaled).__name__}")
@@ -487,11 +502,16 @@ def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0) -> La
         onset = lab_onset(curve, noise_A=noise)
     except IllPosedFitError:
         onset = float("nan")
-    residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k)
+    residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k, min_run)
     nan = float("nan")
     cov = np.full((3, 3), nan)
     cov.flags.writeable = False
-    return LabFit(scaled.time_scale_s, nan, scaled.time_offset_s, nan, scaled.current_scale,
-                  nan, cov, r2, curve.n_points, outside, noise, onset, scaled.model.onset,
-                  beyond, float(noise_k), False, "none", nan, scaled.model.band, 0, residuals, curve,
-                  scaled.model)
+    return LabFit(
+        time_scale_s=scaled.time_scale_s, time_scale_s_err=nan,
+        time_offset_s=scaled.time_offset_s, time_offset_s_err=nan,
+        current_scale=scaled.current_scale, current_scale_err=nan, covariance=cov,
+        r_squared=r2, n_points=curve.n_points, outside_band=outside, noise_A=noise,
+        lab_onset_s=onset, model_onset=scaled.model.onset, n_beyond_model=beyond,
+        noise_k=float(noise_k), fitted=False, loss="none", f_scale_A=nan,
+        band=scaled.model.band, nfev=0, residuals_A=residuals, curve=curve,
+        model=scaled.model)
