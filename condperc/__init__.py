@@ -25,6 +25,9 @@ The experiment (ensembles, checkpoints, figures)
     :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
 The paper's arithmetic
     :mod:`condperc.audit`
+Circuits (:mod:`condperc.circuit`)
+    resistor networks from contact graphs, the sparse Kirchhoff solver,
+    the ngspice backend, SPICE netlists in and out
 Lab curves
     :mod:`condperc.labdata`: read a measured I–t curve, fit the model's
     time scale, offset and current scale to it, or predict it from an etch
@@ -33,7 +36,7 @@ Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import experiment, labdata, mechanics, percolation, physics, scaling, units
+from . import circuit, experiment, labdata, mechanics, percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -68,6 +71,7 @@ __all__ = [
     "ParameterError",
     "Params",
     "__version__",
+    "circuit",
     "cluster_stats",
     "experiment",
     "labdata",

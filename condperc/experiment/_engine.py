@@ -47,6 +47,28 @@ VARIABLES = {
     "current_A": ("A", "current at the bias voltage, I = V G"),
 }
 
+#: Per-run, per-time, per-size-bin variables: dims (run, t, size_bin).
+SIZE_VARIABLES = {
+    "size_fraction": ("1", "fraction of wires in clusters whose size s has "
+                           "floor(log2 s) = size_bin (bin 0: single wires, 1: 2-3, 2: 4-7, ...)"),
+}
+
+
+def size_bins(n_wires: int) -> int:
+    """Number of log2 cluster-size bins for an array of ``n_wires``."""
+    return int(np.floor(np.log2(n_wires))) + 1
+
+
+def size_fractions(stats, n_wires: int) -> np.ndarray:
+    """(T, bins) fraction of wires in clusters of each log2 size bin."""
+    nb = size_bins(n_wires)
+    out = np.zeros((len(stats.times), nb))
+    for k in range(len(stats.times)):
+        sizes, counts = stats.cluster_sizes(k)
+        b = np.floor(np.log2(sizes)).astype(np.int64)
+        np.add.at(out[k], b, sizes * counts)
+    return out / n_wires
+
 
 def default_times(params: Params) -> np.ndarray:
     """Every integer etch time from 1 to ``t_max`` (the paper's 1..13)."""
@@ -125,6 +147,7 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
         "n_contacts": np.array([run.contacts.count_at(t) for t in times], dtype=np.int64),
         "conductance_S": conductance,
         "current_A": params.bias_voltage * conductance,
+        "size_fraction": size_fractions(stats, params.n_wires),
     }
     return RunRecord(k, values, run, dict(mechanics=t1 - t0, statistics=t2 - t1,
                                           circuits=t3 - t2))

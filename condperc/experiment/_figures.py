@@ -69,32 +69,28 @@ def plot_conductance(summary, dataset):
     return fig
 
 
-def _cluster_sizes(run, t) -> np.ndarray:
-    from scipy.sparse import coo_array
-    from scipy.sparse.csgraph import connected_components
+def plot_cluster_sizes(dataset):
+    """How bundling proceeds: the fraction of wires in clusters of each size over time.
 
-    n = run.n_wires
-    e = run.edges(t)
-    a = coo_array((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
-    _, labels = connected_components(a, directed=False)
-    return np.bincount(labels)
-
-
-def plot_cluster_sizes(run, times):
-    """Cluster-size distribution n_s (clusters of s wires per wire) at each time."""
-    fig = _figure(figsize=(5.5, 4))
+    Ensemble means of ``size_fraction``, stacked by log2 size bin: single
+    wires, pairs and triples (2-3), 2 x 2 bundles (4-7), bundles of bundles.
+    """
+    fig = _figure(figsize=(6, 4))
     ax = fig.add_subplot()
+    frac = dataset["size_fraction"].values.mean(axis=0)  # (t, bin)
+    t = dataset["t"].values
+    used = np.nonzero(frac.max(axis=0) > 0)[0]
+    labels = [("1" if b == 0 else f"{2**b}-{2**(b + 1) - 1}") for b in used]
     cmap = __import__("matplotlib").colormaps["viridis"]
-    for idx, t in enumerate(times):
-        sizes = _cluster_sizes(run, t)
-        counts = np.bincount(sizes)
-        s = np.nonzero(counts)[0]
-        ax.loglog(s, counts[s] / run.n_wires, "o-", ms=3, lw=0.8,
-                  color=cmap(idx / max(len(times) - 1, 1)), label=f"t = {t:g}")
-    ax.set_xlabel("cluster size s (wires)")
-    ax.set_ylabel("clusters per wire n_s")
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title("cluster sizes over the etch (run 0)")
+    colors = [cmap(i / max(len(used) - 1, 1)) for i in range(len(used))]
+    ax.stackplot(t, frac[:, used].T, labels=labels, colors=colors, alpha=0.9)
+    ax.set_xlim(t.min(), t.max())
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("etch time t")
+    ax.set_ylabel("fraction of wires")
+    ax.set_title(f"cluster sizes over the etch (mean of {dataset.sizes['run']} runs)")
+    ax.legend(title="cluster size", fontsize=7, title_fontsize=8, loc="center left",
+              bbox_to_anchor=(1.01, 0.5))
     return fig
 
 
@@ -143,13 +139,13 @@ def draw_all(result, folder: Path) -> dict[str, Path]:
     figs = {
         "p_span.png": plot_spanning(result.summary, fit),
         "conductance.png": plot_conductance(result.summary, result.dataset),
+        "cluster_sizes.png": plot_cluster_sizes(result.dataset),
     }
     run = result.example_run
     if run is not None:
         from ..plotting import plot_snapshots
 
         figs["snapshots.png"] = plot_snapshots(run, _snapshot_times(result.times))
-        figs["cluster_sizes.png"] = plot_cluster_sizes(run, result.times)
     for name, fig in figs.items():
         _save(fig, folder / name)
         written[name] = folder / name

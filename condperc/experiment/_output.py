@@ -29,7 +29,7 @@ import numpy as np
 from .._errors import CondpercError, InputFileError
 from .._params import Params, atomic_write_text, save_params
 from .._version import __version__
-from ._engine import VARIABLES, RunRecord
+from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
 
 __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_interval"]
 
@@ -40,7 +40,9 @@ MANIFEST = "manifest.json"
 def atomic_path(path: Path):
     """Yield a temporary path beside ``path``; rename it into place on success."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    # keep the extension last: writers such as Pillow choose the format by it
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                               suffix=f".tmp{path.suffix}")
     os.close(fd)
     try:
         yield Path(tmp)
@@ -100,7 +102,7 @@ class RunStore:
         return store
 
     def _clean_temporaries(self):
-        for tmp in self.path.rglob(".*.tmp"):
+        for tmp in self.path.rglob(".*.tmp*"):
             with contextlib.suppress(OSError):
                 tmp.unlink()
 
@@ -118,7 +120,7 @@ class RunStore:
             if p.exists() and self.contacts_path(k).exists():
                 try:
                     with np.load(p, allow_pickle=False) as data:
-                        done[k] = {name: data[name] for name in VARIABLES}
+                        done[k] = {name: data[name] for name in (*VARIABLES, *SIZE_VARIABLES)}
                 except (OSError, ValueError, KeyError) as exc:
                     raise InputFileError(f"{p}: damaged checkpoint ({exc}); delete it to "
                                          "re-run that run") from None
@@ -171,6 +173,9 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     for name, (unit, doc) in VARIABLES.items():
         arr = np.stack([records[k][name] for k in ks])
         data_vars[name] = (("run", "t"), arr, {"units": unit or "1", "long_name": doc})
+    for name, (unit, doc) in SIZE_VARIABLES.items():
+        arr = np.stack([records[k][name] for k in ks])
+        data_vars[name] = (("run", "t", "size_bin"), arr, {"units": unit, "long_name": doc})
     attrs = {f"param_{k}": (int(v) if isinstance(v, bool) else v)
              for k, v in params.to_dict().items()}
     attrs.update(seed=str(root.entropy), condperc_version=__version__, backend=backend,
@@ -178,7 +183,8 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
                  source="condperc (model of Silverberg 2008, arXiv:0810.3048)")
     return xr.Dataset(data_vars, coords={"run": np.array(ks, dtype=np.int64),
                                          "t": ("t", np.asarray(times, dtype=float),
-                                               {"long_name": "etch time", "units": "1"})},
+                                               {"long_name": "etch time", "units": "1"}),
+                                         "size_bin": np.arange(size_bins(params.n_wires))},
                       attrs=attrs)
 
 
