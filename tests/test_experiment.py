@@ -1,0 +1,194 @@
+"""The virtual etch experiment: output contract, invariants, seeding, resume."""
+
+import filecmp
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+import condperc as cp
+from condperc.experiment import wilson_interval
+
+# A small free-boundary array that spans within the etch (measured: P_span
+# rises from 0 at t = 10 to 1 at t = 14 with seed 3), so both sides of every
+# invariant are exercised.
+PARAMS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0)
+RUNS, SEED = 4, 3
+
+
+@pytest.fixture(scope="module")
+def experiment(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exp") / "out"
+    result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, progress=False)
+    return result, out
+
+
+def test_output_files_follow_the_contract(experiment):
+    result, out = experiment
+    names = {p.name for p in out.iterdir()}
+    assert {"summary.csv", "runs.nc", "params.toml", "contacts", "figures", "manifest.json",
+            "runs"} <= names
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary.columns[:14]) == [
+        "t", "p_span", "p_span_low", "p_span_high", "p_contact", "mean_size",
+        "largest_fraction", "strength", "conductance_mean_S", "conductance_std_S",
+        "current_mean_A", "current_std_A", "runs"][:14]
+    with xr.open_dataset(out / "runs.nc") as ds:
+        assert dict(ds.sizes) == {"run": RUNS, "t": 16, "size_bin": 6}
+        for var in ("spans", "p_contact", "mean_size", "largest", "strength", "conductance_S",
+                    "current_A"):
+            assert ds[var].dims == ("run", "t")
+        assert ds.attrs["seed"] == str(SEED)
+        assert ds.attrs["param_rows"] == 8 and ds.attrs["param_boundary"] == "free"
+        assert ds.attrs["condperc_version"] == cp.__version__
+    assert sorted(p.name for p in (out / "contacts").iterdir()) == [
+        f"run-{k:05d}.npz" for k in range(RUNS)]
+    assert cp.load_params(out / "params.toml") == PARAMS
+    figures = {p.name for p in (out / "figures").iterdir()}
+    assert figures == {"p_span.png", "conductance.png", "snapshots.png", "cluster_sizes.png",
+                       "etch.gif"}
+    assert not list(out.rglob(".*.tmp*"))  # no temporary file left
+
+
+def test_the_array_spans_within_the_etch(experiment):
+    result, _ = experiment
+    p = result.summary["p_span"].to_numpy()
+    assert p[0] == 0 and p[-1] == 1  # both regimes present, so the invariants below bite
+
+
+def test_conductance_is_positive_exactly_when_a_cluster_spans(experiment):
+    ds = experiment[0].dataset
+    np.testing.assert_array_equal(ds["conductance_S"].values > 0, ds["spans"].values == 1)
+
+
+def test_conductance_never_decreases(experiment):
+    # Rayleigh monotonicity: adding conductances never lowers G.
+    g = experiment[0].dataset["conductance_S"].values
+    assert np.all(np.diff(g, axis=1) >= -1e-12 * g.max())
+
+
+def test_current_is_bias_times_conductance(experiment):
+    ds = experiment[0].dataset
+    np.testing.assert_allclose(ds["current_A"].values,
+                               PARAMS.bias_voltage * ds["conductance_S"].values, rtol=1e-15)
+
+
+def test_stored_runs_match_the_dataset(experiment):
+    from condperc.percolation import history_stats
+
+    result, out = experiment
+    for k in range(RUNS):
+        run = cp.load_run(out / "contacts" / f"run-{k:05d}.npz")
+        stats = history_stats(run, result.times)
+        np.testing.assert_array_equal(stats.largest, result.dataset["largest"].values[k])
+        np.testing.assert_array_equal(stats.p_contact, result.dataset["p_contact"].values[k])
+
+
+def test_size_fractions_sum_to_one(experiment):
+    frac = experiment[0].dataset["size_fraction"].values
+    np.testing.assert_allclose(frac.sum(axis=2), 1.0, rtol=1e-12)
+
+
+def test_wilson_interval_textbook_values():
+    # 5 successes in 10 trials, 95 %: (0.2366, 0.7634) (Wilson 1927; e.g. Agresti & Coull 1998)
+    lo, hi = wilson_interval(5, 10)
+    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
+    # 0 of 4: the upper bound is z^2 / (n + z^2) = 0.4899
+    lo, hi = wilson_interval(0, 4)
+    assert lo == pytest.approx(0.0, abs=1e-15) and hi == pytest.approx(0.48989, abs=1e-4)
+
+
+def test_summary_is_the_mean_of_the_runs(experiment):
+    result, _ = experiment
+    ds, s = result.dataset, result.summary
+    np.testing.assert_allclose(s["p_span"], ds["spans"].values.mean(axis=0))
+    np.testing.assert_allclose(s["conductance_std_S"], ds["conductance_S"].values.std(axis=0,
+                                                                                      ddof=1))
+    lo, hi = wilson_interval(ds["spans"].values.sum(axis=0), RUNS)
+    np.testing.assert_allclose(s["p_span_low"], lo)
+    np.testing.assert_allclose(s["p_span_high"], hi)
+
+
+def test_run_k_depends_only_on_seed_and_k(experiment):
+    # SeedSequence(seed).spawn(runs)[k]: a smaller ensemble repeats the first runs exactly
+    result, _ = experiment
+    small = cp.run_experiment(PARAMS, runs=2, rng=SEED, progress=False)
+    for var in ("conductance_S", "p_contact", "largest"):
+        np.testing.assert_array_equal(small.dataset[var].values,
+                                      result.dataset[var].values[:2])
+    other = cp.run_experiment(PARAMS, runs=1, rng=SEED + 1, progress=False)
+    assert not np.array_equal(other.dataset["p_contact"].values[0],
+                              result.dataset["p_contact"].values[0])
+
+
+def test_resume_gives_the_uninterrupted_result(experiment, tmp_path):
+    result, out = experiment
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    # pretend runs 1 and 3 never finished, and a crash left a temporary file
+    for k in (1, 3):
+        (copy / "runs" / f"run-{k:05d}.npz").unlink()
+    (copy / "runs" / ".run-00001.npz.abc.tmp.npz").write_bytes(b"partial")
+    for name in ("summary.csv", "runs.nc"):
+        (copy / name).unlink()
+    resumed = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=copy, progress=False,
+                                figures=False)
+    xr.testing.assert_identical(resumed.dataset, result.dataset)
+    assert filecmp.cmp(copy / "summary.csv", out / "summary.csv", shallow=False)
+    assert not list(copy.rglob(".*.tmp*"))
+
+
+def test_refuses_a_folder_made_with_other_parameters(experiment, capsys):
+    _, out = experiment
+    before = sorted(p.name for p in out.rglob("*"))
+    with pytest.raises(cp.CondpercError, match=r"other settings \(rows = 8 there, 9 now\)"):
+        cp.run_experiment(PARAMS.replace(rows=9), runs=RUNS, rng=SEED, out=out, progress=False)
+    with pytest.raises(cp.CondpercError, match=r"other settings \(seed differs\)"):
+        cp.run_experiment(PARAMS, runs=RUNS, rng=SEED + 1, out=out, progress=False)
+    assert sorted(p.name for p in out.rglob("*")) == before
+
+
+def test_refuses_a_foreign_folder(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(cp.CondpercError, match="not a condperc output folder"):
+        cp.run_experiment(PARAMS, runs=1, rng=1, out=tmp_path, progress=False)
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(runs=0), "runs: must be a positive integer"),
+        (dict(runs=2.5), "runs: must be a positive integer"),
+        (dict(runs=1, backend="xyce"), "backend: must be kirchhoff or ngspice"),
+        (dict(runs=1, workers=0), "workers: must be a positive integer"),
+        (dict(runs=1, times=[3, 2]), "times: must be strictly increasing"),
+        (dict(runs=1, times=[0.5, 40]), r"times: must lie in \(0, t_max = 16\]"),
+        (dict(runs=1, times=[]), "times: at least one snapshot time"),
+        (dict(runs=1, rng=-3), "rng: the seed must be a non-negative integer"),
+        (dict(runs=1, rng=np.random.default_rng(1)), "rng: an ensemble needs an integer seed"),
+    ],
+)
+def test_bad_arguments(tmp_path, kwargs, message):
+    with pytest.raises(cp.ParameterError, match=message):
+        cp.run_experiment(PARAMS, out=tmp_path / "never", progress=False, **kwargs)
+    assert not (tmp_path / "never").exists()
+
+
+def test_two_workers_give_the_serial_numbers(experiment):
+    result, _ = experiment
+    pooled = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, workers=2, progress=False)
+    xr.testing.assert_identical(pooled.dataset, result.dataset)
+
+
+def test_dask_local_cluster_gives_the_serial_numbers(experiment):
+    distributed = pytest.importorskip("dask.distributed")
+    result, _ = experiment
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        on_dask = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, client=client,
+                                    progress=False)
+    xr.testing.assert_identical(on_dask.dataset, result.dataset)
