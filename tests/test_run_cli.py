@@ -1,0 +1,54 @@
+"""``condperc run`` end to end, and a SIGKILL in the middle of an ensemble."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import xarray as xr
+
+from condperc.cli.main import main
+
+SETTINGS = ["--set", "rows=8", "--set", "cols=5", "--set", "boundary=free",
+            "--set", "t_max=16", "--rng", "3"]
+
+
+def test_run_prints_the_table_and_paths(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", *SETTINGS, "--runs", "2", "--out", str(out), "--quiet",
+                 "--no-figures"]) == 0
+    text = capsys.readouterr().out
+    assert "2 runs of a 8x5 array" in text
+    assert "P_span" in text and "G mean" in text
+    assert str(out / "summary.csv") in text
+    assert (out / "runs.nc").exists() and not (out / "figures" / "p_span.png").exists()
+
+
+def test_sigkill_then_resume_gives_the_uninterrupted_files(tmp_path):
+    reference = tmp_path / "reference"
+    assert main(["run", *SETTINGS, "--runs", "5", "--out", str(reference), "--quiet",
+                 "--no-figures"]) == 0
+
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "condperc", "run", *SETTINGS, "--runs", "5", "--out",
+           str(out), "--quiet", "--no-figures"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    # kill it once two runs are checkpointed and before it finishes
+    while time.monotonic() < deadline and proc.poll() is None:
+        done = list((out / "runs").glob("run-*.npz")) if (out / "runs").exists() else []
+        if len(done) >= 2:
+            os.kill(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.05)
+    proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, "the ensemble finished before it could be killed"
+    assert not (out / "runs.nc").exists()
+
+    assert main(["run", *SETTINGS, "--runs", "5", "--out", str(out), "--quiet",
+                 "--no-figures"]) == 0
+    with xr.open_dataset(reference / "runs.nc") as a, xr.open_dataset(out / "runs.nc") as b:
+        xr.testing.assert_identical(a.load(), b.load())
+    assert (reference / "summary.csv").read_bytes() == (out / "summary.csv").read_bytes()
+    assert not list(out.rglob(".*.tmp*"))
