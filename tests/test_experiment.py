@@ -192,3 +192,17 @@ def test_dask_local_cluster_gives_the_serial_numbers(experiment):
         on_dask = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, client=client,
                                     progress=False)
     xr.testing.assert_identical(on_dask.dataset, result.dataset)
+
+
+def test_random_contact_resistances_are_seeded_per_run(experiment):
+    # The resistance draws come from their own stream (circuit_seed), so they are
+    # reproducible and leave the mechanics untouched.
+    result, _ = experiment
+    params = PARAMS.replace(contact_resistance_model="lognormal", contact_resistance_sigma=1.0)
+    a = cp.run_experiment(params, runs=2, rng=SEED, progress=False)
+    b = cp.run_experiment(params, runs=2, rng=SEED, progress=False)
+    np.testing.assert_array_equal(a.dataset["conductance_S"], b.dataset["conductance_S"])
+    np.testing.assert_array_equal(a.dataset["p_contact"], result.dataset["p_contact"][:2])
+    spans = a.dataset["spans"].values == 1
+    assert not np.allclose(a.dataset["conductance_S"].values[spans],
+                           result.dataset["conductance_S"].values[:2][spans])

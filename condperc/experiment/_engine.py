@@ -22,7 +22,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._params import Params
-from ._seeds import root_seed_sequence, run_seeds
+from ._seeds import circuit_seed, root_seed_sequence, run_seeds
 
 __all__ = [
     "VARIABLES",
@@ -133,7 +133,8 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()
-    conductance = np.asarray(conductance_history(run, times, params, backend=backend),
+    conductance = np.asarray(conductance_history(run, times, params, backend=backend,
+                                                 rng=np.random.default_rng(circuit_seed(seed))),
                              dtype=float)
     t3 = time.perf_counter()
     values = {

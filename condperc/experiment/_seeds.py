@@ -8,7 +8,7 @@ import numpy as np
 
 from .._errors import ParameterError
 
-__all__ = ["root_seed_sequence", "run_seeds"]
+__all__ = ["circuit_seed", "root_seed_sequence", "run_seeds"]
 
 
 def root_seed_sequence(rng) -> np.random.SeedSequence:
@@ -36,3 +36,13 @@ def run_seeds(root: np.random.SeedSequence, runs: int) -> list[np.random.SeedSeq
     """``root.spawn(runs)`` without advancing ``root`` (so it can be called again)."""
     return [np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, k),
                                    pool_size=root.pool_size) for k in range(runs)]
+
+
+def circuit_seed(run_seed: np.random.SeedSequence) -> np.random.SeedSequence:
+    """Seed of a run's contact-resistance draws, independent of its mechanics stream.
+
+    The mechanics draws from ``default_rng(run_seed)``; the circuit from this
+    child, so changing the resistance model never changes the clumping.
+    """
+    return np.random.SeedSequence(run_seed.entropy, spawn_key=(*run_seed.spawn_key, 0),
+                                  pool_size=run_seed.pool_size)
