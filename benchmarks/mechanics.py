@@ -11,6 +11,11 @@ Usage::
     python benchmarks/mechanics.py                 # 20x20, 50x50, 100x100
     python benchmarks/mechanics.py --big           # also 300x300 (slow)
     python benchmarks/mechanics.py --sizes 20 --seeds 3
+    python benchmarks/mechanics.py --report paper --sizes 20 --seeds 4
+
+``--report`` prints, instead of timings, how the clumping proceeds: first
+contact time, contact fraction p(t), bundle-size distribution, largest
+cluster and left-right spanning at every integer etch time.
 """
 
 from __future__ import annotations
@@ -18,8 +23,36 @@ from __future__ import annotations
 import argparse
 import time
 
+import networkx as nx
+import numpy as np
+
 import condperc as cp
 from condperc.mechanics import _relax
+
+_BINS = ((1, 1), (2, 2), (3, 3), (4, 4), (5, 8), (9, 16), (17, 64), (65, 10**9))
+
+
+def _report(preset: str, size: int, seed: int) -> None:
+    params = cp.preset(preset, rows=size, cols=size)
+    t0 = time.perf_counter()
+    run = cp.simulate_etch(params, rng=seed)
+    wall = time.perf_counter() - t0
+    bonds = 2 * size * (size - 1)
+    first = run.contacts.t_on[0] if len(run.contacts) else float("nan")
+    print(f"\n{preset} {size}x{size} seed {seed}: {wall:.1f} s, first contact at t = "
+          f"{first:g}")
+    head = " ".join(f"{a}-{b}" if a != b else f"{a}" for a, b in _BINS).replace("65-1000000000",
+                                                                              ">64")
+    print(f"{'t':>4} {'p':>6} {'largest':>7} {'spans':>5}  clusters by size [{head}]")
+    for t in run.times:
+        g = run.graph(t)
+        comps = list(nx.connected_components(g))
+        sizes = np.array([len(c) for c in comps])
+        hist = [int(((sizes >= a) & (sizes <= b)).sum()) for a, b in _BINS]
+        spans = any(any(k % size == 0 for k in c) and any(k % size == size - 1 for k in c)
+                    for c in comps if len(c) > 1)
+        p = run.contacts.count_at(t) / bonds
+        print(f"{t:4g} {p:6.3f} {sizes.max():7d} {spans!s:>5}  {hist}")
 
 
 def _one(size: int, seed: int, direct: bool = False):
@@ -43,8 +76,14 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--compare-up-to", type=int, default=50,
                     help="largest size also run with sparse LU for the ratio")
+    ap.add_argument("--report", choices=sorted(cp.PRESETS), help="clumping report instead")
     args = ap.parse_args(argv)
     sizes = args.sizes + ([300] if args.big else [])
+    if args.report:
+        for size in sizes:
+            for seed in range(args.seeds):
+                _report(args.report, size, seed)
+        return 0
     cp.simulate_etch(cp.preset("paper", rows=4, cols=4, t_max=6), rng=0)  # numba warm-up
     print(f"{'size':>8} {'seed':>4} {'wall s':>8} {'iter/step':>9} {'us/wire/step':>12} "
           f"{'contacts':>8} {'LU wall s':>9} {'LU/CG':>6}")
