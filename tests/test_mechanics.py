@@ -311,3 +311,15 @@ def test_zipping_closes_a_two_by_two_bundle():
         side = 2 * PAPER.radius + PAPER.contact_distance
         d1, d2 = gaps[[0, 1], [3, 2]] + 2 * PAPER.radius
         assert d1**2 + d2**2 == pytest.approx(4 * side**2, rel=1e-9)
+
+
+def test_gold_preset_is_the_paper_preset_on_the_same_time_axis():
+    # the gold preset matches v0 so that lambda(t) = C L^4 / (E I g0^3.5) equals the
+    # paper's at every t (condperc._params._onset_matched_v0): the same clumping
+    paper = cp.preset("paper", rows=8, cols=8, t_max=10.0)
+    gold = cp.preset("gold", rows=8, cols=8, t_max=10.0)
+    a, b = cp.simulate_etch(paper, rng=3), cp.simulate_etch(gold, rng=3)
+    assert len(a.contacts) > 5
+    np.testing.assert_array_equal(a.contacts.i, b.contacts.i)
+    np.testing.assert_array_equal(a.contacts.j, b.contacts.j)
+    np.testing.assert_allclose(a.contacts.t_on, b.contacts.t_on, rtol=1e-12)
