@@ -1,39 +1,60 @@
 """Quasi-static relaxation of the array: rigid bundles, damped Newton, contact events.
 
-The method, and why (measured on the paper preset, 20 x 20, see BENCHMARKS.md):
+The method, and why (measured on the paper preset; see BENCHMARKS.md):
 
 * **Rigid bundles.**  Each connected component of the contact graph moves as
   one rigid body (translation only), frozen in the geometry at which its
   contacts formed.  Contacts therefore sit exactly at the contact distance
   forever, no stiff contact springs exist, and no stress can be frozen into
   over-constrained clusters (the throwaway FIRE prototype, with contacts as
-  springs, let tips overlap by 0.34 nm and needed ~1,700 iterations per step).
-  A bundle that contains a rigid boundary wire is fixed.  Rotation is not a
-  degree of freedom: adhesive, cold-welded tips do not roll on each other,
-  and the restoring forces of the wires of a bundle resist its rotation
-  about its centre much more stiffly than its translation (rotation moves
-  tips in opposite directions, against their individual springs).
+  springs, let tips overlap by 0.34 nm and needed ~1,700 iterations per
+  step; here a quiet etch step costs one Newton iteration).  A bundle that
+  contains a rigid boundary wire is fixed.  Rotation is not a degree of
+  freedom: adhesive, cold-welded tips do not roll on each other, and the
+  wires of a bundle resist its rotation (which moves their tips in
+  opposite directions) more stiffly than its translation.
+* **Zipping** (``Params.zipping``, on by default).  A rigid bundle would
+  freeze the fourth side of a 2 x 2 bundle open, because the two pairs meet
+  at one contact first.  When bundles merge, pairs inside the new bundle
+  whose van der Waals stiffness exceeds that of their cantilevers are closed
+  by the smallest adjustment of the nearby tips (:func:`_zip`).  With it the
+  contact fraction of the 2 x 2 plateau is 0.40-0.45 (20 x 20, paper
+  preset), without it about 0.31; the clusters are the same.
 * **Damped Newton = implicit overdamped flow.**  The equilibrium of the
   bundle translations is found by solving ``(H + sigma M) d = -grad`` with
-  the sparse Hessian ``H`` (SuperLU in symmetric mode, whose pivots give
-  the inertia, so a lost minimum is detected exactly) and the drag matrix
-  ``M`` (the number of wires of each bundle: every tip feels the same
-  drag).  ``sigma = 0`` is Newton's method, quadratically convergent and
-  warm-started from the previous etch step; when ``H`` is not positive
-  definite (a snap) or a step does not lower the energy, ``sigma`` grows,
-  which is a backward-Euler step of the overdamped motion
-  ``M du/dtau = -grad`` with time step ``1/sigma``.  Steps are limited so that
-  no pair of tips closes by more than half its distance to contact and no
-  bundle moves more than ``TRUST`` wall gaps, so a cascade follows the
-  overdamped path from pair to pair instead of jumping over a neighbour.
-* **Contact events.**  When a gap comes within ``CONTACT_EPS`` of the
-  contact distance, the lighter bundle is moved by that remainder so the
-  gap equals the contact distance exactly, and the two bundles merge.
-  Because every step closes a gap by at most half its remaining distance,
-  no gap ever falls below the contact distance.
+  the bundle Hessian ``H`` and the drag matrix ``M`` (the number of wires of
+  each bundle: every tip feels the same drag).  ``sigma = 0`` is Newton's
+  method, quadratically convergent and warm-started (secant predictor) from
+  the previous etch steps.  When ``H`` is not positive definite (a snap) or
+  a step does not lower the energy, ``sigma`` grows: a backward-Euler step
+  of the overdamped motion ``M du/dtau = -grad``, stepped to the trust
+  radius ``TRUST`` so that a snap takes a few steps and a cascade follows
+  the overdamped path from pair to pair instead of jumping over a
+  neighbour.  Small systems are solved by SuperLU in symmetric mode, whose
+  pivots give the inertia exactly; above ``DIRECT_MAX`` unknowns by
+  matrix-free block-Jacobi preconditioned CG, which stops on negative
+  curvature (SuperLU costs 105 ms per factorisation at 100 x 100 and 1.3 s
+  at 300 x 300, measured).
+* **Localisation.**  When a Newton step fails somewhere in a large array,
+  only the wires that the damped step moves appreciably, and their
+  neighbours, are iterated until they settle; then the whole array is
+  checked again.
+* **Contact events.**  Tips move on straight lines during a step, so the
+  fraction of the step at which each pair would touch is exact (a
+  quadratic); each bundle stops at its first contact and the two bundles
+  merge.  Bundles whose contacts are far apart stop independently, so
+  simultaneous snaps in different places cost one iteration (if the separate
+  stops would make any other pair cross, all stop at the first contact).  A
+  gap within ``CONTACT_EPS`` of contact is closed exactly (the lighter
+  bundle moves by the remainder), so every contact sits at the contact
+  distance and no gap ever falls below it.
 * A stationary point that is not a minimum (a perfectly symmetric array at
   a pitchfork) is left by a random kick of ``KICK`` wall gaps from the
   run's own generator, so runs stay reproducible.
+
+Invariance (tests/test_mechanics_invariance.py): halving ``dt`` or
+``TRUST`` and tightening the force tolerance 100-fold leave p(t) and the
+mean bundle size unchanged within statistical error.
 """
 
 from __future__ import annotations
@@ -467,9 +488,10 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
 
     Notes
     -----
-    One iteration costs one sparse LU of the ``2 n_b x 2 n_b`` bundle
-    Hessian (``n_b`` free bundles), about ``O(n_b^1.5)`` for the planar
-    neighbour graph, plus ``O(N)`` kernel work.
+    One iteration costs one or two linear solves with the ``2 n_b x 2 n_b``
+    bundle Hessian (``n_b`` free bundles in the array or the local region):
+    SuperLU up to ``DIRECT_MAX`` unknowns, else preconditioned CG, ``O(n_b)``
+    per CG iteration; plus ``O(N)`` vectorised bookkeeping.
     """
     info = RelaxInfo()
     sigma = sigma_mem = 0.0

@@ -262,9 +262,11 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
 
     Notes
     -----
-    Cost: per etch step one or two sparse factorisations of the bundle
-    Hessian (2 per free bundle), plus a few per contact event; see
-    BENCHMARKS.md.
+    Contacts are detected at the etch steps: ``t_on`` is the first step
+    (multiple of ``dt``, or snapshot time) at which the contact exists, so
+    an onset is resolved to ``dt``.  Cost: about one Newton iteration per
+    quiet etch step and five per contact (snap, event, re-equilibration);
+    see BENCHMARKS.md.
 
     Examples
     --------
