@@ -292,6 +292,7 @@ def test_bad_input_is_one_clear_error():
 
 def test_non_convergence_is_reported(monkeypatch):
     monkeypatch.setattr(_relax, "MAX_ITERATIONS", 1)
+    monkeypatch.setattr(_relax, "ITERATIONS_PER_WIRE", 0)
     with pytest.raises(cp.ConvergenceError, match="etch time"):
         cp.simulate_etch(PAPER.replace(rows=4, cols=4, boundary="free", t_max=2.0))
 

@@ -79,7 +79,9 @@ TRUST = 0.1
 CONTACT_EPS = 1e-4
 #: Random kick (wall gaps) off a stationary point that is not a minimum.
 KICK = 1e-6
+#: Iteration budget of one relaxation: a cascade may form O(N) contacts at once.
 MAX_ITERATIONS = 5000
+ITERATIONS_PER_WIRE = 20
 
 
 class Bundles:
@@ -484,7 +486,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     Raises
     ------
     ConvergenceError
-        If no equilibrium is reached in ``MAX_ITERATIONS`` steps.
+        If no equilibrium is reached in ``max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * N)``
+        iterations.
 
     Notes
     -----
@@ -498,7 +501,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
     view = _View(model, bundles)
-    while info.iterations < MAX_ITERATIONS:
+    budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
+    while info.iterations < budget:
         if view.nb == 0:
             if not view.local:
                 info.converged = True
@@ -607,6 +611,6 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                 sigma = 0.0  # try Newton on the new bundles first
                 view = _View(model, bundles, view.wires if view.local else None)
     raise ConvergenceError(
-        f"relaxation: no equilibrium at etch time {t:g} after {MAX_ITERATIONS} iterations "
+        f"relaxation: no equilibrium at etch time {t:g} after {budget} iterations "
         f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"
     )
