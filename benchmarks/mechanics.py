@@ -32,14 +32,15 @@ from condperc.mechanics import _relax
 _BINS = ((1, 1), (2, 2), (3, 3), (4, 4), (5, 8), (9, 16), (17, 64), (65, 10**9))
 
 
-def _report(preset: str, size: int, seed: int) -> None:
-    params = cp.preset(preset, rows=size, cols=size)
+def _report(preset: str, size: int, seed: int, zipping: bool = True) -> None:
+    params = cp.preset(preset, rows=size, cols=size, zipping=zipping)
     t0 = time.perf_counter()
     run = cp.simulate_etch(params, rng=seed)
     wall = time.perf_counter() - t0
     bonds = 2 * size * (size - 1)
     first = run.contacts.t_on[0] if len(run.contacts) else float("nan")
-    print(f"\n{preset} {size}x{size} seed {seed}: {wall:.1f} s, first contact at t = "
+    print(f"\n{preset} {size}x{size} seed {seed} zipping {zipping}: {wall:.1f} s, "
+          f"first contact at t = "
           f"{first:g}")
     head = " ".join(f"{a}-{b}" if a != b else f"{a}" for a, b in _BINS).replace("65-1000000000",
                                                                               ">64")
@@ -77,12 +78,13 @@ def main(argv=None) -> int:
     ap.add_argument("--compare-up-to", type=int, default=50,
                     help="largest size also run with sparse LU for the ratio")
     ap.add_argument("--report", choices=sorted(cp.PRESETS), help="clumping report instead")
+    ap.add_argument("--no-zipping", action="store_true", help="rigid bundles (report only)")
     args = ap.parse_args(argv)
     sizes = args.sizes + ([300] if args.big else [])
     if args.report:
         for size in sizes:
             for seed in range(args.seeds):
-                _report(args.report, size, seed)
+                _report(args.report, size, seed, zipping=not args.no_zipping)
         return 0
     cp.simulate_etch(cp.preset("paper", rows=4, cols=4, t_max=6), rng=0)  # numba warm-up
     print(f"{'size':>8} {'seed':>4} {'wall s':>8} {'iter/step':>9} {'us/wire/step':>12} "
