@@ -73,7 +73,7 @@ __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
 
 #: Largest translation of a bundle in one step (wall gaps).  Halving it
 #: leaves the contact statistics unchanged (tests/test_mechanics_invariance.py).
-TRUST = 0.1
+TRUST = 0.2
 #: A gap within this distance of contact (wall gaps) becomes a contact
 #: (1e-4 g0 = 0.001 nm for the paper's 10 nm wall gap).
 CONTACT_EPS = 1e-4
