@@ -176,8 +176,10 @@ def _factor(a):
 
 #: Largest number of bundle unknowns solved by sparse LU; above it, CG.
 #: SuperLU costs 2 ms at 20 x 20 but 105 ms at 100 x 100 and 1.3 s at
-#: 300 x 300 per factorisation (measured), preconditioned CG a few ms.
-DIRECT_MAX = 200
+#: 300 x 300 per factorisation (measured), and even for the small local
+#: regions of a cascade scipy's sparse overhead makes it slower: a 20 x 20
+#: etch takes 0.9 s with CG above 16 unknowns, 2.2-2.6 s with LU up to 200.
+DIRECT_MAX = 16
 #: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
 CG_RTOL_NEWTON = 1e-6
 CG_RTOL_FLOW = 1e-3
