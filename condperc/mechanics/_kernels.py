@@ -331,3 +331,53 @@ def pair_gaps(pi, pj, x, box_x, box_y, two_r):
         dvec[k, 0] = dx / r
         dvec[k, 1] = dy / r
     return gap, dvec
+
+
+@njit(cache=True)
+def bundle_system(wire_dof, gw, h_s, pi, pj, dof, bundle, h_p, nb):
+    """Gradient and Hessian pieces with respect to the bundle translations.
+
+    ``wire_dof``, ``gw``, ``h_s``: the bundle unknown (-1: none), energy
+    gradient and spring block of each wire in view; ``pi``, ``pj``, ``h_p``:
+    the pairs in view with their blocks; ``dof`` and ``bundle`` indexed by
+    wire.  Returns ``grad`` (nb, 2), the per-bundle spring blocks
+    ``dspring`` and full diagonal blocks ``ddiag`` (nb, 3), and the coupling
+    pairs ``qi``, ``qj``, ``qh`` between bundles (at least one free).
+    """
+    grad = np.zeros((nb, 2))
+    dspring = np.zeros((nb, 3))
+    for k in range(wire_dof.shape[0]):
+        b = wire_dof[k]
+        if b < 0:
+            continue
+        grad[b, 0] += gw[k, 0]
+        grad[b, 1] += gw[k, 1]
+        for c in range(3):
+            dspring[b, c] += h_s[k, c]
+    ddiag = dspring.copy()
+    p = pi.shape[0]
+    qi = np.empty(p, np.int64)
+    qj = np.empty(p, np.int64)
+    qh = np.empty((p, 3))
+    m = 0
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        if bundle[i] == bundle[j]:
+            continue
+        if h_p[k, 0] == 0.0 and h_p[k, 1] == 0.0 and h_p[k, 2] == 0.0:
+            continue
+        bi = dof[i]
+        bj = dof[j]
+        if bi < 0 and bj < 0:
+            continue
+        qi[m] = bi
+        qj[m] = bj
+        for c in range(3):
+            qh[m, c] = h_p[k, c]
+            if bi >= 0:
+                ddiag[bi, c] += h_p[k, c]
+            if bj >= 0:
+                ddiag[bj, c] += h_p[k, c]
+        m += 1
+    return grad, dspring, ddiag, qi[:m], qj[:m], qh[:m]

@@ -66,7 +66,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian, contact_fractions, pcg
+from ._kernels import assemble_hessian, bundle_system, contact_fractions, pcg
 from ._model import SKIN, ArrayModel
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
@@ -186,12 +186,6 @@ CG_RTOL_FLOW = 1e-3
 CG_MAXIT = 2000
 
 
-def _bundle_sum(index: np.ndarray, values: np.ndarray, nb: int) -> np.ndarray:
-    """Sum the rows of ``values`` (n, k) into ``nb`` bundles by ``index``."""
-    return np.column_stack([np.bincount(index, values[:, c], minlength=nb)
-                            for c in range(values.shape[1])]).reshape(nb, values.shape[1])
-
-
 class _Linear:
     """The bundle Hessian at one point, and solves with ``H + sigma M``.
 
@@ -201,25 +195,17 @@ class _Linear:
     definite.
     """
 
-    def __init__(self, view, h_s, h_p, lab):
+    def __init__(self, view, gw, h_s, h_p, lab):
         nb = self.nb = view.nb
         self.mdiag = view.mass.astype(float)
-        wd = view.wire_dof
-        dspring = _bundle_sum(wd[wd >= 0], h_s[wd >= 0], nb)
-        bi, bj = view.dof[view.pi], view.dof[view.pj]
-        keep = (lab[view.pi] != lab[view.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
-        self.qi = np.ascontiguousarray(bi[keep])
-        self.qj = np.ascontiguousarray(bj[keep])
-        self.qh = np.ascontiguousarray(h_p[keep])
-        ddiag = dspring.copy()
-        for side in (self.qi, self.qj):
-            ok = side >= 0
-            ddiag += _bundle_sum(side[ok], self.qh[ok], nb)
-        self.dspring, self.ddiag = dspring, ddiag
+        (self.grad, self.dspring, self.ddiag, self.qi, self.qj,
+         self.qh) = bundle_system(view.wire_dof, gw, h_s, view.pi, view.pj, view.dof, lab,
+                                  h_p, nb)
+        ddiag = self.ddiag
         self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
         self.direct = 2 * nb <= DIRECT_MAX
         if self.direct:
-            rows, cols, vals = assemble_hessian(dspring, self.qi, self.qj, self.qh)
+            rows, cols, vals = assemble_hessian(self.dspring, self.qi, self.qj, self.qh)
             self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
 
     def solve(self, rhs: np.ndarray, sigma: float):
@@ -516,12 +502,10 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         lab = bundles.label
         nb, dof = view.nb, view.dof
         energy, gw, h_s, h_p, _ = view.evaluate(model, u, lab)
-        wd = view.wire_dof
-        ok = wd >= 0
-        grad = _bundle_sum(wd[ok], gw[ok], nb).ravel()
+        lin = _Linear(view, gw, h_s, h_p, lab)
+        grad = lin.grad.ravel()
         res = float(np.max(np.abs(grad)))
         info.residual = res
-        lin = _Linear(view, h_s, h_p, lab)
         if res < tol:
             if view.local:
                 # the region is at equilibrium: back to the whole array
