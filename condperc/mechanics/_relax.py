@@ -97,6 +97,7 @@ class Bundles:
         self.label = np.arange(n, dtype=np.int64)
         self.size = np.ones(n, np.int64)
         self.fixed = fixed.copy()
+        self._dof = None
 
     def union(self, a: int, b: int) -> int:
         ra, rb = int(self.label[a]), int(self.label[b])
@@ -105,17 +106,24 @@ class Bundles:
         if self.size[ra] < self.size[rb]:
             ra, rb = rb, ra
         self.label[self.label == rb] = ra
+        self._dof = None
         self.size[ra] += self.size[rb]
         self.fixed[ra] = self.fixed[ra] or self.fixed[rb]
         return ra
 
     def dof(self):
-        """(dof of every wire, -1 if fixed; number of free bundles; wires per dof)."""
-        roots = np.unique(self.label)
-        free = roots[~self.fixed[roots]]
-        index = np.full(self.label.size, -1, np.int64)
-        index[free] = np.arange(free.size)
-        return index[self.label], free.size, self.size[free]
+        """(dof of every wire, -1 if fixed; number of free bundles; wires per dof).
+
+        Cached until the next union.
+        """
+        if self._dof is None:
+            n = self.label.size
+            is_root = self.label == np.arange(n)
+            free = np.flatnonzero(is_root & ~self.fixed)
+            index = np.full(n, -1, np.int64)
+            index[free] = np.arange(free.size)
+            self._dof = (index[self.label], free.size, self.size[free])
+        return self._dof
 
 
 class ContactLog:
@@ -344,9 +352,12 @@ class _View:
     def __init__(self, model: ArrayModel, bundles: Bundles, region=None):
         dof, nb, mass = bundles.dof()
         if region is not None:
-            roots = np.unique(bundles.label[region])
-            inside = np.isin(bundles.label, roots)
-            keep = np.unique(dof[inside & (dof >= 0)])
+            mark = np.zeros(model.n, bool)
+            mark[bundles.label[region]] = True
+            inside = mark[bundles.label]
+            used = np.zeros(nb, bool)
+            used[dof[inside & (dof >= 0)]] = True
+            keep = np.flatnonzero(used)
             remap = np.full(nb, -1, np.int64)
             remap[keep] = np.arange(keep.size)
             dof = np.where(inside & (dof >= 0), remap[np.maximum(dof, 0)], -1)
@@ -433,7 +444,7 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
         if model.params.zipping:
             formed += _zip(model, u, bundles, int(bundles.label[i]), t, contacts)
         # the moved wires may now touch others
-        pool = np.union1d(pool, touching)
+        pool = np.concatenate((pool, touching))
 
 
 def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
