@@ -457,6 +457,22 @@ def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
     return np.flatnonzero(inside)
 
 
+def _components(model: ArrayModel, region: np.ndarray) -> list[np.ndarray]:
+    """The region split into groups of wires linked by listed pairs."""
+    from scipy.sparse.csgraph import connected_components
+
+    inside = np.zeros(model.n, bool)
+    inside[region] = True
+    both = inside[model.pi] & inside[model.pj]
+    graph = sp.coo_matrix((np.ones(int(both.sum())), (model.pi[both], model.pj[both])),
+                          shape=(model.n, model.n))
+    _, label = connected_components(graph, directed=False)
+    label = label[region]
+    order = np.argsort(label, kind="stable")
+    cuts = np.flatnonzero(np.diff(label[order])) + 1
+    return [np.sort(g) for g in np.split(region[order], cuts)]
+
+
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
           rng: np.random.Generator, tol: float) -> RelaxInfo:
     """Relax ``u`` (in place) to mechanical equilibrium at the model's current time.
@@ -500,13 +516,14 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
     view = _View(model, bundles)
+    pending: list[np.ndarray] = []  # further regions to relax before the global check
     budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
     while info.iterations < budget:
         if view.nb == 0:
             if not view.local:
                 info.converged = True
                 return info
-            view = _View(model, bundles)
+            view = _View(model, bundles, pending.pop(0) if pending else None)
             continue
         model.update_list(u)
         view.refresh(model, bundles)
@@ -519,8 +536,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         info.residual = res
         if res < tol:
             if view.local:
-                # the region is at equilibrium: back to the whole array
-                view, sigma, pd_here = _View(model, bundles), 0.0, False
+                # the region is at equilibrium: on to the next, then the whole array
+                view = _View(model, bundles, pending.pop(0) if pending else None)
+                sigma, pd_here = 0.0, False
                 continue
             if pd_here or lin.positive_definite(rng):
                 info.converged = True
@@ -556,7 +574,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             # up to the small adjustment of the etch step, done afterwards)
             region = _region(model, dw, dmax)
             if region.size <= LOCAL_MAX * model.n:
-                view = _View(model, bundles, region)
+                # separate snaps are relaxed one at a time, each at its own pace
+                pending = _components(model, region)
+                view = _View(model, bundles, pending.pop(0))
                 continue
         # Newton: the full step, or less within the trust radius.  Damped (a
         # snap): the direction of the implicit overdamped flow, stepped to
