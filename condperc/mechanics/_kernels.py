@@ -28,15 +28,16 @@ def _switch(g, g_on, width):
 
 
 @njit(cache=True)
-def pair_terms(pi, pj, x, box_x, box_y, bundle, coef, two_r, g_on, width, want_hessian):
+def pair_terms(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
+               want_hessian):
     """Energy, wire gradients and 2x2 Hessian blocks of the listed tip pairs.
 
     Parameters
     ----------
     pi, pj : int64 arrays (P,)
         Listed pairs.
-    x : float64 array (N, 2)
-        Tip positions.
+    sites, u : float64 arrays (N, 2)
+        Rest sites and displacements: tip k is at ``sites[k] + u[k]``.
     box_x, box_y : float
         Periodic box lengths, or 0 for an open array.
     bundle : int64 array (N,)
@@ -60,7 +61,7 @@ def pair_terms(pi, pj, x, box_x, box_y, bundle, coef, two_r, g_on, width, want_h
     gap : (P,) gap of every pair, inactive ones included
     dvec : (P, 2) unit vectors from tip j to tip i
     """
-    n = x.shape[0]
+    n = u.shape[0]
     p = pi.shape[0]
     grad = np.zeros((n, 2))
     hess = np.zeros((p, 3))
@@ -70,8 +71,8 @@ def pair_terms(pi, pj, x, box_x, box_y, bundle, coef, two_r, g_on, width, want_h
     for k in range(p):
         i = pi[k]
         j = pj[k]
-        dx = x[i, 0] - x[j, 0]
-        dy = x[i, 1] - x[j, 1]
+        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
         if box_x > 0.0:
             dx -= box_x * np.rint(dx / box_x)
             dy -= box_y * np.rint(dy / box_y)
@@ -88,18 +89,18 @@ def pair_terms(pi, pj, x, box_x, box_y, bundle, coef, two_r, g_on, width, want_h
         if g <= 0.0:
             g = 1e-12  # never reached: contact events stop every gap at D0 > 0
         gm15 = g ** -1.5
-        u = -2.0 / 3.0 * a * gm15
+        e = -2.0 / 3.0 * a * gm15
         du = a * gm15 / g
         s, ds, d2s = _switch(g, g_on, width)
-        energy += u * s
-        dphi = du * s + u * ds
+        energy += e * s
+        dphi = du * s + e * ds
         grad[i, 0] += dphi * nx
         grad[i, 1] += dphi * ny
         grad[j, 0] -= dphi * nx
         grad[j, 1] -= dphi * ny
         if want_hessian:
             d2u = -2.5 * du / g
-            d2phi = d2u * s + 2.0 * du * ds + u * d2s
+            d2phi = d2u * s + 2.0 * du * ds + e * d2s
             t = dphi / r
             hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
             hess[k, 1] = (d2phi - t) * nx * ny
@@ -172,10 +173,11 @@ def assemble_hessian(dspring, qi, qj, qh):
 
 
 @njit(cache=True)
-def contact_fractions(pi, pj, x, dw, box_x, box_y, bundle, contact_r, amax):
+def contact_fractions(pi, pj, sites, u, step, dof, box_x, box_y, bundle, contact_r, amax):
     """Fraction ``a`` of the step ``dw`` at which each pair first touches.
 
-    Tips move on straight lines ``x + a dw``; the pair (i, j) touches when
+    Tip k moves on the straight line ``sites[k] + u[k] + a step[dof[k]]``
+    (no motion when ``dof[k] < 0``); the pair (i, j) touches when
     its centre distance reaches ``contact_r`` (2 R + D0).  Returns ``inf``
     for pairs inside one bundle, moving apart, or not touching before
     ``amax``.
@@ -188,13 +190,19 @@ def contact_fractions(pi, pj, x, dw, box_x, box_y, bundle, contact_r, amax):
         j = pj[k]
         if bundle[i] == bundle[j]:
             continue
-        rx = x[i, 0] - x[j, 0]
-        ry = x[i, 1] - x[j, 1]
+        rx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        ry = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
         if box_x > 0.0:
             rx -= box_x * np.rint(rx / box_x)
             ry -= box_y * np.rint(ry / box_y)
-        dx = dw[i, 0] - dw[j, 0]
-        dy = dw[i, 1] - dw[j, 1]
+        dx = 0.0
+        dy = 0.0
+        if dof[i] >= 0:
+            dx += step[dof[i], 0]
+            dy += step[dof[i], 1]
+        if dof[j] >= 0:
+            dx -= step[dof[j], 0]
+            dy -= step[dof[j], 1]
         a2 = dx * dx + dy * dy
         b = rx * dx + ry * dy
         if a2 == 0.0 or b >= 0.0:
@@ -315,14 +323,16 @@ def pcg(rhs, dspring, ddiag, qi, qj, qh, shift, rtol, maxit):
 
 
 @njit(cache=True)
-def pair_gaps(pi, pj, x, box_x, box_y, two_r):
+def pair_gaps(pi, pj, sites, u, box_x, box_y, two_r):
     """Gaps and unit vectors (from tip j to tip i) of the listed pairs."""
     p = pi.shape[0]
     gap = np.empty(p)
     dvec = np.empty((p, 2))
     for k in range(p):
-        dx = x[pi[k], 0] - x[pj[k], 0]
-        dy = x[pi[k], 1] - x[pj[k], 1]
+        i = pi[k]
+        j = pj[k]
+        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
         if box_x > 0.0:
             dx -= box_x * np.rint(dx / box_x)
             dy -= box_y * np.rint(dy / box_y)

@@ -217,7 +217,7 @@ class ArrayModel:
     def gaps(self, u: np.ndarray, subset=None):
         """Gaps and unit vectors (j to i) of the listed pairs, or of ``subset``."""
         pi, pj = (self.pi, self.pj) if subset is None else (self.pi[subset], self.pj[subset])
-        return pair_gaps(pi, pj, self.positions(u), self.box[0], self.box[1], self.two_r)
+        return pair_gaps(pi, pj, self.sites, u, self.box[0], self.box[1], self.two_r)
 
     def pairs(self, u: np.ndarray, bundle: np.ndarray, want_hessian: bool = True,
               subset=None):
@@ -225,9 +225,8 @@ class ArrayModel:
 
         With ``subset`` (indices into the pair list), only those pairs.
         """
-        x = self.positions(u)
         pi, pj, coef = self.pi, self.pj, self.coef()
         if subset is not None:
             pi, pj, coef = pi[subset], pj[subset], coef[subset]
-        return pair_terms(pi, pj, x, self.box[0], self.box[1], bundle,
+        return pair_terms(pi, pj, self.sites, u, self.box[0], self.box[1], bundle,
                           coef, self.two_r, self.g_on, self.width, want_hessian)

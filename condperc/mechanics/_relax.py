@@ -378,6 +378,10 @@ class _View:
         else:
             self.pi, self.pj = model.pi[self.sel], model.pj[self.sel]
         self.wire_dof = self.dof if self.wires is None else self.dof[self.wires]
+        if self.wires is None:
+            self.free_wires = np.flatnonzero(self.dof >= 0)
+        else:
+            self.free_wires = self.wires[self.wire_dof >= 0]
 
     def refresh(self, model: ArrayModel, bundles: Bundles):
         """Follow a rebuilt neighbour list."""
@@ -566,12 +570,12 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
-        free = dof >= 0
-        dw = np.zeros_like(u)
-        dw[free] = d[dof[free]]
+        fw = view.free_wires
         if not newton and not view.local:
             # a snap somewhere: relax only around it (the rest is at equilibrium
             # up to the small adjustment of the etch step, done afterwards)
+            dw = np.zeros_like(u)
+            dw[fw] = d[dof[fw]]
             region = _region(model, dw, dmax)
             if region.size <= LOCAL_MAX * model.n:
                 # separate snaps are relaxed one at a time, each at its own pace
@@ -583,10 +587,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         # the trust radius, so a snap takes a few steps whatever sigma is.
         alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
         alpha = min(alpha, 0.25 * SKIN / dmax)
-        x = model.positions(u)
         for _ in range(40):  # backtracking line search
-            frac = contact_fractions(view.pi, view.pj, x, dw, model.box[0], model.box[1],
-                                     lab, model.two_r + model.d0, alpha)
+            frac = contact_fractions(view.pi, view.pj, model.sites, u, d, dof, model.box[0],
+                                     model.box[1], lab, model.two_r + model.d0, alpha)
             hit = np.flatnonzero(np.isfinite(frac))
             step = np.full(nb, alpha)
             if hit.size:
@@ -595,17 +598,18 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                     b = dof[side]
                     okb = b >= 0
                     np.minimum.at(step, b[okb], frac[hit][okb])
-            sw = np.zeros_like(u)
-            sw[free] = step[dof[free], None] * dw[free]
-            trial = u + sw
+            move = step[dof[fw], None] * d[dof[fw]]
+            trial = u.copy()
+            trial[fw] += move
             if hit.size:
                 g_t = model.pairs(trial, lab, want_hessian=False, subset=view.sel)[3]
                 inter = lab[view.pi] != lab[view.pj]
                 if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
                     # separate stops made another pair cross: all stop at the first contact
                     step[:] = float(frac[hit].min())
-                    sw[free] = step[dof[free], None] * dw[free]
-                    trial = u + sw
+                    move = step[dof[fw], None] * d[dof[fw]]
+                    trial = u.copy()
+                    trial[fw] += move
             e_t = view.energy(model, trial, lab)
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
@@ -617,7 +621,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             pd_here = False
             continue
         u[:] = trial
-        pd_here = newton and lin.direct and not view.local and float(np.max(np.abs(sw))) < 1e-6
+        pd_here = (newton and lin.direct and not view.local
+                   and float(np.max(np.abs(move), initial=0.0)) < 1e-6)
         if not newton:
             sigma *= 0.25
         if hit.size:
