@@ -133,10 +133,16 @@ class ArrayModel:
     def positions(self, u: np.ndarray) -> np.ndarray:
         return self.sites + u
 
-    def update_list(self, u: np.ndarray, force: bool = False) -> bool:
-        """Rebuild the neighbour list if a tip moved more than SKIN/2; True if rebuilt."""
+    def update_list(self, u: np.ndarray, force: bool = False, wires=None) -> bool:
+        """Rebuild the neighbour list if a tip moved more than SKIN/2; True if rebuilt.
+
+        ``wires``: only these can have moved since the last check.
+        """
         if not force and self._list_u is not None:
-            moved = np.max(np.abs(u - self._list_u)) if u.size else 0.0
+            if wires is None:
+                moved = np.max(np.abs(u - self._list_u)) if u.size else 0.0
+            else:
+                moved = np.max(np.abs(u[wires] - self._list_u[wires]), initial=0.0)
             if moved < 0.5 * SKIN / np.sqrt(2.0):
                 return False
         x = self.positions(u)

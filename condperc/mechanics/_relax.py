@@ -529,7 +529,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                 return info
             view = _View(model, bundles, pending.pop(0) if pending else None)
             continue
-        model.update_list(u)
+        model.update_list(u, wires=view.wires)
         view.refresh(model, bundles)
         lab = bundles.label
         nb, dof = view.nb, view.dof
