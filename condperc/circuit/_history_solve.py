@@ -83,8 +83,8 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     lo, hi = 0, m_total
     while lo < hi:
         mid = (lo + hi) // 2
-        net_mid = build_network(history, history.contacts.t_on[mid - 1] if mid else -np.inf,
-                                params, resistances=resist) if mid else None
+        net_mid = build_network(history, history.contacts.t_on[mid - 1], params,
+                                resistances=resist) if mid else None
         joined = net_mid is not None and _electrodes_joined(
             net_mid, net_mid.n_resistors - n_el, n_el)
         if joined:

@@ -198,7 +198,8 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
     v = float(params.bias_voltage if bias is None else bias)
     # the permanent part: the electrode resistors of a network without contacts
     resist = contact_resistances(history, params, rng=rng)
-    net0 = build_network(history, -math.inf, params, resistances=resist)
+    t_before = float(history.contacts.t_on[0]) - 1.0 if len(history.contacts) else 0.0
+    net0 = build_network(history, t_before, params, resistances=resist)
     names = _node_names(net0)
     c = history.contacts
     node_of = np.concatenate((net0.node_of_wire, [net0.source, net0.sink]))
