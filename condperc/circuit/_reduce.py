@@ -22,7 +22,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 __all__ = ["current_block", "merge_parallel", "series_parallel", "undo_series"]
 

@@ -39,8 +39,11 @@ def run(args) -> int:
         raise CondpercError(f"--t: must be finite, got {args.t}")
     history = _load_run(args.run_file)
     params = getattr(history, "params", None)
-    bias = args.bias if args.bias is not None else (
-        params.bias_voltage if params is not None else None)
+    if params is None:
+        from .._params import preset
+
+        params = preset("paper")
+    bias = args.bias if args.bias is not None else params.bias_voltage
     if args.transient:
         path = write_transient_netlist(history, args.output, params, bias=bias)
         print(f"wrote {path}: transient deck of {len(history.contacts)} contacts")
