@@ -302,3 +302,28 @@ def test_bad_networks_are_refused():
         solve(net, backend="spectre")
     with pytest.raises(condperc.CondpercError, match="bias"):
         solve(net, bias=0.0)
+
+
+# -- conductance exponent -----------------------------------------------------
+
+def test_conductance_exponent_is_near_grassberger():
+    from condperc.circuit import conductance_exponent
+
+    res = conductance_exponent([8, 16, 32, 48], 100, rng=11)
+    # Grassberger 1999: t/nu = 0.9826(8).  Sizes this small carry finite-size
+    # corrections of a few percent, so the check is 0.9826 within 3 sigma of
+    # the fit plus 0.05 (a slope of 0 or 2 would fail)
+    assert abs(res.t_over_nu - 0.9826) < 3 * res.t_over_nu_err + 0.05
+    assert res.t_over_nu_err < 0.06
+    # self-duality: half the L x (L+1) samples span at p = 1/2; binomial 4 sigma
+    assert np.all(np.abs(res.n_spanning - 50) < 4 * np.sqrt(100 * 0.25))
+    assert set(res.to_dict()) >= {"t_over_nu", "t_over_nu_err"}
+
+
+def test_conductance_exponent_refuses_bad_input():
+    from condperc.circuit import conductance_exponent
+
+    with pytest.raises(condperc.CondpercError, match="sizes"):
+        conductance_exponent([8], 10)
+    with pytest.raises(condperc.CondpercError, match="samples"):
+        conductance_exponent([8, 16], 1)
