@@ -21,6 +21,7 @@ The pipeline (each step exact):
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
@@ -32,6 +33,52 @@ from ._reduce import current_block, merge_parallel, series_parallel, undo_series
 from ._solution import CircuitSolution, kcl_check
 
 __all__ = ["kirchhoff_solve", "reduced_size"]
+
+
+@numba.njit(cache=True)
+def _assemble(m, lu, lv, g, pu, pv):  # pragma: no cover (jit)
+    """CSR Laplacian of the unknowns (local indices >= 0) and its right-hand side.
+
+    ``pu``/``pv`` are the potentials of the edge ends (used where that end
+    is known).  Rows hold the diagonal first; the matrix is symmetric, so
+    the same arrays are also its CSC form.
+    """
+    count = np.ones(m, np.int64)
+    diag = np.zeros(m)
+    b = np.zeros(m)
+    for e in range(lu.size):
+        a, c = lu[e], lv[e]
+        if a >= 0:
+            diag[a] += g[e]
+            if c >= 0:
+                count[a] += 1
+                count[c] += 1
+            else:
+                b[a] += g[e] * pv[e]
+        if c >= 0:
+            diag[c] += g[e]
+            if a < 0:
+                b[c] += g[e] * pu[e]
+    indptr = np.zeros(m + 1, np.int64)
+    for i in range(m):
+        indptr[i + 1] = indptr[i] + count[i]
+    indices = np.empty(indptr[m], np.int64)
+    data = np.empty(indptr[m])
+    fill = indptr[:-1].copy()
+    for i in range(m):
+        indices[fill[i]] = i
+        data[fill[i]] = diag[i]
+        fill[i] += 1
+    for e in range(lu.size):
+        a, c = lu[e], lv[e]
+        if a >= 0 and c >= 0:
+            indices[fill[a]] = c
+            data[fill[a]] = -g[e]
+            fill[a] += 1
+            indices[fill[c]] = a
+            data[fill[c]] = -g[e]
+            fill[c] += 1
+    return indptr, indices, data, b
 
 
 def _dirichlet_solve(n, u, v, g, known, phi, method, coords):
@@ -48,18 +95,10 @@ def _dirichlet_solve(n, u, v, g, known, phi, method, coords):
         return 0, "exact"
     local = np.full(n, -1, dtype=np.int64)
     local[idx] = np.arange(idx.size)
-    lu, lv = local[u], local[v]
-    both = (lu >= 0) & (lv >= 0)
-    iu, iv = lu >= 0, lv >= 0
-    rows = np.concatenate((lu[both], lv[both], lu[iu], lv[iv]))
-    cols = np.concatenate((lv[both], lu[both], lu[iu], lv[iv]))
-    vals = np.concatenate((-g[both], -g[both], g[iu], g[iv]))
-    a = sp.csc_matrix((vals, (rows, cols)), shape=(idx.size, idx.size))
-    b = np.zeros(idx.size)
-    mu = (lu >= 0) & (lv < 0)
-    np.add.at(b, lu[mu], g[mu] * phi[v[mu]])
-    mv = (lv >= 0) & (lu < 0)
-    np.add.at(b, lv[mv], g[mv] * phi[u[mv]])
+    pk = np.where(known, phi, 0.0)
+    indptr, indices, data, b = _assemble(idx.size, local[u], local[v], g, pk[u], pk[v])
+    a = sp.csc_matrix((data, indices, indptr), shape=(idx.size, idx.size))
+    a.has_canonical_format = False
     x, used = spd_solve(a, b, method=method,
                         coords=None if coords is None else coords[idx])
     phi[idx] = x
@@ -75,6 +114,9 @@ def _lattice_coords(net, u, v):
     """
     if net.wire is None:
         return None
+    if u.size > 20_000:  # a deterministic sample is enough to tell
+        step = u.size // 10_000
+        u, v = u[::step], v[::step]
     wu, wv = net.wire[u], net.wire[v]
     wires = (wu[:, 0] >= 0) & (wv[:, 0] >= 0)
     if not wires.any():
@@ -86,8 +128,9 @@ def _lattice_coords(net, u, v):
 def _reduce(net: ResistorNetwork):
     """Steps 1-3: returns a dict describing the reduced problem."""
     n, s, k = net.n_nodes, net.source, net.sink
-    u, v, g = merge_parallel(n, net.edges[:, 0], net.edges[:, 1], net.conductance)
-    adj = sp.coo_matrix((np.ones(u.size), (u, v)), shape=(n, n))
+    u, v, g, indptr = merge_parallel(n, net.edges[:, 0], net.edges[:, 1], net.conductance,
+                                     return_indptr=True)
+    adj = sp.csr_matrix((g, v, indptr), shape=(n, n))
     _, comp = connected_components(adj, directed=False)
     out = dict(comp=comp, connected=bool(comp[s] == comp[k]))
     if not out["connected"]:
@@ -127,8 +170,9 @@ def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
     net : ResistorNetwork
     voltage : float
         Potential of the source electrode (V); the sink is at 0.
-    method : {"auto", "cholmod", "splu", "amg"}
-        Linear solver for the reduced Laplacian.  ``"auto"`` takes AMG-CG
+    method : {"auto", "cholmod", "splu", "amg", "spectral"}
+        Linear solver for the reduced Laplacian (see :mod:`._linalg`).
+        ``"auto"`` takes spectral PCG for nearly complete lattices, AMG-CG
         above :data:`condperc.circuit._linalg.AMG_THRESHOLD` unknowns,
         else CHOLMOD when scikit-sparse is installed, else SuperLU.
 

@@ -13,6 +13,13 @@ Three methods, chosen by size and by what is installed:
 ``"amg"``
     Conjugate gradients preconditioned by smoothed-aggregation algebraic
     multigrid (pyamg), for networks too large to factorise.
+``"spectral"``
+    Conjugate gradients preconditioned by the exact inverse of the uniform
+    lattice Laplacian (free top and bottom edges, electrodes left and
+    right), applied with fast cosine and sine transforms in O(n log n).
+    "auto" takes it for nearly complete lattices (late etch times, when
+    almost every contact has formed), where it converges in a few
+    iterations; it falls back to a factorisation if it does not converge.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from .._errors import BackendUnavailableError, ConvergenceError
 
 __all__ = ["METHODS", "default_method", "nested_dissection", "spd_solve"]
 
-METHODS = ("auto", "cholmod", "splu", "amg")
+METHODS = ("auto", "cholmod", "splu", "amg", "spectral")
 
 #: Above this many unknowns "auto" switches from a factorisation to AMG-CG.
 AMG_THRESHOLD = 3_000_000
@@ -100,6 +107,72 @@ def nested_dissection(coords: np.ndarray, leaf: int = 64) -> np.ndarray:
     return np.concatenate(out) if out else np.empty(0, np.int64)
 
 
+def _lattice_box(coords: np.ndarray, nnz_offdiag: int):
+    """Bounding box of the unknowns if they fill a nearly complete lattice, else None."""
+    r, c = coords[:, 0], coords[:, 1]
+    if r.min() < 0 or c.min() < 0:
+        return None
+    rows, cols = int(r.max() - r.min() + 1), int(c.max() - c.min() + 1)
+    sites = rows * cols
+    bonds = rows * (cols - 1) + (rows - 1) * cols
+    if coords.shape[0] < 0.98 * sites or nnz_offdiag < 0.98 * 2 * bonds \
+            or nnz_offdiag > 2 * bonds:
+        return None
+    return int(r.min()), int(c.min()), rows, cols
+
+
+def _spectral_pcg(a, b, coords, box, tol: float, maxiter: int):
+    """PCG with the fast-transform inverse of the uniform lattice Laplacian.
+
+    The preconditioner is ``g0 (L_rows (x) I + I (x) L_cols)^-1`` on the
+    bounding box, ``L_rows`` the path Laplacian with free ends
+    (diagonalised by the DCT-II), ``L_cols`` the path Laplacian with
+    fixed potentials beyond both ends (the electrodes; DST-I), ``g0`` the
+    median conductance.  Returns ``(x, converged)``.
+    """
+    from scipy import fft
+
+    r0, c0, rows, cols = box
+    ri, ci = coords[:, 0] - r0, coords[:, 1] - c0
+    off = -a.data[a.data < 0]
+    g0 = float(np.median(off)) if off.size else 1.0
+    lam_r = 2.0 - 2.0 * np.cos(np.pi * np.arange(rows) / rows)
+    lam_c = 2.0 - 2.0 * np.cos(np.pi * np.arange(1, cols + 1) / (cols + 1))
+    denom = g0 * (lam_r[:, None] + lam_c[None, :])
+
+    def precondition(x):
+        grid = np.zeros((rows, cols))
+        grid[ri, ci] = x
+        y = fft.dst(fft.dct(grid, type=2, axis=0, norm="ortho"), type=1, axis=1, norm="ortho")
+        y /= denom
+        y = fft.idct(fft.idst(y, type=1, axis=1, norm="ortho"), type=2, axis=0, norm="ortho")
+        return y[ri, ci]
+
+    # a is symmetric: its CSC arrays are also its CSR arrays
+    a = sp.csr_matrix((a.data, a.indices, a.indptr), shape=a.shape) if sp.isspmatrix_csc(a) \
+        else sp.csr_matrix(a)
+    x = np.zeros_like(b)
+    res = b.copy()
+    z = precondition(res)
+    d = z.copy()
+    rz = float(res @ z)
+    bn = float(np.linalg.norm(b)) or 1.0
+    for _ in range(maxiter):
+        ad = a @ d
+        alpha = rz / float(d @ ad)
+        x += alpha * d
+        res -= alpha * ad
+        if float(np.linalg.norm(res)) <= tol * bn:
+            # confirm with the true residual
+            if float(np.linalg.norm(b - a @ x)) <= 10 * tol * bn:
+                return x, True
+        z = precondition(res)
+        rz_new = float(res @ z)
+        d = z + (rz_new / rz) * d
+        rz = rz_new
+    return x, False
+
+
 def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
               coords: np.ndarray | None = None, tol: float = 1e-13) -> tuple[np.ndarray, str]:
     """Solve ``a x = b`` for a symmetric positive-definite sparse ``a``.
@@ -108,7 +181,9 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
     ----------
     a : sparse matrix, shape (n, n)
     b : ndarray, shape (n,)
-    method : {"auto", "cholmod", "splu", "amg"}
+    method : {"auto", "cholmod", "splu", "amg", "spectral"}
+        ``"spectral"`` falls back to the default factorisation when the
+        unknowns are not a nearly complete lattice or PCG does not converge.
     coords : ndarray of int, shape (n, 2), optional
         Lattice coordinates of the unknowns, for the nested-dissection
         ordering.
@@ -119,7 +194,7 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
     -------
     x : ndarray
     used : str
-        The method that ran, e.g. ``"cholmod+nd"``.
+        The method that ran, e.g. ``"cholmod+nd"`` or ``"spectral-pcg"``.
 
     Raises
     ------
@@ -129,7 +204,13 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
         When AMG-CG does not reach ``tol``.
     """
     n = a.shape[0]
-    if method == "auto":
+    if method in ("auto", "spectral") and coords is not None and n >= _ND_MIN:
+        box = _lattice_box(coords, int(np.count_nonzero(a.data < 0)))
+        if box is not None:
+            x, ok = _spectral_pcg(a, b, coords, box, tol, maxiter=60)
+            if ok:
+                return x, "spectral-pcg"
+    if method in ("auto", "spectral"):
         method = default_method(n)
     if method == "cholmod":
         if not _have("sksparse"):

@@ -26,18 +26,65 @@ import scipy.sparse as sp
 __all__ = ["current_block", "merge_parallel", "series_parallel", "undo_series"]
 
 
-def merge_parallel(n: int, u: np.ndarray, v: np.ndarray, g: np.ndarray):
+@numba.njit(cache=True)
+def _merge_sorted(n, lo, hi, g):  # pragma: no cover (jit)
+    """Counting sort by ``lo``, insertion sort by ``hi`` within a row, sum duplicates."""
+    indptr = np.zeros(n + 1, np.int64)
+    for e in range(lo.size):
+        indptr[lo[e] + 1] += 1
+    for i in range(n):
+        indptr[i + 1] += indptr[i]
+    fill = indptr[:-1].copy()
+    col = np.empty(lo.size, np.int64)
+    val = np.empty(lo.size)
+    for e in range(lo.size):
+        q = fill[lo[e]]
+        col[q] = hi[e]
+        val[q] = g[e]
+        fill[lo[e]] += 1
+    out_ptr = np.zeros(n + 1, np.int64)
+    k = 0
+    for i in range(n):
+        start = indptr[i]
+        stop = indptr[i + 1]
+        for a in range(start + 1, stop):  # rows are short: insertion sort
+            c, x = col[a], val[a]
+            b = a - 1
+            while b >= start and col[b] > c:
+                col[b + 1] = col[b]
+                val[b + 1] = val[b]
+                b -= 1
+            col[b + 1] = c
+            val[b + 1] = x
+        row_start = k
+        for a in range(start, stop):
+            if k > row_start and col[k - 1] == col[a]:
+                val[k - 1] += val[a]
+            else:
+                col[k] = col[a]
+                val[k] = val[a]
+                k += 1
+        out_ptr[i + 1] = k
+    return out_ptr, col[:k].copy(), val[:k].copy()
+
+
+def merge_parallel(n: int, u: np.ndarray, v: np.ndarray, g: np.ndarray, *,
+                   return_indptr: bool = False):
     """Sum the conductances of resistors between the same two nodes.
 
     Returns ``(u, v, g)`` with ``u < v``, one row per node pair, sorted by
-    ``(u, v)``.  Self-loops (``u == v``) are dropped: they carry no current.
+    ``(u, v)`` (and, with ``return_indptr``, the CSR row pointer of that
+    upper-triangular pattern).  Self-loops (``u == v``) are dropped: they
+    carry no current.  O(n + M).
     """
     lo, hi = np.minimum(u, v), np.maximum(u, v)
     keep = lo != hi
-    a = sp.csr_matrix((g[keep], (lo[keep], hi[keep])), shape=(n, n))
-    a.sum_duplicates()
-    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(a.indptr))
-    return rows, a.indices.astype(np.int64), a.data
+    indptr, col, val = _merge_sorted(n, lo[keep].astype(np.int64), hi[keep].astype(np.int64),
+                                     np.asarray(g, np.float64)[keep])
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    if return_indptr:
+        return rows, col, val, indptr
+    return rows, col, val
 
 
 @numba.njit(cache=True)

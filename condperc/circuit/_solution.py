@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .._errors import CondpercError, ConvergenceError
@@ -69,6 +70,22 @@ class CircuitSolution:
         return math.inf if self.conductance == 0 else 1.0 / self.conductance
 
 
+@numba.njit(cache=True)
+def _branch_currents(n, u, v, g, phi):  # pragma: no cover (jit)
+    """Current in each resistor (0 where an end is NaN) and the net current out of each node."""
+    currents = np.zeros(u.size)
+    out = np.zeros(n)
+    for e in range(u.size):
+        pa, pb = phi[u[e]], phi[v[e]]
+        if np.isnan(pa) or np.isnan(pb):
+            continue
+        i = g[e] * (pa - pb)
+        currents[e] = i
+        out[u[e]] += i
+        out[v[e]] -= i
+    return currents, out
+
+
 def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
     """Branch currents, source current and KCL residual from node potentials.
 
@@ -76,16 +93,11 @@ def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
     largest branch current.  Raises :class:`ConvergenceError` if the
     residual exceeds ``KCL_TOLERANCE * scale``.
     """
-    u, v = net.edges[:, 0], net.edges[:, 1]
-    pu, pv = potentials[u], potentials[v]
-    floating = np.isnan(pu) | np.isnan(pv)
-    currents = np.where(floating, 0.0, net.conductance * np.where(floating, 0.0, pu - pv))
-    n = net.n_nodes
-    net_out = np.bincount(u, weights=currents, minlength=n) - np.bincount(
-        v, weights=currents, minlength=n)
+    currents, net_out = _branch_currents(net.n_nodes, net.edges[:, 0], net.edges[:, 1],
+                                         net.conductance, potentials)
     current = float(net_out[net.source])
     net_out[[net.source, net.sink]] = 0.0
-    residual = float(np.abs(net_out).max()) if n else 0.0
+    residual = float(np.abs(net_out).max())
     scale = float(np.abs(currents).max()) if currents.size else 0.0
     if residual > KCL_TOLERANCE * scale:
         raise ConvergenceError(
