@@ -94,6 +94,22 @@ def test_full_lattice_with_bus_bars(rows, cols):
     assert sol.conductance == pytest.approx(g * rows / (cols - 1), rel=1e-11)
 
 
+@pytest.mark.parametrize("model", ["fixed", "lognormal"])
+def test_spectral_pcg_on_complete_lattices(model):
+    # the fast-transform preconditioner is the exact inverse for equal
+    # conductances (one iteration); with a log-normal spread it needs more
+    # iterations.  Reference: G = g rows/(cols-1) (references.md), or SuperLU.
+    rows, cols = 30, 50
+    params = condperc.preset("paper", rows=rows, cols=cols, electrode_resistance=0.0,
+                             contact_resistance_model=model, contact_resistance_sigma=0.3)
+    net = build_network(full_history(rows, cols), 0.0, params, rng=1)
+    sol = solve(net, method="spectral")
+    assert sol.method == "spectral-pcg"
+    ref = (rows / (cols - 1) / params.contact_resistance if model == "fixed"
+           else solve(net, method="splu").conductance)
+    assert sol.conductance == pytest.approx(ref, rel=1e-11)
+
+
 def test_full_lattice_with_electrode_resistance():
     # no vertical current by symmetry: each row is R_e + (cols-1) R_c + R_e in series,
     # rows in parallel: G = rows / ((cols-1) R_c + 2 R_e)

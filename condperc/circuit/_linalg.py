@@ -204,7 +204,7 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
         When AMG-CG does not reach ``tol``.
     """
     n = a.shape[0]
-    if method in ("auto", "spectral") and coords is not None and n >= _ND_MIN:
+    if coords is not None and (method == "spectral" or (method == "auto" and n >= _ND_MIN)):
         box = _lattice_box(coords, int(np.count_nonzero(a.data < 0)))
         if box is not None:
             x, ok = _spectral_pcg(a, b, coords, box, tol, maxiter=60)

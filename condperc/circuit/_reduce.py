@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-import scipy.sparse as sp
 
 __all__ = ["current_block", "merge_parallel", "series_parallel", "undo_series"]
 
