@@ -127,3 +127,24 @@ def test_missing_pyspice_is_one_clear_error(monkeypatch):
     net = ResistorNetwork.from_edges([(0, 1)], 1.0, 0, 1)
     with pytest.raises(condperc.BackendUnavailableError, match="pip install"):
         solve(net, backend="ngspice", ngspice_mode="shared")
+
+
+@pytest.mark.parametrize(("options", "changes"), [
+    (".options gmin=1e-9", False), (".options reltol=0.1", False),
+    (".options reltol=1e-12", False), (".options rshunt=1e9", True),
+])
+def test_ngspice_options_on_resistor_networks(options, changes):
+    # a linear network converges in one Newton step: gmin (junctions only) and
+    # reltol (the stopping test) change nothing; rshunt adds a resistor from
+    # every node to ground and does change the answer (so the line is read)
+    from condperc.circuit._netlist import deck_text
+    from condperc.circuit._spice import run_deck
+
+    p = condperc.preset("paper", rows=20, cols=20, contact_resistance_model="lognormal",
+                        contact_resistance_sigma=2.0)
+    net = build_network(uniform_bond_history(20, 20, rng=3), 0.62, p, rng=4)
+    ref = solve(net).conductance
+    g = -run_deck(deck_text(net, comments=False, extra=(options,)), mode="batch")["i(vbias)"][-1]
+    assert (abs(g - ref) / ref > 1e-6) is changes
+    if not changes:
+        assert g == pytest.approx(ref, rel=1e-9)

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from .._errors import CondpercError
 from ._network import _default_params, build_network, contact_resistances
@@ -13,16 +12,33 @@ from ._solution import solve
 __all__ = ["conductance_history"]
 
 
-def _electrodes_joined(net_all, m_contacts: int, n_el: int) -> bool:
-    """Whether the first ``m_contacts`` contacts (plus electrode links) join the electrodes."""
-    e = net_all.edges
-    m_total = e.shape[0]
-    # contacts come first, then n_el electrode resistors (see build_network)
-    keep = np.r_[np.arange(min(m_contacts, m_total - n_el)), np.arange(m_total - n_el, m_total)]
-    n = net_all.n_nodes
-    adj = sp.coo_matrix((np.ones(keep.size), (e[keep, 0], e[keep, 1])), shape=(n, n))
-    _, lab = connected_components(adj, directed=False)
-    return bool(lab[net_all.source] == lab[net_all.sink])
+@numba.njit(cache=True)
+def _first_joining_contact(n, eu, ev, cu, cv, source, sink):  # pragma: no cover (jit)
+    """Smallest m such that the electrode links plus contacts [:m] join source and sink.
+
+    Union-find with path halving; returns -1 if even all contacts do not.
+    """
+    parent = np.arange(n)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for e in range(eu.size):
+        a, b = find(eu[e]), find(ev[e])
+        if a != b:
+            parent[a] = b
+    if find(source) == find(sink):
+        return 0
+    for e in range(cu.size):
+        a, b = find(cu[e]), find(cv[e])
+        if a != b:
+            parent[a] = b
+            if find(source) == find(sink):
+                return e + 1
+    return -1
 
 
 def conductance_history(history, times, params=None, backend: str = "kirchhoff", *,
@@ -53,9 +69,9 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     Notes
     -----
     Work is shared between times: the contact resistances are drawn once;
-    a binary search over the sorted contacts finds, with O(log M)
-    connectivity checks, the first contact that joins the electrodes, and
-    every earlier time gets exactly 0 without building a network; times
+    one union-find pass over the sorted contacts finds the first contact
+    that joins the electrodes, and every earlier time gets exactly 0
+    without building a network; times
     with the same set of contacts (and no wire resistance, which depends
     on t) are solved once.
     """
@@ -65,33 +81,20 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     params = _default_params(history, params)
     resist = contact_resistances(history, params, rng=rng)
     flat = t.ravel()
-    counts = np.array([history.contacts.count_at(x) for x in flat], dtype=np.int64)
+    counts = np.searchsorted(history.contacts.t_on, flat, side="right")
     out = np.zeros(flat.size)
     if flat.size == 0:
         return out.reshape(t.shape)
-    t_all = max(float(flat.max()), float(history.contacts.t_on[-1]) if len(history.contacts)
-                else float(flat.max()))
-    net_all = build_network(history, t_all, params, resistances=resist)
-    # number of electrode resistors = resistors of net_all not coming from contacts
-    n_contacts_kept = net_all.n_resistors - int(
-        np.count_nonzero((net_all.edges >= history.n_wires).any(axis=1)))
-    n_el = net_all.n_resistors - n_contacts_kept
-    # smallest contact count that joins the electrodes
-    m_total = len(history.contacts)
-    if not _electrodes_joined(net_all, n_contacts_kept, n_el):
+    # electrode links, and every contact mapped onto the network's nodes
+    c = history.contacts
+    t_before = float(c.t_on[0]) - 1.0 if len(c) else 0.0
+    net0 = build_network(history, t_before, params, resistances=resist)  # no contacts
+    node_of = np.concatenate((net0.node_of_wire, [net0.source, net0.sink]))
+    m_join = _first_joining_contact(
+        net0.n_nodes, net0.edges[:, 0], net0.edges[:, 1],
+        node_of[history.contacts.i], node_of[history.contacts.j], net0.source, net0.sink)
+    if m_join < 0:
         return out.reshape(t.shape)
-    lo, hi = 0, m_total
-    while lo < hi:
-        mid = (lo + hi) // 2
-        net_mid = build_network(history, history.contacts.t_on[mid - 1], params,
-                                resistances=resist) if mid else None
-        joined = net_mid is not None and _electrodes_joined(
-            net_mid, net_mid.n_resistors - n_el, n_el)
-        if joined:
-            hi = mid
-        else:
-            lo = mid + 1
-    m_join = lo
     cache: dict[int, float] = {}
     reuse = not params.wire_resistance
     for idx, (time, m) in enumerate(zip(flat, counts, strict=True)):

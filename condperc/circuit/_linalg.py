@@ -38,8 +38,10 @@ METHODS = ("auto", "cholmod", "splu", "amg", "spectral")
 
 #: Above this many unknowns "auto" switches from a factorisation to AMG-CG.
 AMG_THRESHOLD = 3_000_000
-#: Below this many unknowns the geometric ordering is not worth its cost.
-_ND_MIN = 20_000
+#: Below this many unknowns AMD orders as well as the geometric nested dissection.
+_ND_MIN = 200_000
+#: Below this many unknowns a factorisation is as fast as spectral PCG.
+_SPECTRAL_MIN = 20_000
 
 
 def _have(module: str) -> bool:
@@ -204,7 +206,7 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
         When AMG-CG does not reach ``tol``.
     """
     n = a.shape[0]
-    if coords is not None and (method == "spectral" or (method == "auto" and n >= _ND_MIN)):
+    if coords is not None and (method == "spectral" or (method == "auto" and n >= _SPECTRAL_MIN)):
         box = _lattice_box(coords, int(np.count_nonzero(a.data < 0)))
         if box is not None:
             x, ok = _spectral_pcg(a, b, coords, box, tol, maxiter=60)

@@ -44,6 +44,7 @@ _SUFFIX = {"f": 1e-15, "p": 1e-12, "n": 1e-9, "u": 1e-6, "m": 1e-3, "k": 1e3,
 _VALUE = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?)(meg|[fpnumkgt])?([a-z]*)$")
 _NODE = re.compile(r"^[a-z0-9_.:#\[\]+-]+$")
 _GROUND = ("0", "gnd")
+_PLAIN_START = frozenset("0123456789.+-")
 
 
 def _fmt(x: float) -> str:
@@ -334,6 +335,14 @@ def parse_value(token: str, where: str = "value") -> float:
     ignored as SPICE does (``10kOhm`` is 1e4).  Raises
     :class:`NetlistError` naming ``where``.
     """
+    if token[:1] in _PLAIN_START and "_" not in token:
+        try:  # plain numbers, the common case, without the regular expression
+            x = float(token)
+        except ValueError:
+            pass
+        else:
+            if math.isfinite(x):
+                return x
     m = _VALUE.match(token.lower())
     if not m:
         raise NetlistError(f"{where}: {token!r} is not a SPICE number")
@@ -354,11 +363,13 @@ def _logical_lines(text: str):
             continue
         out.append([no, line])
     for no, line in out:
-        for mark in (";", " $ ", "\t$ "):
-            cut = line.find(mark)
-            if cut >= 0:
-                line = line[:cut]
-        yield no, line.strip()
+        if ";" in line or "$" in line:
+            for mark in (";", " $ ", "\t$ "):
+                cut = line.find(mark)
+                if cut >= 0:
+                    line = line[:cut]
+            line = line.strip()
+        yield no, line
 
 
 def parse_netlist(text: str, name: str = "netlist") -> Netlist:
@@ -381,6 +392,9 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
 
     def node(tok: str, no: int) -> int:
         t = tok.lower()
+        k = node_index.get(t)
+        if k is not None:
+            return k
         if not _NODE.match(t):
             raise NetlistError(f"line {no}: {tok!r} is not a valid node name")
         if t == "gnd":

@@ -26,10 +26,15 @@ Either way the deck is regenerated from a parsed network
 
 Accuracy: a resistor network is linear, so ngspice's Newton iteration
 converges in its first step and the answer is its sparse LU solution;
-``reltol`` and ``vntol`` only decide when ngspice stops iterating and
-change nothing here, and ``gmin`` is added only across nonlinear devices
-(there are none).  The two backends agree to about 1e-13 relative on the
-test networks.
+``reltol`` and ``vntol`` only decide when ngspice stops iterating, and
+``gmin`` is added only across nonlinear junctions (there are none).
+Measured on a 30 x 30 percolating array with log-normal junctions
+(sigma of ln R = 2): the two backends differ by 3.7e-13 relative, the
+same to the last digit with ``gmin`` = 1e-9 or 1e-15, ``reltol`` = 0.1 or
+1e-12 and ``gshunt`` = 1e-12; only ``rshunt`` (a resistor from every node
+to ground; 1e9 ohm gives 2.7e-4) changes the answer.  condperc's decks set
+no options.  Values come back as full doubles (binary raw file, or the
+shared library's vectors), not the 6 digits ngspice prints.
 """
 
 from __future__ import annotations
