@@ -145,6 +145,6 @@ def test_ngspice_options_on_resistor_networks(options, changes):
     net = build_network(uniform_bond_history(20, 20, rng=3), 0.62, p, rng=4)
     ref = solve(net).conductance
     g = -run_deck(deck_text(net, comments=False, extra=(options,)), mode="batch")["i(vbias)"][-1]
-    assert (abs(g - ref) / ref > 1e-6) is changes
+    assert bool(abs(g - ref) / ref > 1e-6) == changes
     if not changes:
         assert g == pytest.approx(ref, rel=1e-9)
