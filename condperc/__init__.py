@@ -12,6 +12,9 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
+Circuits (:mod:`condperc.circuit`, loaded on first use)
+    resistor networks from contact histories, the Kirchhoff and ngspice
+    solvers, G(t), SPICE netlists
 Errors
     :class:`CondpercError` and its subclasses
 """
@@ -45,9 +48,19 @@ __all__ = [
     "ParameterError",
     "Params",
     "__version__",
+    "circuit",
     "load_params",
     "physics",
     "preset",
     "save_params",
     "units",
 ]
+
+
+def __getattr__(name):
+    # PEP 562: subpackages with heavy imports (numba, sparse solvers) load on first use
+    if name == "circuit":
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
