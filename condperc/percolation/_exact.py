@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -212,8 +213,6 @@ def validate_bond_percolation(
     :func:`random_bond_history` then :func:`history_stats` at the
     ``n_points`` bond fractions.  Cost O(samples · Σ L²).
     """
-    import time
-
     from tqdm.auto import tqdm
 
     from ..scaling import fit_collapse, fit_power_law
