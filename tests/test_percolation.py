@@ -187,6 +187,39 @@ def test_history_stats_equals_cluster_stats_at_every_time(rows, cols, boundary):
             assert (s**2 * ns).sum() / (s * ns).sum() == pytest.approx(hs.mean_size[k], rel=1e-12)
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    rows=st.integers(1, 5),
+    cols=st.integers(1, 5),
+    periodic=st.booleans(),
+    data=st.data(),
+)
+def test_history_stats_equals_cluster_stats_hypothesis(rows, cols, periodic, data):
+    n = rows * cols
+    boundary = "periodic" if periodic else "free"
+    if n == 1:
+        contacts = cp.Contacts.empty()
+    else:
+        pair = st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)).filter(
+            lambda q: q[0] != q[1]
+        )
+        pairs = data.draw(st.lists(pair, max_size=3 * n))
+        t_on = data.draw(
+            st.lists(
+                st.sampled_from([0.0, 0.2, 0.5, 1.0]), min_size=len(pairs), max_size=len(pairs)
+            )
+        )
+        e = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        contacts = cp.Contacts(e[:, 0], e[:, 1], np.array(t_on, dtype=float))
+    h = cp.ContactHistory(rows, cols, contacts, boundary=boundary)
+    times = [1.0, 0.0, 0.3, 0.2, -0.5, 0.5]
+    hs = history_stats(h, times)
+    for k, t in enumerate(times):
+        want = cluster_stats(h.edges(t), rows, cols, boundary=boundary)
+        assert _same(hs.at(k), want)
+        assert _same(want, cluster_stats_reference(h.edges(t), rows, cols, boundary=boundary))
+
+
 def test_history_stats_size_table_over_many_times():
     # 300 times on a 40 x 40 bond history: the compressed size table grows
     # past its first allocation.  Every time: the sizes account for all
