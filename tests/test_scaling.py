@@ -244,6 +244,18 @@ def test_fit_collapse_recovers_p_c_and_nu():
     assert f.scaled(f.p_c, 64) == 0.0
 
 
+def test_fit_collapse_shared_grid_etch_time():
+    # The same collapse on an etch-time axis with one grid for all sizes:
+    # synthetic R_L(t) = Φ((t - 4.2) L^(1/2) / 3), i.e. t_c = 4.2, ν = 2.
+    rng = np.random.default_rng(9)
+    sizes = [10, 20, 40, 80]
+    t = np.linspace(2.0, 6.4, 45)
+    cs = [rng.random((800, 1)) < norm.cdf((t - 4.2) * L**0.5 / 3) for L in sizes]
+    f = fit_collapse(sizes, t, cs, n_bootstrap=40, rng=1)
+    assert abs(f.p_c - 4.2) < 3 * f.p_c_err and abs(f.nu - 2.0) < 3 * f.nu_err
+    assert f.nu_err < 0.3
+
+
 def test_fit_collapse_bad_input():
     rng = np.random.default_rng(0)
     ps, cs = _synthetic_crossings(rng, [16, 32], 50)

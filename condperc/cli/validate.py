@@ -144,10 +144,21 @@ def _percolation(args) -> int:
             conductance["t_over_nu"], conductance["t_over_nu_err"], T_OVER_NU_EXACT
         )
     if args.json:
-        print(json.dumps(out, indent=2, allow_nan=True))
+        print(json.dumps(_finite(out), indent=2, allow_nan=False))
     else:
         print(_report(out))
     return 0
+
+
+def _finite(obj):
+    """The object with NaN and infinities as None, so that the JSON is strict."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def _dev(est, err, exact):
