@@ -205,8 +205,7 @@ def history_stats(history: ContactHistory, times=None) -> HistoryStats:
     n = rows * cols
     n_bonds = n_lattice_bonds(rows, cols, periodic)
     sum_s = counters[:, 5]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_size = np.where(sum_s > 0, counters[:, 6] / np.maximum(sum_s, 1), 0.0)
+    mean_size = np.where(sum_s > 0, counters[:, 6] / np.maximum(sum_s, 1), 0.0)
     nan = np.full(t.size, np.nan)
     return HistoryStats(
         times=_readonly(t.copy()),
