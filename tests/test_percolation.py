@@ -355,3 +355,18 @@ def test_history_stats_bad_input():
         history_stats(h, [[0.1, 0.2]])
     with pytest.raises(cp.CondpercError, match="rng: not a seed or Generator"):
         random_bond_history(3, 3, rng="seven")
+
+
+@pytest.mark.parametrize("boundary", ["rigid", "periodic"])
+def test_history_stats_on_a_mechanics_etch_run(boundary):
+    # An EtchRun from the mechanics is a ContactHistory: the same exact
+    # agreement with the networkx reference at each of its etch times.
+    simulate_etch = getattr(cp, "simulate_etch", None)
+    if simulate_etch is None:
+        pytest.skip("condperc.simulate_etch is not in this checkout")
+    run = simulate_etch(cp.preset("paper", rows=6, cols=6, boundary=boundary), rng=3)
+    assert isinstance(run, cp.ContactHistory) and len(run.contacts) > 0
+    hs = history_stats(run)
+    for k, t in enumerate(run.times):
+        want = cluster_stats_reference(run.edges(t), 6, 6, boundary=boundary)
+        assert _same(hs.at(k), want), (t, hs.at(k), want)
