@@ -131,9 +131,11 @@ def _percolation(args) -> int:
     )
     circuit_mode = CIRCUIT_QUICK if args.quick else CIRCUIT_FULL
     circuit_sizes = [L for L in res.sizes if L <= circuit_mode["max_size"]]
-    conductance = conductance_exponent_hook(
-        circuit_sizes, circuit_mode["samples"], rng=[args.rng, 1]
-    )
+    conductance = None
+    if len(circuit_sizes) >= 2:  # a size dependence needs two sizes
+        conductance = conductance_exponent_hook(
+            circuit_sizes, circuit_mode["samples"], rng=[args.rng, 1]
+        )
     out = res.to_dict()
     out["seed"] = args.rng
     out["mode"] = "quick" if args.quick else "full"
