@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from condperc import InputFileError, labdata
+from condperc import InputFileError, ParameterError, labdata
 from condperc.labdata import LabCurve, LabDataWarning, read_curve
 
 # Six points, times 0..5 and currents 0, 2, 4, ... in the file's own units.
@@ -123,6 +123,17 @@ def test_write_curve_round_trip(tmp_path):
     np.testing.assert_allclose(back.time_s, curve.time_s, rtol=1e-12)
     np.testing.assert_allclose(back.current_A, curve.current_A, rtol=1e-12)
     assert back.units == ("min", "nA") and back.is_synthetic
+
+
+def test_labcurve_from_arrays_is_validated():
+    with pytest.raises(ParameterError, match="strictly increasing"):
+        LabCurve([0, 1, 1, 2, 3], [0, 1, 2, 3, 4])
+    with pytest.raises(ParameterError, match="at least 5"):
+        LabCurve([0, 1, 2], [0, 1, 2])
+    with pytest.raises(ParameterError, match="finite"):
+        LabCurve([0, 1, 2, 3, 4], [0, 1, np.nan, 3, 4])
+    with pytest.raises(ParameterError, match="one length"):
+        LabCurve([0, 1, 2, 3, 4], [0, 1, 2])
 
 
 def test_labcurve_is_frozen_and_read_only():

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._errors import InputFileError
+from .._errors import InputFileError, ParameterError
 
 __all__ = ["CURRENT_NAMES", "MIN_POINTS", "TIME_NAMES", "LabCurve", "LabDataWarning",
            "read_curve"]
@@ -66,6 +66,13 @@ class LabCurve:
         Rows dropped on reading (non-finite values or a repeated time).
     comments : tuple of str
         The file's comment lines, without their comment character.
+
+    Raises
+    ------
+    ParameterError
+        When built directly from arrays that are not 1-D and of one length,
+        not finite, not strictly increasing in time, or fewer than
+        :data:`MIN_POINTS`.
     """
 
     time_s: np.ndarray
@@ -77,18 +84,21 @@ class LabCurve:
     comments: tuple[str, ...] = field(default=(), repr=False)
 
     def __post_init__(self):
-        t = np.array(self.time_s, dtype=float)
-        i = np.array(self.current_A, dtype=float)
+        try:
+            t = np.array(self.time_s, dtype=float)
+            i = np.array(self.current_A, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{self._name}: times and currents must be numbers") from None
         if t.ndim != 1 or t.shape != i.shape:
-            raise InputFileError(f"{self._name}: time and current must be 1-D arrays of one "
+            raise ParameterError(f"{self._name}: time and current must be 1-D arrays of one "
                                  f"length, got shapes {t.shape} and {i.shape}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(i))):
-            raise InputFileError(f"{self._name}: times and currents must be finite")
+            raise ParameterError(f"{self._name}: times and currents must be finite")
         if t.size < MIN_POINTS:
-            raise InputFileError(f"{self._name}: only {t.size} valid points; at least "
+            raise ParameterError(f"{self._name}: only {t.size} valid points; at least "
                                  f"{MIN_POINTS} are needed")
         if np.any(np.diff(t) <= 0):
-            raise InputFileError(f"{self._name}: times must be strictly increasing")
+            raise ParameterError(f"{self._name}: times must be strictly increasing")
         t.flags.writeable = False
         i.flags.writeable = False
         object.__setattr__(self, "time_s", t)
@@ -296,8 +306,8 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     ``I [uA]``, ``I (µA)``, ``Current / A``; any unit pint knows is
     accepted.  A column without a unit is taken to be in seconds or
     amperes, as source meters (Keithley's ``Time, Current, Voltage``
-    exports, for instance) write them.  Reading takes O(n log n) time for n
-    rows (the sort).
+    exports, for instance) write them.  Times must be numbers (elapsed
+    time), not dates.  Reading takes O(n log n) time for n rows (the sort).
 
     Examples
     --------

@@ -1,0 +1,35 @@
+"""examples/fit_lab_curve.py on the made-up demo model: labelled SYNTHETIC, scales recovered."""
+
+import importlib.util
+import re
+from pathlib import Path
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "fit_lab_curve.py"
+
+
+def load_example():
+    spec = importlib.util.spec_from_file_location("fit_lab_curve", EXAMPLE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_example_with_demo_model(tmp_path, capsys):
+    example = load_example()
+    assert example.main(["--demo-model", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    csv = (tmp_path / "synthetic_lab_curve.csv").read_text()
+    # the data say what they are, in the file and in the figures' title
+    assert csv.startswith("# SYNTHETIC data: made from the condperc model")
+    assert "time (min)" in csv
+    for name in ("overlay.png", "residuals.png"):
+        assert (tmp_path / name).stat().st_size > 20_000
+    # the table rows: name, true, fitted, std error, z; |z| < 3 for each scale
+    rows = re.findall(r"^(tau \(s\)|t0 \(s\)|a)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)$", out, re.M)
+    assert [r[0] for r in rows] == ["tau (s)", "t0 (s)", "a"]
+    true = {r[0]: float(r[1]) for r in rows}
+    assert true == {"tau (s)": example.TRUE_TIME_SCALE_S, "t0 (s)": example.TRUE_TIME_OFFSET_S,
+                    "a": example.TRUE_CURRENT_SCALE}
+    for _, t, est, err, z in rows:
+        assert abs(float(est) - float(t)) < 3 * float(err)
+        assert abs(float(z)) < 3
