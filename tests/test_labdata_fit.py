@@ -184,6 +184,19 @@ def test_recovery_through_files_in_several_units(tmp_path, model, time_unit, cur
     assert np.all(np.abs(est - TRUE_VEC) < 3 * err), (est, err)
 
 
+@pytest.mark.parametrize("times", [
+    np.linspace(0.0, 900.0, 120),    # recording stopped at mid-rise (no saturation seen)
+    np.linspace(700.0, 1800.0, 150),  # recording started after the onset (no baseline)
+    np.linspace(0.0, 1800.0, 8),     # only 8 points
+    np.linspace(0.0, 6000.0, 400),   # a long tail past the model's last snapshot
+], ids=["truncated", "late-start", "sparse", "long-tail"])
+def test_recovery_from_partial_recordings(model, times):
+    curve = labdata.synthetic_curve(model, times_s=times, noise_A=0.02 * 2.5e-3, rng=1,
+                                    **TRUE)
+    est, err = estimates(labdata.fit(curve, model))
+    assert np.all(np.abs(est - TRUE_VEC) < 3 * err), (est, err)
+
+
 def test_robust_loss_resists_outliers(model):
     # 5 % of the points get a spike of 30x the noise: soft_l1 stays within
     # 3 sigma of the truth, plain least squares is pulled further away.
