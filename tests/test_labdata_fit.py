@@ -217,6 +217,16 @@ def test_reversed_polarity_gives_negative_current_scale(model):
     assert np.all(np.abs(est - truth) < 3 * err), (est, err)
 
 
+def test_model_at_negative_bias(model):
+    # The same curves with the model's current negated (a negative bias voltage):
+    # the fit must find a = -2.5 to reproduce the same lab curve.
+    neg = ModelCurve.from_summary({"t": model.t, "current_mean_A": -model.mean_A,
+                                   "current_std_A": model.std_A})
+    est, err = estimates(labdata.fit(synth(model, 0.01, 6), neg))
+    truth = TRUE_VEC * [1, 1, -1]
+    assert np.all(np.abs(est - truth) < 3 * err), (est, err)
+
+
 def test_onset_detection():
     # Noise-free ramp: zero for t < 40 s, (t - 40) / 20 up to 1 at 60 s, then flat.
     # The rise is 1 (the 98 % quantile lies on the plateau), the threshold

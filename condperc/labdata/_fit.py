@@ -225,12 +225,13 @@ def _starts(curve: LabCurve, model: ModelCurve, noise: float) -> list[np.ndarray
     k2 = _first_persistent(sign * (i - base) > max(0.5 * rise, thr))
     k2 = k1 if k2 is None else k2
     u = np.linspace(model.t[0], model.t[-1], 4001)
-    mu = model.mean(u)
-    mb = float(mu[0])
-    mrise = float(np.max(mu) - mb)
+    dev = model.mean(u) - model.mean(u[0])
+    msign = 1.0 if dev.max() >= -dev.min() else -1.0  # a model at negative bias falls
+    dev = msign * dev
+    mrise = float(dev.max())
     frac = thr / rise
-    u1 = float(u[np.argmax(mu - mb > frac * mrise)])
-    u2 = float(u[np.argmax(mu - mb > max(0.5, frac) * mrise)])
+    u1 = float(u[np.argmax(dev > frac * mrise)])
+    u2 = float(u[np.argmax(dev > max(0.5, frac) * mrise)])
     t1, t2 = float(t[k1]), float(t[k2])
     span_model = model.t[-1] - model.t[0]
     if u2 > u1 and t2 > t1:
@@ -238,7 +239,7 @@ def _starts(curve: LabCurve, model: ModelCurve, noise: float) -> list[np.ndarray
     else:
         tau = (t[-1] - t1) / max(model.t[-1] - u1, 0.5 * span_model)
     tau = max(tau, (t[-1] - t[0]) / (100.0 * span_model))
-    a = sign * rise / mrise
+    a = sign * msign * rise / mrise
     return [np.array([tau * f, t1 - tau * f * u1, a]) for f in (1.0, 0.6, 1.7)]
 
 
