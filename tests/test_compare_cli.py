@@ -157,3 +157,34 @@ def test_bad_etch_rate_is_a_usage_error(run_dir, lab_csv, tmp_path, capsys, rate
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--etch-rate" in err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_run_then_compare_end_to_end(tmp_path, capsys):
+    # The real pipeline: `condperc run` (mechanics, percolation, circuits) writes a
+    # folder; a SYNTHETIC lab curve is made from that folder's model curve with known
+    # scales; `condperc compare` must recover them within 3 sigma.  A 6 x 6 array
+    # with a free boundary etched to t = 20: seed 2 has runs that conduct (checked).
+    run = tmp_path / "run"
+    assert main(["run", "--set", "rows=6", "--set", "cols=6", "--set", "boundary=free",
+                 "--set", "t_max=20", "--runs", "3", "--rng", "2", "--out", str(run),
+                 "--no-figures", "--quiet"]) == 0
+    capsys.readouterr()
+    model = labdata.ModelCurve.from_folder(run)
+    assert model.mean_A.max() > 0 and model.band == "10-90 % of runs"
+    truth = np.array([30.0, 45.0, 1.5])
+    t = np.arange(0.0, 45.0 + 30.0 * 20 + 60.0, 3.0)
+    curve = labdata.synthetic_curve(model, time_scale_s=truth[0], time_offset_s=truth[1],
+                                    current_scale=truth[2], times_s=t,
+                                    noise_A=0.01 * truth[2] * model.mean_A.max(), rng=9)
+    lab = labdata.write_curve(curve, tmp_path / "lab.csv", time_unit="s", current_unit="uA")
+    assert main(["compare", str(lab), "--run", str(run), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    est = np.array([data["time_scale_s"], data["time_offset_s"], data["current_scale"]])
+    err = np.array([data["time_scale_s_err"], data["time_offset_s_err"],
+                    data["current_scale_err"]])
+    assert np.all(np.abs(est - truth) < 3 * err), (est, err)
+    assert (run / "compare" / "overlay.png").stat().st_size > 20_000
+    # --etch-rate: tau = v0 / rate with v0 = 50 nm (paper preset) at 2 nm/s = 25 s
+    assert main(["compare", str(lab), "--run", str(run), "--json", "--etch-rate", "2"]) == 0
+    assert json.loads(capsys.readouterr().out)["time_scale_s"] == pytest.approx(25.0)
