@@ -65,6 +65,16 @@ def test_comment_lines_and_synthetic_flag(tmp_path):
     np.testing.assert_array_equal(curve.current_A, CUR)
 
 
+def test_header_in_the_last_comment_line(tmp_path):
+    # numpy.savetxt(header=...) writes the header as a "# " comment line
+    p = tmp_path / "saved.txt"
+    np.savetxt(p, np.column_stack([T, CUR]), header="run 7\ntime (min)  current (nA)")
+    curve = read_curve(p)
+    np.testing.assert_allclose(curve.time_s, 60 * T, rtol=1e-15)
+    np.testing.assert_allclose(curve.current_A, 1e-9 * CUR, rtol=1e-14)
+    assert curve.comments == ("run 7", "time (min)  current (nA)")
+
+
 def test_decimal_comma_with_semicolons(tmp_path):
     text = "Zeit (s);Current (nA)\n" + "".join(
         f"{t:g},5;{i:g},25\n" for t, i in zip(T, CUR, strict=True))

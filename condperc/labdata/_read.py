@@ -243,6 +243,18 @@ def _pick(headers: list[str], wanted, names: tuple[str, ...], what: str, option:
     return hits[0] if hits else None
 
 
+def _n_fields(line: str | None) -> int | None:
+    return None if line is None else len(_split(line, _delimiter(line)))
+
+
+def _names_columns(cells: list[str], wanted: list[str]) -> bool:
+    """Do these header cells name a time or current column (or a chosen one)?"""
+    if any(_matches(c, TIME_NAMES) or _matches(c, CURRENT_NAMES) for c in cells):
+        return True
+    names = {_normal(c) for c in cells} | {_normal(_split_name_unit(c)[0]) for c in cells}
+    return any(_normal(w) in names for w in wanted)
+
+
 def _read_text(path: Path) -> str:
     try:
         raw = path.read_bytes()
@@ -269,7 +281,10 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     path : path-like
         The file.  Lines starting with ``#``, ``%`` or ``;`` are comments.
         The header is the first other line that names a time or a current
-        column; lines before it (an instrument's metadata) are skipped.
+        column; lines before it (an instrument's metadata) are skipped.  If
+        the data start without such a line, the last comment line above
+        them is the header when it names the columns (as
+        ``numpy.savetxt(header=...)`` writes it).
         Fields are separated by tabs, commas or semicolons (the first of
         these found in the header), otherwise by whitespace.  With
         semicolons, a decimal comma is accepted.
@@ -321,14 +336,14 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     path = Path(path)
     text = _read_text(path)
     where = str(path)
-    comments: list[str] = []
+    comments: list[tuple[int, str]] = []
     lines: list[tuple[int, str]] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s:
             continue
         if s[0] in _COMMENT_CHARS:
-            comments.append(s[1:].strip())
+            comments.append((lineno, s[1:].strip()))
             continue
         lines.append((lineno, s))
     if not lines:
@@ -336,32 +351,37 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
                              if comments or text.strip() else f"{where}: empty file")
 
     # the header: the first line that names a time or current column (or the chosen ones)
+    wanted = [w for w in (time_col, current_col) if isinstance(w, str)]
     header_at = None
     for idx, (_, s) in enumerate(lines):
-        delim = _delimiter(s)
-        nxt = _split(lines[idx + 1][1], _delimiter(lines[idx + 1][1])) \
-            if idx + 1 < len(lines) else None
-        cells = _split_header(s, delim, len(nxt) if nxt else None)
+        nxt = lines[idx + 1][1] if idx + 1 < len(lines) else None
+        cells = _split_header(s, _delimiter(s), _n_fields(nxt))
         if all(_is_number(c) for c in cells):
             break  # data began without a header line that names the columns
-        wanted = [w for w in (time_col, current_col) if isinstance(w, str)]
-        if any(_matches(c, TIME_NAMES) or _matches(c, CURRENT_NAMES) for c in cells) or any(
-                _normal(w) in {_normal(c) for c in cells}
-                | {_normal(_split_name_unit(c)[0]) for c in cells} for w in wanted):
+        if _names_columns(cells, wanted):
             header_at = idx
             break
-    if header_at is None:
+    if header_at is not None:
+        header_no, header_line = lines[header_at]
+        data = lines[header_at + 1:]
+    else:
         first_no, first = lines[0]
-        cells = _split(first, _delimiter(first))
-        if all(_is_number(c) for c in cells):
+        # numpy.savetxt(header=...) and many lab scripts put the header in the
+        # last comment line above the data
+        above = [(n, c) for n, c in comments if n < first_no]
+        cells = _split_header(above[-1][1], _delimiter(above[-1][1]), _n_fields(first)) \
+            if above else []
+        if above and len(cells) == _n_fields(first) and _names_columns(cells, wanted):
+            header_no, header_line = above[-1]
+            data = lines
+        elif all(_is_number(c) for c in _split(first, _delimiter(first))):
             raise InputFileError(f"{where}: no header line naming the columns (line "
                                  f"{first_no} is already data); add one such as "
                                  "'time (s), current (A)'")
-        raise InputFileError(f"{where}: no current column (no line names a time or "
-                             f"current column; line {first_no} is {first[:60]!r})")
-    header_no, header_line = lines[header_at]
+        else:
+            raise InputFileError(f"{where}: no current column (no line names a time or "
+                                 f"current column; line {first_no} is {first[:60]!r})")
     delim = _delimiter(header_line)
-    data = lines[header_at + 1:]
     n_fields = len(_split(data[0][1], delim)) if data else None
     headers = _split_header(header_line, delim, n_fields)
 
@@ -413,7 +433,8 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
                         f"cell {cells[k][:40]!r} in column {headers[k]!r}") from None
 
     return _clean(t_raw * factors[0], i_raw * factors[1], path,
-                  (headers[it], headers[ic]), (units[0], units[1]), tuple(comments))
+                  (headers[it], headers[ic]), (units[0], units[1]),
+                  tuple(c for _, c in comments))
 
 
 def _clean(t: np.ndarray, i: np.ndarray, path: Path, columns, units, comments) -> LabCurve:
