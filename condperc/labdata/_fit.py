@@ -378,6 +378,25 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     (n − 3)] / [mean ψ'(r)]², ψ the loss's influence function; K = 1 for
     the linear loss, and about 1.1 for soft_l1 with Gaussian noise.  Each evaluation costs
     O(n) for n lab points; a fit takes a few dozen evaluations.
+
+    A lab current offset (a leakage baseline) is not part of the model:
+    subtract it before fitting.
+
+    Examples
+    --------
+    A SYNTHETIC curve with known scales (τ = 120 s, t0 = 60 s, a = 2.5):
+
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 current_scale=2.5, noise_A=5e-5, rng=1,
+    ...                                 times_s=np.linspace(0, 1800, 240))
+    >>> result = labdata.fit(curve, model)
+    >>> f"{result.time_scale_s:.1f} ± {result.time_scale_s_err:.1f} s"
+    '118.9 ± 1.6 s'
+    >>> abs(result.current_scale - 2.5) < 3 * result.current_scale_err
+    True
     """
     from scipy.optimize import least_squares
 
@@ -471,6 +490,15 @@ def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: floa
     ------
     ParameterError
         A non-positive etch rate, or no ``v0`` known.
+
+    Examples
+    --------
+    >>> from condperc import labdata
+    >>> scaled = labdata.predict(labdata.demo_model(), etch_rate="2 nm/s", v0="50 nm")
+    >>> round(scaled.time_scale_s, 9)  # 50 nm per etch-time unit at 2 nm/s
+    25.0
+    >>> [round(t, 6) for t in scaled.time_range_s]  # snapshots 1 and 13, in lab seconds
+    [25.0, 325.0]
     """
     from ..units import to_si
 
