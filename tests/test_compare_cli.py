@@ -148,6 +148,21 @@ def test_missing_files_exit_2(run_dir, lab_csv, tmp_path, capsys):
         assert not out.exists()
 
 
+def test_time_offset_needs_etch_rate(run_dir, lab_csv, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--time-offset", "5",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--time-offset: only with --etch-rate" in err
+    assert not out.exists()
+
+
+def test_band_choice(run_dir, lab_csv, tmp_path, capsys):
+    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--json", "--band", "std",
+                 "--out", str(tmp_path / "o")]) == 0
+    assert json.loads(capsys.readouterr().out)["band"] == "mean ± 1 std"
+
+
 @pytest.mark.parametrize("rate", ["0", "-1", "fast"])
 def test_bad_etch_rate_is_a_usage_error(run_dir, lab_csv, tmp_path, capsys, rate):
     with pytest.raises(SystemExit) as info:

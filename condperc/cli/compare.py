@@ -42,6 +42,9 @@ def add_arguments(parser):
     parser.add_argument("--loss", default="soft_l1",
                         choices=("soft_l1", "huber", "cauchy", "arctan", "linear"),
                         help="robust loss of the fit (soft_l1)")
+    parser.add_argument("--band", default="auto", choices=("auto", "percentile", "std"),
+                        help="model spread band: 10-90 %% of runs (auto, if runs.nc is "
+                             "there) or mean +- 1 std")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
 
 
@@ -76,12 +79,14 @@ def _table(result) -> str:
 
 def run(args) -> int:
     from .. import labdata
-    from .._errors import InputFileError
+    from .._errors import InputFileError, ParameterError
     from .._params import atomic_write_text
 
     # everything that can fail on the user's input happens before anything is written
+    if args.time_offset != 0 and args.etch_rate is None:
+        raise ParameterError("--time-offset: only with --etch-rate (a fit finds the offset)")
     curve = labdata.read_curve(args.lab, time_col=args.time_col, current_col=args.current_col)
-    model = labdata.ModelCurve.from_folder(args.run)
+    model = labdata.ModelCurve.from_folder(args.run, band=args.band)
     if args.etch_rate is not None:
         scaled = labdata.predict(model, etch_rate=args.etch_rate * 1e-9,
                                  time_offset_s=args.time_offset)
