@@ -367,5 +367,10 @@ def test_figures_render(tmp_path, model):
         assert img.shape[:2] == (h, w)
         assert img[..., :3].std() > 0.05  # not a blank canvas
     assert not list((tmp_path / "fig").glob(".*.tmp"))  # no temporary left behind
+    # the permissions of any file the user writes (umask applied), not mkstemp's 0o600
+    reference = tmp_path / "reference.txt"
+    reference.write_text("x")
+    for p in paths.values():
+        assert p.stat().st_mode & 0o777 == reference.stat().st_mode & 0o777
     fig = labdata.plot_overlay(result)
     assert fig.axes[0].get_title().startswith("SYNTHETIC data")

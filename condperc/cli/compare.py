@@ -80,7 +80,7 @@ def _table(result) -> str:
 def run(args) -> int:
     from .. import labdata
     from .._errors import InputFileError, ParameterError
-    from .._params import atomic_write_text
+    from ..labdata._files import atomic_write
 
     # everything that can fail on the user's input happens before anything is written
     if args.time_offset != 0 and args.etch_rate is None:
@@ -102,7 +102,7 @@ def run(args) -> int:
             written = labdata.save_figures(result, out)
         else:
             out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "compare.json", json.dumps(record, indent=1) + "\n")
+        atomic_write(out / "compare.json", json.dumps(record, indent=1) + "\n")
     except OSError as exc:
         raise InputFileError(f"{out}: cannot write the output ({exc.strerror or exc})") from None
     if args.json:

@@ -6,13 +6,12 @@ global state), on the lab file's own units.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ._files import atomic_output
 from ._fit import LabFit
 
 __all__ = ["plot_overlay", "plot_residuals", "save_figures"]
@@ -116,15 +115,8 @@ def plot_residuals(fit: LabFit, *, title: str | None = None):
 
 
 def _save(fig, path: Path, dpi: int) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip("."))
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
 
 
 def save_figures(fit: LabFit, folder: str | os.PathLike, *, title: str | None = None,

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputFileError, ParameterError
+from ._files import atomic_write
 from ._model import ModelCurve, ScaledModel
 from ._read import LabCurve, _factor
 
@@ -94,8 +95,6 @@ def write_curve(curve: LabCurve, path: str | os.PathLike, *, time_unit: str = "s
     row per point with 12 significant digits.  Written to a temporary file
     and renamed into place.
     """
-    from .._params import atomic_write_text
-
     if delimiter not in (",", "\t", ";", " "):
         raise ParameterError(f"delimiter: must be ',', tab, ';' or ' ', got {delimiter!r}")
     path = Path(path)
@@ -107,7 +106,7 @@ def write_curve(curve: LabCurve, path: str | os.PathLike, *, time_unit: str = "s
     lines += [f"{t / ft:.12g}{sep}{i / fi:.12g}" for t, i in zip(curve.time_s, curve.current_A,
                                                                   strict=True)]
     try:
-        atomic_write_text(path, "\n".join(lines) + "\n")
+        atomic_write(path, "\n".join(lines) + "\n")
     except OSError as exc:
         raise InputFileError(f"{path}: cannot write ({exc.strerror or exc})") from None
     return path
