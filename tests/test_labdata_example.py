@@ -33,3 +33,24 @@ def test_example_with_demo_model(tmp_path, capsys):
     for _, t, est, err, z in rows:
         assert abs(float(est) - float(t)) < 3 * float(err)
         assert abs(float(z)) < 3
+
+
+def test_example_with_a_result_folder(tmp_path, capsys):
+    import pandas as pd
+
+    from condperc import labdata, preset, save_params
+
+    # a result folder with the demo model's summary and the paper preset (v0 = 50 nm)
+    run = tmp_path / "run"
+    run.mkdir()
+    demo = labdata.demo_model()
+    pd.DataFrame({"t": demo.t, "current_mean_A": demo.mean_A, "current_std_A": demo.std_A,
+                  "runs": 10}).to_csv(run / "summary.csv", index=False)
+    save_params(preset("paper"), run / "params.toml")
+    example = load_example()
+    assert example.main(["--run", str(run), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    # true etch rate v0 / tau = 50 nm / 45 s = 1.111 nm/s
+    assert "(true 1.111 nm/s)" in out
+    rate = float(re.search(r"implied etch rate v0 / tau = (\S+) nm/s", out).group(1))
+    assert abs(rate - 50 / 45) < 0.05
