@@ -53,4 +53,7 @@ def test_example_with_a_result_folder(tmp_path, capsys):
     # true etch rate v0 / tau = 50 nm / 45 s = 1.111 nm/s
     assert "(true 1.111 nm/s)" in out
     rate = float(re.search(r"implied etch rate v0 / tau = (\S+) nm/s", out).group(1))
-    assert abs(rate - 50 / 45) < 0.05
+    # the rate inherits tau's relative error (about 2 % here): 3 sigma is about 0.07 nm/s
+    tau, tau_err = (float(x) for x in re.search(r"^tau \(s\)\s+\S+\s+(\S+)\s+(\S+)", out,
+                                                 re.M).groups())
+    assert abs(rate - 50 / 45) < 3 * (50 / 45) * tau_err / tau + 1e-3  # + print rounding
