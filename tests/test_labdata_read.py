@@ -55,6 +55,19 @@ def test_keithley_style_export_with_preamble_and_no_units(tmp_path):
     assert curve.columns == ("Time", "Current") and curve.units == ("s", "A")
 
 
+def test_units_row_under_the_header(tmp_path):
+    # "Time, Current, Voltage" and then a row of units, as some exports write them
+    text = "Time,Current,Voltage\nmin,[nA],V\n" + "".join(
+        f"{t:g},{i:g},0.1\n" for t, i in zip(T, CUR, strict=True))
+    curve = read_curve(write(tmp_path, text))
+    np.testing.assert_allclose(curve.time_s, 60 * T, rtol=1e-15)
+    np.testing.assert_allclose(curve.current_A, 1e-9 * CUR, rtol=1e-14)
+    assert curve.units == ("min", "nA")
+    clash = "Time (s),Current,Voltage\nmin,nA,V\n" + "".join(f"{t:g},1,0.1\n" for t in T)
+    with pytest.raises(InputFileError, match="a unit in its name and another, 'min', below"):
+        read_curve(write(tmp_path, clash, "clash.csv"))
+
+
 def test_comment_lines_and_synthetic_flag(tmp_path):
     text = ("# SYNTHETIC test curve\n% matlab-style comment\n; ini-style comment\n"
             + table("time (s), current (A)") + "# trailing comment\n")

@@ -199,6 +199,14 @@ def _split_header(line: str, delim: str | None, n_fields: int | None) -> list[st
     return glued
 
 
+def _is_float(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
 def _is_number(cell: str) -> bool:
     try:
         float(cell)
@@ -321,7 +329,8 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     ``I [uA]``, ``I (µA)``, ``Current / A``; any unit pint knows is
     accepted.  A column without a unit is taken to be in seconds or
     amperes, as source meters (Keithley's ``Time, Current, Voltage``
-    exports, for instance) write them.  Times must be numbers (elapsed
+    exports, for instance) write them.  A row of units right under the
+    header (``s, nA``; no cell a number) is read as the columns' units.  Times must be numbers (elapsed
     time), not dates.  Reading takes O(n log n) time for n rows (the sort).
 
     Examples
@@ -399,11 +408,26 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
         raise InputFileError(f"{where}: the time and the current column are the same "
                              f"({headers[it]!r})")
 
+    # a units row under the header ("Time, Current" then "s, nA"), as some
+    # exports write it: taken when no cell of it is a number
+    row_units: dict[int, str] = {}
+    if data:
+        first = _split(data[0][1], delim)
+        cells = [c.replace(",", ".") if delim == ";" else c for c in first]
+        if (len(first) > max(it, ic) and not any(_is_float(c) for c in cells)
+                and not all(c.lower() in _MISSING for c in cells)):
+            row_units = {k: first[k].strip("()[] ") for k in (it, ic)}
+            data = data[1:]
+
     units = []
     factors = []
     for k, si in ((it, "s"), (ic, "A")):
         unit = _split_name_unit(headers[k])[1]
-        unit = si if unit is None else unit
+        if unit is None:
+            unit = row_units.get(k) or si
+        elif k in row_units:
+            raise InputFileError(f"{where}: line {header_no + 1}: column {headers[k]!r} has "
+                                 f"a unit in its name and another, {row_units[k]!r}, below")
         factors.append(_factor(unit, si, headers[k], where))
         units.append(unit)
 
