@@ -330,8 +330,9 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     accepted.  A column without a unit is taken to be in seconds or
     amperes, as source meters (Keithley's ``Time, Current, Voltage``
     exports, for instance) write them.  A row of units right under the
-    header (``s, nA``; no cell a number) is read as the columns' units.  Times must be numbers (elapsed
-    time), not dates.  Reading takes O(n log n) time for n rows (the sort).
+    header (``s, nA``; no cell a number) is read as the columns' units.
+    Times must be numbers (elapsed time), not dates.  Reading takes
+    O(n log n) time for n rows (the sort).
 
     Examples
     --------
@@ -343,56 +344,13 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     (300.0, 1e-08)
     """
     path = Path(path)
-    text = _read_text(path)
     where = str(path)
-    comments: list[tuple[int, str]] = []
-    lines: list[tuple[int, str]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        s = line.strip()
-        if not s:
-            continue
-        if s[0] in _COMMENT_CHARS:
-            comments.append((lineno, s[1:].strip()))
-            continue
-        lines.append((lineno, s))
-    if not lines:
-        raise InputFileError(f"{where}: empty file (no data, only blank or comment lines)"
-                             if comments or text.strip() else f"{where}: empty file")
-
-    # the header: the first line that names a time or current column (or the chosen ones)
+    lines, comments = _lines(_read_text(path), where)
     wanted = [w for w in (time_col, current_col) if isinstance(w, str)]
-    header_at = None
-    for idx, (_, s) in enumerate(lines):
-        nxt = lines[idx + 1][1] if idx + 1 < len(lines) else None
-        cells = _split_header(s, _delimiter(s), _n_fields(nxt))
-        if all(_is_number(c) for c in cells):
-            break  # data began without a header line that names the columns
-        if _names_columns(cells, wanted):
-            header_at = idx
-            break
-    if header_at is not None:
-        header_no, header_line = lines[header_at]
-        data = lines[header_at + 1:]
-    else:
-        first_no, first = lines[0]
-        # numpy.savetxt(header=...) and many lab scripts put the header in the
-        # last comment line above the data
-        above = [(n, c) for n, c in comments if n < first_no]
-        cells = _split_header(above[-1][1], _delimiter(above[-1][1]), _n_fields(first)) \
-            if above else []
-        if above and len(cells) == _n_fields(first) and _names_columns(cells, wanted):
-            header_no, header_line = above[-1]
-            data = lines
-        elif all(_is_number(c) for c in _split(first, _delimiter(first))):
-            raise InputFileError(f"{where}: no header line naming the columns (line "
-                                 f"{first_no} is already data); add one such as "
-                                 "'time (s), current (A)'")
-        else:
-            raise InputFileError(f"{where}: no current column (no line names a time or "
-                                 f"current column; line {first_no} is {first[:60]!r})")
+    header_no, header_line, data = _find_header(lines, comments, wanted, where)
     delim = _delimiter(header_line)
-    n_fields = len(_split(data[0][1], delim)) if data else None
-    headers = _split_header(header_line, delim, n_fields)
+    headers = _split_header(header_line, delim,
+                            len(_split(data[0][1], delim)) if data else None)
 
     ic = _pick(headers, current_col, CURRENT_NAMES, "current", "current_col", where)
     if ic is None:
@@ -407,33 +365,93 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     if it == ic:
         raise InputFileError(f"{where}: the time and the current column are the same "
                              f"({headers[it]!r})")
+    units, factors, data = _units(headers, (it, ic), data, delim, where)
+    if not data:
+        raise InputFileError(f"{where}: no data rows below the header (line {header_no}); "
+                             f"at least {MIN_POINTS} points are needed")
+    t_raw, i_raw = _parse(data, delim, headers, it, ic, header_no, where)
+    return _clean(t_raw * factors[0], i_raw * factors[1], path,
+                  (headers[it], headers[ic]), units, tuple(c for _, c in comments))
 
-    # a units row under the header ("Time, Current" then "s, nA"), as some
-    # exports write it: taken when no cell of it is a number
+
+Line = tuple[int, str]  # (line number, stripped text)
+
+
+def _lines(text: str, where: str) -> tuple[list[Line], list[Line]]:
+    """Non-blank lines, split into content lines and comment lines (without the mark)."""
+    comments: list[Line] = []
+    lines: list[Line] = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s:
+            continue
+        if s[0] in _COMMENT_CHARS:
+            comments.append((lineno, s[1:].strip()))
+        else:
+            lines.append((lineno, s))
+    if not lines:
+        raise InputFileError(f"{where}: empty file (no data, only blank or comment lines)"
+                             if comments else f"{where}: empty file")
+    return lines, comments
+
+
+def _find_header(lines: list[Line], comments: list[Line], wanted: list[str],
+                 where: str) -> tuple[int, str, list[Line]]:
+    """The header's line number and text, and the lines below it."""
+    for idx, (lineno, s) in enumerate(lines):
+        nxt = lines[idx + 1][1] if idx + 1 < len(lines) else None
+        cells = _split_header(s, _delimiter(s), _n_fields(nxt))
+        if all(_is_number(c) for c in cells):
+            break  # data began without a header line that names the columns
+        if _names_columns(cells, wanted):
+            return lineno, s, lines[idx + 1:]
+    first_no, first = lines[0]
+    # numpy.savetxt(header=...) and many lab scripts put the header in the last
+    # comment line above the data
+    above = [(n, c) for n, c in comments if n < first_no]
+    if above:
+        no, text = above[-1]
+        cells = _split_header(text, _delimiter(text), _n_fields(first))
+        if len(cells) == _n_fields(first) and _names_columns(cells, wanted):
+            return no, text, lines
+    if all(_is_number(c) for c in _split(first, _delimiter(first))):
+        raise InputFileError(f"{where}: no header line naming the columns (line {first_no} "
+                             "is already data); add one such as 'time (s), current (A)'")
+    raise InputFileError(f"{where}: no current column (no line names a time or current "
+                         f"column; line {first_no} is {first[:60]!r})")
+
+
+def _units(headers: list[str], cols: tuple[int, int], data: list[Line], delim, where):
+    """Units and SI factors of the time and current column; the data without a units row.
+
+    The unit comes from the header cell, else from a row of units right under
+    the header (no cell of it a number), else it is SI (s, A).
+    """
     row_units: dict[int, str] = {}
     if data:
         first = _split(data[0][1], delim)
         cells = [c.replace(",", ".") if delim == ";" else c for c in first]
-        if (len(first) > max(it, ic) and not any(_is_float(c) for c in cells)
+        if (len(first) > max(cols) and not any(_is_float(c) for c in cells)
                 and not all(c.lower() in _MISSING for c in cells)):
-            row_units = {k: first[k].strip("()[] ") for k in (it, ic)}
+            row_units = {k: first[k].strip("()[] ") for k in cols}
+            units_line = data[0][0]
             data = data[1:]
-
-    units = []
-    factors = []
-    for k, si in ((it, "s"), (ic, "A")):
+    units, factors = [], []
+    for k, si in zip(cols, ("s", "A"), strict=True):
         unit = _split_name_unit(headers[k])[1]
         if unit is None:
             unit = row_units.get(k) or si
         elif k in row_units:
-            raise InputFileError(f"{where}: line {header_no + 1}: column {headers[k]!r} has "
-                                 f"a unit in its name and another, {row_units[k]!r}, below")
+            raise InputFileError(f"{where}: line {units_line}: column {headers[k]!r} has a "
+                                 f"unit in its name and another, {row_units[k]!r}, below")
         factors.append(_factor(unit, si, headers[k], where))
         units.append(unit)
+    return (units[0], units[1]), factors, data
 
-    if not data:
-        raise InputFileError(f"{where}: no data rows below the header (line {header_no}); "
-                             f"at least {MIN_POINTS} points are needed")
+
+def _parse(data: list[Line], delim, headers: list[str], it: int, ic: int, header_no: int,
+           where: str) -> tuple[np.ndarray, np.ndarray]:
+    """The time and current cells of every data line as floats (NaN where missing)."""
     decimal_comma = delim == ";"
     t_raw = np.empty(len(data))
     i_raw = np.empty(len(data))
@@ -449,16 +467,12 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
             try:
                 out[row] = float(cell)
             except ValueError:
-                if cell.strip().lower() in _MISSING:
-                    out[row] = math.nan
-                else:
+                if cell.strip().lower() not in _MISSING:
                     raise InputFileError(
                         f"{where}: line {lineno} (data row {row + 1}): non-numeric {label} "
                         f"cell {cells[k][:40]!r} in column {headers[k]!r}") from None
-
-    return _clean(t_raw * factors[0], i_raw * factors[1], path,
-                  (headers[it], headers[ic]), (units[0], units[1]),
-                  tuple(c for _, c in comments))
+                out[row] = math.nan
+    return t_raw, i_raw
 
 
 def _clean(t: np.ndarray, i: np.ndarray, path: Path, columns, units, comments) -> LabCurve:
