@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from condperc import InputFileError, labdata
+from condperc import InputFileError, ParameterError, labdata
 from condperc.labdata import LabCurve, LabDataWarning, read_curve
 
 # Six points, times 0..5 and currents 0, 2, 4, ... in the file's own units.
@@ -55,6 +55,19 @@ def test_keithley_style_export_with_preamble_and_no_units(tmp_path):
     assert curve.columns == ("Time", "Current") and curve.units == ("s", "A")
 
 
+def test_units_row_under_the_header(tmp_path):
+    # "Time, Current, Voltage" and then a row of units, as some exports write them
+    text = "Time,Current,Voltage\nmin,[nA],V\n" + "".join(
+        f"{t:g},{i:g},0.1\n" for t, i in zip(T, CUR, strict=True))
+    curve = read_curve(write(tmp_path, text))
+    np.testing.assert_allclose(curve.time_s, 60 * T, rtol=1e-15)
+    np.testing.assert_allclose(curve.current_A, 1e-9 * CUR, rtol=1e-14)
+    assert curve.units == ("min", "nA")
+    clash = "Time (s),Current,Voltage\nmin,nA,V\n" + "".join(f"{t:g},1,0.1\n" for t in T)
+    with pytest.raises(InputFileError, match="a unit in its name and another, 'min', below"):
+        read_curve(write(tmp_path, clash, "clash.csv"))
+
+
 def test_comment_lines_and_synthetic_flag(tmp_path):
     text = ("# SYNTHETIC test curve\n% matlab-style comment\n; ini-style comment\n"
             + table("time (s), current (A)") + "# trailing comment\n")
@@ -63,6 +76,16 @@ def test_comment_lines_and_synthetic_flag(tmp_path):
                               "ini-style comment", "trailing comment")
     assert curve.is_synthetic
     np.testing.assert_array_equal(curve.current_A, CUR)
+
+
+def test_header_in_the_last_comment_line(tmp_path):
+    # numpy.savetxt(header=...) writes the header as a "# " comment line
+    p = tmp_path / "saved.txt"
+    np.savetxt(p, np.column_stack([T, CUR]), header="run 7\ntime (min)  current (nA)")
+    curve = read_curve(p)
+    np.testing.assert_allclose(curve.time_s, 60 * T, rtol=1e-15)
+    np.testing.assert_allclose(curve.current_A, 1e-9 * CUR, rtol=1e-14)
+    assert curve.comments == ("run 7", "time (min)  current (nA)")
 
 
 def test_decimal_comma_with_semicolons(tmp_path):
@@ -123,6 +146,17 @@ def test_write_curve_round_trip(tmp_path):
     np.testing.assert_allclose(back.time_s, curve.time_s, rtol=1e-12)
     np.testing.assert_allclose(back.current_A, curve.current_A, rtol=1e-12)
     assert back.units == ("min", "nA") and back.is_synthetic
+
+
+def test_labcurve_from_arrays_is_validated():
+    with pytest.raises(ParameterError, match="strictly increasing"):
+        LabCurve([0, 1, 1, 2, 3], [0, 1, 2, 3, 4])
+    with pytest.raises(ParameterError, match="at least 5"):
+        LabCurve([0, 1, 2], [0, 1, 2])
+    with pytest.raises(ParameterError, match="finite"):
+        LabCurve([0, 1, 2, 3, 4], [0, 1, np.nan, 3, 4])
+    with pytest.raises(ParameterError, match="one length"):
+        LabCurve([0, 1, 2, 3, 4], [0, 1, 2])
 
 
 def test_labcurve_is_frozen_and_read_only():
