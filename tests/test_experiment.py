@@ -26,7 +26,7 @@ def experiment(tmp_path_factory):
 
 
 def test_output_files_follow_the_contract(experiment):
-    result, out = experiment
+    _, out = experiment
     names = {p.name for p in out.iterdir()}
     assert {"summary.csv", "runs.nc", "params.toml", "contacts", "figures", "manifest.json",
             "runs"} <= names
