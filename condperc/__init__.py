@@ -12,14 +12,31 @@ Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
-Circuits (:mod:`condperc.circuit`, loaded on first use)
-    resistor networks from contact histories, the Kirchhoff and ngspice
-    solvers, G(t), SPICE netlists
+Mechanics (etch-driven clumping)
+    :func:`simulate_etch` -> :class:`EtchRun`, :func:`load_run`
+Percolation analysis (:mod:`condperc.percolation`)
+    :func:`cluster_stats` / :class:`ClusterStats` for one contact graph;
+    ``percolation.history_stats`` over a whole history in one pass;
+    ``percolation.random_bond_history`` for validation
+Fits and scaling (:mod:`condperc.scaling`)
+    onset fits P ∝ (t - t_c)^x, β and γ fits, the scaling relations,
+    finite-size scaling by data collapse
+The experiment (ensembles, checkpoints, figures)
+    :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
+The paper's arithmetic
+    :mod:`condperc.audit`
+Circuits (:mod:`condperc.circuit`)
+    resistor networks from contact graphs, the sparse Kirchhoff solver,
+    the ngspice backend, SPICE netlists in and out
+Lab curves
+    :mod:`condperc.labdata`: read a measured I–t curve, fit the model's
+    time scale, offset and current scale to it, or predict it from an etch
+    rate
 Errors
     :class:`CondpercError` and its subclasses
 """
 
-from . import physics, units
+from . import circuit, experiment, labdata, mechanics, percolation, physics, scaling, units
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -32,15 +49,21 @@ from ._errors import (
 from ._history import ContactHistory, Contacts
 from ._params import MATERIALS, PRESETS, Material, Params, load_params, preset, save_params
 from ._version import __version__
+from .experiment import ExperimentResult, run_experiment
+from .mechanics import EtchRun, load_run, simulate_etch
+from .percolation import ClusterStats, cluster_stats
 
 __all__ = [
     "MATERIALS",
     "PRESETS",
     "BackendUnavailableError",
+    "ClusterStats",
     "CondpercError",
     "ContactHistory",
     "Contacts",
     "ConvergenceError",
+    "EtchRun",
+    "ExperimentResult",
     "IllPosedFitError",
     "InputFileError",
     "Material",
@@ -49,18 +72,18 @@ __all__ = [
     "Params",
     "__version__",
     "circuit",
+    "cluster_stats",
+    "experiment",
+    "labdata",
     "load_params",
+    "load_run",
+    "mechanics",
+    "percolation",
     "physics",
     "preset",
+    "run_experiment",
     "save_params",
+    "scaling",
+    "simulate_etch",
     "units",
 ]
-
-
-def __getattr__(name):
-    # PEP 562: subpackages with heavy imports (numba, sparse solvers) load on first use
-    if name == "circuit":
-        import importlib
-
-        return importlib.import_module(f"{__name__}.{name}")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

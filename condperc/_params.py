@@ -68,6 +68,9 @@ class Params:
                                    doc="tips further apart than this gap do not attract")
     bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
                       doc="cantilever compliance: small deflection or the elastica")
+    zipping: bool = _p(True, kind=bool,
+                       doc="close pairs inside a new bundle that cannot stay open "
+                           "(e.g. the fourth side of a 2x2 bundle); false: rigid bundles")
     # etch
     v0: float = _p(50e-9, "m", lo=0, hi=1e-3,
                    doc="exposed length per unit of etch time (not in the paper; see preset)")
@@ -77,6 +80,9 @@ class Params:
                        doc="outer ring infinitely stiff, free, or a periodic array")
     t_max: float = _p(13.0, lo=0, hi=1e6, doc="last etch time (paper: 13)")
     dt: float = _p(0.05, lo=0, hi=1e6, doc="etch step between mechanical relaxations")
+    relax_tolerance: float = _p(1e-9, lo=0, hi=1e-2,
+                                doc="largest net force on a free bundle at equilibrium, over "
+                                    "the force 3EI g0/L^3 that bends the longest wire by g0")
     # electrical
     contact_resistance: float = _p(100.0, "ohm", lo=0, hi=1e15,
                                    doc="resistance of one wire-wire contact (not in the paper)")
@@ -356,7 +362,7 @@ def params_from_dict(values: dict[str, Any]) -> Params:
     unknown = sorted(set(values) - set(_FIELDS))
     if unknown:
         raise ParameterError(
-            f"{unknown[0]}: unknown parameter; known parameters are {', '.join(_FIELDS)}"
+            f"{unknown[0]!r}: unknown parameter; known parameters are {', '.join(_FIELDS)}"
         )
     return Params(**values)
 
@@ -367,8 +373,10 @@ def load_params(path: str | os.PathLike) -> Params:
     """Read parameters from a TOML file.
 
     The file holds :class:`Params` keys at top level, as SI numbers or
-    strings with units; an optional ``preset = "gold"`` (and ``material``)
-    picks the base the other keys override (default: ``"paper"``).
+    strings with units.  A file that sets every field (as
+    :func:`save_params` writes it) is read as it stands.  Otherwise an
+    optional ``preset = "gold"`` (and ``material``) picks the base that the
+    keys override (default: ``"paper"``).
     """
     path = Path(path)
     try:
@@ -376,18 +384,26 @@ def load_params(path: str | os.PathLike) -> Params:
     except FileNotFoundError:
         raise InputFileError(f"{path}: no such parameter file") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot read ({exc})") from None
+        raise InputFileError(f"{path}: cannot read ({_one_line(exc)})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputFileError(f"{path}: malformed TOML: {exc}") from None
+        raise InputFileError(f"{path}: malformed TOML: {_one_line(exc)}") from None
     for key, value in data.items():
         if isinstance(value, (dict, list)):
             raise ParameterError(f"{key}: expected a single value in {path}, got a table or array")
-    name = data.pop("preset", "paper")
+    name = data.pop("preset", None)
+    if name is None and set(data) >= set(_FIELDS):
+        return params_from_dict(data)  # a complete set, as save_params writes it
+    if name is None:
+        name = "paper"
     if not isinstance(name, str):
         raise ParameterError(f"preset: expected text in {path}, got {name!r}")
     return preset(name, **data)
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split())
 
 
 def save_params(params: Params, path: str | os.PathLike) -> None:
@@ -398,7 +414,8 @@ def save_params(params: Params, path: str | os.PathLike) -> None:
     import tomli_w
 
     text = (
-        "# condperc parameters, every value in SI (etch time in the model's units)\n"
+        "# condperc parameters: the complete set, every value in SI (etch time in\n"
+        "# the model's units).  Read back with condperc.load_params or --config.\n"
         + tomli_w.dumps(params.to_dict())
     )
     atomic_write_text(Path(path), text)

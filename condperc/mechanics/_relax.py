@@ -1,0 +1,612 @@
+"""Quasi-static relaxation of the array: rigid bundles, damped Newton, contact events.
+
+The method, and why (measured on the paper preset; see BENCHMARKS.md):
+
+* **Rigid bundles.**  Each connected component of the contact graph moves as
+  one rigid body (translation only), frozen in the geometry at which its
+  contacts formed.  Contacts therefore sit exactly at the contact distance
+  forever, no stiff contact springs exist, and no stress can be frozen into
+  over-constrained clusters (the throwaway FIRE prototype, with contacts as
+  springs, let tips overlap by 0.34 nm and needed ~1,700 iterations per
+  step; here a quiet etch step costs one Newton iteration).  A bundle that
+  contains a rigid boundary wire is fixed.  Rotation is not a degree of
+  freedom: adhesive, cold-welded tips do not roll on each other, and the
+  wires of a bundle resist its rotation (which moves their tips in
+  opposite directions) more stiffly than its translation.
+* **Zipping** (``Params.zipping``, on by default).  A rigid bundle would
+  freeze the fourth side of a 2 x 2 bundle open, because the two pairs meet
+  at one contact first.  When bundles merge, pairs inside the new bundle
+  whose van der Waals stiffness exceeds that of their cantilevers are closed
+  by the smallest adjustment of the nearby tips (:func:`_zip`).  With it the
+  contact fraction of the 2 x 2 plateau is 0.40-0.45 (20 x 20, paper
+  preset), without it about 0.31; the clusters are the same.
+* **Damped Newton = implicit overdamped flow.**  The equilibrium of the
+  bundle translations is found by solving ``(H + sigma M) d = -grad`` with
+  the bundle Hessian ``H`` and the drag matrix ``M`` (the number of wires of
+  each bundle: every tip feels the same drag).  ``sigma = 0`` is Newton's
+  method, quadratically convergent and warm-started (secant predictor) from
+  the previous etch steps.  When ``H`` is not positive definite (a snap) or
+  a step does not lower the energy, ``sigma`` grows: a backward-Euler step
+  of the overdamped motion ``M du/dtau = -grad``, stepped to the trust
+  radius ``TRUST`` so that a snap takes a few steps and a cascade follows
+  the overdamped path from pair to pair instead of jumping over a
+  neighbour.  Small systems are solved by SuperLU in symmetric mode, whose
+  pivots give the inertia exactly; above ``DIRECT_MAX`` unknowns by
+  matrix-free block-Jacobi preconditioned CG, which stops on negative
+  curvature (SuperLU costs 105 ms per factorisation at 100 x 100 and 1.3 s
+  at 300 x 300, measured).
+* **Localisation.**  When a Newton step fails somewhere in a large array,
+  only the wires that the damped step moves appreciably, and their
+  neighbours, are iterated until they settle; then the whole array is
+  checked again.
+* **Contact events.**  Tips move on straight lines during a step, so the
+  fraction of the step at which each pair would touch is exact (a
+  quadratic); each bundle stops at its first contact and the two bundles
+  merge.  Bundles whose contacts are far apart stop independently, so
+  simultaneous snaps in different places cost one iteration (if the separate
+  stops would make any other pair cross, all stop at the first contact).  A
+  gap within ``CONTACT_EPS`` of contact is closed exactly (the lighter
+  bundle moves by the remainder), so every contact sits at the contact
+  distance and no gap ever falls below it.
+* A stationary point that is not a minimum (a perfectly symmetric array at
+  a pitchfork) is left by a random kick of ``KICK`` wall gaps from the
+  run's own generator, so runs stay reproducible.
+
+Invariance (tests/test_mechanics_invariance.py): halving ``dt`` or
+``TRUST`` and tightening the force tolerance 100-fold leave p(t) and the
+mean bundle size unchanged within statistical error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from .._errors import ConvergenceError
+from ._kernels import assemble_hessian, contact_fractions, pcg
+from ._model import SKIN, ArrayModel
+
+__all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
+
+#: Largest translation of a bundle in one step (wall gaps).  Halving it
+#: leaves the contact statistics unchanged (tests/test_mechanics_invariance.py).
+TRUST = 0.1
+#: A gap within this distance of contact (wall gaps) becomes a contact
+#: (1e-4 g0 = 0.001 nm for the paper's 10 nm wall gap).
+CONTACT_EPS = 1e-4
+#: Random kick (wall gaps) off a stationary point that is not a minimum.
+KICK = 1e-6
+MAX_ITERATIONS = 5000
+
+
+class Bundles:
+    """Bundles (connected components of the contacts), as a label per wire.
+
+    ``label[k]`` is the bundle of wire k (a wire index); ``size`` and
+    ``fixed`` are indexed by label.  A union relabels the smaller bundle,
+    ``O(N)`` vectorised work per contact event.
+    """
+
+    def __init__(self, fixed: np.ndarray):
+        n = fixed.size
+        self.label = np.arange(n, dtype=np.int64)
+        self.size = np.ones(n, np.int64)
+        self.fixed = fixed.copy()
+
+    def union(self, a: int, b: int) -> int:
+        ra, rb = int(self.label[a]), int(self.label[b])
+        if ra == rb:
+            return ra
+        if self.size[ra] < self.size[rb]:
+            ra, rb = rb, ra
+        self.label[self.label == rb] = ra
+        self.size[ra] += self.size[rb]
+        self.fixed[ra] = self.fixed[ra] or self.fixed[rb]
+        return ra
+
+    def dof(self):
+        """(dof of every wire, -1 if fixed; number of free bundles; wires per dof)."""
+        roots = np.unique(self.label)
+        free = roots[~self.fixed[roots]]
+        index = np.full(self.label.size, -1, np.int64)
+        index[free] = np.arange(free.size)
+        return index[self.label], free.size, self.size[free]
+
+
+class ContactLog:
+    """Contacts in the order they formed, with a set for membership tests."""
+
+    def __init__(self):
+        self.items: list[tuple[int, int, float]] = []
+        self.pairs: set[tuple[int, int]] = set()
+        self.neighbours: dict[int, list[int]] = {}
+
+    def add(self, i: int, j: int, t: float) -> bool:
+        key = (min(i, j), max(i, j))
+        if key in self.pairs:
+            return False
+        self.pairs.add(key)
+        self.items.append((key[0], key[1], t))
+        self.neighbours.setdefault(key[0], []).append(key[1])
+        self.neighbours.setdefault(key[1], []).append(key[0])
+        return True
+
+    def near(self, seeds, hops: int) -> set[int]:
+        """Wires within ``hops`` contacts of ``seeds``."""
+        seen = set(seeds)
+        front = list(seeds)
+        for _ in range(hops):
+            front = [b for a in front for b in self.neighbours.get(a, ()) if b not in seen]
+            seen.update(front)
+        return seen
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+
+@dataclass
+class RelaxInfo:
+    """Outcome of one relaxation (dimensionless units)."""
+
+    iterations: int = 0
+    residual: float = 0.0
+    converged: bool = False
+    kicks: int = 0
+    contacts: int = 0
+
+
+def _factor(a):
+    """LU of a symmetric matrix with symmetric pivoting, or None unless positive definite."""
+    try:
+        lu = splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options=dict(SymmetricMode=True))
+    except RuntimeError:  # exactly singular
+        return None
+    if not np.array_equal(lu.perm_r, lu.perm_c):  # pragma: no cover - SuperLU pivoted
+        return None
+    if not np.all(lu.U.diagonal() > 0):
+        return None
+    return lu
+
+
+#: Largest number of bundle unknowns solved by sparse LU; above it, CG.
+#: SuperLU costs 2 ms at 20 x 20 but 105 ms at 100 x 100 and 1.3 s at
+#: 300 x 300 per factorisation (measured), preconditioned CG a few ms.
+DIRECT_MAX = 200
+#: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
+CG_RTOL_NEWTON = 1e-6
+CG_RTOL_FLOW = 1e-3
+CG_MAXIT = 2000
+
+
+def _bundle_sum(index: np.ndarray, values: np.ndarray, nb: int) -> np.ndarray:
+    """Sum the rows of ``values`` (n, k) into ``nb`` bundles by ``index``."""
+    return np.column_stack([np.bincount(index, values[:, c], minlength=nb)
+                            for c in range(values.shape[1])]).reshape(nb, values.shape[1])
+
+
+class _Linear:
+    """The bundle Hessian at one point, and solves with ``H + sigma M``.
+
+    Small systems use SuperLU in symmetric mode, whose pivots give the
+    inertia exactly; large ones use matrix-free block-Jacobi preconditioned
+    CG, which meets negative curvature when ``H + sigma M`` is not positive
+    definite.
+    """
+
+    def __init__(self, view, h_s, h_p, lab):
+        nb = self.nb = view.nb
+        self.mdiag = view.mass.astype(float)
+        wd = view.wire_dof
+        dspring = _bundle_sum(wd[wd >= 0], h_s[wd >= 0], nb)
+        bi, bj = view.dof[view.pi], view.dof[view.pj]
+        keep = (lab[view.pi] != lab[view.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
+        self.qi = np.ascontiguousarray(bi[keep])
+        self.qj = np.ascontiguousarray(bj[keep])
+        self.qh = np.ascontiguousarray(h_p[keep])
+        ddiag = dspring.copy()
+        for side in (self.qi, self.qj):
+            ok = side >= 0
+            ddiag += _bundle_sum(side[ok], self.qh[ok], nb)
+        self.dspring, self.ddiag = dspring, ddiag
+        self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
+        self.direct = 2 * nb <= DIRECT_MAX
+        if self.direct:
+            rows, cols, vals = assemble_hessian(dspring, self.qi, self.qj, self.qh)
+            self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
+
+    def solve(self, rhs: np.ndarray, sigma: float):
+        """``(H + sigma M)^-1 rhs`` (nb, 2), or None if that matrix is not positive definite."""
+        if self.direct:
+            a = self.hess
+            if sigma:
+                a = a + sp.diags(np.repeat(sigma * self.mdiag, 2), format="csc")
+            lu = _factor(a)
+            return None if lu is None else lu.solve(rhs.ravel()).reshape(self.nb, 2)
+        rtol = CG_RTOL_NEWTON if sigma == 0.0 else CG_RTOL_FLOW
+        x, status, _ = pcg(rhs, self.dspring, self.ddiag, self.qi, self.qj, self.qh,
+                           sigma * self.mdiag, rtol, CG_MAXIT)
+        return x if status == 0 else None
+
+    def positive_definite(self, rng: np.random.Generator) -> bool:
+        if self.direct:
+            return _factor(self.hess) is not None
+        probe = rng.standard_normal((self.nb, 2))
+        return self.solve(probe, 0.0) is not None
+
+
+#: Zipping: after a merge, the wires of this many contacts around a pair
+#: that closes inside the new bundle may adjust to close it.
+ZIP_HOPS = 2
+ZIP_ROUNDS = 64
+
+
+def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.ndarray):
+    """Smallest displacement of the ``movable`` tips that puts every pair in ``cons``
+    at the contact distance (Gauss-Newton on the constraints); None if infeasible."""
+    target = model.two_r + model.d0
+    col = {int(k): c for c, k in enumerate(movable)}
+    uu = u.copy()
+    box = np.array(model.box)
+    for _ in range(30):
+        x = model.positions(uu)
+        d = x[cons[:, 0]] - x[cons[:, 1]]
+        if box[0] > 0:
+            d -= box * np.rint(d / box)
+        r = np.sqrt((d * d).sum(1))
+        c = r - target
+        if np.abs(c).max() < 1e-13:
+            return uu
+        n = d / r[:, None]
+        jac = np.zeros((cons.shape[0], 2 * movable.size))
+        for m, (a, b) in enumerate(cons):
+            if a in col:
+                jac[m, 2 * col[a]:2 * col[a] + 2] += n[m]
+            if b in col:
+                jac[m, 2 * col[b]:2 * col[b] + 2] -= n[m]
+        y, *_ = np.linalg.lstsq(jac @ jac.T, c, rcond=1e-12)
+        step = -(jac.T @ y).reshape(-1, 2)
+        if np.abs(step).max() > 0.5:  # not a small adjustment: refuse
+            return None
+        uu[movable] += step
+    return None
+
+
+def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float,
+         contacts: ContactLog) -> int:
+    """Close the pairs of a freshly merged bundle that cannot stay open.
+
+    A rigid bundle would freeze the fourth side of a 2 x 2 bundle open (the
+    two pairs meet at one contact first).  In the etchant the tips of such a
+    pair pull together as soon as the van der Waals stiffness
+    ``2.5 a / g^3.5`` exceeds the series stiffness of their two
+    cantilevers (the same tangency that sets the pair snap-in; fixed
+    boundary wires count as infinitely stiff), so such a pair is closed:
+    the tips within ``ZIP_HOPS`` contacts of it take the smallest
+    displacement that puts it, and every contact among them, at the contact
+    distance.  A closure that would need more than half a wall gap, or
+    bring any other pair below contact, is not made.
+    """
+    formed = 0
+    rejected: set[tuple[int, int]] = set()
+    compliance = np.where(model.fixed, 0.0, model.ell**3)
+    for _ in range(ZIP_ROUNDS):
+        lab = bundles.label
+        mem = lab == root
+        both = np.flatnonzero(mem[model.pi] & mem[model.pj])
+        gap = model.gaps(u, both)[0]
+        idx = both[gap < model.g_on]
+        gap = gap[gap < model.g_on]
+        if idx.size == 0:
+            return formed
+        cinv = compliance[model.pi[idx]] + compliance[model.pj[idx]]
+        g = gap
+        closing = (cinv > 0) & (2.5 * model.coef()[idx] / g**3.5 * cinv >= 1.0)
+        order = idx[closing][np.argsort(g[closing])]
+        pick = None
+        for q in order:
+            key = (int(model.pi[q]), int(model.pj[q]))
+            if key not in contacts.pairs and key not in rejected:
+                pick = key
+                break
+        if pick is None:
+            return formed
+        a, b = pick
+        movable = np.array(sorted(k for k in contacts.near((a, b), ZIP_HOPS)
+                                  if not model.fixed[k]), dtype=np.int64)
+        ms = set(movable.tolist())
+        cons = [(x, y) for x in ms for y in contacts.neighbours.get(x, ()) if x < y or y not in ms]
+        cons = np.array([*sorted(set(cons)), pick], dtype=np.int64).reshape(-1, 2)
+        trial = _project(model, u, movable, cons) if movable.size else None
+        if trial is not None:
+            moved = np.zeros(model.n, bool)
+            moved[movable] = True
+            g_t = model.gaps(trial, np.flatnonzero(moved[model.pi] | moved[model.pj]))[0]
+            if g_t.size and g_t.min() < model.d0 * (1.0 - 1e-9):
+                trial = None
+        if trial is None:
+            rejected.add(pick)
+            continue
+        u[:] = trial
+        formed += contacts.add(a, b, t)
+    return formed
+
+
+#: A failed Newton step localises the relaxation to the wires whose damped
+#: step exceeds this fraction of the largest, plus LOCAL_HOPS neighbours.
+LOCAL_FRACTION = 1e-2
+LOCAL_HOPS = 2
+#: Localise only if the region holds at most this fraction of the wires.
+LOCAL_MAX = 0.5
+
+
+class _View:
+    """The degrees of freedom being relaxed: every free bundle, or a region.
+
+    ``wires`` are the wires whose springs count, ``pi``/``pj`` (``sel`` into
+    the neighbour list) the pairs that touch them, ``dof`` maps every wire to
+    its bundle unknown (-1: fixed or outside the region).
+    """
+
+    def __init__(self, model: ArrayModel, bundles: Bundles, region=None):
+        dof, nb, mass = bundles.dof()
+        if region is not None:
+            roots = np.unique(bundles.label[region])
+            inside = np.isin(bundles.label, roots)
+            keep = np.unique(dof[inside & (dof >= 0)])
+            remap = np.full(nb, -1, np.int64)
+            remap[keep] = np.arange(keep.size)
+            dof = np.where(inside & (dof >= 0), remap[np.maximum(dof, 0)], -1)
+            nb, mass = keep.size, mass[keep]
+            self.wires = np.flatnonzero(inside)
+            self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+        else:
+            self.wires = None
+            self.sel = None
+        self.local = region is not None
+        self.dof, self.nb, self.mass = dof, nb, mass
+        self.list_id = model.list_id
+        self._set_pairs(model)
+
+    def _set_pairs(self, model):
+        if self.sel is None:
+            self.pi, self.pj = model.pi, model.pj
+        else:
+            self.pi, self.pj = model.pi[self.sel], model.pj[self.sel]
+        self.wire_dof = self.dof if self.wires is None else self.dof[self.wires]
+
+    def refresh(self, model: ArrayModel, bundles: Bundles):
+        """Follow a rebuilt neighbour list."""
+        if self.list_id != model.list_id:
+            if self.local:
+                inside = np.zeros(model.n, bool)
+                inside[self.wires] = True
+                self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+            self.list_id = model.list_id
+            self._set_pairs(model)
+
+    def evaluate(self, model: ArrayModel, u, lab, want_hessian=True):
+        """Energy (of the view's springs and pairs), wire-gradient rows, blocks."""
+        e_s, g_s, h_s = model.springs(u, want_hessian, wires=self.wires)
+        e_p, g_p, h_p, gap, _ = model.pairs(u, lab, want_hessian, subset=self.sel)
+        if self.wires is not None:
+            g_p = g_p[self.wires]
+        return e_s + e_p, g_s + g_p, h_s, h_p, gap
+
+    def energy(self, model: ArrayModel, u, lab) -> float:
+        return (model.springs(u, False, wires=self.wires)[0]
+                + model.pairs(u, lab, False, subset=self.sel)[0])
+
+
+def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
+                    contacts: ContactLog, subset=None) -> int:
+    """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed.
+
+    Only the pairs in ``subset`` (indices into the neighbour list; default
+    all) can be new contacts: those touching the wires that moved.
+    """
+    formed = 0
+    pool = np.arange(model.pi.size) if subset is None else np.asarray(subset)
+    while True:
+        lab = bundles.label
+        pool = pool[lab[model.pi[pool]] != lab[model.pj[pool]]]
+        gap, dvec = model.gaps(u, pool)
+        near = gap < model.d0 + CONTACT_EPS
+        pool, gap, dvec = pool[near], gap[near], dvec[near]
+        if pool.size == 0:
+            return formed
+        best = int(np.argmin(gap))
+        k = int(pool[best])
+        gap_k, dvec_k = gap[best], dvec[best]
+        i, j = int(model.pi[k]), int(model.pj[k])
+        ri, rj = lab[i], lab[j]
+        excess = gap_k - model.d0
+        # move the free, lighter bundle by the remaining gap, along the line of centres
+        move_j = bundles.fixed[ri] or (not bundles.fixed[rj]
+                                       and bundles.size[rj] <= bundles.size[ri])
+        if move_j:
+            u[lab == rj] += excess * dvec_k
+        else:
+            u[lab == ri] -= excess * dvec_k
+        members = (lab == ri) | (lab == rj)
+        bundles.union(i, j)
+        formed += contacts.add(i, j, t)
+        # other pairs of the two bundles that touch too (within CONTACT_EPS)
+        touching = np.flatnonzero(members[model.pi] | members[model.pj])
+        both = touching[members[model.pi[touching]] & members[model.pj[touching]]]
+        g_b = model.gaps(u, both)[0]
+        for q in both[g_b < model.d0 + CONTACT_EPS]:
+            formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
+        if model.params.zipping:
+            formed += _zip(model, u, bundles, int(bundles.label[i]), t, contacts)
+        # the moved wires may now touch others
+        pool = np.union1d(pool, touching)
+
+
+def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
+    """Wires moving by more than LOCAL_FRACTION of the largest move, plus neighbours."""
+    inside = np.sqrt((dw * dw).sum(1)) > LOCAL_FRACTION * dmax
+    for _ in range(LOCAL_HOPS):
+        grow = inside[model.pi] | inside[model.pj]
+        inside[model.pi[grow]] = True
+        inside[model.pj[grow]] = True
+    return np.flatnonzero(inside)
+
+
+def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
+          rng: np.random.Generator, tol: float) -> RelaxInfo:
+    """Relax ``u`` (in place) to mechanical equilibrium at the model's current time.
+
+    Parameters
+    ----------
+    model : ArrayModel
+        With ``set_time(t)`` already called.
+    u : ndarray (N, 2)
+        Tip displacements (wall gaps), updated in place.
+    bundles : Bundles
+        Updated in place when contacts form.
+    t : float
+        Etch time, recorded as the formation time of new contacts.
+    contacts : list
+        ``(i, j, t_on)`` tuples; new contacts are appended.
+    rng : Generator
+        For the kicks off symmetric saddles.
+    tol : float
+        Largest net force on a free bundle at equilibrium (force units).
+
+    Returns
+    -------
+    RelaxInfo
+
+    Raises
+    ------
+    ConvergenceError
+        If no equilibrium is reached in ``MAX_ITERATIONS`` steps.
+
+    Notes
+    -----
+    One iteration costs one or two linear solves with the ``2 n_b x 2 n_b``
+    bundle Hessian (``n_b`` free bundles in the array or the local region):
+    SuperLU up to ``DIRECT_MAX`` unknowns, else preconditioned CG, ``O(n_b)``
+    per CG iteration; plus ``O(N)`` vectorised bookkeeping.
+    """
+    info = RelaxInfo()
+    sigma = sigma_mem = 0.0
+    pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
+    info.contacts += _merge_contacts(model, u, bundles, t, contacts)
+    view = _View(model, bundles)
+    while info.iterations < MAX_ITERATIONS:
+        if view.nb == 0:
+            if not view.local:
+                info.converged = True
+                return info
+            view = _View(model, bundles)
+            continue
+        model.update_list(u)
+        view.refresh(model, bundles)
+        lab = bundles.label
+        nb, dof = view.nb, view.dof
+        energy, gw, h_s, h_p, _ = view.evaluate(model, u, lab)
+        wd = view.wire_dof
+        ok = wd >= 0
+        grad = _bundle_sum(wd[ok], gw[ok], nb).ravel()
+        res = float(np.max(np.abs(grad)))
+        info.residual = res
+        lin = _Linear(view, h_s, h_p, lab)
+        if res < tol:
+            if view.local:
+                # the region is at equilibrium: back to the whole array
+                view, sigma, pd_here = _View(model, bundles), 0.0, False
+                continue
+            if pd_here or lin.positive_definite(rng):
+                info.converged = True
+                return info
+            # a stationary point that is not a minimum: kick off it
+            free = dof >= 0
+            u[free] += KICK * rng.standard_normal((int(free.sum()), 2))
+            info.kicks += 1
+            continue
+        info.iterations += 1
+        scale = lin.scale
+        if 0.0 < sigma < 4e-3 * scale:
+            sigma = 0.0
+        while True:
+            d = lin.solve(-grad.reshape(nb, 2), sigma)
+            if d is not None:
+                break
+            # not positive definite: restart the damping from the last one that worked
+            sigma = max(4.0 * sigma, 1e-3 * scale) if sigma else max(0.25 * sigma_mem,
+                                                                     1e-3 * scale)
+        if sigma:
+            sigma_mem = sigma
+        newton = sigma == 0.0
+        dmax = float(np.max(np.abs(d)))
+        if dmax == 0.0:
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+            continue
+        free = dof >= 0
+        dw = np.zeros_like(u)
+        dw[free] = d[dof[free]]
+        if not newton and not view.local:
+            # a snap somewhere: relax only around it (the rest is at equilibrium
+            # up to the small adjustment of the etch step, done afterwards)
+            region = _region(model, dw, dmax)
+            if region.size <= LOCAL_MAX * model.n:
+                view = _View(model, bundles, region)
+                continue
+        # Newton: the full step, or less within the trust radius.  Damped (a
+        # snap): the direction of the implicit overdamped flow, stepped to
+        # the trust radius, so a snap takes a few steps whatever sigma is.
+        alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
+        alpha = min(alpha, 0.25 * SKIN / dmax)
+        x = model.positions(u)
+        for _ in range(40):  # backtracking line search
+            frac = contact_fractions(view.pi, view.pj, x, dw, model.box[0], model.box[1],
+                                     lab, model.two_r + model.d0, alpha)
+            hit = np.flatnonzero(np.isfinite(frac))
+            step = np.full(nb, alpha)
+            if hit.size:
+                # contact events: each bundle stops where its first contact forms
+                for side in (view.pi[hit], view.pj[hit]):
+                    b = dof[side]
+                    okb = b >= 0
+                    np.minimum.at(step, b[okb], frac[hit][okb])
+            sw = np.zeros_like(u)
+            sw[free] = step[dof[free], None] * dw[free]
+            trial = u + sw
+            if hit.size:
+                g_t = model.pairs(trial, lab, want_hessian=False, subset=view.sel)[3]
+                inter = lab[view.pi] != lab[view.pj]
+                if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
+                    # separate stops made another pair cross: all stop at the first contact
+                    step[:] = float(frac[hit].min())
+                    sw[free] = step[dof[free], None] * dw[free]
+                    trial = u + sw
+            e_t = view.energy(model, trial, lab)
+            slope = float(grad @ (step[:, None] * d).ravel())
+            tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
+            if e_t <= energy + 1e-4 * slope or tiny or (hit.size and e_t <= energy):
+                break
+            alpha *= 0.5
+        else:
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+            pd_here = False
+            continue
+        u[:] = trial
+        pd_here = newton and lin.direct and not view.local and float(np.max(np.abs(sw))) < 1e-6
+        if not newton:
+            sigma *= 0.25
+        if hit.size:
+            n_new = _merge_contacts(model, u, bundles, t, contacts, view.sel)
+            if n_new:
+                info.contacts += n_new
+                pd_here = False
+                sigma = 0.0  # try Newton on the new bundles first
+                view = _View(model, bundles, view.wires if view.local else None)
+    raise ConvergenceError(
+        f"relaxation: no equilibrium at etch time {t:g} after {MAX_ITERATIONS} iterations "
+        f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"
+    )
