@@ -1,9 +1,8 @@
-"""Random bond histories on the square lattice, for tests, benchmarks and validation.
+"""Lattice bonds and random bond histories on a scaled time axis (tests, benchmarks).
 
-A private stand-in for ``condperc.percolation.random_bond_history`` (which
-is written in parallel): every nearest-neighbour bond of a ``rows x cols``
-lattice gets an independent formation time ``t_on ~ Uniform(0, 1)``, so the
-contacts present at time ``p`` are bond percolation at occupation ``p``.
+The histories are :func:`condperc.percolation.random_bond_history` with the
+formation times stretched to ``[0, t_scale)``, so that etch times 1..13 of
+the paper's axis can be used.
 """
 
 from __future__ import annotations
@@ -25,13 +24,16 @@ def lattice_bonds(rows: int, cols: int) -> np.ndarray:
 
 def uniform_bond_history(rows: int, cols: int, *, rng=None, t_scale: float = 1.0,
                          boundary: str = "rigid") -> ContactHistory:
-    """Every lattice bond, with formation time ``t_scale * Uniform(0, 1)``.
+    """:func:`condperc.percolation.random_bond_history` on the time axis ``[0, t_scale)``.
 
     At time ``t_scale * p`` the contacts present are bond percolation at
     occupation probability ``p``.
     """
-    gen = np.random.default_rng(rng)
-    bonds = lattice_bonds(rows, cols)
-    t_on = t_scale * gen.random(bonds.shape[0])
-    return ContactHistory(rows, cols, Contacts(bonds[:, 0], bonds[:, 1], t_on),
-                          times=np.empty(0), boundary=boundary)
+    from ..percolation import random_bond_history
+
+    h = random_bond_history(rows, cols, rng=rng, boundary=boundary)
+    if t_scale == 1.0:
+        return h
+    c = h.contacts
+    return ContactHistory(rows, cols, Contacts(c.i, c.j, c.t_on * t_scale),
+                          times=h.times * t_scale, boundary=h.boundary)

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import CondpercError, IllPosedFitError
-from ._bonds import uniform_bond_history
 from ._kirchhoff import kirchhoff_solve
 from ._network import build_network
 
@@ -105,6 +104,8 @@ def conductance_exponent(sizes, samples: int, *, rng=None,
     worst (nested dissection) and much less after the reductions at p_c.
     """
     sizes = np.asarray(sizes)
+    if sizes.dtype == object:
+        raise CondpercError("sizes: need at least two integer sizes >= 2")
     if sizes.ndim != 1 or sizes.size < 2 or not np.issubdtype(sizes.dtype, np.integer) \
             or sizes.min() < 2:
         raise CondpercError("sizes: need at least two integer sizes >= 2")
@@ -113,6 +114,7 @@ def conductance_exponent(sizes, samples: int, *, rng=None,
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
         raise CondpercError(f"samples: must be an integer >= 2, got {samples!r}")
     from .._params import preset
+    from ..percolation import random_bond_history
 
     gen = np.random.default_rng(rng)
     logs, errs, n_span = [], [], []
@@ -129,7 +131,7 @@ def conductance_exponent(sizes, samples: int, *, rng=None,
                             contact_resistance=1.0)
             values = []
             for _ in range(samples):
-                history = uniform_bond_history(size, size + 1, rng=gen)
+                history = random_bond_history(size, size + 1, rng=gen)
                 g = kirchhoff_solve(build_network(history, 0.5, params)).conductance
                 if g > 0:
                     values.append(np.log(g))
