@@ -1,0 +1,71 @@
+"""Circuits of real etches from the mechanics (condperc.simulate_etch)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import condperc
+from condperc.circuit import (
+    build_network,
+    conductance_history,
+    ngspice_transient,
+    read_netlist,
+    solve,
+)
+from condperc.cli.main import main
+
+
+@pytest.fixture(scope="module")
+def run():
+    # an 8 x 8 free array of the paper preset; seed 2 spans before t = 13
+    return condperc.simulate_etch(condperc.preset("paper", rows=8, cols=8, boundary="free"),
+                                  rng=2)
+
+
+@pytest.mark.parametrize("model", ["fixed", "lognormal", "two_population"])
+def test_rayleigh_monotonicity_on_an_etch(run, model):
+    # contacts are only added and every element is a conductance: G(t) never
+    # decreases (Rayleigh's monotonicity law)
+    p = run.params.replace(contact_resistance_model=model)
+    g = conductance_history(run, run.times, p, rng=1)
+    assert g[0] == 0.0 and g[-1] > 0.0
+    assert np.all(np.diff(g) >= -1e-12 * g[-1])
+
+
+def test_wire_resistance_lowers_g_and_uses_exposed_lengths(run):
+    t = float(run.times[-1])
+    g0 = solve(build_network(run, t)).conductance
+    p = run.params.replace(wire_resistance=True)
+    g1 = solve(build_network(run, t, p)).conductance
+    # an extra series resistance can only lower G (Rayleigh), and by little:
+    # rho L / (pi R^2) ~ 2.2e-8 * 6.5e-7 / 1.26e-15 = 11 ohm per edge wire
+    assert 0 < g1 < g0
+    lengths = run.exposed_lengths(t)
+    assert lengths.shape == (64,) and np.all(lengths > 0)
+
+
+@pytest.mark.ngspice
+def test_etch_both_backends_and_transient(run):
+    t = float(run.times[-1])
+    net = build_network(run, t)
+    ref = solve(net, bias=run.params.bias_voltage)
+    ng = solve(net, backend="ngspice", bias=run.params.bias_voltage)
+    assert ng.conductance == pytest.approx(ref.conductance, rel=1e-9)
+    g = conductance_history(run, run.times)
+    _, current = ngspice_transient(run, times=run.times)
+    assert current == pytest.approx(run.params.bias_voltage * g, rel=1e-6, abs=1e-12)
+
+
+def test_netlist_cli_on_a_saved_run(run, tmp_path, capsys):
+    saved = tmp_path / "run.npz"
+    run.save(saved)
+    deck = tmp_path / "run_t13.cir"
+    assert main(["netlist", str(saved), "--t", "13", "-o", str(deck)]) == 0
+    capsys.readouterr()
+    nl = read_netlist(deck)
+    assert nl.voltage == run.params.bias_voltage
+    ref = solve(build_network(run, 13.0)).conductance
+    # 17-digit resistances in the deck: the same network to round-off
+    assert solve(nl.network).conductance == pytest.approx(ref, rel=1e-13)
+    assert "wire (row 0, col 0)" in deck.read_text()
