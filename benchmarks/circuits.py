@@ -86,13 +86,16 @@ def bench_ngspice(size: int) -> dict:
         write_netlist(net, deck, bias=0.1)
         t_ng, proc = _timed(subprocess.run, ["ngspice", "-b", str(deck)], capture_output=True,
                             text=True, check=True, cwd=tmp)
-        solve(read_netlist(deck).network)  # warm the JIT caches
+        parsed = read_netlist(deck).network
+        solve(parsed)  # warm the JIT caches
         t_cp, sol = _timed(lambda: solve(read_netlist(deck).network, bias=0.1))
+        t_solve, _ = _timed(solve, parsed, bias=0.1)
     line = next(x for x in proc.stdout.splitlines() if "vbias#branch" in x)
     g_ng = -float(line.split()[-1]) / 0.1
     return dict(case=f"{size}x{size} lattice, bus bars: ngspice -b vs read_netlist+solve",
                 other=t_ng, ours=t_cp, ratio=t_ng / t_cp,
-                check=f"G {sol.conductance:.6g} vs ngspice {g_ng:.6g} (6 printed digits)")
+                check=f"solve alone {t_solve:.3f} s = {t_ng / t_solve:.0f}x; "
+                      f"G {sol.conductance:.6g} vs ngspice {g_ng:.6g} (6 printed digits)")
 
 
 def bench_spsolve(label: str, net) -> dict:

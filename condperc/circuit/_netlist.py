@@ -372,6 +372,30 @@ def _logical_lines(text: str):
         yield no, line
 
 
+def _resistances(tokens: list[str], names: list[str], lines: list[int]) -> np.ndarray:
+    """Resistance values of all resistors, checked positive and finite.
+
+    Plain numbers are converted in one pass; a deck with SPICE suffixes
+    falls back to :func:`parse_value` token by token.
+    """
+    values = None
+    if not any("_" in t for t in tokens):
+        try:
+            values = np.array(tokens, dtype=np.float64)
+        except ValueError:
+            values = None
+    if values is None:
+        values = np.array([parse_value(t, f"line {no}: {n}")
+                           for t, n, no in zip(tokens, names, lines, strict=True)],
+                          dtype=np.float64)
+    bad = np.flatnonzero(~(np.isfinite(values) & (values > 0)))
+    if bad.size:
+        q = int(bad[0])
+        raise NetlistError(f"line {lines[q]}: {names[q]}: resistance must be positive "
+                           f"and finite, got {tokens[q]}")
+    return values
+
+
 def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     """Parse deck text; see :func:`read_netlist`."""
     if "\x00" in text:
@@ -384,8 +408,9 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     seen: dict[str, int] = {}
     r_u: list[int] = []
     r_v: list[int] = []
-    r_val: list[float] = []
+    r_val: list[str] = []
     r_names: list[str] = []
+    r_line: list[int] = []
     vsrc: list[tuple] = []
     isrc: list[tuple] = []
     ended = False
@@ -438,17 +463,12 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
         if kind == "r":
             if len(tokens) != 4:
                 raise NetlistError(f"line {no}: expected 'R<name> <node> <node> <value>'")
-            value = parse_value(tokens[3], f"line {no}: {tokens[0]}")
-            if not math.isfinite(value) or value <= 0:
-                raise NetlistError(f"line {no}: {tokens[0]}: resistance must be positive "
-                                   f"and finite, got {tokens[3]}")
-            a, b = node(tokens[1], no), node(tokens[2], no)
-            if a == b:
-                raise NetlistError(f"line {no}: {tokens[0]} connects node {tokens[1]} to itself")
-            r_u.append(a)
-            r_v.append(b)
-            r_val.append(value)
+            # values and self-loops are checked for all resistors at once below
+            r_u.append(node(tokens[1], no))
+            r_v.append(node(tokens[2], no))
+            r_val.append(tokens[3])
             r_names.append(tokens[0])
+            r_line.append(no)
             continue
         rest = tokens[3:]
         if rest and rest[0].lower() == "dc":
@@ -471,6 +491,12 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
             vsrc.append((tokens[0], a, b, value, no))
         else:
             isrc.append((tokens[0], a, b, value))
+    resistance = _resistances(r_val, r_names, r_line)
+    loops = np.flatnonzero(np.asarray(r_u) == np.asarray(r_v))
+    if loops.size:
+        q = int(loops[0])
+        raise NetlistError(f"line {r_line[q]}: {r_names[q]} connects node "
+                           f"{[k for k, i in node_index.items() if i == r_u[q]][0]} to itself")
     if not vsrc:
         raise NetlistError(f"{name}: no voltage source; a deck needs exactly one DC V source")
     vname, p, m, v, _ = vsrc[0]
@@ -479,7 +505,7 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     for k, i in node_index.items():
         names[i] = k
     net = ResistorNetwork(n_nodes, np.array([r_u, r_v], dtype=np.int64).T.reshape(-1, 2),
-                          1.0 / np.array(r_val, dtype=np.float64), p, m)
+                          1.0 / resistance, p, m)
     return Netlist(net, title, v, vname, tuple(names), tuple(r_names),
                    tuple((s, a, b, x) for s, a, b, x in isrc), node_index.get("0"))
 
