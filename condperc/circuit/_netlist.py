@@ -496,7 +496,7 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     if loops.size:
         q = int(loops[0])
         raise NetlistError(f"line {r_line[q]}: {r_names[q]} connects node "
-                           f"{[k for k, i in node_index.items() if i == r_u[q]][0]} to itself")
+                           f"{next(k for k, i in node_index.items() if i == r_u[q])} to itself")
     if not vsrc:
         raise NetlistError(f"{name}: no voltage source; a deck needs exactly one DC V source")
     vname, p, m, v, _ = vsrc[0]
