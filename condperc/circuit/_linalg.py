@@ -218,7 +218,7 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
         if not _have("sksparse"):
             raise BackendUnavailableError(
                 "method 'cholmod' needs scikit-sparse: apt-get install libsuitesparse-dev; "
-                "pip install 'condperc[fast]'"
+                "pip install 'condperc[cholmod]'"
             )
         from sksparse.cholmod import analyze
 
