@@ -13,8 +13,11 @@ as a ratio:
 * G(t) at 13 etch times of a 300 x 300 history: the same user loop
   against ``conductance_history``.
 
+condperc's times are the best of 3 runs; the alternative's are the best
+of 3 when one run takes under 3 s, else one run (ngspice: one run).
+
 Run from the repository root: ``python benchmarks/circuits.py [--quick]``
-(``--quick`` skips the 200 x 200 ngspice case, about 90 s).
+(``--quick`` skips the 200 x 200 ngspice case, 90 s or more).
 """
 
 from __future__ import annotations
@@ -64,10 +67,23 @@ def user_spsolve(net) -> float:
     return float((sub @ phi)[s])
 
 
-def _timed(fn, *args, **kwargs):
-    t0 = time.perf_counter()
-    out = fn(*args, **kwargs)
-    return time.perf_counter() - t0, out
+def _timed(fn, *args, repeat: int = 1, **kwargs):
+    """Best wall time of ``repeat`` calls, and the result."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _timed_cheap(fn, *args, **kwargs):
+    """Best of 3 if one call takes under 3 s, else that one call."""
+    t, out = _timed(fn, *args, **kwargs)
+    if t < 3.0:
+        t2, out = _timed(fn, *args, repeat=2, **kwargs)
+        t = min(t, t2)
+    return t, out
 
 
 def full_lattice(rows: int, cols: int, **overrides):
@@ -88,8 +104,8 @@ def bench_ngspice(size: int) -> dict:
                             text=True, check=True, cwd=tmp)
         parsed = read_netlist(deck).network
         solve(parsed)  # warm the JIT caches
-        t_cp, sol = _timed(lambda: solve(read_netlist(deck).network, bias=0.1))
-        t_solve, _ = _timed(solve, parsed, bias=0.1)
+        t_cp, sol = _timed(lambda: solve(read_netlist(deck).network, bias=0.1), repeat=3)
+        t_solve, _ = _timed(solve, parsed, bias=0.1, repeat=3)
     line = next(x for x in proc.stdout.splitlines() if "vbias#branch" in x)
     g_ng = -float(line.split()[-1]) / 0.1
     return dict(case=f"{size}x{size} lattice, bus bars: ngspice -b vs read_netlist+solve",
@@ -100,8 +116,8 @@ def bench_ngspice(size: int) -> dict:
 
 def bench_spsolve(label: str, net) -> dict:
     solve(net)  # warm the JIT caches
-    t_user, g_user = _timed(user_spsolve, net)
-    t_cp, sol = _timed(solve, net)
+    t_user, g_user = _timed_cheap(user_spsolve, net)
+    t_cp, sol = _timed(solve, net, repeat=3)
     return dict(case=f"{label}: spsolve (user) vs solve [{sol.method}]", other=t_user,
                 ours=t_cp, ratio=t_user / t_cp,
                 check=f"rel. diff {abs(sol.conductance - g_user) / g_user:.1e}")
@@ -116,8 +132,8 @@ def bench_history(size: int = 300) -> dict:
         return np.array([user_spsolve(build_network(hist, t, params)) for t in times])
 
     conductance_history(hist, times[-2:], params)  # warm the JIT caches
-    t_user, g_user = _timed(user_loop)
-    t_cp, g = _timed(conductance_history, hist, times, params)
+    t_user, g_user = _timed_cheap(user_loop)
+    t_cp, g = _timed(conductance_history, hist, times, params, repeat=3)
     nz = g_user > 0
     return dict(case=f"G(t), 13 times, {size}x{size} history: user loop vs "
                      "conductance_history", other=t_user, ours=t_cp, ratio=t_user / t_cp,

@@ -428,6 +428,7 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
             node_index[t] = len(node_index)
         return node_index[t]
 
+    get = node_index.get
     for no, line in _logical_lines(text):
         if ended:
             break
@@ -437,6 +438,16 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
             raise NetlistError(f"line {no}: shell commands are refused")
         tokens = line.split()
         head = tokens[0].lower()
+        if head[0] == "r" and len(tokens) == 4 and head not in seen:  # the common line
+            seen[head] = no
+            a = get(tokens[1].lower())
+            b = get(tokens[2].lower())
+            r_u.append(node(tokens[1], no) if a is None else a)
+            r_v.append(node(tokens[2], no) if b is None else b)
+            r_val.append(tokens[3])
+            r_names.append(tokens[0])
+            r_line.append(no)
+            continue
         if head.startswith("."):
             if head == ".end":
                 ended = True
