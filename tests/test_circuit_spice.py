@@ -148,3 +148,20 @@ def test_ngspice_options_on_resistor_networks(options, changes):
     assert bool(abs(g - ref) / ref > 1e-6) == changes
     if not changes:
         assert g == pytest.approx(ref, rel=1e-9)
+
+
+def test_only_the_version_record_is_filtered():
+    # PySpice 1.5 logs "Unsupported Ngspice version 39" when it creates its
+    # instance; condperc drops that record there, and nothing else
+    import logging
+
+    from condperc.circuit._spice import _DropVersionWarning
+
+    def record(msg):
+        return logging.LogRecord("PySpice", logging.WARNING, __file__, 1, msg, None, None)
+
+    f = _DropVersionWarning()
+    assert not f.filter(record("Unsupported Ngspice version 39"))
+    assert f.filter(record("Unit is None for x"))
+    logger = logging.getLogger("PySpice.Spice.NgSpice.Shared.NgSpiceShared")
+    assert not any(isinstance(x, _DropVersionWarning) for x in logger.filters)

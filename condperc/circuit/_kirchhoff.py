@@ -7,15 +7,15 @@ The pipeline (each step exact):
 2. keep only the biconnected block that carries current
    (:func:`._reduce.current_block`): dead ends and parts hanging from a
    single node are cut off;
-3. series and parallel reduction to a fixed point
+3. dead-end, series and parallel reduction to a fixed point
    (:func:`._reduce.series_parallel`);
 4. solve the reduced Laplacian, source at ``V`` and sink at 0, by sparse
-   Cholesky with a nested-dissection or AMD ordering, or AMG-CG when very
-   large (:mod:`._linalg`);
-5. recover the potentials of the nodes removed in step 3 by linear
-   interpolation in resistance along their chains, round by round in
-   reverse, and give every node of a part cut off in step 2 the potential
-   of the cut vertex it hangs from;
+   Cholesky with an AMD or nested-dissection ordering, by spectral PCG for
+   nearly complete lattices, or by AMG-CG when very large (:mod:`._linalg`);
+5. recover the potentials of the nodes removed in step 3 (each is an
+   interpolation between two nodes kept longer), in reverse order of
+   elimination, and give every node of a part cut off in step 2 the
+   potential of the cut vertex it hangs from;
 6. check Kirchhoff's current law on the original network.
 """
 
