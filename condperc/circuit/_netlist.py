@@ -380,8 +380,8 @@ def _resistances(tokens: list[str], names: list[str], lines: list[int]) -> np.nd
     """
     values = None
     if not any("_" in t for t in tokens):
-        try:
-            values = np.array(tokens, dtype=np.float64)
+        try:  # float() per token is far faster than NumPy's string conversion
+            values = np.array([float(t) for t in tokens], dtype=np.float64)
         except ValueError:
             values = None
     if values is None:
