@@ -67,7 +67,7 @@ def bench_fit() -> None:
         curve = labdata.synthetic_curve(model, times_s=t, noise_A=noise, rng=7,
                                         outlier_fraction=outliers, outlier_A=30 * noise,
                                         **TRUE)
-        start = labdata._fit._starts(curve, model, labdata.estimate_noise(curve.current_A))[0]
+        start = labdata._onset._starts(curve, model, labdata.estimate_noise(curve.current_A))[0]
         ours = best_of(lambda c=curve: labdata.fit(c, model))
         theirs = best_of(lambda c=curve, s=start: curve_fit(f, c.time_s, c.current_A, p0=s))
         res = labdata.fit(curve, model)

@@ -27,8 +27,9 @@ Synthetic curves (known answers; never a measurement)
     :func:`demo_model` (a made-up model curve, not from the mechanics).
 """
 
-from ._fit import LOSSES, LabFit, compare, estimate_noise, fit, lab_onset, predict
+from ._fit import LOSSES, LabFit, compare, fit, predict
 from ._model import ModelCurve, ScaledModel, as_model
+from ._onset import estimate_noise, lab_onset
 from ._plot import plot_overlay, plot_residuals, save_figures
 from ._read import CURRENT_NAMES, MIN_POINTS, TIME_NAMES, LabCurve, LabDataWarning, read_curve
 from ._synthetic import SYNTHETIC_NOTE, demo_model, synthetic_curve, write_curve
