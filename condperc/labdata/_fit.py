@@ -282,8 +282,14 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     the linear loss, and about 1.1 for soft_l1 with Gaussian noise.  Each evaluation costs
     O(n) for n lab points; a fit takes a few dozen evaluations.
 
-    A lab current offset (a leakage baseline) is not part of the model:
-    subtract it before fitting.
+    The standard errors assume independent residuals, as for a lab curve
+    that is the model plus white noise (what the tests check).  A real
+    array is one draw from the ensemble: it deviates from the ensemble mean
+    smoothly, by up to the spread band, so its residuals are correlated and
+    the errors are lower bounds; ``outside_band`` says where the deviation
+    exceeds what single arrays of the model show.  A lab current offset
+    (a leakage baseline) is not part of the model: subtract it before
+    fitting.
 
     Examples
     --------
