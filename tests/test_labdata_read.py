@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from condperc import InputFileError, ParameterError, labdata
 from condperc.labdata import LabCurve, LabDataWarning, read_curve
@@ -223,3 +225,31 @@ def test_latin1_file_with_micro_sign(tmp_path):
     p = tmp_path / "x.csv"
     p.write_bytes(table("time (s),current (\xb5A)").encode("latin-1"))
     np.testing.assert_allclose(read_curve(p).current_A, CUR * 1e-6, rtol=1e-14)
+
+
+# ---------------------------------------------------------------- round trip (property)
+
+UNITS_T = {"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0}
+UNITS_I = {"A": 1.0, "mA": 1e-3, "uA": 1e-6, "nA": 1e-9, "pA": 1e-12}
+
+
+@settings(max_examples=40, deadline=None)
+@given(steps=st.lists(st.floats(1e-3, 1e3), min_size=5, max_size=40),
+       currents=st.lists(st.floats(-1e-2, 1e-2, allow_subnormal=False), min_size=40,
+                         max_size=40),
+       time_unit=st.sampled_from(sorted(UNITS_T)), current_unit=st.sampled_from(sorted(UNITS_I)),
+       delimiter=st.sampled_from([",", "\t", ";", " "]))
+def test_write_read_round_trip(tmp_path_factory, steps, currents, time_unit, current_unit,
+                               delimiter):
+    # write_curve prints 12 significant digits, so values come back to 1e-11
+    # relative (times are cumulative sums of positive steps: strictly increasing).
+    t = np.cumsum(steps)
+    i = np.asarray(currents[: t.size])
+    curve = LabCurve(t, i, comments=("property test",))
+    path = labdata.write_curve(curve, tmp_path_factory.mktemp("rt") / "c.txt",
+                               time_unit=time_unit, current_unit=current_unit,
+                               delimiter=delimiter)
+    back = read_curve(path)
+    np.testing.assert_allclose(back.time_s, t, rtol=1e-11)
+    np.testing.assert_allclose(back.current_A, i, rtol=1e-11, atol=1e-300)
+    assert back.units == (time_unit, current_unit) and back.n_dropped == 0
