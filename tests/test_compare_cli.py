@@ -203,3 +203,15 @@ def test_run_then_compare_end_to_end(tmp_path, capsys):
     # --etch-rate: tau = v0 / rate with v0 = 50 nm (paper preset) at 2 nm/s = 25 s
     assert main(["compare", str(lab), "--run", str(run), "--json", "--etch-rate", "2"]) == 0
     assert json.loads(capsys.readouterr().out)["time_scale_s"] == pytest.approx(25.0)
+
+
+def test_model_that_never_conducts_exits_2(lab_csv, tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    t = np.arange(1.0, 14.0)
+    pd.DataFrame({"t": t, "current_mean_A": 0 * t, "current_std_A": 0 * t,
+                  "runs": 5}).to_csv(run / "summary.csv", index=False)
+    assert main(["compare", str(lab_csv), "--run", str(run)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no run conducts" in err
+    assert not (run / "compare").exists()
