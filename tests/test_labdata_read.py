@@ -163,6 +163,8 @@ def test_labcurve_from_arrays_is_validated():
 
 def test_labcurve_is_frozen_and_read_only():
     curve = LabCurve(T, CUR)
+    # arrays inside: equality is identity (an element-wise == would be ambiguous)
+    assert curve == curve and curve != LabCurve(T, CUR) and {curve: 1}[curve] == 1
     with pytest.raises(ValueError, match="read-only"):
         curve.time_s[0] = 1.0
     with pytest.raises(AttributeError):

@@ -32,7 +32,7 @@ LOSSES = ("soft_l1", "huber", "cauchy", "arctan", "linear")
 
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LabFit:
     """The comparison of a lab curve with the model: fitted or predicted scales, quality.
 

@@ -45,7 +45,7 @@ def _column(obj, name: str, where: str) -> np.ndarray:
         raise InputFileError(f"{where}: column {name!r} is not numeric") from None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ModelCurve:
     """The ensemble's current against etch time, interpolated between snapshots.
 

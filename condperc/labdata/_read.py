@@ -45,7 +45,7 @@ class LabDataWarning(UserWarning):
     """A lab curve was repaired on reading: rows were dropped or re-ordered."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LabCurve:
     """A measured current-versus-time curve, in SI.
 
