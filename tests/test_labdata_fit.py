@@ -119,6 +119,11 @@ def test_model_input_errors(tmp_path):
                                  "current_std_A": [0, 0, 0]})
     with pytest.raises(ParameterError, match="model: expected"):
         labdata.as_model(42)
+    table = {"t": [1.0, 2.0], "current_mean_A": [0.0, 1.0], "current_std_A": [0.0, 0.1]}
+    with pytest.raises(ParameterError, match="band: must be one of"):
+        labdata.as_model(table, band="iqr")
+    with pytest.raises(ParameterError, match="needs the per-run currents"):
+        labdata.as_model(table, band="percentile")
 
 
 # ---------------------------------------------------------------- recovery

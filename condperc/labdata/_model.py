@@ -290,10 +290,13 @@ class ModelCurve:
 def as_model(model, *, band: str = "auto", band_k: float = 1.0) -> ModelCurve:
     """Turn what a user passes as "the model" into a :class:`ModelCurve`.
 
-    Accepts a ModelCurve, an ExperimentResult (anything with ``summary``
-    and ``params``), the path of an output folder, or a table with columns
-    ``t``, ``current_mean_A`` and ``current_std_A``.
+    Accepts a ModelCurve (returned as it is: its band is already made), an
+    ExperimentResult (anything with ``summary`` and ``params``), the path of
+    an output folder, or a table with columns ``t``, ``current_mean_A`` and
+    ``current_std_A`` (which has only the std band).
     """
+    if band not in _BANDS:
+        raise ParameterError(f"band: must be one of {', '.join(_BANDS)}, got {band!r}")
     if isinstance(model, ModelCurve):
         return model
     if isinstance(model, (str, os.PathLike)):
@@ -301,6 +304,9 @@ def as_model(model, *, band: str = "auto", band_k: float = 1.0) -> ModelCurve:
     if hasattr(model, "summary") and hasattr(model, "params"):
         return ModelCurve.from_result(model, band=band, band_k=band_k)
     if isinstance(model, Mapping) or hasattr(model, "current_mean_A") or _is_frame(model):
+        if band == "percentile":
+            raise ParameterError("band: 'percentile' needs the per-run currents; a summary "
+                                 "table has only means and standard deviations")
         return ModelCurve.from_summary(model, band_k=band_k)
     raise ParameterError("model: expected a ModelCurve, an ExperimentResult, a result folder "
                          f"or a summary table, got {type(model).__name__}")
