@@ -119,6 +119,11 @@ def test_model_input_errors(tmp_path):
                                  "current_std_A": [0, 0, 0]})
     with pytest.raises(ParameterError, match="model: expected"):
         labdata.as_model(42)
+    table = {"t": [1.0, 2.0], "current_mean_A": [0.0, 1.0], "current_std_A": [0.0, 0.1]}
+    with pytest.raises(ParameterError, match="band: must be one of"):
+        labdata.as_model(table, band="iqr")
+    with pytest.raises(ParameterError, match="needs the per-run currents"):
+        labdata.as_model(table, band="percentile")
 
 
 # ---------------------------------------------------------------- recovery
@@ -184,6 +189,19 @@ def test_recovery_through_files_in_several_units(tmp_path, model, time_unit, cur
     assert np.all(np.abs(est - TRUE_VEC) < 3 * err), (est, err)
 
 
+@pytest.mark.parametrize("times", [
+    np.linspace(0.0, 900.0, 120),    # recording stopped at mid-rise (no saturation seen)
+    np.linspace(700.0, 1800.0, 150),  # recording started after the onset (no baseline)
+    np.linspace(0.0, 1800.0, 8),     # only 8 points
+    np.linspace(0.0, 6000.0, 400),   # a long tail past the model's last snapshot
+], ids=["truncated", "late-start", "sparse", "long-tail"])
+def test_recovery_from_partial_recordings(model, times):
+    curve = labdata.synthetic_curve(model, times_s=times, noise_A=0.02 * 2.5e-3, rng=1,
+                                    **TRUE)
+    est, err = estimates(labdata.fit(curve, model))
+    assert np.all(np.abs(est - TRUE_VEC) < 3 * err), (est, err)
+
+
 def test_robust_loss_resists_outliers(model):
     # 5 % of the points get a spike of 30x the noise: soft_l1 stays within
     # 3 sigma of the truth, plain least squares is pulled further away.
@@ -200,6 +218,16 @@ def test_robust_loss_resists_outliers(model):
 def test_reversed_polarity_gives_negative_current_scale(model):
     result = labdata.fit(synth(model, 0.01, 2, current_scale=-2.5), model)
     est, err = estimates(result)
+    truth = TRUE_VEC * [1, 1, -1]
+    assert np.all(np.abs(est - truth) < 3 * err), (est, err)
+
+
+def test_model_at_negative_bias(model):
+    # The same curves with the model's current negated (a negative bias voltage):
+    # the fit must find a = -2.5 to reproduce the same lab curve.
+    neg = ModelCurve.from_summary({"t": model.t, "current_mean_A": -model.mean_A,
+                                   "current_std_A": model.std_A})
+    est, err = estimates(labdata.fit(synth(model, 0.01, 6), neg))
     truth = TRUE_VEC * [1, 1, -1]
     assert np.all(np.abs(est - truth) < 3 * err), (est, err)
 
@@ -344,5 +372,10 @@ def test_figures_render(tmp_path, model):
         assert img.shape[:2] == (h, w)
         assert img[..., :3].std() > 0.05  # not a blank canvas
     assert not list((tmp_path / "fig").glob(".*.tmp"))  # no temporary left behind
+    # the permissions of any file the user writes (umask applied), not mkstemp's 0o600
+    reference = tmp_path / "reference.txt"
+    reference.write_text("x")
+    for p in paths.values():
+        assert p.stat().st_mode & 0o777 == reference.stat().st_mode & 0o777
     fig = labdata.plot_overlay(result)
     assert fig.axes[0].get_title().startswith("SYNTHETIC data")

@@ -2,8 +2,10 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from condperc import InputFileError, labdata
+from condperc import InputFileError, ParameterError, labdata
 from condperc.labdata import LabCurve, LabDataWarning, read_curve
 
 # Six points, times 0..5 and currents 0, 2, 4, ... in the file's own units.
@@ -55,6 +57,19 @@ def test_keithley_style_export_with_preamble_and_no_units(tmp_path):
     assert curve.columns == ("Time", "Current") and curve.units == ("s", "A")
 
 
+def test_units_row_under_the_header(tmp_path):
+    # "Time, Current, Voltage" and then a row of units, as some exports write them
+    text = "Time,Current,Voltage\nmin,[nA],V\n" + "".join(
+        f"{t:g},{i:g},0.1\n" for t, i in zip(T, CUR, strict=True))
+    curve = read_curve(write(tmp_path, text))
+    np.testing.assert_allclose(curve.time_s, 60 * T, rtol=1e-15)
+    np.testing.assert_allclose(curve.current_A, 1e-9 * CUR, rtol=1e-14)
+    assert curve.units == ("min", "nA")
+    clash = "Time (s),Current,Voltage\nmin,nA,V\n" + "".join(f"{t:g},1,0.1\n" for t in T)
+    with pytest.raises(InputFileError, match="a unit in its name and another, 'min', below"):
+        read_curve(write(tmp_path, clash, "clash.csv"))
+
+
 def test_comment_lines_and_synthetic_flag(tmp_path):
     text = ("# SYNTHETIC test curve\n% matlab-style comment\n; ini-style comment\n"
             + table("time (s), current (A)") + "# trailing comment\n")
@@ -63,6 +78,16 @@ def test_comment_lines_and_synthetic_flag(tmp_path):
                               "ini-style comment", "trailing comment")
     assert curve.is_synthetic
     np.testing.assert_array_equal(curve.current_A, CUR)
+
+
+def test_header_in_the_last_comment_line(tmp_path):
+    # numpy.savetxt(header=...) writes the header as a "# " comment line
+    p = tmp_path / "saved.txt"
+    np.savetxt(p, np.column_stack([T, CUR]), header="run 7\ntime (min)  current (nA)")
+    curve = read_curve(p)
+    np.testing.assert_allclose(curve.time_s, 60 * T, rtol=1e-15)
+    np.testing.assert_allclose(curve.current_A, 1e-9 * CUR, rtol=1e-14)
+    assert curve.comments == ("run 7", "time (min)  current (nA)")
 
 
 def test_decimal_comma_with_semicolons(tmp_path):
@@ -125,8 +150,21 @@ def test_write_curve_round_trip(tmp_path):
     assert back.units == ("min", "nA") and back.is_synthetic
 
 
+def test_labcurve_from_arrays_is_validated():
+    with pytest.raises(ParameterError, match="strictly increasing"):
+        LabCurve([0, 1, 1, 2, 3], [0, 1, 2, 3, 4])
+    with pytest.raises(ParameterError, match="at least 5"):
+        LabCurve([0, 1, 2], [0, 1, 2])
+    with pytest.raises(ParameterError, match="finite"):
+        LabCurve([0, 1, 2, 3, 4], [0, 1, np.nan, 3, 4])
+    with pytest.raises(ParameterError, match="one length"):
+        LabCurve([0, 1, 2, 3, 4], [0, 1, 2])
+
+
 def test_labcurve_is_frozen_and_read_only():
     curve = LabCurve(T, CUR)
+    # arrays inside: equality is identity (an element-wise == would be ambiguous)
+    assert curve == curve and curve != LabCurve(T, CUR) and {curve: 1}[curve] == 1
     with pytest.raises(ValueError, match="read-only"):
         curve.time_s[0] = 1.0
     with pytest.raises(AttributeError):
@@ -189,3 +227,31 @@ def test_latin1_file_with_micro_sign(tmp_path):
     p = tmp_path / "x.csv"
     p.write_bytes(table("time (s),current (\xb5A)").encode("latin-1"))
     np.testing.assert_allclose(read_curve(p).current_A, CUR * 1e-6, rtol=1e-14)
+
+
+# ---------------------------------------------------------------- round trip (property)
+
+UNITS_T = {"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0}
+UNITS_I = {"A": 1.0, "mA": 1e-3, "uA": 1e-6, "nA": 1e-9, "pA": 1e-12}
+
+
+@settings(max_examples=40, deadline=None)
+@given(steps=st.lists(st.floats(1e-3, 1e3), min_size=5, max_size=40),
+       currents=st.lists(st.floats(-1e-2, 1e-2, allow_subnormal=False), min_size=40,
+                         max_size=40),
+       time_unit=st.sampled_from(sorted(UNITS_T)), current_unit=st.sampled_from(sorted(UNITS_I)),
+       delimiter=st.sampled_from([",", "\t", ";", " "]))
+def test_write_read_round_trip(tmp_path_factory, steps, currents, time_unit, current_unit,
+                               delimiter):
+    # write_curve prints 12 significant digits, so values come back to 1e-11
+    # relative (times are cumulative sums of positive steps: strictly increasing).
+    t = np.cumsum(steps)
+    i = np.asarray(currents[: t.size])
+    curve = LabCurve(t, i, comments=("property test",))
+    path = labdata.write_curve(curve, tmp_path_factory.mktemp("rt") / "c.txt",
+                               time_unit=time_unit, current_unit=current_unit,
+                               delimiter=delimiter)
+    back = read_curve(path)
+    np.testing.assert_allclose(back.time_s, t, rtol=1e-11)
+    np.testing.assert_allclose(back.current_A, i, rtol=1e-11, atol=1e-300)
+    assert back.units == (time_unit, current_unit) and back.n_dropped == 0
