@@ -12,8 +12,11 @@ APT_PACKAGES = ngspice libngspice0-dev
 
 .PHONY: run test setup system-packages clean
 
+RUNS    ?= 100
+WORKERS ?= 2
+
 run: setup
-	$(VENV)/bin/condperc audit
+	$(VENV)/bin/condperc run --preset paper --runs $(RUNS) --workers $(WORKERS) --rng 1 --out $(OUT)
 
 test: setup
 	$(VENV)/bin/python -m pytest

@@ -54,7 +54,7 @@ def atomic_path(path: Path):
 
 
 def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> dict:
-    return dict(params=params.to_dict(), seed=str(root.entropy),
+    return dict(condperc=__version__, params=params.to_dict(), seed=str(root.entropy),
                 spawn_key=list(root.spawn_key), times=[float(t) for t in times],
                 backend=backend)
 
@@ -152,7 +152,7 @@ class RunStore:
 
 
 def _first_difference(old: dict, new: dict) -> str:
-    for key in ("params", "seed", "spawn_key", "times", "backend"):
+    for key in ("condperc", "params", "seed", "spawn_key", "times", "backend"):
         a, b = old.get(key), new.get(key)
         if key == "params" and isinstance(a, dict) and isinstance(b, dict):
             for name in b:
