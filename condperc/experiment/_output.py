@@ -223,3 +223,33 @@ def make_summary(ds, params: Params):
         "current_std_A": cur.std(axis=0, ddof=ddof),
         "runs": np.full(ds.sizes["t"], n),
     })
+
+
+def open_result_run(folder, k: int):
+    """Run ``k`` of a finished experiment folder, for re-solving or exporting it.
+
+    Returns ``(run, params, circuit_rng)``: the :class:`EtchRun`, the
+    experiment's parameters, and a Generator that redraws the run's contact
+    resistances exactly as the experiment drew them.
+    """
+    from ..mechanics import load_run
+    from ._seeds import circuit_seed
+
+    folder = Path(folder)
+    manifest = folder / MANIFEST
+    try:
+        info = json.loads(manifest.read_text(encoding="utf-8"))["identity"]
+    except FileNotFoundError:
+        raise InputFileError(f"{folder}: not a condperc result folder (no {MANIFEST})") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputFileError(f"{manifest}: unreadable manifest ({exc})") from None
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise CondpercError(f"--run: must be a non-negative run index, got {k!r}")
+    path = folder / "contacts" / f"run-{k:05d}.npz"
+    if not path.exists():
+        raise InputFileError(f"{folder}: has no run {k} (no {path.name})")
+    from .._params import params_from_dict
+
+    params = params_from_dict(info["params"])
+    seed = np.random.SeedSequence(int(info["seed"]), spawn_key=(*info["spawn_key"], k))
+    return load_run(path), params, np.random.default_rng(circuit_seed(seed))
