@@ -7,13 +7,13 @@ import math
 import numbers
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import physics
 from ._errors import InputFileError, ParameterError
+from ._io import atomic_write_text
 from .units import to_si
 
 if sys.version_info >= (3, 11):
@@ -419,21 +419,3 @@ def save_params(params: Params, path: str | os.PathLike) -> None:
         + tomli_w.dumps(params.to_dict())
     )
     atomic_write_text(Path(path), text)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise

@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from ._errors import IllPosedFitError, ParameterError
-from ._params import atomic_write_text, preset
+from ._io import atomic_write_text
+from ._params import preset
 from .audit import EXACT_2D_EXPONENTS, PAPER_EXPONENTS, paper_audit
 
 __all__ = ["PaperStudy", "run_paper_study"]
@@ -187,7 +188,7 @@ def _figure(**kw):
 
 
 def _savefig(fig, path: Path):
-    from .experiment._output import atomic_path
+    from ._io import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")

@@ -206,3 +206,13 @@ def test_random_contact_resistances_are_seeded_per_run(experiment):
     spans = a.dataset["spans"].values == 1
     assert not np.allclose(a.dataset["conductance_S"].values[spans],
                            result.dataset["conductance_S"].values[:2][spans])
+
+
+def test_outputs_have_the_permissions_of_ordinary_files(experiment):
+    import os
+
+    _, out = experiment
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in ("summary.csv", "runs.nc", "params.toml", "manifest.json"):
+        assert (out / name).stat().st_mode & 0o777 == 0o666 & ~umask, name

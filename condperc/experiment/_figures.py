@@ -19,7 +19,7 @@ def _figure(*args, **kwargs):
 
 
 def _save(fig, path: Path) -> None:
-    from ._output import atomic_path
+    from .._io import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format=path.suffix.lstrip("."))
@@ -99,8 +99,8 @@ def save_gif(run, times, path: Path) -> None:
     import matplotlib.animation as animation
     from matplotlib.figure import Figure
 
+    from .._io import atomic_path
     from ..plotting import plot_array
-    from ._output import atomic_path
 
     fig = Figure(figsize=(5, 5))
     ax = fig.add_subplot()

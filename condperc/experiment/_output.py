@@ -21,36 +21,19 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .._errors import CondpercError, InputFileError
-from .._params import Params, atomic_write_text, save_params
+from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_text
+from .._params import Params, save_params
 from .._version import __version__
 from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
 
 __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_interval"]
 
 MANIFEST = "manifest.json"
-
-
-@contextlib.contextmanager
-def atomic_path(path: Path):
-    """Yield a temporary path beside ``path``; rename it into place on success."""
-    path = Path(path)
-    # keep the extension last: writers such as Pillow choose the format by it
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                               suffix=f".tmp{path.suffix}")
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
 
 
 def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> dict:
@@ -102,7 +85,7 @@ class RunStore:
         return store
 
     def _clean_temporaries(self):
-        for tmp in self.path.rglob(".*.tmp*"):
+        for tmp in self.path.rglob(TEMPORARY_GLOB):
             with contextlib.suppress(OSError):
                 tmp.unlink()
 

@@ -51,7 +51,7 @@ def run_sweep(base: Params, grid: dict[str, list], *, runs: int, rng=1,
     """
     import pandas as pd
 
-    from ._output import atomic_path
+    from .._io import atomic_path
 
     points = sweep_points(base, grid)
     out = Path(out)

@@ -1,41 +1,6 @@
-"""Atomic file writes for the outputs of a comparison (figures, JSON, curves).
+"""Atomic file writes for the outputs of a comparison: :mod:`condperc._io`."""
 
-Each file is written under a temporary name in its own folder and renamed
-into place, so a reader never sees half a file and an interrupted write
-leaves none.  The temporary file is created with mode 0o666 filtered by the
-process umask, so the result has the permissions of any other file the user
-writes (``tempfile.mkstemp`` would leave it readable by its owner only).
-"""
-
-from __future__ import annotations
-
-import contextlib
-import os
-import secrets
-from collections.abc import Iterator
-from pathlib import Path
+from .._io import atomic_path as atomic_output
+from .._io import atomic_write_text as atomic_write
 
 __all__ = ["atomic_output", "atomic_write"]
-
-
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` on success."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
-    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())

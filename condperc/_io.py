@@ -1,0 +1,47 @@
+"""Atomic file writes, shared by every module that writes output.
+
+A file is written under a temporary name in its own folder and renamed into
+place, so a reader (or a resumed experiment) never sees half a file, and an
+interrupted write leaves only a hidden ``.NAME.*.tmp.EXT`` file that the
+next run removes.  The temporary file is created with mode 0o666 filtered by
+the process umask, so the result has the permissions of any other file the
+user writes (``tempfile.mkstemp`` would leave it readable by its owner only).
+The extension is kept last because some writers (Pillow) choose the format
+by it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import secrets
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_text"]
+
+#: Glob of the temporary files :func:`atomic_path` creates.
+TEMPORARY_GLOB = ".*.tmp*"
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically, flushed to disk."""
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
