@@ -113,7 +113,8 @@ def _check_study_args(runs, sizes, fss_runs):
     return sizes
 
 
-def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None = None,
+def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
+                    fss_runs: int | None = None,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
                     client=None, progress: bool = True) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
@@ -121,7 +122,10 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
     Parameters
     ----------
     runs : int
-        Ensemble size of the 20 x 20 studies (the paper: 500).
+        Ensemble size of the main studies (the paper: 500).
+    size : int
+        Linear size of the main studies' arrays (default 20 x 20; the paper
+        does not give its size).
     sizes : sequence of int
         Array sizes L (L x L) of the finite-size-scaling part; empty to skip it.
     fss_runs : int, optional
@@ -139,6 +143,8 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
     from .experiment import run_experiment
 
     sizes = _check_study_args(runs, sizes, fss_runs)
+    if isinstance(size, bool) or not isinstance(size, int) or size < 3:
+        raise ParameterError(f"size: must be an integer >= 3, got {size!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     figs = out / "figures"
@@ -146,7 +152,8 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
 
     analyses = {}
     for name in ("paper", "gold"):
-        res = run_experiment(preset(name), runs=runs, rng=rng, out=out / name,
+        res = run_experiment(preset(name, rows=size, cols=size), runs=runs, rng=rng,
+                             out=out / name,
                              workers=workers, client=client, progress=progress)
         analyses[name] = analyse(name, res)
 
@@ -175,7 +182,7 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
     _figures(out, figs, analyses, fss_results, collapse)
     numbers = _numbers(analyses, collapse, size_onsets)
     study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
-    _write_report(study, runs, sizes)
+    _write_report(study, runs, size, sizes)
     return study
 
 
@@ -318,14 +325,14 @@ def _fmt(pair, digits=2):
     return f"{v:.{digits}f} ± {e:.{digits}f}"
 
 
-def _write_report(study: PaperStudy, runs: int, sizes) -> None:
+def _write_report(study: PaperStudy, runs: int, size: int, sizes) -> None:
     import json
 
     from ._report import Report
     from .cli.audit import format_table
 
     rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
-    rep.paragraph(f"{runs} etch runs of a 20 x 20 array per preset, etch times 1..13; "
+    rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset, etch times 1..13; "
                   "the paper preset uses the constants as printed, the gold preset the "
                   "corrected ones (E = 78 GPa, A = 2.5e-19 J) with v0 matched to the onset.")
     rep.heading("The paper's arithmetic")

@@ -20,6 +20,8 @@ def _sizes(text: str):
 def add_arguments(parser):
     parser.add_argument("--runs", type=positive_int, default=500,
                         help="runs per 20x20 ensemble (the paper: 500)")
+    parser.add_argument("--size", type=positive_int, default=20,
+                        help="linear size of the main ensembles (20)")
     parser.add_argument("--sizes", type=_sizes, default=(16, 32, 64),
                         help="array sizes of the finite-size-scaling part (16,32,64)")
     parser.add_argument("--fss-runs", type=positive_int, default=None,
@@ -33,7 +35,7 @@ def add_arguments(parser):
 def run(args) -> int:
     from ..study import run_paper_study
 
-    study = run_paper_study(runs=args.runs, sizes=args.sizes, fss_runs=args.fss_runs,
+    study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes, fss_runs=args.fss_runs,
                             out=args.out, rng=args.rng, workers=args.workers,
                             progress=not args.quiet)
     n = study.numbers

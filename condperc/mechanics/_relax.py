@@ -359,7 +359,7 @@ class _View:
             roots = np.unique(bundles.label[region])
             inside = np.isin(bundles.label, roots)
             keep = np.unique(dof[inside & (dof >= 0)])
-            remap = np.full(nb, -1, np.int64)
+            remap = np.full(max(nb, 1), -1, np.int64)  # nb = 0: every bundle fixed
             remap[keep] = np.arange(keep.size)
             dof = np.where(inside & (dof >= 0), remap[np.maximum(dof, 0)], -1)
             nb, mass = keep.size, mass[keep]

@@ -1,0 +1,72 @@
+"""``condperc paper``: the report and its side-by-side tables."""
+
+import json
+
+import pytest
+
+from condperc.cli.main import main
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper") / "report"
+    status = main(["paper", "--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
+                   "--out", str(out), "--quiet"])
+    assert status == 0
+    return out
+
+
+def test_report_files(study):
+    for name in ("report.md", "report.html", "report.json"):
+        assert (study / name).stat().st_size > 500
+    figs = {p.name for p in (study / "figures").iterdir()}
+    assert {"fig4_5x5.png", "fig5_paper.png", "fig6_paper.png", "fig7_paper.png",
+            "fig8_paper.png", "conductance_paper.png", "fig6_gold.png"} <= figs
+    # each preset is a complete experiment folder
+    assert (study / "paper" / "runs.nc").exists() and (study / "gold" / "runs.nc").exists()
+
+
+def test_report_sets_the_paper_beside_the_exact_values(study):
+    text = (study / "report.md").read_text()
+    # the paper's values (Silverberg 2008, Sec. 4) and exact 2D percolation (references.md)
+    for paper_value in ("| β | 2.1 |", "| γ | 0.57 |", "| Δ | 2.7 |", "| α | -2.8 |",
+                        "| ν | 2.4 |", "| δ | 1.3 |", "| t_c (onset fit) | 4 |"):
+        assert paper_value in text
+    for exact in ("0.1389", "2.3889", "2.5278", "-0.6667", "1.3333", "18.2000"):
+        assert exact in text
+    assert "44 pN" in text and "4.42 pN" in text  # the audit table
+    assert "Where the paper and condperc differ" in text
+
+
+def test_ill_posed_fits_are_said_not_invented(study):
+    data = json.loads((study / "report.json").read_text())
+    for name in ("paper", "gold"):
+        if data[name]["p_span_final"] == 0:
+            assert data[name]["t_c"] is None
+            assert "no onset" in data[name]["problems"]["onset"]
+
+
+def test_gold_and_paper_presets_clump_identically(study):
+    # Same lambda(t) (design.md): the gold preset is the paper preset on the same
+    # etch-time axis, so the percolation statistics agree run for run.
+    import xarray as xr
+
+    with xr.open_dataset(study / "paper" / "runs.nc") as a, \
+            xr.open_dataset(study / "gold" / "runs.nc") as b:
+        assert (a["largest"].values == b["largest"].values).all()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--runs", "1"], "runs: must be an integer >= 2"),
+    (["--sizes", "5,x"], "expected sizes like 16,32,64"),
+    (["--sizes", "2,5"], "sizes: array sizes must be integers >= 3"),
+])
+def test_bad_input(tmp_path, capsys, argv, message):
+    out = tmp_path / "never"
+    try:
+        status = main(["paper", "--out", str(out), "--quiet", *argv])
+    except SystemExit as exc:
+        status = exc.code
+    assert status == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
