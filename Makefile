@@ -19,6 +19,7 @@ run: setup
 	$(VENV)/bin/condperc run --preset paper --runs $(RUNS) --workers $(WORKERS) --rng 1 --out $(OUT)
 
 test: setup
+	$(VENV)/bin/ruff check condperc tests benchmarks examples
 	$(VENV)/bin/python -m pytest
 
 setup: system-packages $(VENV)/.installed
