@@ -224,3 +224,22 @@ def test_example_transient_deck_in_ngspice():
     from condperc.circuit._netlist import transient_deck_text
 
     assert transient_deck_text(hist, p, times=exp["times"])[0].split("\n", 1)[1] == body
+
+
+@pytest.mark.parametrize("backend", ["kirchhoff", pytest.param("ngspice",
+                                                                marks=pytest.mark.ngspice)])
+def test_current_source_in_a_floating_deck(backend):
+    # no ground node: V1 = 1 V across R1 = 2 ohm, I1 = 0.5 A from a through the
+    # source to b.  KCL at a: J = (Va - Vb)/R1 + 0.5 = 1.0 A; G = 1/R1 = 0.5 S
+    nl = parse_netlist(deck("V1 a b DC 1\nR1 a b 2\nI1 a b 0.5\n.op\n.end\n"))
+    assert nl.ground is None
+    sol = solve_netlist(nl, backend=backend)
+    assert sol.conductance == pytest.approx(0.5, rel=1e-12)
+    assert sol.current == pytest.approx(1.0, rel=1e-12)
+
+
+def test_current_source_without_a_return_path_is_refused():
+    # I1 drives 1 A into an island (nodes c, d) that touches nothing else
+    nl = parse_netlist(deck("V1 a 0 1\nR1 a 0 1\nR2 c d 1\nI1 0 c 1\n.end\n"))
+    with pytest.raises(NetlistError, match="I1"):
+        solve_netlist(nl)

@@ -112,8 +112,9 @@ def _source_current_mna(nl: Netlist) -> float:
 
 
 def _deck_text_with_sources(nl: Netlist) -> str:
-    names = [("0" if k == nl.ground else f"n{k}") for k in range(nl.network.n_nodes)]
     net = nl.network
+    ground = net.sink if nl.ground is None else nl.ground  # a floating deck: reference V-
+    names = [("0" if k == ground else f"n{k}") for k in range(net.n_nodes)]
     lines = ["condperc: regenerated deck",
              f"vbias {names[net.source]} {names[net.sink]} DC {_fmt(nl.voltage)}"]
     for e, (a, b) in enumerate(net.edges):
