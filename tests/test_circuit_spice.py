@@ -67,7 +67,8 @@ def test_backends_agree(name, net, mode):
 @pytest.mark.parametrize("mode", MODES)
 def test_no_path_is_zero_in_ngspice_too(mode):
     net = ResistorNetwork.from_edges([(0, 2), (1, 3)], 1.0, 0, 1, n_nodes=4)
-    assert solve(net, backend="ngspice", ngspice_mode=mode).conductance == 0.0
+    g = solve(net, backend="ngspice", ngspice_mode=mode).conductance
+    assert g == 0.0 and not np.signbit(g)  # no -0.0 either
 
 
 @pytest.mark.parametrize("mode", MODES)

@@ -142,7 +142,7 @@ def solve_netlist(nl: Netlist, backend: str = "kirchhoff", *,
             from ._spice import run_deck
 
             vec = run_deck(_deck_text_with_sources(nl), mode=ngspice_mode)
-            current = -float(vec["i(vbias)"][-1])
+            current = 0.0 - float(vec["i(vbias)"][-1])  # no -0.0
         else:
             current = _source_current_mna(nl)
     return DeckSolution(sol.conductance, current, nl.voltage, sol.backend, sol.method)

@@ -211,7 +211,7 @@ def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
         phi[k] = 0.0 if names[k] == "0" else _voltage(vectors, names[k])
     if "i(vbias)" not in vectors:
         raise ConvergenceError("ngspice returned no current for vbias")
-    delivered = -float(vectors["i(vbias)"][-1])
+    delivered = 0.0 - float(vectors["i(vbias)"][-1])  # 0.0 - x: no -0.0
     currents, _, residual, _ = kcl_check(net, phi, voltage)
     n_unknowns = int(np.count_nonzero(live)) - 1
     return CircuitSolution(delivered / voltage, delivered, voltage, phi, currents, residual,
@@ -231,7 +231,7 @@ def ngspice_transient(history, params=None, times=None, *, mode: str = "shared",
     time = vectors.get("time")
     if time is None:
         raise ConvergenceError("ngspice returned no time vector")
-    current = -vectors["i(vbias)"]
+    current = 0.0 - vectors["i(vbias)"]
     target = snap + offset
     idx = np.searchsorted(time, target)
     idx = np.clip(idx, 0, time.size - 1)
