@@ -349,27 +349,31 @@ def parse_value(token: str, where: str = "value") -> float:
     return float(m.group(1)) * _SUFFIX.get(m.group(2) or "", 1.0)
 
 
-def _logical_lines(text: str):
-    """(line number, text) of each logical line after the title; '+' joins lines."""
+def _logical_lines(text: str) -> list[list]:
+    """[line number, text] of each logical line after the title; '+' joins lines."""
     out: list[list] = []
     for no, raw in enumerate(text.splitlines()[1:], start=2):
         line = raw.strip()
-        if not line or line.startswith("*"):
+        if not line:
             continue
-        if line.startswith("+"):
+        first = line[0]
+        if first == "*":
+            continue
+        if first == "+":
             if not out:
                 raise NetlistError(f"line {no}: continuation '+' with nothing to continue")
             out[-1][1] += " " + line[1:]
             continue
         out.append([no, line])
-    for no, line in out:
+    for item in out:
+        line = item[1]
         if ";" in line or "$" in line:
             for mark in (";", " $ ", "\t$ "):
                 cut = line.find(mark)
                 if cut >= 0:
                     line = line[:cut]
-            line = line.strip()
-        yield no, line
+            item[1] = line.strip()
+    return out
 
 
 def _resistances(tokens: list[str], names: list[str], lines: list[int]) -> np.ndarray:
