@@ -7,11 +7,7 @@ The quick run (L = 16..128, 300 samples each) must find each within 3 of
 its own standard errors.
 """
 
-import importlib.machinery
-import importlib.util
 import json
-import sys
-import types
 
 import pytest
 
@@ -36,8 +32,7 @@ def _run_json(capsys, *extra):
     return json.loads(out.out)
 
 
-def test_quick_validation_recovers_exact_values(capsys, monkeypatch):
-    monkeypatch.setattr(validate, "conductance_exponent_hook", lambda *a, **k: None)
+def test_quick_validation_recovers_exact_values(capsys):
     d = _run_json(capsys)
     for key in ("p_c", "p_c_err", "nu", "nu_err", "crossing_at_pc"):
         assert key in d
@@ -50,11 +45,14 @@ def test_quick_validation_recovers_exact_values(capsys, monkeypatch):
     # Crossing at p = 1/2 pooled over 4 x 300 samples: binomial sigma of
     # sqrt(0.25 / 1200) = 0.0144 (the reported error is the same to 1 %).
     assert d["crossing_at_pc_err"] == pytest.approx((0.25 / 1200) ** 0.5, rel=0.01)
-    assert "t_over_nu" not in d
+    # t/nu at p_c, Grassberger, Physica A 262, 251 (1999): 0.9826(8); quick mode
+    # measures L = 16 and 32 with 20 samples each.
+    assert abs(d["t_over_nu"] - 0.9826) < 3 * d["t_over_nu_err"]
 
 
 def test_same_seed_same_result_and_text_report(capsys, monkeypatch):
-    monkeypatch.setattr(validate, "conductance_exponent_hook", lambda *a, **k: None)
+    monkeypatch.setattr(validate, "conductance_exponent", lambda *a, **k: {
+        "t_over_nu": 0.98, "t_over_nu_err": 0.02})
     argv = ["validate", "percolation", "--sizes", "8", "12", "16", "--samples", "60"]
     argv += ["--bootstrap", "10", "--no-progress", "--rng", "5"]
     assert main([*argv, "--json"]) == 0
@@ -70,28 +68,14 @@ def test_same_seed_same_result_and_text_report(capsys, monkeypatch):
     assert "crossing probability at p = 1/2" in text
 
 
-class _Exponent:
-    t_over_nu = 0.98
-    t_over_nu_err = 0.02
-
-
-def _fake_circuit(monkeypatch, **attrs):
-    mod = types.ModuleType("condperc.circuit")
-    mod.__spec__ = importlib.machinery.ModuleSpec("condperc.circuit", None)
-    for k, v in attrs.items():
-        setattr(mod, k, v)
-    monkeypatch.setitem(sys.modules, "condperc.circuit", mod)
-    return mod
-
-
-def test_conductance_hook_reports_t_over_nu_when_available(capsys, monkeypatch):
+def test_conductance_exponent_is_reported_with_its_own_stream(capsys, monkeypatch):
     calls = []
 
     def conductance_exponent(sizes, samples, *, rng):
         calls.append((sizes, samples, rng))
-        return _Exponent()
+        return {"t_over_nu": 0.98, "t_over_nu_err": 0.02}
 
-    _fake_circuit(monkeypatch, conductance_exponent=conductance_exponent)
+    monkeypatch.setattr(validate, "conductance_exponent", conductance_exponent)
     argv = ["validate", "percolation", "--sizes", "8", "12", "16", "--samples", "60"]
     assert main([*argv, "--bootstrap", "10", "--no-progress", "--rng", "5", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -100,17 +84,6 @@ def test_conductance_hook_reports_t_over_nu_when_available(capsys, monkeypatch):
     assert d["deviation_sigma"]["t_over_nu"] == pytest.approx((0.98 - 0.9826) / 0.02)
     # Same sizes (all <= 128), the full-mode circuit sample count, own stream.
     assert calls == [([8, 12, 16], 200, [5, 1])]
-
-
-def test_conductance_hook_absent(monkeypatch):
-    _fake_circuit(monkeypatch)  # a circuit module without conductance_exponent
-    assert validate.conductance_exponent_hook([8], 5, rng=1) is None
-    monkeypatch.delitem(sys.modules, "condperc.circuit")
-    real = importlib.util.find_spec
-    monkeypatch.setattr(
-        importlib.util, "find_spec", lambda n, *a: None if n == "condperc.circuit" else real(n, *a)
-    )
-    assert validate.conductance_exponent_hook([8], 5, rng=1) is None
 
 
 @pytest.mark.parametrize(

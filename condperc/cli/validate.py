@@ -4,15 +4,12 @@
 on L x (L+1) arrays through the same analysis as the etch simulations
 (contact history -> history_stats -> finite-size scaling fits) and prints
 p_c, ν, the crossing probability at p = 1/2, β/ν and γ/ν beside the exact
-2D values.  When :mod:`condperc.circuit` provides
-``conductance_exponent(sizes, samples, *, rng)``, the conductance exponent
-t/ν at p_c is measured and reported too.
+2D values, and the conductance exponent t/ν at p_c
+(:func:`condperc.circuit.conductance_exponent`) beside Grassberger's value.
 """
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import json
 import math
 
@@ -23,7 +20,7 @@ FULL = {"sizes": (16, 32, 64, 128, 256), "samples": 1000, "bootstrap": 200}
 QUICK = {"sizes": (16, 32, 64, 128), "samples": 300, "bootstrap": 50}
 #: The circuits are slower: their defaults (sizes capped, fewer samples).
 CIRCUIT_FULL = {"max_size": 128, "samples": 200}
-CIRCUIT_QUICK = {"max_size": 16, "samples": 20}
+CIRCUIT_QUICK = {"max_size": 32, "samples": 20}
 #: t/ν of the 2D random resistor network, Grassberger, Physica A 262, 251 (1999).
 T_OVER_NU_EXACT = 0.9826
 
@@ -88,22 +85,11 @@ def run(args) -> int:
     return TARGETS[args.target](args)
 
 
-def conductance_exponent_hook(sizes, samples: int, *, rng) -> dict | None:
-    """t/ν from ``condperc.circuit.conductance_exponent``, if the circuits provide it.
+def conductance_exponent(sizes, samples: int, *, rng) -> dict:
+    """t/ν at p_c from :func:`condperc.circuit.conductance_exponent`."""
+    from ..circuit import conductance_exponent as measure
 
-    Returns ``{"t_over_nu": ..., "t_over_nu_err": ...}``, or None while
-    :mod:`condperc.circuit` or its ``conductance_exponent(sizes, samples,
-    *, rng)`` (returning an object with ``t_over_nu`` and
-    ``t_over_nu_err``) does not exist.  Errors inside an existing module
-    are not hidden.
-    """
-    if importlib.util.find_spec("condperc.circuit") is None:
-        return None
-    circuit = importlib.import_module("condperc.circuit")
-    fn = getattr(circuit, "conductance_exponent", None)
-    if fn is None:
-        return None
-    res = fn(list(sizes), int(samples), rng=rng)
+    res = measure(list(sizes), int(samples), rng=rng)
     return {"t_over_nu": float(res.t_over_nu), "t_over_nu_err": float(res.t_over_nu_err)}
 
 
@@ -133,7 +119,7 @@ def _percolation(args) -> int:
     circuit_sizes = [L for L in res.sizes if L <= circuit_mode["max_size"]]
     conductance = None
     if len(circuit_sizes) >= 2:  # a size dependence needs two sizes
-        conductance = conductance_exponent_hook(
+        conductance = conductance_exponent(
             circuit_sizes, circuit_mode["samples"], rng=[args.rng, 1]
         )
     out = res.to_dict()
