@@ -1,12 +1,22 @@
-"""``condperc netlist RUN_FILE``: write the SPICE deck of a saved etch run."""
+"""``condperc netlist``: write the SPICE deck of a saved etch run.
+
+``RUN_FILE`` is a run saved with :meth:`EtchRun.save`, or an experiment
+folder written by ``condperc run`` together with ``--run K``; in the
+latter case the experiment's parameters and run K's contact-resistance
+draws are used, so solving the deck gives the conductance stored in
+``runs.nc``.
+"""
 
 from __future__ import annotations
 
-HELP = "write the SPICE deck of a saved etch run (.op at one time, or one .tran deck)"
+HELP = "write the SPICE deck of a saved etch run or of run K of an experiment folder"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("run_file", metavar="RUN_FILE", help="a run saved by condperc")
+    parser.add_argument("run_file", metavar="RUN_FILE|DIR",
+                        help="a run saved by condperc, or an experiment folder (with --run)")
+    parser.add_argument("--run", type=int, default=None, metavar="K",
+                        help="run index within an experiment folder")
     parser.add_argument("--t", type=float, default=None, help="etch time of the .op deck")
     parser.add_argument("-o", "--output", required=True, help="deck to write")
     parser.add_argument("--transient", action="store_true",
@@ -15,20 +25,9 @@ def add_arguments(parser) -> None:
                         help="bias voltage (default: the run's bias_voltage)")
 
 
-def _load_run(path):
-    import condperc
-
-    load_run = getattr(condperc, "load_run", None)
-    if load_run is None:
-        from .._errors import BackendUnavailableError
-
-        raise BackendUnavailableError("reading run files needs condperc.load_run "
-                                      "(the mechanics), which this install lacks")
-    return load_run(path)
-
-
 def run(args) -> int:
     import math
+    from pathlib import Path
 
     from .._errors import CondpercError
     from ..circuit import build_network, write_netlist, write_transient_netlist
@@ -37,18 +36,30 @@ def run(args) -> int:
         raise CondpercError("--t: an etch time is needed (or give --transient)")
     if args.t is not None and not math.isfinite(args.t):
         raise CondpercError(f"--t: must be finite, got {args.t}")
-    history = _load_run(args.run_file)
-    params = getattr(history, "params", None)
+    rng = None
+    if Path(args.run_file).is_dir():
+        from ..experiment._output import open_result_run
+
+        if args.run is None:
+            raise CondpercError("--run: give the run index K of the experiment folder")
+        history, params, rng = open_result_run(args.run_file, args.run)
+    else:
+        if args.run is not None:
+            raise CondpercError("--run: only with an experiment folder")
+        from ..mechanics import load_run
+
+        history = load_run(args.run_file)
+        params = getattr(history, "params", None)
     if params is None:
         from .._params import preset
 
         params = preset("paper")
     bias = args.bias if args.bias is not None else params.bias_voltage
     if args.transient:
-        path = write_transient_netlist(history, args.output, params, bias=bias)
+        path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)
         print(f"wrote {path}: transient deck of {len(history.contacts)} contacts")
     else:
-        net = build_network(history, args.t, params)
+        net = build_network(history, args.t, params, rng=rng)
         path = write_netlist(net, args.output, bias=bias,
                              title=f"condperc: {history.rows} x {history.cols} array "
                                    f"at etch time t = {args.t!r}")
