@@ -66,14 +66,14 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian, contact_fractions, pcg
+from ._kernels import assemble_hessian, bundle_system, contact_fractions, pcg
 from ._model import SKIN, ArrayModel
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
 
 #: Largest translation of a bundle in one step (wall gaps).  Halving it
 #: leaves the contact statistics unchanged (tests/test_mechanics_invariance.py).
-TRUST = 0.1
+TRUST = 0.2
 #: A gap within this distance of contact (wall gaps) becomes a contact
 #: (1e-4 g0 = 0.001 nm for the paper's 10 nm wall gap).
 CONTACT_EPS = 1e-4
@@ -176,18 +176,14 @@ def _factor(a):
 
 #: Largest number of bundle unknowns solved by sparse LU; above it, CG.
 #: SuperLU costs 2 ms at 20 x 20 but 105 ms at 100 x 100 and 1.3 s at
-#: 300 x 300 per factorisation (measured), preconditioned CG a few ms.
-DIRECT_MAX = 200
+#: 300 x 300 per factorisation (measured), and even for the small local
+#: regions of a cascade scipy's sparse overhead makes it slower: a 20 x 20
+#: etch takes 0.9 s with CG above 16 unknowns, 2.2-2.6 s with LU up to 200.
+DIRECT_MAX = 16
 #: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
 CG_RTOL_NEWTON = 1e-6
 CG_RTOL_FLOW = 1e-3
 CG_MAXIT = 2000
-
-
-def _bundle_sum(index: np.ndarray, values: np.ndarray, nb: int) -> np.ndarray:
-    """Sum the rows of ``values`` (n, k) into ``nb`` bundles by ``index``."""
-    return np.column_stack([np.bincount(index, values[:, c], minlength=nb)
-                            for c in range(values.shape[1])]).reshape(nb, values.shape[1])
 
 
 class _Linear:
@@ -199,25 +195,17 @@ class _Linear:
     definite.
     """
 
-    def __init__(self, view, h_s, h_p, lab):
+    def __init__(self, view, gw, h_s, h_p, lab):
         nb = self.nb = view.nb
         self.mdiag = view.mass.astype(float)
-        wd = view.wire_dof
-        dspring = _bundle_sum(wd[wd >= 0], h_s[wd >= 0], nb)
-        bi, bj = view.dof[view.pi], view.dof[view.pj]
-        keep = (lab[view.pi] != lab[view.pj]) & ((bi >= 0) | (bj >= 0)) & np.any(h_p != 0, 1)
-        self.qi = np.ascontiguousarray(bi[keep])
-        self.qj = np.ascontiguousarray(bj[keep])
-        self.qh = np.ascontiguousarray(h_p[keep])
-        ddiag = dspring.copy()
-        for side in (self.qi, self.qj):
-            ok = side >= 0
-            ddiag += _bundle_sum(side[ok], self.qh[ok], nb)
-        self.dspring, self.ddiag = dspring, ddiag
+        (self.grad, self.dspring, self.ddiag, self.qi, self.qj,
+         self.qh) = bundle_system(view.wire_dof, gw, h_s, view.pi, view.pj, view.dof, lab,
+                                  h_p, nb)
+        ddiag = self.ddiag
         self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
         self.direct = 2 * nb <= DIRECT_MAX
         if self.direct:
-            rows, cols, vals = assemble_hessian(dspring, self.qi, self.qj, self.qh)
+            rows, cols, vals = assemble_hessian(self.dspring, self.qi, self.qj, self.qh)
             self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
 
     def solve(self, rhs: np.ndarray, sigma: float):
@@ -514,12 +502,10 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         lab = bundles.label
         nb, dof = view.nb, view.dof
         energy, gw, h_s, h_p, _ = view.evaluate(model, u, lab)
-        wd = view.wire_dof
-        ok = wd >= 0
-        grad = _bundle_sum(wd[ok], gw[ok], nb).ravel()
+        lin = _Linear(view, gw, h_s, h_p, lab)
+        grad = lin.grad.ravel()
         res = float(np.max(np.abs(grad)))
         info.residual = res
-        lin = _Linear(view, h_s, h_p, lab)
         if res < tol:
             if view.local:
                 # the region is at equilibrium: back to the whole array
