@@ -114,7 +114,8 @@ def _check_study_args(runs, sizes, fss_runs):
 
 
 def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
-                    fss_runs: int | None = None,
+                    fss_runs: int | None = None, fss_boundary: str = "free",
+                    fss_t_max: float = 30.0,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
                     client=None, progress: bool = True) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
@@ -131,6 +132,12 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     fss_runs : int, optional
         Ensemble size of each finite-size-scaling point (default: ``runs``,
         divided by 4 for sizes above 32, at least 20).
+    fss_boundary, fss_t_max : str, float
+        Boundary and last etch time of the finite-size-scaling ensembles.
+        With the paper's rigid ring and t <= 13 condperc's arrays do not
+        span at all (the ring pins the edge wires and the bundles between
+        them), so no onset can be located; the default goes beyond the
+        paper, with a free boundary etched to t = 30, and the report says so.
     out : path
         Report folder; each ensemble is a resumable experiment folder inside.
     rng : int
@@ -164,7 +171,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         crossings, times = [], None
         for L in sizes:
             n = fss_runs or max(20, runs if L <= 32 else runs // 4)
-            res = run_experiment(preset("paper", rows=L, cols=L), runs=n, rng=rng,
+            res = run_experiment(preset("paper", rows=L, cols=L, boundary=fss_boundary,
+                                        t_max=fss_t_max), runs=n, rng=rng,
                                  out=out / f"size-{L}", workers=workers, client=client,
                                  progress=progress, figures=False)
             fss_results[L] = res
@@ -182,7 +190,7 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     _figures(out, figs, analyses, fss_results, collapse)
     numbers = _numbers(analyses, collapse, size_onsets)
     study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
-    _write_report(study, runs, size, sizes)
+    _write_report(study, runs, size, sizes, fss_boundary, fss_t_max)
     return study
 
 
@@ -325,7 +333,8 @@ def _fmt(pair, digits=2):
     return f"{v:.{digits}f} ± {e:.{digits}f}"
 
 
-def _write_report(study: PaperStudy, runs: int, size: int, sizes) -> None:
+def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: str,
+                  fss_t_max: float) -> None:
     import json
 
     from ._report import Report
@@ -372,6 +381,10 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes) -> None:
                        for k in study.analyses], f"{exact[key]:.4f}"])
     rep.table(header, rows)
     rep.heading("Finite-size scaling")
+    rep.paragraph(f"Ensembles of L x L arrays, {fss_boundary} boundary, etched to "
+                  f"t = {fss_t_max:g}" + ("" if (fss_boundary, fss_t_max) == ("rigid", 13.0)
+                                          else " (beyond the paper's rigid ring and t <= 13, "
+                                          "within which condperc's arrays never span)") + ".")
     fss = n.get("fss")
     if fss and "t_c" in fss:
         rep.paragraph(f"Collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "

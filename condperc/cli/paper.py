@@ -26,6 +26,10 @@ def add_arguments(parser):
                         help="array sizes of the finite-size-scaling part (16,32,64)")
     parser.add_argument("--fss-runs", type=positive_int, default=None,
                         help="runs per finite-size-scaling size")
+    parser.add_argument("--fss-boundary", choices=("rigid", "free"), default="free",
+                        help="boundary of the finite-size-scaling ensembles (free)")
+    parser.add_argument("--fss-t-max", type=float, default=30.0,
+                        help="last etch time of the finite-size-scaling ensembles (30)")
     parser.add_argument("--out", default="paper", help="report folder (paper)")
     parser.add_argument("--rng", type=non_negative_int, default=1)
     parser.add_argument("--workers", type=positive_int, default=None)
@@ -35,7 +39,9 @@ def add_arguments(parser):
 def run(args) -> int:
     from ..study import run_paper_study
 
-    study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes, fss_runs=args.fss_runs,
+    study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
+                            fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
+                            fss_t_max=args.fss_t_max,
                             out=args.out, rng=args.rng, workers=args.workers,
                             progress=not args.quiet)
     n = study.numbers
