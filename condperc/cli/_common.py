@@ -15,17 +15,22 @@ def add_param_arguments(parser) -> None:
                    default=[], help='override one parameter, e.g. --set radius="25 nm"')
 
 
-def parse_overrides(items: list[str]) -> dict[str, str]:
+def split_assignments(items: list[str], what: str = "KEY=VALUE") -> dict[str, str]:
+    """``["k=v", ...]`` -> ``{"k": "v"}``; a malformed or repeated key is a ParameterError."""
     out: dict[str, str] = {}
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ParameterError(f"--set: expected KEY=VALUE, got {item!r}")
+            raise ParameterError(f"--set: expected {what}, got {item!r}")
         if key in out:
             raise ParameterError(f"--set: {key} given twice")
         out[key] = value.strip()
     return out
+
+
+def parse_overrides(items: list[str]) -> dict[str, str]:
+    return split_assignments(items)
 
 
 def params_from_args(args):
@@ -42,26 +47,23 @@ def params_from_args(args):
     return preset(args.preset or "paper", **overrides)
 
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    import argparse
+def _int_at_least(minimum: int, name: str):
+    """An argparse type: an integer >= ``minimum``."""
 
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
+    def convert(text: str) -> int:
+        import argparse
+
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {name} integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected a {name} integer, got {value}")
+        return value
+
+    convert.__name__ = f"{name.replace('-', '_')}_int"
+    return convert
 
 
-def non_negative_int(text: str) -> int:
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
-    return value
+positive_int = _int_at_least(1, "positive")
+non_negative_int = _int_at_least(0, "non-negative")

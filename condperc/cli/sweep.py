@@ -24,15 +24,10 @@ def add_arguments(parser):
 
 def parse_grid(items):
     from .._errors import ParameterError
+    from ._common import split_assignments
 
     grid = {}
-    for item in items:
-        key, sep, values = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ParameterError(f"--set: expected KEY=V1,V2,..., got {item!r}")
-        if key in grid:
-            raise ParameterError(f"--set: {key} given twice")
+    for key, values in split_assignments(items, "KEY=V1,V2,...").items():
         vals = [v.strip() for v in values.split(",")]
         if any(not v for v in vals):
             raise ParameterError(f"{key}: empty value in {values!r}")
