@@ -313,6 +313,7 @@ def _numbers(analyses, collapse, size_onsets) -> dict:
                                                   delta=[r.delta, r.delta_err]),
             problems=a.problems,
             p_span_final=float(a.result.summary["p_span"].iloc[-1]),
+            clumping=_clumping(a.result.summary),
             p_contact_final=float(a.result.summary["p_contact"].iloc[-1]),
         )
     if collapse is not None and not isinstance(collapse, str):
@@ -322,6 +323,15 @@ def _numbers(analyses, collapse, size_onsets) -> dict:
         out["fss"] = dict(problem=collapse)
     out["onset_by_size"] = {str(L): _val(f, "t_c") for L, f in size_onsets.items()}
     return out
+
+
+def _clumping(summary) -> dict:
+    """First contacts and final clumping, read off an experiment's summary."""
+    p = summary["p_contact"].to_numpy()
+    first = int(np.argmax(p > 0)) if np.any(p > 0) else len(p) - 1
+    return dict(first_contact_t=float(summary["t"].iloc[first]), first_p=float(p[first]),
+                last_p=float(p[-1]),
+                last_largest_fraction=float(summary["largest_fraction"].iloc[-1]))
 
 
 def _fmt(pair, digits=2):
@@ -387,22 +397,52 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
                                           "within which condperc's arrays never span)") + ".")
     fss = n.get("fss")
     if fss and "t_c" in fss:
-        rep.paragraph(f"Collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
-                      f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])} (exact 2D percolation: "
-                      f"ν = 4/3 = 1.333), χ²/dof = {fss['chi2_per_dof']:.2f}.")
+        verdict = ("a good collapse" if collapse_ok(fss) else
+                   "the curves do NOT collapse (chi2/dof far above 1, errors unbounded), so "
+                   "these are not estimates of t_c and nu")
+        rep.paragraph(f"Data collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
+                      f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])}, "
+                      f"χ²/dof = {fss['chi2_per_dof']:.2f}: {verdict}. Exact 2D percolation "
+                      "has ν = 4/3 = 1.333.")
         rep.figure("figures/fss.png", "P_span(t) for several sizes and their collapse")
     elif fss:
         rep.paragraph(f"The collapse is ill-posed: {fss['problem']}")
     else:
         rep.paragraph("Skipped (fewer than two sizes).")
     if n["onset_by_size"]:
-        rep.table(["L", "t_c from the onset fit"],
+        rep.table(["L", "t_c from the onset fit of P_span(t)"],
                   [[L, _fmt(v)] for L, v in n["onset_by_size"].items()])
+        rep.paragraph(onset_trend(n["onset_by_size"]))
     rep.heading("Where the paper and condperc differ, and why")
     rep.bullets(_differences(n))
     atomic_write_text(study.out / "report.md", rep.to_markdown())
     atomic_write_text(study.out / "report.html", rep.to_html())
     atomic_write_text(study.out / "report.json", json.dumps(n, indent=1))
+
+
+def collapse_ok(fss: dict) -> bool:
+    """Whether a data collapse is usable: chi2/dof of order 1 and finite, small errors."""
+    t_c, t_err = fss["t_c"]
+    nu, nu_err = fss["nu"]
+    return (fss["chi2_per_dof"] < 3 and math.isfinite(t_err) and math.isfinite(nu_err)
+            and nu_err < nu and t_err < 0.25 * abs(t_c))
+
+
+def onset_trend(onsets: dict) -> str:
+    """One sentence on whether the fitted onset settles as the array grows."""
+    known = [(int(L), v) for L, v in onsets.items() if v is not None]
+    if len(known) < 2:
+        return "Too few sizes with a fitted onset to tell whether t_c settles."
+    (l0, (t0, e0)), (l1, (t1, e1)) = known[0], known[-1]
+    gap = t1 - t0
+    sigma = math.hypot(e0, e1)
+    if abs(gap) > 3 * sigma:
+        word = "grows" if gap > 0 else "falls"
+        return (f"t_c does not settle: it {word} from {t0:.2f} at L = {l0} to {t1:.2f} at "
+                f"L = {l1} ({abs(gap) / sigma:.0f} sigma), so in this model the onset of "
+                "spanning moves to later etch times as the array grows.")
+    return (f"t_c settles within the errors: {t0:.2f} ± {e0:.2f} at L = {l0}, "
+            f"{t1:.2f} ± {e1:.2f} at L = {l1}.")
 
 
 def _differences(n) -> list[str]:
@@ -411,7 +451,10 @@ def _differences(n) -> list[str]:
         "deflection (19 nm) used the correct force. Its Young's modulus (7.8e7 Pa) is 1000x "
         "too small; with the real modulus the same clumping needs 2.5x longer wires (the "
         "gold preset), on a rescaled time axis: the two presets have the same "
-        "dimensionless group lambda(t), so their statistics agree run for run.",
+        "dimensionless group lambda(t), the same physics. Their runs differ only through "
+        "floating-point round-off, which snap cascades amplify: "
+        f"mean p at the last time {n['paper']['p_contact_final']:.4f} (paper) against "
+        f"{n['gold']['p_contact_final']:.4f} (gold).",
         "Critical exponents cannot be read from P(t) or P(p) of one 20 x 20 array: "
         "P_span is a finite-size crossing function, and the exponent of its rise is not β. "
         "Reparametrising p(t) cannot change exponents. The paper's β = 2.1 and γ = 0.57 "
@@ -419,10 +462,23 @@ def _differences(n) -> list[str]:
         "The paper's scaling relations are arithmetically consistent with its β and γ "
         "(Δ = 2.67, α = -2.77, ν = 2.39, δ = 1.27), but inherit their error.",
     ]
+    if all(n[k]["p_span_final"] == 0 for k in ("paper", "gold")):
+        c = n["paper"]["clumping"]
+        items.insert(0, "condperc's arrays do not span at all within the paper's window "
+                     "(rigid ring, t <= 13): P_span = 0 in every run, so the paper's onset fit "
+                     "(t_c = 4, x = 2.8) and its β fit have nothing to fit. Contacts first "
+                     f"appear at t = {c['first_contact_t']:g} (p = {c['first_p']:.3f}); at the "
+                     f"last time p = {c['last_p']:.3f} and the largest cluster holds "
+                     f"{c['last_largest_fraction']:.1%} of the wires on average.")
     fss = n.get("fss", {})
-    if "nu" in fss:
+    if "nu" in fss and collapse_ok(fss):
         items.append(f"Finite-size scaling over array sizes gives ν = {_fmt(fss['nu'])}; "
                      "2D percolation has ν = 4/3. Mechanical clumping is correlated "
-                     "(bundles, not independent bonds), so agreement is not guaranteed; the "
-                     "sizes here are small, which the error bars show.")
+                     "(bundles, not independent bonds), so agreement is not guaranteed.")
+    elif "nu" in fss:
+        items.append("The spanning curves of different sizes do not collapse onto one "
+                     "curve with a fixed t_c: " + onset_trend(n["onset_by_size"]) +
+                     " An ordinary percolation transition at a finite t_c would give a "
+                     "settling t_c and a good collapse; neither is seen at L <= "
+                     f"{max(fss['sizes'])}.")
     return items

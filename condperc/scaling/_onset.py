@@ -51,7 +51,12 @@ class OnsetFit:
 
 
 def _model(t, t_c, exponent, amplitude):
-    return amplitude * np.maximum(t - t_c, 0.0) ** exponent
+    # zero at and below t_c; evaluating 0**x there would divide by zero for x <= 0
+    d = np.asarray(t - t_c, dtype=np.float64)
+    out = np.zeros(d.shape)
+    above = d > 0
+    out[above] = amplitude * d[above] ** exponent
+    return out
 
 
 def fit_onset(
