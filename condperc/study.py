@@ -273,20 +273,29 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
         _savefig(plot_conductance(s, res.dataset), figs / f"conductance_{name}.png")
 
     if fss_results:
-        fig = _figure(figsize=(10, 4))
-        ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+        good = (collapse is not None and not isinstance(collapse, str)
+                and collapse_ok(dict(t_c=[collapse.p_c, collapse.p_c_err],
+                                     nu=[collapse.nu, collapse.nu_err],
+                                     chi2_per_dof=collapse.chi2_per_dof)))
+        fig = _figure(figsize=(10, 4) if good else (5.5, 4))
+        ax1 = fig.add_subplot(1, 2, 1) if good else fig.add_subplot()
+        ax2 = fig.add_subplot(1, 2, 2) if good else None
         for L, res in fss_results.items():
             s = res.summary
             ax1.plot(s["t"], s["p_span"], "o-", ms=3, label=f"L = {L}")
-            if not isinstance(collapse, str) and collapse is not None:
+            if good:
                 ax2.plot(collapse.scaled(s["t"], L), s["p_span"], "o", ms=3, label=f"L = {L}")
         ax1.set_xlabel("etch time t")
         ax1.set_ylabel("P_span")
         ax1.legend(fontsize=8)
-        if not isinstance(collapse, str) and collapse is not None:
+        if good:
             ax2.set_xlabel("(t - t_c) L^(1/ν)")
             ax2.set_title(f"collapse: t_c = {collapse.p_c:.2f} ± {collapse.p_c_err:.2f}, "
                           f"ν = {collapse.nu:.2f} ± {collapse.nu_err:.2f}")
+        else:
+            why = ("no collapse" if collapse is None or isinstance(collapse, str) else
+                   f"the curves do not collapse (χ²/dof = {collapse.chi2_per_dof:.1f})")
+            ax1.set_title(f"P_span(t) by array size: {why}", fontsize=9)
         _savefig(fig, figs / "fss.png")
 
 
