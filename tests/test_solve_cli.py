@@ -60,9 +60,9 @@ def test_unsafe_decks_are_refused_by_both_backends(tmp_path, capsys, backend, bo
 
 
 def test_netlist_cli_op_and_transient(tmp_path, capsys, monkeypatch):
-    # condperc.load_run comes from the mechanics; stand in with a saved history
+    # a random bond history stands in for a saved etch run (its contacts span)
     hist = uniform_bond_history(6, 6, rng=4, t_scale=13.0)
-    monkeypatch.setattr(condperc, "load_run", lambda path: hist, raising=False)
+    monkeypatch.setattr(condperc.mechanics, "load_run", lambda path: hist)
     out = tmp_path / "run_t10.cir"
     assert main(["netlist", "run.nc", "--t", "10", "-o", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
@@ -79,9 +79,8 @@ def test_netlist_cli_op_and_transient(tmp_path, capsys, monkeypatch):
 
 def test_netlist_cli_errors_write_nothing(tmp_path, capsys, monkeypatch):
     out = tmp_path / "x.cir"
-    monkeypatch.setattr(condperc, "load_run",
-                        lambda path: condperc.ContactHistory(3, 3, boundary="periodic"),
-                        raising=False)
+    monkeypatch.setattr(condperc.mechanics, "load_run",
+                        lambda path: condperc.ContactHistory(3, 3, boundary="periodic"))
     assert main(["netlist", "run.nc", "--t", "1", "-o", str(out)]) == 2
     assert "periodic" in capsys.readouterr().err
     assert main(["netlist", "run.nc", "-o", str(out)]) == 2
