@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from ._errors import IllPosedFitError, ParameterError
-from ._params import atomic_write_text, preset
+from ._io import atomic_write_text
+from ._params import preset
 from .audit import EXACT_2D_EXPONENTS, PAPER_EXPONENTS, paper_audit
 
 __all__ = ["PaperStudy", "run_paper_study"]
@@ -112,7 +113,9 @@ def _check_study_args(runs, sizes, fss_runs):
     return sizes
 
 
-def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None = None,
+def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
+                    fss_runs: int | None = None, fss_boundary: str = "free",
+                    fss_t_max: float = 30.0,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
                     client=None, progress: bool = True) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
@@ -120,12 +123,21 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
     Parameters
     ----------
     runs : int
-        Ensemble size of the 20 x 20 studies (the paper: 500).
+        Ensemble size of the main studies (the paper: 500).
+    size : int
+        Linear size of the main studies' arrays (default 20 x 20; the paper
+        does not give its size).
     sizes : sequence of int
         Array sizes L (L x L) of the finite-size-scaling part; empty to skip it.
     fss_runs : int, optional
         Ensemble size of each finite-size-scaling point (default: ``runs``,
         divided by 4 for sizes above 32, at least 20).
+    fss_boundary, fss_t_max : str, float
+        Boundary and last etch time of the finite-size-scaling ensembles.
+        With the paper's rigid ring and t <= 13 condperc's arrays do not
+        span at all (the ring pins the edge wires and the bundles between
+        them), so no onset can be located; the default goes beyond the
+        paper, with a free boundary etched to t = 30, and the report says so.
     out : path
         Report folder; each ensemble is a resumable experiment folder inside.
     rng : int
@@ -138,6 +150,8 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
     from .experiment import run_experiment
 
     sizes = _check_study_args(runs, sizes, fss_runs)
+    if isinstance(size, bool) or not isinstance(size, int) or size < 3:
+        raise ParameterError(f"size: must be an integer >= 3, got {size!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     figs = out / "figures"
@@ -145,7 +159,8 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
 
     analyses = {}
     for name in ("paper", "gold"):
-        res = run_experiment(preset(name), runs=runs, rng=rng, out=out / name,
+        res = run_experiment(preset(name, rows=size, cols=size), runs=runs, rng=rng,
+                             out=out / name,
                              workers=workers, client=client, progress=progress)
         analyses[name] = analyse(name, res)
 
@@ -156,7 +171,8 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
         crossings, times = [], None
         for L in sizes:
             n = fss_runs or max(20, runs if L <= 32 else runs // 4)
-            res = run_experiment(preset("paper", rows=L, cols=L), runs=n, rng=rng,
+            res = run_experiment(preset("paper", rows=L, cols=L, boundary=fss_boundary,
+                                        t_max=fss_t_max), runs=n, rng=rng,
                                  out=out / f"size-{L}", workers=workers, client=client,
                                  progress=progress, figures=False)
             fss_results[L] = res
@@ -174,7 +190,7 @@ def run_paper_study(*, runs: int = 500, sizes=(16, 32, 64), fss_runs: int | None
     _figures(out, figs, analyses, fss_results, collapse)
     numbers = _numbers(analyses, collapse, size_onsets)
     study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
-    _write_report(study, runs, sizes)
+    _write_report(study, runs, size, sizes, fss_boundary, fss_t_max)
     return study
 
 
@@ -187,7 +203,7 @@ def _figure(**kw):
 
 
 def _savefig(fig, path: Path):
-    from .experiment._output import atomic_path
+    from ._io import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -257,20 +273,29 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
         _savefig(plot_conductance(s, res.dataset), figs / f"conductance_{name}.png")
 
     if fss_results:
-        fig = _figure(figsize=(10, 4))
-        ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+        good = (collapse is not None and not isinstance(collapse, str)
+                and collapse_ok(dict(t_c=[collapse.p_c, collapse.p_c_err],
+                                     nu=[collapse.nu, collapse.nu_err],
+                                     chi2_per_dof=collapse.chi2_per_dof)))
+        fig = _figure(figsize=(10, 4) if good else (5.5, 4))
+        ax1 = fig.add_subplot(1, 2, 1) if good else fig.add_subplot()
+        ax2 = fig.add_subplot(1, 2, 2) if good else None
         for L, res in fss_results.items():
             s = res.summary
             ax1.plot(s["t"], s["p_span"], "o-", ms=3, label=f"L = {L}")
-            if not isinstance(collapse, str) and collapse is not None:
+            if good:
                 ax2.plot(collapse.scaled(s["t"], L), s["p_span"], "o", ms=3, label=f"L = {L}")
         ax1.set_xlabel("etch time t")
         ax1.set_ylabel("P_span")
         ax1.legend(fontsize=8)
-        if not isinstance(collapse, str) and collapse is not None:
+        if good:
             ax2.set_xlabel("(t - t_c) L^(1/ν)")
             ax2.set_title(f"collapse: t_c = {collapse.p_c:.2f} ± {collapse.p_c_err:.2f}, "
                           f"ν = {collapse.nu:.2f} ± {collapse.nu_err:.2f}")
+        else:
+            why = ("no collapse" if collapse is None or isinstance(collapse, str) else
+                   f"the curves do not collapse (χ²/dof = {collapse.chi2_per_dof:.1f})")
+            ax1.set_title(f"P_span(t) by array size: {why}", fontsize=9)
         _savefig(fig, figs / "fss.png")
 
 
@@ -297,6 +322,7 @@ def _numbers(analyses, collapse, size_onsets) -> dict:
                                                   delta=[r.delta, r.delta_err]),
             problems=a.problems,
             p_span_final=float(a.result.summary["p_span"].iloc[-1]),
+            clumping=_clumping(a.result.summary),
             p_contact_final=float(a.result.summary["p_contact"].iloc[-1]),
         )
     if collapse is not None and not isinstance(collapse, str):
@@ -308,6 +334,15 @@ def _numbers(analyses, collapse, size_onsets) -> dict:
     return out
 
 
+def _clumping(summary) -> dict:
+    """First contacts and final clumping, read off an experiment's summary."""
+    p = summary["p_contact"].to_numpy()
+    first = int(np.argmax(p > 0)) if np.any(p > 0) else len(p) - 1
+    return dict(first_contact_t=float(summary["t"].iloc[first]), first_p=float(p[first]),
+                last_p=float(p[-1]),
+                last_largest_fraction=float(summary["largest_fraction"].iloc[-1]))
+
+
 def _fmt(pair, digits=2):
     if pair is None:
         return "ill-posed"
@@ -317,14 +352,15 @@ def _fmt(pair, digits=2):
     return f"{v:.{digits}f} ± {e:.{digits}f}"
 
 
-def _write_report(study: PaperStudy, runs: int, sizes) -> None:
+def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: str,
+                  fss_t_max: float) -> None:
     import json
 
     from ._report import Report
     from .cli.audit import format_table
 
     rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
-    rep.paragraph(f"{runs} etch runs of a 20 x 20 array per preset, etch times 1..13; "
+    rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset, etch times 1..13; "
                   "the paper preset uses the constants as printed, the gold preset the "
                   "corrected ones (E = 78 GPa, A = 2.5e-19 J) with v0 matched to the onset.")
     rep.heading("The paper's arithmetic")
@@ -364,24 +400,58 @@ def _write_report(study: PaperStudy, runs: int, sizes) -> None:
                        for k in study.analyses], f"{exact[key]:.4f}"])
     rep.table(header, rows)
     rep.heading("Finite-size scaling")
+    rep.paragraph(f"Ensembles of L x L arrays, {fss_boundary} boundary, etched to "
+                  f"t = {fss_t_max:g}" + ("" if (fss_boundary, fss_t_max) == ("rigid", 13.0)
+                                          else " (beyond the paper's rigid ring and t <= 13, "
+                                          "within which condperc's arrays never span)") + ".")
     fss = n.get("fss")
     if fss and "t_c" in fss:
-        rep.paragraph(f"Collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
-                      f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])} (exact 2D percolation: "
-                      f"ν = 4/3 = 1.333), χ²/dof = {fss['chi2_per_dof']:.2f}.")
+        verdict = ("a good collapse" if collapse_ok(fss) else
+                   "the curves do NOT collapse (chi2/dof far above 1, errors unbounded), so "
+                   "these are not estimates of t_c and nu")
+        rep.paragraph(f"Data collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
+                      f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])}, "
+                      f"χ²/dof = {fss['chi2_per_dof']:.2f}: {verdict}. Exact 2D percolation "
+                      "has ν = 4/3 = 1.333.")
         rep.figure("figures/fss.png", "P_span(t) for several sizes and their collapse")
     elif fss:
         rep.paragraph(f"The collapse is ill-posed: {fss['problem']}")
     else:
         rep.paragraph("Skipped (fewer than two sizes).")
     if n["onset_by_size"]:
-        rep.table(["L", "t_c from the onset fit"],
+        rep.table(["L", "t_c from the onset fit of P_span(t)"],
                   [[L, _fmt(v)] for L, v in n["onset_by_size"].items()])
+        rep.paragraph(onset_trend(n["onset_by_size"]))
     rep.heading("Where the paper and condperc differ, and why")
     rep.bullets(_differences(n))
     atomic_write_text(study.out / "report.md", rep.to_markdown())
     atomic_write_text(study.out / "report.html", rep.to_html())
     atomic_write_text(study.out / "report.json", json.dumps(n, indent=1))
+
+
+def collapse_ok(fss: dict) -> bool:
+    """Whether a data collapse is usable: chi2/dof of order 1 and finite, small errors."""
+    t_c, t_err = fss["t_c"]
+    nu, nu_err = fss["nu"]
+    return (fss["chi2_per_dof"] < 3 and math.isfinite(t_err) and math.isfinite(nu_err)
+            and nu_err < nu and t_err < 0.25 * abs(t_c))
+
+
+def onset_trend(onsets: dict) -> str:
+    """One sentence on whether the fitted onset settles as the array grows."""
+    known = [(int(L), v) for L, v in onsets.items() if v is not None]
+    if len(known) < 2:
+        return "Too few sizes with a fitted onset to tell whether t_c settles."
+    (l0, (t0, e0)), (l1, (t1, e1)) = known[0], known[-1]
+    gap = t1 - t0
+    sigma = math.hypot(e0, e1)
+    if abs(gap) > 3 * sigma:
+        word = "grows" if gap > 0 else "falls"
+        return (f"t_c does not settle: it {word} from {t0:.2f} at L = {l0} to {t1:.2f} at "
+                f"L = {l1} ({abs(gap) / sigma:.0f} sigma), so in this model the onset of "
+                "spanning moves to later etch times as the array grows.")
+    return (f"t_c settles within the errors: {t0:.2f} ± {e0:.2f} at L = {l0}, "
+            f"{t1:.2f} ± {e1:.2f} at L = {l1}.")
 
 
 def _differences(n) -> list[str]:
@@ -390,7 +460,10 @@ def _differences(n) -> list[str]:
         "deflection (19 nm) used the correct force. Its Young's modulus (7.8e7 Pa) is 1000x "
         "too small; with the real modulus the same clumping needs 2.5x longer wires (the "
         "gold preset), on a rescaled time axis: the two presets have the same "
-        "dimensionless group lambda(t), so their statistics agree run for run.",
+        "dimensionless group lambda(t), the same physics. Their runs differ only through "
+        "floating-point round-off, which snap cascades amplify: "
+        f"mean p at the last time {n['paper']['p_contact_final']:.4f} (paper) against "
+        f"{n['gold']['p_contact_final']:.4f} (gold).",
         "Critical exponents cannot be read from P(t) or P(p) of one 20 x 20 array: "
         "P_span is a finite-size crossing function, and the exponent of its rise is not β. "
         "Reparametrising p(t) cannot change exponents. The paper's β = 2.1 and γ = 0.57 "
@@ -398,10 +471,23 @@ def _differences(n) -> list[str]:
         "The paper's scaling relations are arithmetically consistent with its β and γ "
         "(Δ = 2.67, α = -2.77, ν = 2.39, δ = 1.27), but inherit their error.",
     ]
+    if all(n[k]["p_span_final"] == 0 for k in ("paper", "gold")):
+        c = n["paper"]["clumping"]
+        items.insert(0, "condperc's arrays do not span at all within the paper's window "
+                     "(rigid ring, t <= 13): P_span = 0 in every run, so the paper's onset fit "
+                     "(t_c = 4, x = 2.8) and its β fit have nothing to fit. Contacts first "
+                     f"appear at t = {c['first_contact_t']:g} (p = {c['first_p']:.3f}); at the "
+                     f"last time p = {c['last_p']:.3f} and the largest cluster holds "
+                     f"{c['last_largest_fraction']:.1%} of the wires on average.")
     fss = n.get("fss", {})
-    if "nu" in fss:
+    if "nu" in fss and collapse_ok(fss):
         items.append(f"Finite-size scaling over array sizes gives ν = {_fmt(fss['nu'])}; "
                      "2D percolation has ν = 4/3. Mechanical clumping is correlated "
-                     "(bundles, not independent bonds), so agreement is not guaranteed; the "
-                     "sizes here are small, which the error bars show.")
+                     "(bundles, not independent bonds), so agreement is not guaranteed.")
+    elif "nu" in fss:
+        items.append("The spanning curves of different sizes do not collapse onto one "
+                     "curve with a fixed t_c: " + onset_trend(n["onset_by_size"]) +
+                     " An ordinary percolation transition at a finite t_c would give a "
+                     "settling t_c and a good collapse; neither is seen at L <= "
+                     f"{max(fss['sizes'])}.")
     return items

@@ -44,6 +44,7 @@ _SUFFIX = {"f": 1e-15, "p": 1e-12, "n": 1e-9, "u": 1e-6, "m": 1e-3, "k": 1e3,
 _VALUE = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?)(meg|[fpnumkgt])?([a-z]*)$")
 _NODE = re.compile(r"^[a-z0-9_.:#\[\]+-]+$")
 _GROUND = ("0", "gnd")
+_PLAIN_START = frozenset("0123456789.+-")
 
 
 def _fmt(x: float) -> str:
@@ -198,7 +199,8 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
     v = float(params.bias_voltage if bias is None else bias)
     # the permanent part: the electrode resistors of a network without contacts
     resist = contact_resistances(history, params, rng=rng)
-    net0 = build_network(history, -math.inf, params, resistances=resist)
+    t_before = float(history.contacts.t_on[0]) - 1.0 if len(history.contacts) else 0.0
+    net0 = build_network(history, t_before, params, resistances=resist)
     names = _node_names(net0)
     c = history.contacts
     node_of = np.concatenate((net0.node_of_wire, [net0.source, net0.sink]))
@@ -333,31 +335,69 @@ def parse_value(token: str, where: str = "value") -> float:
     ignored as SPICE does (``10kOhm`` is 1e4).  Raises
     :class:`NetlistError` naming ``where``.
     """
+    if token[:1] in _PLAIN_START and "_" not in token:
+        try:  # plain numbers, the common case, without the regular expression
+            x = float(token)
+        except ValueError:
+            pass
+        else:
+            if math.isfinite(x):
+                return x
     m = _VALUE.match(token.lower())
     if not m:
         raise NetlistError(f"{where}: {token!r} is not a SPICE number")
     return float(m.group(1)) * _SUFFIX.get(m.group(2) or "", 1.0)
 
 
-def _logical_lines(text: str):
-    """(line number, text) of each logical line after the title; '+' joins lines."""
+def _logical_lines(text: str) -> list[list]:
+    """[line number, text] of each logical line after the title; '+' joins lines."""
     out: list[list] = []
     for no, raw in enumerate(text.splitlines()[1:], start=2):
         line = raw.strip()
-        if not line or line.startswith("*"):
+        if not line:
             continue
-        if line.startswith("+"):
+        first = line[0]
+        if first == "*":
+            continue
+        if first == "+":
             if not out:
                 raise NetlistError(f"line {no}: continuation '+' with nothing to continue")
             out[-1][1] += " " + line[1:]
             continue
         out.append([no, line])
-    for no, line in out:
-        for mark in (";", " $ ", "\t$ "):
-            cut = line.find(mark)
-            if cut >= 0:
-                line = line[:cut]
-        yield no, line.strip()
+    for item in out:
+        line = item[1]
+        if ";" in line or "$" in line:
+            for mark in (";", " $ ", "\t$ "):
+                cut = line.find(mark)
+                if cut >= 0:
+                    line = line[:cut]
+            item[1] = line.strip()
+    return out
+
+
+def _resistances(tokens: list[str], names: list[str], lines: list[int]) -> np.ndarray:
+    """Resistance values of all resistors, checked positive and finite.
+
+    Plain numbers are converted in one pass; a deck with SPICE suffixes
+    falls back to :func:`parse_value` token by token.
+    """
+    values = None
+    if not any("_" in t for t in tokens):
+        try:  # float() per token is far faster than NumPy's string conversion
+            values = np.array([float(t) for t in tokens], dtype=np.float64)
+        except ValueError:
+            values = None
+    if values is None:
+        values = np.array([parse_value(t, f"line {no}: {n}")
+                           for t, n, no in zip(tokens, names, lines, strict=True)],
+                          dtype=np.float64)
+    bad = np.flatnonzero(~(np.isfinite(values) & (values > 0)))
+    if bad.size:
+        q = int(bad[0])
+        raise NetlistError(f"line {lines[q]}: {names[q]}: resistance must be positive "
+                           f"and finite, got {tokens[q]}")
+    return values
 
 
 def parse_netlist(text: str, name: str = "netlist") -> Netlist:
@@ -372,14 +412,18 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     seen: dict[str, int] = {}
     r_u: list[int] = []
     r_v: list[int] = []
-    r_val: list[float] = []
+    r_val: list[str] = []
     r_names: list[str] = []
+    r_line: list[int] = []
     vsrc: list[tuple] = []
     isrc: list[tuple] = []
     ended = False
 
     def node(tok: str, no: int) -> int:
         t = tok.lower()
+        k = node_index.get(t)
+        if k is not None:
+            return k
         if not _NODE.match(t):
             raise NetlistError(f"line {no}: {tok!r} is not a valid node name")
         if t == "gnd":
@@ -388,6 +432,7 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
             node_index[t] = len(node_index)
         return node_index[t]
 
+    get = node_index.get
     for no, line in _logical_lines(text):
         if ended:
             break
@@ -397,6 +442,16 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
             raise NetlistError(f"line {no}: shell commands are refused")
         tokens = line.split()
         head = tokens[0].lower()
+        if head[0] == "r" and len(tokens) == 4 and head not in seen:  # the common line
+            seen[head] = no
+            a = get(tokens[1].lower())
+            b = get(tokens[2].lower())
+            r_u.append(node(tokens[1], no) if a is None else a)
+            r_v.append(node(tokens[2], no) if b is None else b)
+            r_val.append(tokens[3])
+            r_names.append(tokens[0])
+            r_line.append(no)
+            continue
         if head.startswith("."):
             if head == ".end":
                 ended = True
@@ -423,17 +478,12 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
         if kind == "r":
             if len(tokens) != 4:
                 raise NetlistError(f"line {no}: expected 'R<name> <node> <node> <value>'")
-            value = parse_value(tokens[3], f"line {no}: {tokens[0]}")
-            if not math.isfinite(value) or value <= 0:
-                raise NetlistError(f"line {no}: {tokens[0]}: resistance must be positive "
-                                   f"and finite, got {tokens[3]}")
-            a, b = node(tokens[1], no), node(tokens[2], no)
-            if a == b:
-                raise NetlistError(f"line {no}: {tokens[0]} connects node {tokens[1]} to itself")
-            r_u.append(a)
-            r_v.append(b)
-            r_val.append(value)
+            # values and self-loops are checked for all resistors at once below
+            r_u.append(node(tokens[1], no))
+            r_v.append(node(tokens[2], no))
+            r_val.append(tokens[3])
             r_names.append(tokens[0])
+            r_line.append(no)
             continue
         rest = tokens[3:]
         if rest and rest[0].lower() == "dc":
@@ -456,6 +506,12 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
             vsrc.append((tokens[0], a, b, value, no))
         else:
             isrc.append((tokens[0], a, b, value))
+    resistance = _resistances(r_val, r_names, r_line)
+    loops = np.flatnonzero(np.asarray(r_u) == np.asarray(r_v))
+    if loops.size:
+        q = int(loops[0])
+        raise NetlistError(f"line {r_line[q]}: {r_names[q]} connects node "
+                           f"{next(k for k, i in node_index.items() if i == r_u[q])} to itself")
     if not vsrc:
         raise NetlistError(f"{name}: no voltage source; a deck needs exactly one DC V source")
     vname, p, m, v, _ = vsrc[0]
@@ -464,7 +520,7 @@ def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     for k, i in node_index.items():
         names[i] = k
     net = ResistorNetwork(n_nodes, np.array([r_u, r_v], dtype=np.int64).T.reshape(-1, 2),
-                          1.0 / np.array(r_val, dtype=np.float64), p, m)
+                          1.0 / resistance, p, m)
     return Netlist(net, title, v, vname, tuple(names), tuple(r_names),
                    tuple((s, a, b, x) for s, a, b, x in isrc), node_index.get("0"))
 

@@ -9,8 +9,9 @@ Two ways to run ngspice:
     serialises every use with a lock (the library is not re-entrant), and
     after each run removes the circuit (``remcirc``) and destroys all plots
     (``destroy all``).  Without that, every run leaves its circuit and
-    vectors in the library and the process grows without bound; with it,
-    the resident size stays flat after the first runs (see
+    vectors in the library and the process grows without bound (measured:
+    +317 MiB over 100 runs of a 40 x 40 array); with it, the resident size
+    stays flat (+0 MiB over the same 100 runs; checked by
     ``tests/test_circuit_spice.py::test_shared_mode_memory_is_flat``).
     PySpice 1.5 knows ngspice up to version 34 and logs "Unsupported
     Ngspice version 39" when the instance is created; that record (and only
@@ -25,10 +26,15 @@ Either way the deck is regenerated from a parsed network
 
 Accuracy: a resistor network is linear, so ngspice's Newton iteration
 converges in its first step and the answer is its sparse LU solution;
-``reltol`` and ``vntol`` only decide when ngspice stops iterating and
-change nothing here, and ``gmin`` is added only across nonlinear devices
-(there are none).  The two backends agree to about 1e-13 relative on the
-test networks.
+``reltol`` and ``vntol`` only decide when ngspice stops iterating, and
+``gmin`` is added only across nonlinear junctions (there are none).
+Measured on a 30 x 30 percolating array with log-normal junctions
+(sigma of ln R = 2): the two backends differ by 3.7e-13 relative, the
+same to the last digit with ``gmin`` = 1e-9 or 1e-15, ``reltol`` = 0.1 or
+1e-12 and ``gshunt`` = 1e-12; only ``rshunt`` (a resistor from every node
+to ground; 1e9 ohm gives 2.7e-4) changes the answer.  condperc's decks set
+no options.  Values come back as full doubles (binary raw file, or the
+shared library's vectors), not the 6 digits ngspice prints.
 """
 
 from __future__ import annotations
@@ -93,9 +99,9 @@ def _shared_ngspice():
 
 
 def _run_shared(text: str) -> dict[str, np.ndarray]:
+    ng = _shared_ngspice()
     from PySpice.Spice.NgSpice.Shared import NgSpiceCircuitError
 
-    ng = _shared_ngspice()
     with _LOCK:
         try:
             try:
@@ -205,7 +211,7 @@ def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
         phi[k] = 0.0 if names[k] == "0" else _voltage(vectors, names[k])
     if "i(vbias)" not in vectors:
         raise ConvergenceError("ngspice returned no current for vbias")
-    delivered = -float(vectors["i(vbias)"][-1])
+    delivered = 0.0 - float(vectors["i(vbias)"][-1])  # 0.0 - x: no -0.0
     currents, _, residual, _ = kcl_check(net, phi, voltage)
     n_unknowns = int(np.count_nonzero(live)) - 1
     return CircuitSolution(delivered / voltage, delivered, voltage, phi, currents, residual,
@@ -225,7 +231,7 @@ def ngspice_transient(history, params=None, times=None, *, mode: str = "shared",
     time = vectors.get("time")
     if time is None:
         raise ConvergenceError("ngspice returned no time vector")
-    current = -vectors["i(vbias)"]
+    current = 0.0 - vectors["i(vbias)"]
     target = snap + offset
     idx = np.searchsorted(time, target)
     idx = np.clip(idx, 0, time.size - 1)

@@ -21,13 +21,13 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .._errors import CondpercError, InputFileError
-from .._params import Params, atomic_write_text, save_params
+from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_text
+from .._params import Params, save_params
 from .._version import __version__
 from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
 
@@ -36,25 +36,8 @@ __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_in
 MANIFEST = "manifest.json"
 
 
-@contextlib.contextmanager
-def atomic_path(path: Path):
-    """Yield a temporary path beside ``path``; rename it into place on success."""
-    path = Path(path)
-    # keep the extension last: writers such as Pillow choose the format by it
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                               suffix=f".tmp{path.suffix}")
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
 def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> dict:
-    return dict(params=params.to_dict(), seed=str(root.entropy),
+    return dict(condperc=__version__, params=params.to_dict(), seed=str(root.entropy),
                 spawn_key=list(root.spawn_key), times=[float(t) for t in times],
                 backend=backend)
 
@@ -102,7 +85,7 @@ class RunStore:
         return store
 
     def _clean_temporaries(self):
-        for tmp in self.path.rglob(".*.tmp*"):
+        for tmp in self.path.rglob(TEMPORARY_GLOB):
             with contextlib.suppress(OSError):
                 tmp.unlink()
 
@@ -152,7 +135,7 @@ class RunStore:
 
 
 def _first_difference(old: dict, new: dict) -> str:
-    for key in ("params", "seed", "spawn_key", "times", "backend"):
+    for key in ("condperc", "params", "seed", "spawn_key", "times", "backend"):
         a, b = old.get(key), new.get(key)
         if key == "params" and isinstance(a, dict) and isinstance(b, dict):
             for name in b:
@@ -223,3 +206,33 @@ def make_summary(ds, params: Params):
         "current_std_A": cur.std(axis=0, ddof=ddof),
         "runs": np.full(ds.sizes["t"], n),
     })
+
+
+def open_result_run(folder, k: int):
+    """Run ``k`` of a finished experiment folder, for re-solving or exporting it.
+
+    Returns ``(run, params, circuit_rng)``: the :class:`EtchRun`, the
+    experiment's parameters, and a Generator that redraws the run's contact
+    resistances exactly as the experiment drew them.
+    """
+    from ..mechanics import load_run
+    from ._seeds import circuit_seed
+
+    folder = Path(folder)
+    manifest = folder / MANIFEST
+    try:
+        info = json.loads(manifest.read_text(encoding="utf-8"))["identity"]
+    except FileNotFoundError:
+        raise InputFileError(f"{folder}: not a condperc result folder (no {MANIFEST})") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputFileError(f"{manifest}: unreadable manifest ({exc})") from None
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise CondpercError(f"--run: must be a non-negative run index, got {k!r}")
+    path = folder / "contacts" / f"run-{k:05d}.npz"
+    if not path.exists():
+        raise InputFileError(f"{folder}: has no run {k} (no {path.name})")
+    from .._params import params_from_dict
+
+    params = params_from_dict(info["params"])
+    seed = np.random.SeedSequence(int(info["seed"]), spawn_key=(*info["spawn_key"], k))
+    return load_run(path), params, np.random.default_rng(circuit_seed(seed))

@@ -22,22 +22,17 @@ import numpy as np
 
 from .._errors import IllPosedFitError, ParameterError
 from ._model import ModelCurve, ScaledModel, as_model
+from ._onset import _starts, estimate_noise, lab_onset
 from ._read import LabCurve
 
-__all__ = ["LOSSES", "LabFit", "compare", "estimate_noise", "fit", "lab_onset", "predict"]
+__all__ = ["LOSSES", "LabFit", "compare", "fit", "predict"]
 
 #: Robust losses of :func:`scipy.optimize.least_squares` that :func:`fit` accepts.
 LOSSES = ("soft_l1", "huber", "cauchy", "arctan", "linear")
 
-# Onset threshold: the lab current has risen clearly above its baseline once
-# it exceeds it by the larger of _ONSET_SIGMAS noise standard deviations and
-# _ONSET_FRACTION of the total rise, for _PERSIST points in a row.
-_ONSET_SIGMAS = 5.0
-_ONSET_FRACTION = 0.05
-_PERSIST = 3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LabFit:
     """The comparison of a lab curve with the model: fitted or predicted scales, quality.
 
@@ -149,97 +144,6 @@ class LabFit:
             "model_source": self.model.source,
             "model_runs": self.model.runs,
         }
-
-
-# ------------------------------------------------------------------ onset and noise
-
-def estimate_noise(current_A) -> float:
-    """Robust noise standard deviation of a sampled curve (A).
-
-    From the second differences d_k = I_{k+1} − 2 I_k + I_{k−1}, which
-    remove any locally linear signal and have variance 6 σ² for white
-    noise: σ = 1.4826 · MAD(d) / √6.  O(n log n).
-    """
-    i = np.asarray(current_A, dtype=float)
-    if i.size < 3:
-        return 0.0
-    d = np.diff(i, 2)
-    mad = np.median(np.abs(d - np.median(d)))
-    return float(1.482602218505602 * mad / math.sqrt(6.0))
-
-
-def _first_persistent(mask: np.ndarray, run: int = _PERSIST) -> int | None:
-    """First index from which ``run`` consecutive entries of ``mask`` are True."""
-    run = min(run, mask.size)
-    if run == 0:
-        return None
-    ok = np.convolve(mask.astype(int), np.ones(run, dtype=int), mode="valid") == run
-    idx = np.flatnonzero(ok)
-    return int(idx[0]) if idx.size else None
-
-
-def _rise(curve: LabCurve, noise: float):
-    """Baseline, polarity, total rise and onset threshold of a lab curve."""
-    i = curve.current_A
-    m = max(3, i.size // 10)
-    base = float(np.median(i[:m]))
-    up = float(np.quantile(i, 0.98)) - base
-    down = base - float(np.quantile(i, 0.02))
-    sign = 1.0 if up >= down else -1.0
-    rise = max(up, down)
-    thr = max(_ONSET_SIGMAS * noise, _ONSET_FRACTION * rise)
-    return base, sign, rise, thr
-
-
-def lab_onset(curve: LabCurve, *, noise_A: float | None = None) -> float:
-    """Lab time (s) where the current first rises clearly above its baseline.
-
-    The baseline is the median of the first tenth of the points (at least
-    3); the current has risen clearly once it exceeds the baseline by
-    max(5 σ, 5 % of the total rise) for 3 points in a row (σ from
-    :func:`estimate_noise`).  A falling curve (reversed polarity) is
-    treated alike.
-
-    Raises
-    ------
-    IllPosedFitError
-        If the curve never rises clearly above its baseline.
-    """
-    noise = estimate_noise(curve.current_A) if noise_A is None else float(noise_A)
-    base, sign, rise, thr = _rise(curve, noise)
-    k = _first_persistent(sign * (curve.current_A - base) > thr) if rise > thr else None
-    if k is None:
-        raise IllPosedFitError(
-            f"{curve._name}: the lab current never rises clearly above its baseline "
-            f"(rise {rise:.3g} A, noise {noise:.3g} A); there is no onset to fit")
-    return float(curve.time_s[k])
-
-
-def _starts(curve: LabCurve, model: ModelCurve, noise: float) -> list[np.ndarray]:
-    """Starting points (τ, t0, a) from matching the onset and the half rise."""
-    t, i = curve.time_s, curve.current_A
-    base, sign, rise, thr = _rise(curve, noise)
-    k1 = _first_persistent(sign * (i - base) > thr) if rise > thr else None
-    if k1 is None:
-        lab_onset(curve, noise_A=noise)  # raises the error that says why
-    k2 = _first_persistent(sign * (i - base) > max(0.5 * rise, thr))
-    k2 = k1 if k2 is None else k2
-    u = np.linspace(model.t[0], model.t[-1], 4001)
-    mu = model.mean(u)
-    mb = float(mu[0])
-    mrise = float(np.max(mu) - mb)
-    frac = thr / rise
-    u1 = float(u[np.argmax(mu - mb > frac * mrise)])
-    u2 = float(u[np.argmax(mu - mb > max(0.5, frac) * mrise)])
-    t1, t2 = float(t[k1]), float(t[k2])
-    span_model = model.t[-1] - model.t[0]
-    if u2 > u1 and t2 > t1:
-        tau = (t2 - t1) / (u2 - u1)
-    else:
-        tau = (t[-1] - t1) / max(model.t[-1] - u1, 0.5 * span_model)
-    tau = max(tau, (t[-1] - t[0]) / (100.0 * span_model))
-    a = sign * rise / mrise
-    return [np.array([tau * f, t1 - tau * f * u1, a]) for f in (1.0, 0.6, 1.7)]
 
 
 def _loss_derivatives(loss: str, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -377,6 +281,31 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     (n − 3)] / [mean ψ'(r)]², ψ the loss's influence function; K = 1 for
     the linear loss, and about 1.1 for soft_l1 with Gaussian noise.  Each evaluation costs
     O(n) for n lab points; a fit takes a few dozen evaluations.
+
+    The standard errors assume independent residuals, as for a lab curve
+    that is the model plus white noise (what the tests check).  A real
+    array is one draw from the ensemble: it deviates from the ensemble mean
+    smoothly, by up to the spread band, so its residuals are correlated and
+    the errors are lower bounds; ``outside_band`` says where the deviation
+    exceeds what single arrays of the model show.  A lab current offset
+    (a leakage baseline) is not part of the model: subtract it before
+    fitting.
+
+    Examples
+    --------
+    A SYNTHETIC curve with known scales (τ = 120 s, t0 = 60 s, a = 2.5):
+
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 current_scale=2.5, noise_A=5e-5, rng=1,
+    ...                                 times_s=np.linspace(0, 1800, 240))
+    >>> result = labdata.fit(curve, model)
+    >>> f"{result.time_scale_s:.1f} ± {result.time_scale_s_err:.1f} s"
+    '118.9 ± 1.6 s'
+    >>> abs(result.current_scale - 2.5) < 3 * result.current_scale_err
+    True
     """
     from scipy.optimize import least_squares
 
@@ -470,6 +399,15 @@ def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: floa
     ------
     ParameterError
         A non-positive etch rate, or no ``v0`` known.
+
+    Examples
+    --------
+    >>> from condperc import labdata
+    >>> scaled = labdata.predict(labdata.demo_model(), etch_rate="2 nm/s", v0="50 nm")
+    >>> round(scaled.time_scale_s, 9)  # 50 nm per etch-time unit at 2 nm/s
+    25.0
+    >>> [round(t, 6) for t in scaled.time_range_s]  # snapshots 1 and 13, in lab seconds
+    [25.0, 325.0]
     """
     from ..units import to_si
 
