@@ -212,6 +212,7 @@ class _Linear:
         ddiag = self.ddiag
         self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
         self.direct = 2 * nb <= DIRECT_MAX
+        self.cg_iterations = 0
         if self.direct:
             rows, cols, vals = assemble_hessian(self.dspring, self.qi, self.qj, self.qh)
             self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
@@ -225,8 +226,8 @@ class _Linear:
             lu = _factor(a)
             return None if lu is None else lu.solve(rhs.ravel()).reshape(self.nb, 2)
         rtol = CG_RTOL_NEWTON if sigma == 0.0 else CG_RTOL_FLOW
-        x, status, _ = pcg(rhs, self.dspring, self.ddiag, self.qi, self.qj, self.qh,
-                           sigma * self.mdiag, rtol, CG_MAXIT)
+        x, status, self.cg_iterations = pcg(rhs, self.dspring, self.ddiag, self.qi, self.qj,
+                                            self.qh, sigma * self.mdiag, rtol, CG_MAXIT)
         return x if status == 0 else None
 
     def positive_definite(self, rng: np.random.Generator) -> bool:
@@ -621,7 +622,12 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             pd_here = False
             continue
         u[:] = trial
-        pd_here = (newton and lin.direct and not view.local
+        # a converged Newton solve met no negative curvature: the minimum is
+        # confirmed (LU: exactly; CG: unless the gradient had no component
+        # along the soft mode, e.g. an exactly symmetric array, which the
+        # random probe of positive_definite then checks)
+        pd_here = (newton and not view.local
+                   and (lin.direct or lin.cg_iterations > 0)
                    and float(np.max(np.abs(move), initial=0.0)) < 1e-6)
         if not newton:
             sigma *= 0.25
