@@ -216,3 +216,13 @@ def test_outputs_have_the_permissions_of_ordinary_files(experiment):
     os.umask(umask)
     for name in ("summary.csv", "runs.nc", "params.toml", "manifest.json"):
         assert (out / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
+
+
+def test_contact_files_have_ordinary_permissions(experiment):
+    import os
+
+    _, out = experiment
+    umask = os.umask(0)
+    os.umask(umask)
+    for path in (out / "contacts").iterdir():
+        assert path.stat().st_mode & 0o777 == 0o666 & ~umask, path.name

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +13,7 @@ import numpy as np
 
 from .._errors import CondpercError, InputFileError, ParameterError
 from .._history import ContactHistory, Contacts, _readonly
+from .._io import atomic_path
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
 from ._relax import Bundles, ContactLog, relax
@@ -153,19 +153,10 @@ class EtchRun(ContactHistory):
             residual=self.residual, min_gap=self.min_gap, iterations=self.iterations,
             converged=self.converged,
         )
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-            raise
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
 
 
 def load_run(path: str | os.PathLike) -> EtchRun:
