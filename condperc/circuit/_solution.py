@@ -90,8 +90,11 @@ def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
     """Branch currents, source current and KCL residual from node potentials.
 
     Returns ``(currents, current, residual, scale)`` where ``scale`` is the
-    largest branch current.  Raises :class:`ConvergenceError` if the
-    residual exceeds ``KCL_TOLERANCE * scale``.
+    largest branch current, floored at the current the best-conducting
+    resistor would carry across the full bias (so that round-off in a
+    network that carries no current, e.g. ngspice's 1e-18 A when no path
+    joins the electrodes, is not taken for a violation).  Raises
+    :class:`ConvergenceError` if the residual exceeds ``KCL_TOLERANCE * scale``.
     """
     currents, net_out = _branch_currents(net.n_nodes, net.edges[:, 0], net.edges[:, 1],
                                          net.conductance, potentials)
@@ -99,6 +102,8 @@ def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
     net_out[[net.source, net.sink]] = 0.0
     residual = float(np.abs(net_out).max())
     scale = float(np.abs(currents).max()) if currents.size else 0.0
+    if net.conductance.size:
+        scale = max(scale, abs(float(voltage)) * float(net.conductance.max()))
     if residual > KCL_TOLERANCE * scale:
         raise ConvergenceError(
             f"Kirchhoff current law residual {residual:.3g} A exceeds "
