@@ -1,0 +1,65 @@
+"""Peak memory and time of one large etch run and of its G(t).
+
+    python benchmarks/memory.py --size 100          # the mechanics and G(t) of one run
+    python benchmarks/memory.py --circuit-only 1000  # G(t) of a 1000 x 1000 random history
+
+Each measurement runs in a fresh subprocess so that its peak resident set
+size (``ru_maxrss``) is its own.  The circuit-only mode uses a random bond
+history whose bonds form uniformly over the etch (``circuit._bonds``), the
+stand-in for a 1000 x 1000 etch run, which the mechanics cannot yet produce
+in reasonable time (BENCHMARKS.md, mechanics).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+
+CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+import condperc as cp
+from condperc.circuit import conductance_history
+mode, size = sys.argv[1], int(sys.argv[2])
+times = np.arange(1.0, 14.0)
+out = {}
+t0 = time.perf_counter()
+if mode == "etch":
+    run = cp.simulate_etch(cp.preset("paper", rows=size, cols=size), rng=1)
+    out["mechanics_s"] = time.perf_counter() - t0
+    out["contacts"] = len(run.contacts)
+    hist = run
+else:
+    from condperc.circuit._bonds import uniform_bond_history
+    hist = uniform_bond_history(size, size, rng=1, t_scale=13.0)
+    out["contacts"] = len(hist.contacts)
+t1 = time.perf_counter()
+g = conductance_history(hist, times, cp.preset("paper", rows=size, cols=size))
+out["conductance_s"] = time.perf_counter() - t1
+out["G_last_S"] = float(g[-1])
+out["peak_rss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps(out))
+"""
+
+
+def measure(mode: str, size: int) -> dict:
+    res = subprocess.run([sys.executable, "-c", CHILD, mode, str(size)], capture_output=True,
+                         text=True, check=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, nargs="*", default=[50, 100])
+    ap.add_argument("--circuit-only", type=int, nargs="*", default=[1000])
+    args = ap.parse_args(argv)
+    for size in args.size:
+        print(f"etch {size}x{size}:", measure("etch", size), flush=True)
+    for size in args.circuit_only:
+        print(f"G(t) of a random {size}x{size} history:", measure("random", size), flush=True)
+
+
+if __name__ == "__main__":
+    main()
