@@ -18,7 +18,7 @@ import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_text"]
+__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_text", "make_folder"]
 
 #: Glob of the temporary files :func:`atomic_path` creates.
 TEMPORARY_GLOB = ".*.tmp*"
@@ -45,3 +45,16 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
         fh.write(text)
         fh.flush()
         os.fsync(fh.fileno())
+
+
+def make_folder(path: str | os.PathLike) -> Path:
+    """Create ``path`` (and its parents) or raise a one-line InputFileError."""
+    from ._errors import InputFileError
+
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputFileError(f"{path}: cannot write the output folder "
+                             f"({exc.strerror or exc})") from None
+    return path

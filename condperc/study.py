@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ._errors import IllPosedFitError, ParameterError
-from ._io import atomic_write_text
+from ._io import atomic_write_text, make_folder
 from ._params import preset
 from .audit import EXACT_2D_EXPONENTS, PAPER_EXPONENTS, paper_audit
 
@@ -152,10 +152,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     sizes = _check_study_args(runs, sizes, fss_runs)
     if isinstance(size, bool) or not isinstance(size, int) or size < 3:
         raise ParameterError(f"size: must be an integer >= 3, got {size!r}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    figs = out / "figures"
-    figs.mkdir(exist_ok=True)
+    out = make_folder(out)
+    figs = make_folder(out / "figures")
 
     analyses = {}
     for name in ("paper", "gold"):
