@@ -19,7 +19,7 @@ def format_table(rows) -> str:
             return "-"
         return format_si(v, unit, 3) if unit else f"{v:.3g}"
 
-    head = f"{'quantity':58s} {'paper':>11s} {'recomputed':>11s}  note"
+    head = f"{'quantity':58s} {'paper':>11s} {'correct':>11s}  note"
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r.quantity:58s} {fmt(r.paper, r.unit):>11s} "
