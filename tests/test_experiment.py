@@ -226,3 +226,15 @@ def test_contact_files_have_ordinary_permissions(experiment):
     os.umask(umask)
     for path in (out / "contacts").iterdir():
         assert path.stat().st_mode & 0o777 == 0o666 & ~umask, path.name
+
+
+@pytest.mark.ngspice
+def test_ngspice_backend_gives_the_kirchhoff_numbers(experiment):
+    # issue 5: the backends agree to 1e-9 relative; here inside whole experiments
+    result, _ = experiment
+    ng = cp.run_experiment(PARAMS, runs=2, rng=SEED, backend="ngspice", progress=False)
+    g_ng = ng.dataset["conductance_S"].values
+    g_ki = result.dataset["conductance_S"].values[:2]
+    np.testing.assert_array_equal(g_ng == 0, g_ki == 0)
+    np.testing.assert_allclose(g_ng, g_ki, rtol=1e-9, atol=0)
+    assert ng.dataset.attrs["backend"] == "ngspice"
