@@ -9,11 +9,14 @@ Arrays" (2008), arXiv:0810.3048, and corrects its numerical slips.
 The concepts, in the order data flows through them:
 
 Parameters
-    :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`
+    :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`;
+    the closed-form physics in :mod:`condperc.physics`, units in
+    :mod:`condperc.units`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
-Mechanics (etch-driven clumping)
-    :func:`simulate_etch` -> :class:`EtchRun`, :func:`load_run`
+Mechanics (etch-driven clumping, :mod:`condperc.mechanics`)
+    :func:`simulate_etch` -> :class:`EtchRun`, :func:`load_run`; pictures of
+    the array in :mod:`condperc.plotting`
 Percolation analysis (:mod:`condperc.percolation`)
     :func:`cluster_stats` / :class:`ClusterStats` for one contact graph;
     ``percolation.history_stats`` over a whole history in one pass;
@@ -21,19 +24,22 @@ Percolation analysis (:mod:`condperc.percolation`)
 Fits and scaling (:mod:`condperc.scaling`)
     onset fits P ∝ (t - t_c)^x, β and γ fits, the scaling relations,
     finite-size scaling by data collapse
-The experiment (ensembles, checkpoints, figures)
-    :func:`run_experiment`, :class:`ExperimentResult`, :mod:`condperc.experiment`
-The paper's arithmetic
-    :mod:`condperc.audit`
 Circuits (:mod:`condperc.circuit`)
     resistor networks from contact graphs, the sparse Kirchhoff solver,
     the ngspice backend, SPICE netlists in and out
-Lab curves
-    :mod:`condperc.labdata`: read a measured I–t curve, fit the model's
-    time scale, offset and current scale to it, or predict it from an etch
-    rate
+The experiment (:mod:`condperc.experiment`)
+    :func:`run_experiment` -> :class:`ExperimentResult`: ensembles on a
+    process pool or a Dask cluster, checkpoints and resume, figures;
+    parameter sweeps
+The paper
+    :mod:`condperc.audit` (its arithmetic), :mod:`condperc.study` (its
+    numerical study beside the exact values)
+Lab curves (:mod:`condperc.labdata`)
+    read a measured I–t curve, fit the model's time scale, offset and
+    current scale to it, or predict it from an etch rate
 Errors
-    :class:`CondpercError` and its subclasses
+    :class:`CondpercError` and its subclasses (one line at the command
+    line, exit status 2)
 """
 
 from . import circuit, experiment, labdata, mechanics, percolation, physics, scaling, units
