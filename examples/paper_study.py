@@ -16,12 +16,15 @@ from condperc.study import run_paper_study
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--size", type=int, default=20, help="main ensembles' array size")
     ap.add_argument("--sizes", default="12,16,24")
+    ap.add_argument("--fss-runs", type=int, default=None)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="paper")
     args = ap.parse_args(argv)
     sizes = tuple(int(s) for s in args.sizes.split(",") if s)
-    study = run_paper_study(runs=args.runs, sizes=sizes, out=args.out, workers=args.workers)
+    study = run_paper_study(runs=args.runs, size=args.size, sizes=sizes,
+                            fss_runs=args.fss_runs, out=args.out, workers=args.workers)
     print((study.out / "report.md").read_text(encoding="utf-8"))
 
 

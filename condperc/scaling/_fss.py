@@ -99,6 +99,10 @@ def _means(crossings):
 
 def _chi2(params, P, w, logL, p, order):
     p_c, theta = params
+    # theta = 1/nu; outside (0, 10) the scaled variable over- or underflows (a failed
+    # collapse lets Nelder-Mead wander there), and no percolation-like nu lives there
+    if not 0.0 < theta < 10.0:
+        return np.inf
     x = (p - p_c) * np.exp(theta * logL)
     sd = x.std()
     if not np.isfinite(sd) or sd == 0:

@@ -1,0 +1,53 @@
+"""The example scripts run (small settings) and say what they found."""
+
+import importlib.util
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_virtual_etch_experiment(tmp_path, capsys):
+    _load("virtual_etch_experiment").main(["--runs", "2", "--size", "6", "--t-max", "16",
+                                           "--workers", "1", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr().out
+    assert "p_span" in out and "figures in" in out
+    assert (tmp_path / "o" / "summary.csv").exists()
+
+
+def test_paper_study_example(tmp_path, capsys):
+    _load("paper_study").main(["--runs", "2", "--size", "6", "--sizes", "5,6",
+                               "--fss-runs", "2", "--workers", "1",
+                               "--out", str(tmp_path / "p")])
+    assert "Exponents, side by side" in capsys.readouterr().out
+
+
+def test_html_report_is_well_formed(tmp_path):
+    from html.parser import HTMLParser
+
+    from condperc._report import Report
+
+    rep = Report("t <&> title")
+    rep.heading("h")
+    rep.table(["a", "b"], [["1", "<2>"]])
+    rep.figure("x.png", "cap & tion")
+    text = rep.to_html()
+    stack = []
+
+    class Check(HTMLParser):
+        def handle_starttag(self, tag, attrs):
+            if tag not in ("meta", "img", "br"):
+                stack.append(tag)
+
+        def handle_endtag(self, tag):
+            assert stack.pop() == tag
+
+    Check().feed(text)
+    assert stack == []
+    assert "&lt;2&gt;" in text and "cap &amp; tion" in text
