@@ -29,7 +29,9 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "target",
         choices=sorted(TARGETS),
-        help="what to validate: percolation (random bond percolation, exact 2D values)",
+        help="what to validate: percolation (random bond percolation, exact 2D values), "
+        "mechanics (analytic snap-in and lattice instability, lambda invariance), circuits "
+        "(hand-solvable networks, the full lattice, Kirchhoff against ngspice)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument(
@@ -216,4 +218,31 @@ def _pm(value: float, err: float) -> str:
     return f"{value:.{digits}f} ± {err:.{digits}f}"
 
 
-TARGETS = {"percolation": _percolation}
+def _checks(name: str, checks, args) -> int:
+    rows = [c.to_dict() for c in checks]
+    if args.json:
+        print(json.dumps({"target": name, "checks": _finite(rows),
+                          "all_ok": all(r["ok"] for r in rows)}, indent=2, allow_nan=False))
+    else:
+        print(f"condperc validate {name}: condperc's code on problems with known answers\n")
+        print(f"{'quantity':66s} {'measured':>14s} {'reference':>12s} {'deviation':>10s}  ok")
+        for r in rows:
+            print(f"{r['quantity']:66s} {r['measured']:14.10g} {r['reference']:12.6g} "
+                  f"{r['deviation']:10.2e}  {'yes' if r['ok'] else 'NO'}")
+            print(f"    reference: {r['source']}; tolerance {r['tolerance']:g}")
+    return 0 if all(r["ok"] for r in rows) else 1
+
+
+def _mechanics(args) -> int:
+    from ..validation import validate_mechanics
+
+    return _checks("mechanics", validate_mechanics(), args)
+
+
+def _circuits(args) -> int:
+    from ..validation import validate_circuits
+
+    return _checks("circuits", validate_circuits(), args)
+
+
+TARGETS = {"percolation": _percolation, "mechanics": _mechanics, "circuits": _circuits}

@@ -1,0 +1,120 @@
+"""The mechanics and the circuits on problems with known answers.
+
+Each function runs condperc's own code on a problem whose answer is exact
+or analytic, and returns :class:`Check` rows (measured value, reference
+value, where the reference comes from, and whether the two agree within the
+stated tolerance).  ``condperc validate mechanics`` and ``condperc validate
+circuits`` print them; the percolation counterpart is
+:func:`condperc.percolation.validate_bond_percolation`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ._params import preset
+
+__all__ = ["Check", "validate_circuits", "validate_mechanics"]
+
+
+@dataclass(frozen=True)
+class Check:
+    """One validation: ``measured`` against ``reference`` within ``tolerance`` (relative)."""
+
+    quantity: str
+    measured: float
+    reference: float
+    tolerance: float
+    source: str
+
+    @property
+    def deviation(self) -> float:
+        """Relative deviation ``measured / reference - 1`` (absolute if reference is 0)."""
+        if self.reference == 0:
+            return abs(self.measured)
+        return self.measured / self.reference - 1.0
+
+    @property
+    def ok(self) -> bool:
+        return bool(abs(self.deviation) <= self.tolerance)
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "deviation": self.deviation, "ok": self.ok}
+
+
+def _pair_snap(params, dt: float = 0.001) -> float:
+    """L at which two free, equal wires of ``params`` first touch, over L*."""
+    from .mechanics import simulate_etch
+
+    pair = params.replace(rows=1, cols=2, boundary="free", length_spread=0.0,
+                          v0=params.pair_snap_in_length, t_max=1.05, dt=dt)
+    run = simulate_etch(pair, rng=0, times=[1.05])
+    return float(run.contacts.t_on[0]) if len(run.contacts) else float("nan")
+
+
+def validate_mechanics() -> list[Check]:
+    """Pair snap-in, uniform-lattice instability and the lambda invariance.
+
+    Every simulation starts from straight wires and grows the length step by
+    step (dt = 0.001 for the pair, 0.005 for the lattice), so the measured
+    lengths are resolved to that step.
+    """
+    from .mechanics import simulate_etch
+
+    checks = []
+    for name in ("paper", "gold"):
+        p = preset(name)
+        checks.append(Check(f"pair snap-in length / L*, {name} preset "
+                            f"(L* = {p.pair_snap_in_length * 1e9:.0f} nm)", _pair_snap(p), 1.0,
+                            0.01, "L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7"))
+    p = preset("paper")
+    lattice = p.replace(rows=6, cols=6, boundary="periodic", length_spread=0.0,
+                        v0=p.lattice_instability_length, t_max=1.1, dt=0.005)
+    run = simulate_etch(lattice, rng=5, times=[1.1])
+    first = float(run.contacts.t_on[0]) if len(run.contacts) else float("nan")
+    checks.append(Check("first contact of a uniform periodic 6x6 lattice / L_lat", first, 1.0,
+                        0.02, "L_lat^4 = 3 E I g0^3.5 / (10 C) = (1.13 L*)^4"))
+    base = preset("paper", rows=6, cols=6, t_max=13.0)
+    slow = simulate_etch(base, rng=3)
+    # same lambda at twice the etch time: the etch step doubles with it
+    stiff = simulate_etch(base.replace(youngs_modulus=16 * base.youngs_modulus, t_max=26.0,
+                                       dt=2 * base.dt), rng=3, times=2 * slow.times)
+    same = (len(slow.contacts) > 0 and np.array_equal(slow.contacts.i, stiff.contacts.i)
+            and np.array_equal(slow.contacts.j, stiff.contacts.j))
+    r = stiff.contacts.t_on / slow.contacts.t_on if same else np.array([np.nan])
+    ratio = float(r[np.argmax(np.abs(r - 2.0))])  # the worst contact
+    checks.append(Check("contact times with E x 16 / without (6x6, seed 3, worst contact)",
+                        ratio, 2.0,
+                        1e-9, "lambda = C L^4 / (E I g0^3.5): L and so t scale as E^(1/4)"))
+    return checks
+
+
+def validate_circuits(*, ngspice: bool = True) -> list[Check]:
+    """Hand-solvable networks, the full lattice, and Kirchhoff against ngspice."""
+    from .circuit import ResistorNetwork, ngspice_available, solve
+    from .circuit._bonds import uniform_bond_history
+    from .circuit._network import build_network
+
+    checks = []
+    # Wheatstone bridge g01 = 1, g02 = 2, g13 = 3, g23 = 4 and bridge g12 = 5 S: by hand,
+    # 9 V1 - 5 V2 = 1, -5 V1 + 11 V2 = 2 -> V1 = 21/74, V2 = 23/74, G = 155/74 S
+    bridge = ResistorNetwork.from_edges(np.array([[0, 1], [0, 2], [1, 3], [2, 3], [1, 2]]),
+                                        np.array([1.0, 2.0, 3.0, 4.0, 5.0]), 0, 3, n_nodes=4)
+    checks.append(Check("Wheatstone bridge conductance (S)", solve(bridge).conductance,
+                        155 / 74, 1e-12, "Kirchhoff's laws by hand: 155/74 S"))
+    rows, cols = 30, 31
+    params = preset("paper", rows=rows, cols=cols, electrode_resistance=0.0)
+    full = uniform_bond_history(rows, cols, rng=1, t_scale=1.0)
+    net = build_network(full, 1.0, params)
+    g = 1.0 / params.contact_resistance
+    checks.append(Check(f"full {rows}x{cols} lattice with bus bars (S)", solve(net).conductance,
+                        g * rows / (cols - 1), 1e-10, "G = g rows / (cols - 1), Kirchhoff"))
+    if ngspice and ngspice_available():
+        random = uniform_bond_history(20, 21, rng=2, t_scale=1.0)
+        net = build_network(random, 0.6, preset("paper", rows=20, cols=21))
+        checks.append(Check("random 20x21 network at p = 0.6: ngspice / Kirchhoff",
+                            solve(net, backend="ngspice").conductance / solve(net).conductance,
+                            1.0, 1e-9, "the two backends on the same network"))
+    return checks
