@@ -10,7 +10,6 @@ cluster, and whether or not it was interrupted and resumed.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from collections.abc import Sequence
@@ -175,6 +174,8 @@ class ExperimentResult:
         Mean wall time per run of each stage (s).
     out : Path or None
         Output folder, if one was written.
+    example_run : EtchRun or None
+        Run 0 of the ensemble (for the snapshot figures and the GIF).
     """
 
     params: Params
@@ -282,7 +283,3 @@ def run_experiment(
     if store:
         store.finalize(result, figures=figures)
     return result
-
-
-def _replace(result: ExperimentResult, **changes) -> ExperimentResult:
-    return dataclasses.replace(result, **changes)
