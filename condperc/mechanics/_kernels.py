@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["assemble_hessian", "pair_terms"]
+__all__ = ["assemble_hessian", "neighbour_pairs", "pair_terms"]
 
 
 @njit(cache=True, fastmath=False)
@@ -391,3 +391,102 @@ def bundle_system(wire_dof, gw, h_s, pi, pj, dof, bundle, h_p, nb):
                 ddiag[bj, c] += h_p[k, c]
         m += 1
     return grad, dspring, ddiag, qi[:m], qj[:m], qh[:m]
+
+
+@njit(cache=True)
+def neighbour_pairs(x, radius, box_x, box_y):
+    """All pairs ``i < j`` with centre distance at most ``radius``, sorted by (i, j).
+
+    A cell list with cells at least ``radius`` wide: ``O(N)`` for a lattice
+    of bounded density.  ``box_x, box_y > 0``: periodic box (positions are
+    wrapped, distances are minimum-image); the box must be at least three
+    cells wide (the caller falls back to a k-d tree otherwise).  Same pairs
+    as :meth:`scipy.spatial.cKDTree.query_pairs`, in lexicographic order.
+    """
+    n = x.shape[0]
+    periodic = box_x > 0.0
+    xs = np.empty((n, 2))
+    if periodic:
+        for k in range(n):
+            xs[k, 0] = x[k, 0] % box_x
+            xs[k, 1] = x[k, 1] % box_y
+        lo_x = 0.0
+        lo_y = 0.0
+        ncx = int(box_x // radius)
+        ncy = int(box_y // radius)
+        wx = box_x / ncx
+        wy = box_y / ncy
+    else:
+        xs[:] = x
+        lo_x = xs[:, 0].min()
+        lo_y = xs[:, 1].min()
+        ncx = int((xs[:, 0].max() - lo_x) // radius) + 1
+        ncy = int((xs[:, 1].max() - lo_y) // radius) + 1
+        wx = radius
+        wy = radius
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
+    count = np.zeros(ncx * ncy + 1, np.int64)
+    for k in range(n):
+        a = min(int((xs[k, 0] - lo_x) / wx), ncx - 1)
+        b = min(int((xs[k, 1] - lo_y) / wy), ncy - 1)
+        cx[k] = a
+        cy[k] = b
+        count[b * ncx + a + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    members = np.empty(n, np.int64)
+    for k in range(n):  # members of each cell in increasing wire order
+        c = cy[k] * ncx + cx[k]
+        members[fill[c]] = k
+        fill[c] += 1
+    r2 = radius * radius
+    cap = 16 * n + 16
+    pi = np.empty(cap, np.int64)
+    pj = np.empty(cap, np.int64)
+    m = 0
+    row = np.empty(n, np.int64)
+    for i in range(n):
+        nrow = 0
+        for oy in range(-1, 2):
+            b = cy[i] + oy
+            if periodic:
+                b %= ncy
+            elif b < 0 or b >= ncy:
+                continue
+            for ox in range(-1, 2):
+                a = cx[i] + ox
+                if periodic:
+                    a %= ncx
+                elif a < 0 or a >= ncx:
+                    continue
+                c = b * ncx + a
+                for q in range(start[c], start[c + 1]):
+                    j = members[q]
+                    if j <= i:
+                        continue
+                    dx = xs[i, 0] - xs[j, 0]
+                    dy = xs[i, 1] - xs[j, 1]
+                    if periodic:
+                        dx -= box_x * np.rint(dx / box_x)
+                        dy -= box_y * np.rint(dy / box_y)
+                    if dx * dx + dy * dy <= r2:
+                        q2 = nrow  # insertion sort: rows are short
+                        while q2 > 0 and row[q2 - 1] > j:
+                            row[q2] = row[q2 - 1]
+                            q2 -= 1
+                        row[q2] = j
+                        nrow += 1
+        if m + nrow > cap:
+            cap = 2 * (m + nrow)
+            pi2 = np.empty(cap, np.int64)
+            pj2 = np.empty(cap, np.int64)
+            pi2[:m] = pi[:m]
+            pj2[:m] = pj[:m]
+            pi = pi2
+            pj = pj2
+        for q in range(nrow):
+            pi[m] = i
+            pj[m] = row[q]
+            m += 1
+    return pi[:m].copy(), pj[:m].copy()

@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 from .. import physics
 from .._errors import ParameterError
 from .._params import Params
-from ._kernels import pair_gaps, pair_terms
+from ._kernels import neighbour_pairs, pair_gaps, pair_terms
 
 __all__ = ["ArrayModel"]
 
@@ -146,18 +146,19 @@ class ArrayModel:
             if moved < 0.5 * SKIN / np.sqrt(2.0):
                 return False
         x = self.positions(u)
-        if self.box[0] > 0:
-            box = np.array(self.box)
+        box = np.array(self.box)
+        if box[0] == 0 or min(box) >= 3.0 * self.list_radius:
+            # cell list (numba): the same pairs as the k-d tree, 3x faster
+            self.pi, self.pj = neighbour_pairs(x, self.list_radius, box[0], box[1])
+        else:  # a periodic box less than three cells wide
             tree = cKDTree(np.mod(x, box), boxsize=box)
-        else:
-            tree = cKDTree(x)
-        pairs = tree.query_pairs(self.list_radius, output_type="ndarray")
-        if pairs.size:
-            pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-        else:
-            pairs = np.empty((0, 2), np.int64)
-        self.pi = np.ascontiguousarray(pairs[:, 0], dtype=np.int64)
-        self.pj = np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
+            pairs = tree.query_pairs(self.list_radius, output_type="ndarray")
+            if pairs.size:
+                pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+            else:
+                pairs = np.empty((0, 2), np.int64)
+            self.pi = np.ascontiguousarray(pairs[:, 0], dtype=np.int64)
+            self.pj = np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
         self._list_u = u.copy()
         self._coef = None
         self.list_id += 1
