@@ -490,3 +490,30 @@ def neighbour_pairs(x, radius, box_x, box_y):
             pj[m] = row[q]
             m += 1
     return pi[:m].copy(), pj[:m].copy()
+
+
+@njit(cache=True)
+def pair_energy(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width):
+    """The energy of :func:`pair_terms` alone (same terms, same order: same bits)."""
+    energy = 0.0
+    for k in range(pi.shape[0]):
+        i = pi[k]
+        j = pj[k]
+        if bundle[i] == bundle[j]:
+            continue
+        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
+        if box_x > 0.0:
+            dx -= box_x * np.rint(dx / box_x)
+            dy -= box_y * np.rint(dy / box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        g = r - two_r
+        if g >= g_on + width:
+            continue
+        a = coef[k]
+        if g <= 0.0:
+            g = 1e-12
+        e = -2.0 / 3.0 * a * g ** -1.5
+        s, _, _ = _switch(g, g_on, width)
+        energy += e * s
+    return energy

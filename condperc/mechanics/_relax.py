@@ -66,7 +66,15 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian, bundle_system, contact_fractions, pcg
+from ._kernels import (
+    assemble_hessian,
+    bundle_system,
+    contact_fractions,
+    pair_energy,
+    pair_gaps,
+    pair_terms,
+    pcg,
+)
 from ._model import SKIN, ArrayModel
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
@@ -371,13 +379,15 @@ class _View:
         self.local = region is not None
         self.dof, self.nb, self.mass = dof, nb, mass
         self.list_id = model.list_id
+        self._kappa = self._h_s = None
         self._set_pairs(model)
 
     def _set_pairs(self, model):
         if self.sel is None:
-            self.pi, self.pj = model.pi, model.pj
+            self.pi, self.pj, self.coef = model.pi, model.pj, model.coef()
         else:
             self.pi, self.pj = model.pi[self.sel], model.pj[self.sel]
+            self.coef = model.coef()[self.sel]
         self.wire_dof = self.dof if self.wires is None else self.dof[self.wires]
         if self.wires is None:
             self.free_wires = np.flatnonzero(self.dof >= 0)
@@ -394,17 +404,45 @@ class _View:
             self.list_id = model.list_id
             self._set_pairs(model)
 
+    def _springs(self, model: ArrayModel, u, want_hessian: bool):
+        """:meth:`ArrayModel.springs` of the view's wires (linear law: cached stiffness)."""
+        if model.elastica is not None:
+            return model.springs(u, want_hessian, wires=self.wires)
+        if self._kappa is None:  # the lengths are fixed during one relaxation
+            ell = model.ell if self.wires is None else model.ell[self.wires]
+            self._kappa = ell**-3
+            self._h_s = np.zeros((ell.size, 3))
+            self._h_s[:, 0] = self._kappa
+            self._h_s[:, 2] = self._kappa
+        uu = u if self.wires is None else u[self.wires]
+        kappa = self._kappa
+        energy = 0.5 * float(np.sum(kappa * np.einsum("ij,ij->i", uu, uu)))
+        return energy, kappa[:, None] * uu, self._h_s
+
     def evaluate(self, model: ArrayModel, u, lab, want_hessian=True):
         """Energy (of the view's springs and pairs), wire-gradient rows, blocks."""
-        e_s, g_s, h_s = model.springs(u, want_hessian, wires=self.wires)
-        e_p, g_p, h_p, gap, _ = model.pairs(u, lab, want_hessian, subset=self.sel)
+        e_s, g_s, h_s = self._springs(model, u, want_hessian)
+        e_p, g_p, h_p, gap, _ = pair_terms(self.pi, self.pj, model.sites, u, model.box[0],
+                                           model.box[1], lab, self.coef, model.two_r,
+                                           model.g_on, model.width, want_hessian)
         if self.wires is not None:
             g_p = g_p[self.wires]
         return e_s + e_p, g_s + g_p, h_s, h_p, gap
 
     def energy(self, model: ArrayModel, u, lab) -> float:
-        return (model.springs(u, False, wires=self.wires)[0]
-                + model.pairs(u, lab, False, subset=self.sel)[0])
+        if model.elastica is not None or self._kappa is None:
+            e_s = self._springs(model, u, False)[0]
+        else:
+            uu = u if self.wires is None else u[self.wires]
+            e_s = 0.5 * float(np.sum(self._kappa * np.einsum("ij,ij->i", uu, uu)))
+        return e_s + pair_energy(self.pi, self.pj, model.sites, u, model.box[0],
+                                 model.box[1], lab, self.coef, model.two_r, model.g_on,
+                                 model.width)
+
+    def gaps(self, model: ArrayModel, u):
+        """Gaps of the view's pairs."""
+        return pair_gaps(self.pi, self.pj, model.sites, u, model.box[0], model.box[1],
+                         model.two_r)[0]
 
 
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
@@ -603,7 +641,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             trial = u.copy()
             trial[fw] += move
             if hit.size:
-                g_t = model.pairs(trial, lab, want_hessian=False, subset=view.sel)[3]
+                g_t = view.gaps(model, trial)
                 inter = lab[view.pi] != lab[view.pj]
                 if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
                     # separate stops made another pair cross: all stop at the first contact
