@@ -517,3 +517,73 @@ def pair_energy(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width
         s, _, _ = _switch(g, g_on, width)
         energy += e * s
     return energy
+
+
+@njit(cache=True)
+def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r, alpha,
+               free_wires, cross_gap):
+    """One trial of the line search: contact events, per-bundle stops, trial point.
+
+    Every free bundle ``b`` moves by ``step[b] * d[b]``: ``alpha``, or less
+    where one of its pairs first touches (:func:`contact_fractions`).  If
+    those separate stops bring any pair of different bundles below
+    ``cross_gap``, all stop at the first contact instead.
+
+    Returns ``(step, trial, n_hit, max_move)``: the step of every bundle,
+    the trial displacements (a copy of ``u`` with the free wires moved),
+    the number of pairs that touch, and the largest component of the move.
+    """
+    frac = contact_fractions(pi, pj, sites, u, d, dof, box_x, box_y, bundle, contact_r,
+                             alpha)
+    nb = d.shape[0]
+    step = np.full(nb, alpha)
+    n_hit = 0
+    fmin = np.inf
+    for k in range(pi.shape[0]):
+        f = frac[k]
+        if not np.isfinite(f):
+            continue
+        n_hit += 1
+        if f < fmin:
+            fmin = f
+        b = dof[pi[k]]
+        if b >= 0 and f < step[b]:
+            step[b] = f
+        b = dof[pj[k]]
+        if b >= 0 and f < step[b]:
+            step[b] = f
+    trial = u.copy()
+    for q in range(free_wires.shape[0]):
+        w = free_wires[q]
+        b = dof[w]
+        trial[w, 0] += step[b] * d[b, 0]
+        trial[w, 1] += step[b] * d[b, 1]
+    if n_hit:
+        cross = False
+        for k in range(pi.shape[0]):
+            i = pi[k]
+            j = pj[k]
+            if bundle[i] == bundle[j]:
+                continue
+            dx = sites[i, 0] + trial[i, 0] - sites[j, 0] - trial[j, 0]
+            dy = sites[i, 1] + trial[i, 1] - sites[j, 1] - trial[j, 1]
+            if box_x > 0.0:
+                dx -= box_x * np.rint(dx / box_x)
+                dy -= box_y * np.rint(dy / box_y)
+            if np.sqrt(dx * dx + dy * dy) - two_r < cross_gap:
+                cross = True
+                break
+        if cross:  # separate stops made another pair cross: all stop at the first contact
+            step[:] = fmin
+            for q in range(free_wires.shape[0]):
+                w = free_wires[q]
+                trial[w, 0] = u[w, 0] + step[dof[w]] * d[dof[w], 0]
+                trial[w, 1] = u[w, 1] + step[dof[w]] * d[dof[w], 1]
+    max_move = 0.0
+    for q in range(free_wires.shape[0]):
+        b = dof[free_wires[q]]
+        for c in range(2):
+            m = abs(step[b] * d[b, c])
+            if m > max_move:
+                max_move = m
+    return step, trial, n_hit, max_move

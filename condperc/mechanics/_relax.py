@@ -69,11 +69,10 @@ from .._errors import ConvergenceError
 from ._kernels import (
     assemble_hessian,
     bundle_system,
-    contact_fractions,
     pair_energy,
-    pair_gaps,
     pair_terms,
     pcg,
+    trial_step,
 )
 from ._model import SKIN, ArrayModel
 
@@ -439,11 +438,6 @@ class _View:
                                  model.box[1], lab, self.coef, model.two_r, model.g_on,
                                  model.width)
 
-    def gaps(self, model: ArrayModel, u):
-        """Gaps of the view's pairs."""
-        return pair_gaps(self.pi, self.pj, model.sites, u, model.box[0], model.box[1],
-                         model.two_r)[0]
-
 
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
                     contacts: ContactLog, subset=None) -> int:
@@ -626,33 +620,16 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         # the trust radius, so a snap takes a few steps whatever sigma is.
         alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
         alpha = min(alpha, 0.25 * SKIN / dmax)
+        cross_gap = model.d0 * (1.0 - 1e-9)
         for _ in range(40):  # backtracking line search
-            frac = contact_fractions(view.pi, view.pj, model.sites, u, d, dof, model.box[0],
-                                     model.box[1], lab, model.two_r + model.d0, alpha)
-            hit = np.flatnonzero(np.isfinite(frac))
-            step = np.full(nb, alpha)
-            if hit.size:
-                # contact events: each bundle stops where its first contact forms
-                for side in (view.pi[hit], view.pj[hit]):
-                    b = dof[side]
-                    okb = b >= 0
-                    np.minimum.at(step, b[okb], frac[hit][okb])
-            move = step[dof[fw], None] * d[dof[fw]]
-            trial = u.copy()
-            trial[fw] += move
-            if hit.size:
-                g_t = view.gaps(model, trial)
-                inter = lab[view.pi] != lab[view.pj]
-                if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
-                    # separate stops made another pair cross: all stop at the first contact
-                    step[:] = float(frac[hit].min())
-                    move = step[dof[fw], None] * d[dof[fw]]
-                    trial = u.copy()
-                    trial[fw] += move
+            # contact events: each bundle stops where its first contact forms
+            step, trial, n_hit, max_move = trial_step(
+                view.pi, view.pj, model.sites, u, d, dof, model.box[0], model.box[1], lab,
+                model.two_r, model.two_r + model.d0, alpha, fw, cross_gap)
             e_t = view.energy(model, trial, lab)
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
-            if e_t <= energy + 1e-4 * slope or tiny or (hit.size and e_t <= energy):
+            if e_t <= energy + 1e-4 * slope or tiny or (n_hit and e_t <= energy):
                 break
             alpha *= 0.5
         else:
@@ -666,10 +643,10 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         # random probe of positive_definite then checks)
         pd_here = (newton and not view.local
                    and (lin.direct or lin.cg_iterations > 0)
-                   and float(np.max(np.abs(move), initial=0.0)) < 1e-6)
+                   and max_move < 1e-6)
         if not newton:
             sigma *= 0.25
-        if hit.size:
+        if n_hit:
             n_new = _merge_contacts(model, u, bundles, t, contacts, view.sel)
             if n_new:
                 info.contacts += n_new
