@@ -254,12 +254,16 @@ def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.nda
     """Smallest displacement of the ``movable`` tips that puts every pair in ``cons``
     at the contact distance (Gauss-Newton on the constraints); None if infeasible."""
     target = model.two_r + model.d0
-    col = {int(k): c for c, k in enumerate(movable)}
+    col = np.full(model.n, -1, np.int64)
+    col[movable] = np.arange(movable.size)
+    ca, cb = col[cons[:, 0]], col[cons[:, 1]]
+    ra, rb = np.flatnonzero(ca >= 0), np.flatnonzero(cb >= 0)
+    ca, cb = 2 * ca[ra], 2 * cb[rb]
+    sa, sb = model.sites[cons[:, 0]], model.sites[cons[:, 1]]
     uu = u.copy()
     box = np.array(model.box)
     for _ in range(30):
-        x = model.positions(uu)
-        d = x[cons[:, 0]] - x[cons[:, 1]]
+        d = (sa + uu[cons[:, 0]]) - (sb + uu[cons[:, 1]])
         if box[0] > 0:
             d -= box * np.rint(d / box)
         r = np.sqrt((d * d).sum(1))
@@ -268,11 +272,10 @@ def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.nda
             return uu
         n = d / r[:, None]
         jac = np.zeros((cons.shape[0], 2 * movable.size))
-        for m, (a, b) in enumerate(cons):
-            if a in col:
-                jac[m, 2 * col[a]:2 * col[a] + 2] += n[m]
-            if b in col:
-                jac[m, 2 * col[b]:2 * col[b] + 2] -= n[m]
+        jac[ra, ca] = n[ra, 0]  # a pair's two tips are different unknowns
+        jac[ra, ca + 1] = n[ra, 1]
+        jac[rb, cb] = -n[rb, 0]
+        jac[rb, cb + 1] = -n[rb, 1]
         y, *_ = np.linalg.lstsq(jac @ jac.T, c, rcond=1e-12)
         step = -(jac.T @ y).reshape(-1, 2)
         if np.abs(step).max() > 0.5:  # not a small adjustment: refuse
