@@ -587,3 +587,20 @@ def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r,
             if m > max_move:
                 max_move = m
     return step, trial, n_hit, max_move
+
+
+@njit(cache=True)
+def select_pairs(pi, pj, mask, both):
+    """Indices of the pairs with both ends in ``mask`` (``both``), or either end.
+
+    ``np.flatnonzero(mask[pi] & mask[pj])`` (or ``|``) in one pass.
+    """
+    out = np.empty(pi.shape[0], np.int64)
+    m = 0
+    for k in range(pi.shape[0]):
+        a = mask[pi[k]]
+        b = mask[pj[k]]
+        if (a and b) if both else (a or b):
+            out[m] = k
+            m += 1
+    return out[:m].copy()

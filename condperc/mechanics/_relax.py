@@ -72,6 +72,7 @@ from ._kernels import (
     pair_energy,
     pair_terms,
     pcg,
+    select_pairs,
     trial_step,
 )
 from ._model import SKIN, ArrayModel
@@ -305,7 +306,7 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
     for _ in range(ZIP_ROUNDS):
         lab = bundles.label
         mem = lab == root
-        both = np.flatnonzero(mem[model.pi] & mem[model.pj])
+        both = select_pairs(model.pi, model.pj, mem, True)
         gap = model.gaps(u, both)[0]
         idx = both[gap < model.g_on]
         gap = gap[gap < model.g_on]
@@ -333,7 +334,7 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
         if trial is not None:
             moved = np.zeros(model.n, bool)
             moved[movable] = True
-            g_t = model.gaps(trial, np.flatnonzero(moved[model.pi] | moved[model.pj]))[0]
+            g_t = model.gaps(trial, select_pairs(model.pi, model.pj, moved, False))[0]
             if g_t.size and g_t.min() < model.d0 * (1.0 - 1e-9):
                 trial = None
         if trial is None:
@@ -374,7 +375,7 @@ class _View:
             dof = np.where(inside & (dof >= 0), remap[np.maximum(dof, 0)], -1)
             nb, mass = keep.size, mass[keep]
             self.wires = np.flatnonzero(inside)
-            self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+            self.sel = select_pairs(model.pi, model.pj, inside, False)
         else:
             self.wires = None
             self.sel = None
@@ -402,7 +403,7 @@ class _View:
             if self.local:
                 inside = np.zeros(model.n, bool)
                 inside[self.wires] = True
-                self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+                self.sel = select_pairs(model.pi, model.pj, inside, False)
             self.list_id = model.list_id
             self._set_pairs(model)
 
@@ -476,7 +477,7 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
         bundles.union(i, j)
         formed += contacts.add(i, j, t)
         # other pairs of the two bundles that touch too (within CONTACT_EPS)
-        touching = np.flatnonzero(members[model.pi] | members[model.pj])
+        touching = select_pairs(model.pi, model.pj, members, False)
         both = touching[members[model.pi[touching]] & members[model.pj[touching]]]
         g_b = model.gaps(u, both)[0]
         for q in both[g_b < model.d0 + CONTACT_EPS]:
@@ -491,7 +492,7 @@ def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
     """Wires moving by more than LOCAL_FRACTION of the largest move, plus neighbours."""
     inside = np.sqrt((dw * dw).sum(1)) > LOCAL_FRACTION * dmax
     for _ in range(LOCAL_HOPS):
-        grow = inside[model.pi] | inside[model.pj]
+        grow = select_pairs(model.pi, model.pj, inside, False)
         inside[model.pi[grow]] = True
         inside[model.pj[grow]] = True
     return np.flatnonzero(inside)
@@ -503,8 +504,8 @@ def _components(model: ArrayModel, region: np.ndarray) -> list[np.ndarray]:
 
     inside = np.zeros(model.n, bool)
     inside[region] = True
-    both = inside[model.pi] & inside[model.pj]
-    graph = sp.coo_matrix((np.ones(int(both.sum())), (model.pi[both], model.pj[both])),
+    both = select_pairs(model.pi, model.pj, inside, True)
+    graph = sp.coo_matrix((np.ones(both.size), (model.pi[both], model.pj[both])),
                           shape=(model.n, model.n))
     _, label = connected_components(graph, directed=False)
     label = label[region]
