@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["assemble_hessian", "neighbour_pairs", "pair_terms"]
+__all__ = ["assemble_hessian", "neighbour_pairs", "pair_terms", "pair_terms_rows"]
 
 
 @njit(cache=True, fastmath=False)
@@ -98,6 +98,64 @@ def pair_terms(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
         grad[i, 1] += dphi * ny
         grad[j, 0] -= dphi * nx
         grad[j, 1] -= dphi * ny
+        if want_hessian:
+            d2u = -2.5 * du / g
+            d2phi = d2u * s + 2.0 * du * ds + e * d2s
+            t = dphi / r
+            hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
+            hess[k, 1] = (d2phi - t) * nx * ny
+            hess[k, 2] = d2phi * ny * ny + t * (1.0 - ny * ny)
+    return energy, grad, hess, gap, dvec
+
+
+@njit(cache=True)
+def pair_terms_rows(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
+                    want_hessian, row, nrow):
+    """:func:`pair_terms` with the gradient of tip k in row ``row[k]`` of an
+    ``(nrow, 2)`` array (``row[k] < 0``: not returned).  The same terms are
+    added in the same order, so the rows are bit-identical to those of
+    :func:`pair_terms`.
+    """
+    p = pi.shape[0]
+    grad = np.zeros((nrow, 2))
+    hess = np.zeros((p, 3))
+    gap = np.empty(p)
+    dvec = np.empty((p, 2))
+    energy = 0.0
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
+        if box_x > 0.0:
+            dx -= box_x * np.rint(dx / box_x)
+            dy -= box_y * np.rint(dy / box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        g = r - two_r
+        gap[k] = g
+        nx = dx / r
+        ny = dy / r
+        dvec[k, 0] = nx
+        dvec[k, 1] = ny
+        if bundle[i] == bundle[j] or g >= g_on + width:
+            continue
+        a = coef[k]
+        if g <= 0.0:
+            g = 1e-12  # never reached: contact events stop every gap at D0 > 0
+        gm15 = g ** -1.5
+        e = -2.0 / 3.0 * a * gm15
+        du = a * gm15 / g
+        s, ds, d2s = _switch(g, g_on, width)
+        energy += e * s
+        dphi = du * s + e * ds
+        ri = row[i]
+        rj = row[j]
+        if ri >= 0:
+            grad[ri, 0] += dphi * nx
+            grad[ri, 1] += dphi * ny
+        if rj >= 0:
+            grad[rj, 0] -= dphi * nx
+            grad[rj, 1] -= dphi * ny
         if want_hessian:
             d2u = -2.5 * du / g
             d2phi = d2u * s + 2.0 * du * ds + e * d2s

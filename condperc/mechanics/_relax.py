@@ -71,6 +71,7 @@ from ._kernels import (
     bundle_system,
     pair_energy,
     pair_terms,
+    pair_terms_rows,
     pcg,
     select_pairs,
     trial_step,
@@ -382,7 +383,7 @@ class _View:
         self.local = region is not None
         self.dof, self.nb, self.mass = dof, nb, mass
         self.list_id = model.list_id
-        self._kappa = self._h_s = None
+        self._kappa = self._h_s = self._row = None
         self._set_pairs(model)
 
     def _set_pairs(self, model):
@@ -425,11 +426,17 @@ class _View:
     def evaluate(self, model: ArrayModel, u, lab, want_hessian=True):
         """Energy (of the view's springs and pairs), wire-gradient rows, blocks."""
         e_s, g_s, h_s = self._springs(model, u, want_hessian)
-        e_p, g_p, h_p, gap, _ = pair_terms(self.pi, self.pj, model.sites, u, model.box[0],
-                                           model.box[1], lab, self.coef, model.two_r,
-                                           model.g_on, model.width, want_hessian)
-        if self.wires is not None:
-            g_p = g_p[self.wires]
+        if self.wires is None:
+            e_p, g_p, h_p, gap, _ = pair_terms(self.pi, self.pj, model.sites, u, model.box[0],
+                                               model.box[1], lab, self.coef, model.two_r,
+                                               model.g_on, model.width, want_hessian)
+        else:  # gradient rows of the view's wires only
+            if self._row is None:
+                self._row = np.full(model.n, -1, np.int64)
+                self._row[self.wires] = np.arange(self.wires.size)
+            e_p, g_p, h_p, gap, _ = pair_terms_rows(
+                self.pi, self.pj, model.sites, u, model.box[0], model.box[1], lab, self.coef,
+                model.two_r, model.g_on, model.width, want_hessian, self._row, self.wires.size)
         return e_s + e_p, g_s + g_p, h_s, h_p, gap
 
     def energy(self, model: ArrayModel, u, lab) -> float:
