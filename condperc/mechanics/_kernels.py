@@ -662,3 +662,23 @@ def select_pairs(pi, pj, mask, both):
             out[m] = k
             m += 1
     return out[:m].copy()
+
+
+@njit(cache=True)
+def max_moved(u, ref, wires):
+    """Largest ``|u - ref|`` component over ``wires`` (all wires if None); 0 if none."""
+    out = 0.0
+    if wires is None:
+        for k in range(u.shape[0]):
+            for c in range(2):
+                m = abs(u[k, c] - ref[k, c])
+                if m > out:
+                    out = m
+    else:
+        for q in range(wires.shape[0]):
+            k = wires[q]
+            for c in range(2):
+                m = abs(u[k, c] - ref[k, c])
+                if m > out:
+                    out = m
+    return out

@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 from .. import physics
 from .._errors import ParameterError
 from .._params import Params
-from ._kernels import neighbour_pairs, pair_gaps, pair_terms
+from ._kernels import max_moved, neighbour_pairs, pair_gaps, pair_terms
 
 __all__ = ["ArrayModel"]
 
@@ -139,10 +139,7 @@ class ArrayModel:
         ``wires``: only these can have moved since the last check.
         """
         if not force and self._list_u is not None:
-            if wires is None:
-                moved = np.max(np.abs(u - self._list_u)) if u.size else 0.0
-            else:
-                moved = np.max(np.abs(u[wires] - self._list_u[wires]), initial=0.0)
+            moved = max_moved(u, self._list_u, wires)
             if moved < 0.5 * SKIN / np.sqrt(2.0):
                 return False
         x = self.positions(u)

@@ -214,7 +214,7 @@ class _Linear:
 
     def __init__(self, view, gw, h_s, h_p, lab):
         nb = self.nb = view.nb
-        self.mdiag = view.mass.astype(float)
+        self.mdiag = view.mdiag
         (self.grad, self.dspring, self.ddiag, self.qi, self.qj,
          self.qh) = bundle_system(view.wire_dof, gw, h_s, view.pi, view.pj, view.dof, lab,
                                   h_p, nb)
@@ -382,6 +382,7 @@ class _View:
             self.sel = None
         self.local = region is not None
         self.dof, self.nb, self.mass = dof, nb, mass
+        self.mdiag = mass.astype(float)  # drag of each bundle
         self.list_id = model.list_id
         self._kappa = self._h_s = self._row = None
         self._set_pairs(model)

@@ -333,12 +333,12 @@ def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles) -> bool:
     """True if no inter-bundle gap is within twice the contact distance (safe predictor)."""
     model.update_list(u)
     lab = bundles.label
-    gap = model.pairs(u, lab, want_hessian=False)[3]
+    gap = model.gaps(u)[0]
     inter = lab[model.pi] != lab[model.pj]
     return not np.any(inter & (gap < 2.0 * model.d0))
 
 
 def _min_gap(model: ArrayModel, u: np.ndarray) -> float:
     model.update_list(u)
-    gap = model.pairs(u, np.arange(model.n), want_hessian=False)[3]
+    gap = model.gaps(u)[0]
     return float(gap.min()) if gap.size else np.inf
