@@ -666,19 +666,113 @@ def select_pairs(pi, pj, mask, both):
 
 @njit(cache=True)
 def max_moved(u, ref, wires):
-    """Largest ``|u - ref|`` component over ``wires`` (all wires if None); 0 if none."""
+    """Largest ``|u - ref|`` component over the rows ``wires``; 0 if none."""
     out = 0.0
-    if wires is None:
-        for k in range(u.shape[0]):
-            for c in range(2):
-                m = abs(u[k, c] - ref[k, c])
-                if m > out:
-                    out = m
-    else:
-        for q in range(wires.shape[0]):
-            k = wires[q]
-            for c in range(2):
-                m = abs(u[k, c] - ref[k, c])
-                if m > out:
-                    out = m
+    for q in range(wires.shape[0]):
+        k = wires[q]
+        for c in range(2):
+            m = abs(u[k, c] - ref[k, c])
+            if m > out:
+                out = m
     return out
+
+
+@njit(cache=True)
+def _pairwise_block(a, lo, n):
+    """NumPy's pairwise-summation leaf: a block of at most 128 values."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise_sum(a):
+    """``np.sum(a)`` of a 1-d float array with NumPy's pairwise summation (same bits).
+
+    NumPy splits ``n > 128`` values into halves (the first rounded down to a
+    multiple of 8) and adds the two sums; done here with an explicit stack.
+    """
+    stack_lo = np.empty(128, np.int64)
+    stack_n = np.empty(128, np.int64)
+    partial = np.empty(128)
+    state = np.zeros(128, np.int64)  # 0: split pending, 1: first half done
+    top = 0
+    stack_lo[0] = 0
+    stack_n[0] = a.shape[0]
+    result = 0.0
+    have = False
+    while top >= 0:
+        lo = stack_lo[top]
+        n = stack_n[top]
+        if n <= 128 or state[top] == 2:
+            if state[top] != 2:
+                value = _pairwise_block(a, lo, n)
+            else:
+                value = partial[top]
+            top -= 1
+            if top < 0:
+                result = value
+                have = True
+                break
+            if state[top] == 0:  # first half finished: do the second
+                partial[top] = value
+                state[top] = 1
+                n2 = stack_n[top] // 2
+                n2 -= n2 % 8
+                top += 1
+                stack_lo[top] = stack_lo[top - 1] + n2
+                stack_n[top] = stack_n[top - 1] - n2
+                state[top] = 0
+            else:  # second half finished
+                partial[top] = partial[top] + value
+                state[top] = 2
+            continue
+        n2 = n // 2
+        n2 -= n2 % 8
+        top += 1
+        stack_lo[top] = lo
+        stack_n[top] = n2
+        state[top] = 0
+    return result if have else 0.0
+
+
+@njit(cache=True)
+def spring_terms(u, wires, kappa, want_grad):
+    """Energy ``sum kappa |u|^2 / 2`` and gradient rows of linear cantilevers.
+
+    ``wires`` selects the rows of ``u``; ``kappa`` is their stiffness.
+    Bit-identical to ``0.5 * np.sum(kappa * np.einsum("ij,ij->i", uu, uu))``
+    and ``kappa[:, None] * uu`` (same products, NumPy's pairwise sum).
+    """
+    n = kappa.shape[0]
+    q = np.empty(n)
+    grad = np.empty((n if want_grad else 0, 2))
+    for k in range(n):
+        w = wires[k]
+        x = u[w, 0]
+        y = u[w, 1]
+        q[k] = kappa[k] * (x * x + y * y)
+        if want_grad:
+            grad[k, 0] = kappa[k] * x
+            grad[k, 1] = kappa[k] * y
+    return 0.5 * _pairwise_sum(q), grad

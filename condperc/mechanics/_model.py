@@ -79,6 +79,7 @@ class ArrayModel:
         self.g0 = g0
         self.rows, self.cols = p.rows, p.cols
         self.n = p.rows * p.cols
+        self.all_wires = np.arange(self.n)
         self.two_r = 2.0 * p.radius / g0
         self.pitch = p.pitch / g0
         self.d0 = p.contact_distance / g0
@@ -139,7 +140,7 @@ class ArrayModel:
         ``wires``: only these can have moved since the last check.
         """
         if not force and self._list_u is not None:
-            moved = max_moved(u, self._list_u, wires)
+            moved = max_moved(u, self._list_u, self.all_wires if wires is None else wires)
             if moved < 0.5 * SKIN / np.sqrt(2.0):
                 return False
         x = self.positions(u)

@@ -74,6 +74,7 @@ from ._kernels import (
     pair_terms_rows,
     pcg,
     select_pairs,
+    spring_terms,
     trial_step,
 )
 from ._model import SKIN, ArrayModel
@@ -409,6 +410,9 @@ class _View:
             self.list_id = model.list_id
             self._set_pairs(model)
 
+    def _rows_of(self, model: ArrayModel) -> np.ndarray:
+        return model.all_wires if self.wires is None else self.wires
+
     def _springs(self, model: ArrayModel, u, want_hessian: bool):
         """:meth:`ArrayModel.springs` of the view's wires (linear law: cached stiffness)."""
         if model.elastica is not None:
@@ -419,10 +423,8 @@ class _View:
             self._h_s = np.zeros((ell.size, 3))
             self._h_s[:, 0] = self._kappa
             self._h_s[:, 2] = self._kappa
-        uu = u if self.wires is None else u[self.wires]
-        kappa = self._kappa
-        energy = 0.5 * float(np.sum(kappa * np.einsum("ij,ij->i", uu, uu)))
-        return energy, kappa[:, None] * uu, self._h_s
+        energy, grad = spring_terms(u, self._rows_of(model), self._kappa, True)
+        return energy, grad, self._h_s
 
     def evaluate(self, model: ArrayModel, u, lab, want_hessian=True):
         """Energy (of the view's springs and pairs), wire-gradient rows, blocks."""
@@ -444,8 +446,7 @@ class _View:
         if model.elastica is not None or self._kappa is None:
             e_s = self._springs(model, u, False)[0]
         else:
-            uu = u if self.wires is None else u[self.wires]
-            e_s = 0.5 * float(np.sum(self._kappa * np.einsum("ij,ij->i", uu, uu)))
+            e_s = spring_terms(u, self._rows_of(model), self._kappa, False)[0]
         return e_s + pair_energy(self.pi, self.pj, model.sites, u, model.box[0],
                                  model.box[1], lab, self.coef, model.two_r, model.g_on,
                                  model.width)
