@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["assemble_hessian", "pair_terms"]
+__all__ = ["assemble_hessian", "neighbour_pairs", "pair_terms", "pair_terms_rows"]
 
 
 @njit(cache=True, fastmath=False)
@@ -98,6 +98,64 @@ def pair_terms(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
         grad[i, 1] += dphi * ny
         grad[j, 0] -= dphi * nx
         grad[j, 1] -= dphi * ny
+        if want_hessian:
+            d2u = -2.5 * du / g
+            d2phi = d2u * s + 2.0 * du * ds + e * d2s
+            t = dphi / r
+            hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
+            hess[k, 1] = (d2phi - t) * nx * ny
+            hess[k, 2] = d2phi * ny * ny + t * (1.0 - ny * ny)
+    return energy, grad, hess, gap, dvec
+
+
+@njit(cache=True)
+def pair_terms_rows(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
+                    want_hessian, row, nrow):
+    """:func:`pair_terms` with the gradient of tip k in row ``row[k]`` of an
+    ``(nrow, 2)`` array (``row[k] < 0``: not returned).  The same terms are
+    added in the same order, so the rows are bit-identical to those of
+    :func:`pair_terms`.
+    """
+    p = pi.shape[0]
+    grad = np.zeros((nrow, 2))
+    hess = np.zeros((p, 3))
+    gap = np.empty(p)
+    dvec = np.empty((p, 2))
+    energy = 0.0
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
+        if box_x > 0.0:
+            dx -= box_x * np.rint(dx / box_x)
+            dy -= box_y * np.rint(dy / box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        g = r - two_r
+        gap[k] = g
+        nx = dx / r
+        ny = dy / r
+        dvec[k, 0] = nx
+        dvec[k, 1] = ny
+        if bundle[i] == bundle[j] or g >= g_on + width:
+            continue
+        a = coef[k]
+        if g <= 0.0:
+            g = 1e-12  # never reached: contact events stop every gap at D0 > 0
+        gm15 = g ** -1.5
+        e = -2.0 / 3.0 * a * gm15
+        du = a * gm15 / g
+        s, ds, d2s = _switch(g, g_on, width)
+        energy += e * s
+        dphi = du * s + e * ds
+        ri = row[i]
+        rj = row[j]
+        if ri >= 0:
+            grad[ri, 0] += dphi * nx
+            grad[ri, 1] += dphi * ny
+        if rj >= 0:
+            grad[rj, 0] -= dphi * nx
+            grad[rj, 1] -= dphi * ny
         if want_hessian:
             d2u = -2.5 * du / g
             d2phi = d2u * s + 2.0 * du * ds + e * d2s
@@ -391,3 +449,330 @@ def bundle_system(wire_dof, gw, h_s, pi, pj, dof, bundle, h_p, nb):
                 ddiag[bj, c] += h_p[k, c]
         m += 1
     return grad, dspring, ddiag, qi[:m], qj[:m], qh[:m]
+
+
+@njit(cache=True)
+def neighbour_pairs(x, radius, box_x, box_y):
+    """All pairs ``i < j`` with centre distance at most ``radius``, sorted by (i, j).
+
+    A cell list with cells at least ``radius`` wide: ``O(N)`` for a lattice
+    of bounded density.  ``box_x, box_y > 0``: periodic box (positions are
+    wrapped, distances are minimum-image); the box must be at least three
+    cells wide (the caller falls back to a k-d tree otherwise).  Same pairs
+    as :meth:`scipy.spatial.cKDTree.query_pairs`, in lexicographic order.
+    """
+    n = x.shape[0]
+    periodic = box_x > 0.0
+    xs = np.empty((n, 2))
+    if periodic:
+        for k in range(n):
+            xs[k, 0] = x[k, 0] % box_x
+            xs[k, 1] = x[k, 1] % box_y
+        lo_x = 0.0
+        lo_y = 0.0
+        ncx = int(box_x // radius)
+        ncy = int(box_y // radius)
+        wx = box_x / ncx
+        wy = box_y / ncy
+    else:
+        xs[:] = x
+        lo_x = xs[:, 0].min()
+        lo_y = xs[:, 1].min()
+        ncx = int((xs[:, 0].max() - lo_x) // radius) + 1
+        ncy = int((xs[:, 1].max() - lo_y) // radius) + 1
+        wx = radius
+        wy = radius
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
+    count = np.zeros(ncx * ncy + 1, np.int64)
+    for k in range(n):
+        a = min(int((xs[k, 0] - lo_x) / wx), ncx - 1)
+        b = min(int((xs[k, 1] - lo_y) / wy), ncy - 1)
+        cx[k] = a
+        cy[k] = b
+        count[b * ncx + a + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    members = np.empty(n, np.int64)
+    for k in range(n):  # members of each cell in increasing wire order
+        c = cy[k] * ncx + cx[k]
+        members[fill[c]] = k
+        fill[c] += 1
+    r2 = radius * radius
+    cap = 16 * n + 16
+    pi = np.empty(cap, np.int64)
+    pj = np.empty(cap, np.int64)
+    m = 0
+    row = np.empty(n, np.int64)
+    for i in range(n):
+        nrow = 0
+        for oy in range(-1, 2):
+            b = cy[i] + oy
+            if periodic:
+                b %= ncy
+            elif b < 0 or b >= ncy:
+                continue
+            for ox in range(-1, 2):
+                a = cx[i] + ox
+                if periodic:
+                    a %= ncx
+                elif a < 0 or a >= ncx:
+                    continue
+                c = b * ncx + a
+                for q in range(start[c], start[c + 1]):
+                    j = members[q]
+                    if j <= i:
+                        continue
+                    dx = xs[i, 0] - xs[j, 0]
+                    dy = xs[i, 1] - xs[j, 1]
+                    if periodic:
+                        dx -= box_x * np.rint(dx / box_x)
+                        dy -= box_y * np.rint(dy / box_y)
+                    if dx * dx + dy * dy <= r2:
+                        q2 = nrow  # insertion sort: rows are short
+                        while q2 > 0 and row[q2 - 1] > j:
+                            row[q2] = row[q2 - 1]
+                            q2 -= 1
+                        row[q2] = j
+                        nrow += 1
+        if m + nrow > cap:
+            cap = 2 * (m + nrow)
+            pi2 = np.empty(cap, np.int64)
+            pj2 = np.empty(cap, np.int64)
+            pi2[:m] = pi[:m]
+            pj2[:m] = pj[:m]
+            pi = pi2
+            pj = pj2
+        for q in range(nrow):
+            pi[m] = i
+            pj[m] = row[q]
+            m += 1
+    return pi[:m].copy(), pj[:m].copy()
+
+
+@njit(cache=True)
+def pair_energy(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width):
+    """The energy of :func:`pair_terms` alone (same terms, same order: same bits)."""
+    energy = 0.0
+    for k in range(pi.shape[0]):
+        i = pi[k]
+        j = pj[k]
+        if bundle[i] == bundle[j]:
+            continue
+        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
+        if box_x > 0.0:
+            dx -= box_x * np.rint(dx / box_x)
+            dy -= box_y * np.rint(dy / box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        g = r - two_r
+        if g >= g_on + width:
+            continue
+        a = coef[k]
+        if g <= 0.0:
+            g = 1e-12
+        e = -2.0 / 3.0 * a * g ** -1.5
+        s, _, _ = _switch(g, g_on, width)
+        energy += e * s
+    return energy
+
+
+@njit(cache=True)
+def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r, alpha,
+               free_wires, cross_gap):
+    """One trial of the line search: contact events, per-bundle stops, trial point.
+
+    Every free bundle ``b`` moves by ``step[b] * d[b]``: ``alpha``, or less
+    where one of its pairs first touches (:func:`contact_fractions`).  If
+    those separate stops bring any pair of different bundles below
+    ``cross_gap``, all stop at the first contact instead.
+
+    Returns ``(step, trial, n_hit, max_move)``: the step of every bundle,
+    the trial displacements (a copy of ``u`` with the free wires moved),
+    the number of pairs that touch, and the largest component of the move.
+    """
+    frac = contact_fractions(pi, pj, sites, u, d, dof, box_x, box_y, bundle, contact_r,
+                             alpha)
+    nb = d.shape[0]
+    step = np.full(nb, alpha)
+    n_hit = 0
+    fmin = np.inf
+    for k in range(pi.shape[0]):
+        f = frac[k]
+        if not np.isfinite(f):
+            continue
+        n_hit += 1
+        if f < fmin:
+            fmin = f
+        b = dof[pi[k]]
+        if b >= 0 and f < step[b]:
+            step[b] = f
+        b = dof[pj[k]]
+        if b >= 0 and f < step[b]:
+            step[b] = f
+    trial = u.copy()
+    for q in range(free_wires.shape[0]):
+        w = free_wires[q]
+        b = dof[w]
+        trial[w, 0] += step[b] * d[b, 0]
+        trial[w, 1] += step[b] * d[b, 1]
+    if n_hit:
+        cross = False
+        for k in range(pi.shape[0]):
+            i = pi[k]
+            j = pj[k]
+            if bundle[i] == bundle[j]:
+                continue
+            dx = sites[i, 0] + trial[i, 0] - sites[j, 0] - trial[j, 0]
+            dy = sites[i, 1] + trial[i, 1] - sites[j, 1] - trial[j, 1]
+            if box_x > 0.0:
+                dx -= box_x * np.rint(dx / box_x)
+                dy -= box_y * np.rint(dy / box_y)
+            if np.sqrt(dx * dx + dy * dy) - two_r < cross_gap:
+                cross = True
+                break
+        if cross:  # separate stops made another pair cross: all stop at the first contact
+            step[:] = fmin
+            for q in range(free_wires.shape[0]):
+                w = free_wires[q]
+                trial[w, 0] = u[w, 0] + step[dof[w]] * d[dof[w], 0]
+                trial[w, 1] = u[w, 1] + step[dof[w]] * d[dof[w], 1]
+    max_move = 0.0
+    for q in range(free_wires.shape[0]):
+        b = dof[free_wires[q]]
+        for c in range(2):
+            m = abs(step[b] * d[b, c])
+            if m > max_move:
+                max_move = m
+    return step, trial, n_hit, max_move
+
+
+@njit(cache=True)
+def select_pairs(pi, pj, mask, both):
+    """Indices of the pairs with both ends in ``mask`` (``both``), or either end.
+
+    ``np.flatnonzero(mask[pi] & mask[pj])`` (or ``|``) in one pass.
+    """
+    out = np.empty(pi.shape[0], np.int64)
+    m = 0
+    for k in range(pi.shape[0]):
+        a = mask[pi[k]]
+        b = mask[pj[k]]
+        if (a and b) if both else (a or b):
+            out[m] = k
+            m += 1
+    return out[:m].copy()
+
+
+@njit(cache=True)
+def max_moved(u, ref, wires):
+    """Largest ``|u - ref|`` component over the rows ``wires``; 0 if none."""
+    out = 0.0
+    for q in range(wires.shape[0]):
+        k = wires[q]
+        for c in range(2):
+            m = abs(u[k, c] - ref[k, c])
+            if m > out:
+                out = m
+    return out
+
+
+@njit(cache=True)
+def _pairwise_block(a, lo, n):
+    """NumPy's pairwise-summation leaf: a block of at most 128 values."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise_sum(a):
+    """``np.sum(a)`` of a 1-d float array with NumPy's pairwise summation (same bits).
+
+    NumPy splits ``n > 128`` values into halves (the first rounded down to a
+    multiple of 8) and adds the two sums; done here with an explicit stack.
+    """
+    stack_lo = np.empty(128, np.int64)
+    stack_n = np.empty(128, np.int64)
+    partial = np.empty(128)
+    state = np.zeros(128, np.int64)  # 0: split pending, 1: first half done
+    top = 0
+    stack_lo[0] = 0
+    stack_n[0] = a.shape[0]
+    result = 0.0
+    have = False
+    while top >= 0:
+        lo = stack_lo[top]
+        n = stack_n[top]
+        if n <= 128 or state[top] == 2:
+            if state[top] != 2:
+                value = _pairwise_block(a, lo, n)
+            else:
+                value = partial[top]
+            top -= 1
+            if top < 0:
+                result = value
+                have = True
+                break
+            if state[top] == 0:  # first half finished: do the second
+                partial[top] = value
+                state[top] = 1
+                n2 = stack_n[top] // 2
+                n2 -= n2 % 8
+                top += 1
+                stack_lo[top] = stack_lo[top - 1] + n2
+                stack_n[top] = stack_n[top - 1] - n2
+                state[top] = 0
+            else:  # second half finished
+                partial[top] = partial[top] + value
+                state[top] = 2
+            continue
+        n2 = n // 2
+        n2 -= n2 % 8
+        top += 1
+        stack_lo[top] = lo
+        stack_n[top] = n2
+        state[top] = 0
+    return result if have else 0.0
+
+
+@njit(cache=True)
+def spring_terms(u, wires, kappa, want_grad):
+    """Energy ``sum kappa |u|^2 / 2`` and gradient rows of linear cantilevers.
+
+    ``wires`` selects the rows of ``u``; ``kappa`` is their stiffness.
+    Bit-identical to ``0.5 * np.sum(kappa * np.einsum("ij,ij->i", uu, uu))``
+    and ``kappa[:, None] * uu`` (same products, NumPy's pairwise sum).
+    """
+    n = kappa.shape[0]
+    q = np.empty(n)
+    grad = np.empty((n if want_grad else 0, 2))
+    for k in range(n):
+        w = wires[k]
+        x = u[w, 0]
+        y = u[w, 1]
+        q[k] = kappa[k] * (x * x + y * y)
+        if want_grad:
+            grad[k, 0] = kappa[k] * x
+            grad[k, 1] = kappa[k] * y
+    return 0.5 * _pairwise_sum(q), grad

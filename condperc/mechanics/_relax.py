@@ -66,7 +66,17 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
-from ._kernels import assemble_hessian, bundle_system, contact_fractions, pcg
+from ._kernels import (
+    assemble_hessian,
+    bundle_system,
+    pair_energy,
+    pair_terms,
+    pair_terms_rows,
+    pcg,
+    select_pairs,
+    spring_terms,
+    trial_step,
+)
 from ._model import SKIN, ArrayModel
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
@@ -205,7 +215,7 @@ class _Linear:
 
     def __init__(self, view, gw, h_s, h_p, lab):
         nb = self.nb = view.nb
-        self.mdiag = view.mass.astype(float)
+        self.mdiag = view.mdiag
         (self.grad, self.dspring, self.ddiag, self.qi, self.qj,
          self.qh) = bundle_system(view.wire_dof, gw, h_s, view.pi, view.pj, view.dof, lab,
                                   h_p, nb)
@@ -247,12 +257,16 @@ def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.nda
     """Smallest displacement of the ``movable`` tips that puts every pair in ``cons``
     at the contact distance (Gauss-Newton on the constraints); None if infeasible."""
     target = model.two_r + model.d0
-    col = {int(k): c for c, k in enumerate(movable)}
+    col = np.full(model.n, -1, np.int64)
+    col[movable] = np.arange(movable.size)
+    ca, cb = col[cons[:, 0]], col[cons[:, 1]]
+    ra, rb = np.flatnonzero(ca >= 0), np.flatnonzero(cb >= 0)
+    ca, cb = 2 * ca[ra], 2 * cb[rb]
+    sa, sb = model.sites[cons[:, 0]], model.sites[cons[:, 1]]
     uu = u.copy()
     box = np.array(model.box)
     for _ in range(30):
-        x = model.positions(uu)
-        d = x[cons[:, 0]] - x[cons[:, 1]]
+        d = (sa + uu[cons[:, 0]]) - (sb + uu[cons[:, 1]])
         if box[0] > 0:
             d -= box * np.rint(d / box)
         r = np.sqrt((d * d).sum(1))
@@ -261,11 +275,10 @@ def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.nda
             return uu
         n = d / r[:, None]
         jac = np.zeros((cons.shape[0], 2 * movable.size))
-        for m, (a, b) in enumerate(cons):
-            if a in col:
-                jac[m, 2 * col[a]:2 * col[a] + 2] += n[m]
-            if b in col:
-                jac[m, 2 * col[b]:2 * col[b] + 2] -= n[m]
+        jac[ra, ca] = n[ra, 0]  # a pair's two tips are different unknowns
+        jac[ra, ca + 1] = n[ra, 1]
+        jac[rb, cb] = -n[rb, 0]
+        jac[rb, cb + 1] = -n[rb, 1]
         y, *_ = np.linalg.lstsq(jac @ jac.T, c, rcond=1e-12)
         step = -(jac.T @ y).reshape(-1, 2)
         if np.abs(step).max() > 0.5:  # not a small adjustment: refuse
@@ -295,7 +308,7 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
     for _ in range(ZIP_ROUNDS):
         lab = bundles.label
         mem = lab == root
-        both = np.flatnonzero(mem[model.pi] & mem[model.pj])
+        both = select_pairs(model.pi, model.pj, mem, True)
         gap = model.gaps(u, both)[0]
         idx = both[gap < model.g_on]
         gap = gap[gap < model.g_on]
@@ -323,7 +336,7 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
         if trial is not None:
             moved = np.zeros(model.n, bool)
             moved[movable] = True
-            g_t = model.gaps(trial, np.flatnonzero(moved[model.pi] | moved[model.pj]))[0]
+            g_t = model.gaps(trial, select_pairs(model.pi, model.pj, moved, False))[0]
             if g_t.size and g_t.min() < model.d0 * (1.0 - 1e-9):
                 trial = None
         if trial is None:
@@ -364,20 +377,23 @@ class _View:
             dof = np.where(inside & (dof >= 0), remap[np.maximum(dof, 0)], -1)
             nb, mass = keep.size, mass[keep]
             self.wires = np.flatnonzero(inside)
-            self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+            self.sel = select_pairs(model.pi, model.pj, inside, False)
         else:
             self.wires = None
             self.sel = None
         self.local = region is not None
         self.dof, self.nb, self.mass = dof, nb, mass
+        self.mdiag = mass.astype(float)  # drag of each bundle
         self.list_id = model.list_id
+        self._kappa = self._h_s = self._row = None
         self._set_pairs(model)
 
     def _set_pairs(self, model):
         if self.sel is None:
-            self.pi, self.pj = model.pi, model.pj
+            self.pi, self.pj, self.coef = model.pi, model.pj, model.coef()
         else:
             self.pi, self.pj = model.pi[self.sel], model.pj[self.sel]
+            self.coef = model.coef()[self.sel]
         self.wire_dof = self.dof if self.wires is None else self.dof[self.wires]
         if self.wires is None:
             self.free_wires = np.flatnonzero(self.dof >= 0)
@@ -390,21 +406,50 @@ class _View:
             if self.local:
                 inside = np.zeros(model.n, bool)
                 inside[self.wires] = True
-                self.sel = np.flatnonzero(inside[model.pi] | inside[model.pj])
+                self.sel = select_pairs(model.pi, model.pj, inside, False)
             self.list_id = model.list_id
             self._set_pairs(model)
 
+    def _rows_of(self, model: ArrayModel) -> np.ndarray:
+        return model.all_wires if self.wires is None else self.wires
+
+    def _springs(self, model: ArrayModel, u, want_hessian: bool):
+        """:meth:`ArrayModel.springs` of the view's wires (linear law: cached stiffness)."""
+        if model.elastica is not None:
+            return model.springs(u, want_hessian, wires=self.wires)
+        if self._kappa is None:  # the lengths are fixed during one relaxation
+            ell = model.ell if self.wires is None else model.ell[self.wires]
+            self._kappa = ell**-3
+            self._h_s = np.zeros((ell.size, 3))
+            self._h_s[:, 0] = self._kappa
+            self._h_s[:, 2] = self._kappa
+        energy, grad = spring_terms(u, self._rows_of(model), self._kappa, True)
+        return energy, grad, self._h_s
+
     def evaluate(self, model: ArrayModel, u, lab, want_hessian=True):
         """Energy (of the view's springs and pairs), wire-gradient rows, blocks."""
-        e_s, g_s, h_s = model.springs(u, want_hessian, wires=self.wires)
-        e_p, g_p, h_p, gap, _ = model.pairs(u, lab, want_hessian, subset=self.sel)
-        if self.wires is not None:
-            g_p = g_p[self.wires]
+        e_s, g_s, h_s = self._springs(model, u, want_hessian)
+        if self.wires is None:
+            e_p, g_p, h_p, gap, _ = pair_terms(self.pi, self.pj, model.sites, u, model.box[0],
+                                               model.box[1], lab, self.coef, model.two_r,
+                                               model.g_on, model.width, want_hessian)
+        else:  # gradient rows of the view's wires only
+            if self._row is None:
+                self._row = np.full(model.n, -1, np.int64)
+                self._row[self.wires] = np.arange(self.wires.size)
+            e_p, g_p, h_p, gap, _ = pair_terms_rows(
+                self.pi, self.pj, model.sites, u, model.box[0], model.box[1], lab, self.coef,
+                model.two_r, model.g_on, model.width, want_hessian, self._row, self.wires.size)
         return e_s + e_p, g_s + g_p, h_s, h_p, gap
 
     def energy(self, model: ArrayModel, u, lab) -> float:
-        return (model.springs(u, False, wires=self.wires)[0]
-                + model.pairs(u, lab, False, subset=self.sel)[0])
+        if model.elastica is not None or self._kappa is None:
+            e_s = self._springs(model, u, False)[0]
+        else:
+            e_s = spring_terms(u, self._rows_of(model), self._kappa, False)[0]
+        return e_s + pair_energy(self.pi, self.pj, model.sites, u, model.box[0],
+                                 model.box[1], lab, self.coef, model.two_r, model.g_on,
+                                 model.width)
 
 
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
@@ -441,7 +486,7 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
         bundles.union(i, j)
         formed += contacts.add(i, j, t)
         # other pairs of the two bundles that touch too (within CONTACT_EPS)
-        touching = np.flatnonzero(members[model.pi] | members[model.pj])
+        touching = select_pairs(model.pi, model.pj, members, False)
         both = touching[members[model.pi[touching]] & members[model.pj[touching]]]
         g_b = model.gaps(u, both)[0]
         for q in both[g_b < model.d0 + CONTACT_EPS]:
@@ -456,7 +501,7 @@ def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
     """Wires moving by more than LOCAL_FRACTION of the largest move, plus neighbours."""
     inside = np.sqrt((dw * dw).sum(1)) > LOCAL_FRACTION * dmax
     for _ in range(LOCAL_HOPS):
-        grow = inside[model.pi] | inside[model.pj]
+        grow = select_pairs(model.pi, model.pj, inside, False)
         inside[model.pi[grow]] = True
         inside[model.pj[grow]] = True
     return np.flatnonzero(inside)
@@ -468,8 +513,8 @@ def _components(model: ArrayModel, region: np.ndarray) -> list[np.ndarray]:
 
     inside = np.zeros(model.n, bool)
     inside[region] = True
-    both = inside[model.pi] & inside[model.pj]
-    graph = sp.coo_matrix((np.ones(int(both.sum())), (model.pi[both], model.pj[both])),
+    both = select_pairs(model.pi, model.pj, inside, True)
+    graph = sp.coo_matrix((np.ones(both.size), (model.pi[both], model.pj[both])),
                           shape=(model.n, model.n))
     _, label = connected_components(graph, directed=False)
     label = label[region]
@@ -588,33 +633,16 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         # the trust radius, so a snap takes a few steps whatever sigma is.
         alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
         alpha = min(alpha, 0.25 * SKIN / dmax)
+        cross_gap = model.d0 * (1.0 - 1e-9)
         for _ in range(40):  # backtracking line search
-            frac = contact_fractions(view.pi, view.pj, model.sites, u, d, dof, model.box[0],
-                                     model.box[1], lab, model.two_r + model.d0, alpha)
-            hit = np.flatnonzero(np.isfinite(frac))
-            step = np.full(nb, alpha)
-            if hit.size:
-                # contact events: each bundle stops where its first contact forms
-                for side in (view.pi[hit], view.pj[hit]):
-                    b = dof[side]
-                    okb = b >= 0
-                    np.minimum.at(step, b[okb], frac[hit][okb])
-            move = step[dof[fw], None] * d[dof[fw]]
-            trial = u.copy()
-            trial[fw] += move
-            if hit.size:
-                g_t = model.pairs(trial, lab, want_hessian=False, subset=view.sel)[3]
-                inter = lab[view.pi] != lab[view.pj]
-                if np.any(inter & (g_t < model.d0 * (1.0 - 1e-9))):
-                    # separate stops made another pair cross: all stop at the first contact
-                    step[:] = float(frac[hit].min())
-                    move = step[dof[fw], None] * d[dof[fw]]
-                    trial = u.copy()
-                    trial[fw] += move
+            # contact events: each bundle stops where its first contact forms
+            step, trial, n_hit, max_move = trial_step(
+                view.pi, view.pj, model.sites, u, d, dof, model.box[0], model.box[1], lab,
+                model.two_r, model.two_r + model.d0, alpha, fw, cross_gap)
             e_t = view.energy(model, trial, lab)
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
-            if e_t <= energy + 1e-4 * slope or tiny or (hit.size and e_t <= energy):
+            if e_t <= energy + 1e-4 * slope or tiny or (n_hit and e_t <= energy):
                 break
             alpha *= 0.5
         else:
@@ -628,10 +656,10 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         # random probe of positive_definite then checks)
         pd_here = (newton and not view.local
                    and (lin.direct or lin.cg_iterations > 0)
-                   and float(np.max(np.abs(move), initial=0.0)) < 1e-6)
+                   and max_move < 1e-6)
         if not newton:
             sigma *= 0.25
-        if hit.size:
+        if n_hit:
             n_new = _merge_contacts(model, u, bundles, t, contacts, view.sel)
             if n_new:
                 info.contacts += n_new
