@@ -186,7 +186,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
             collapse = str(exc)
 
     _figures(out, figs, analyses, fss_results, collapse)
-    numbers = _numbers(analyses, collapse, size_onsets)
+    t_range = ((float(times[0]), float(times[-1])) if fss_results else (-math.inf, math.inf))
+    numbers = _numbers(analyses, collapse, size_onsets, t_range)
     study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
     _write_report(study, runs, size, sizes, fss_boundary, fss_t_max)
     return study
@@ -271,10 +272,12 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
         _savefig(plot_conductance(s, res.dataset), figs / f"conductance_{name}.png")
 
     if fss_results:
+        t_all = next(iter(fss_results.values())).times
         good = (collapse is not None and not isinstance(collapse, str)
                 and collapse_ok(dict(t_c=[collapse.p_c, collapse.p_c_err],
                                      nu=[collapse.nu, collapse.nu_err],
-                                     chi2_per_dof=collapse.chi2_per_dof)))
+                                     chi2_per_dof=collapse.chi2_per_dof,
+                                     t_range=(t_all[0], t_all[-1]))))
         fig = _figure(figsize=(10, 4) if good else (5.5, 4))
         ax1 = fig.add_subplot(1, 2, 1) if good else fig.add_subplot()
         ax2 = fig.add_subplot(1, 2, 2) if good else None
@@ -292,7 +295,8 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
                           f"ν = {collapse.nu:.2f} ± {collapse.nu_err:.2f}")
         else:
             why = ("no collapse" if collapse is None or isinstance(collapse, str) else
-                   f"the curves do not collapse (χ²/dof = {collapse.chi2_per_dof:.1f})")
+                   f"no collapse with a finite t_c (best fit: t_c = {collapse.p_c:.3g}, "
+                   f"ν = {collapse.nu:.3g}, χ²/dof = {collapse.chi2_per_dof:.1f})")
             ax1.set_title(f"P_span(t) by array size: {why}", fontsize=9)
         _savefig(fig, figs / "fss.png")
 
@@ -305,7 +309,7 @@ def _val(fit, attr="exponent"):
     return [float(getattr(fit, attr)), float(getattr(fit, attr + "_err"))]
 
 
-def _numbers(analyses, collapse, size_onsets) -> dict:
+def _numbers(analyses, collapse, size_onsets, t_range=(-math.inf, math.inf)) -> dict:
     out: dict[str, Any] = {}
     for name, a in analyses.items():
         r = a.relations
@@ -325,7 +329,8 @@ def _numbers(analyses, collapse, size_onsets) -> dict:
         )
     if collapse is not None and not isinstance(collapse, str):
         out["fss"] = dict(t_c=[collapse.p_c, collapse.p_c_err], nu=[collapse.nu, collapse.nu_err],
-                          chi2_per_dof=collapse.chi2_per_dof, sizes=list(collapse.sizes))
+                          chi2_per_dof=collapse.chi2_per_dof, sizes=list(collapse.sizes),
+                          t_range=list(t_range))
     elif isinstance(collapse, str):
         out["fss"] = dict(problem=collapse)
     out["onset_by_size"] = {str(L): _val(f, "t_c") for L, f in size_onsets.items()}
@@ -405,8 +410,9 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
     fss = n.get("fss")
     if fss and "t_c" in fss:
         verdict = ("a good collapse" if collapse_ok(fss) else
-                   "the curves do NOT collapse (chi2/dof far above 1, errors unbounded), so "
-                   "these are not estimates of t_c and nu")
+                   "the curves do NOT collapse onto one curve with a finite t_c inside the "
+                   "etch and a plausible nu (chi2/dof, errors or the values themselves are "
+                   "off), so these are not estimates of t_c and nu")
         rep.paragraph(f"Data collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
                       f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])}, "
                       f"χ²/dof = {fss['chi2_per_dof']:.2f}: {verdict}. Exact 2D percolation "
@@ -428,11 +434,18 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
 
 
 def collapse_ok(fss: dict) -> bool:
-    """Whether a data collapse is usable: chi2/dof of order 1 and finite, small errors."""
+    """Whether a data collapse is usable.
+
+    chi2/dof of order 1, finite errors smaller than the values, t_c inside the
+    etch times measured, and 0.1 < nu < 10 (outside that range the scaled
+    variable hardly depends on L, and any set of curves "collapses").
+    """
     t_c, t_err = fss["t_c"]
     nu, nu_err = fss["nu"]
+    t_lo, t_hi = fss.get("t_range", (-math.inf, math.inf))
     return (fss["chi2_per_dof"] < 3 and math.isfinite(t_err) and math.isfinite(nu_err)
-            and nu_err < nu and t_err < 0.25 * abs(t_c))
+            and nu_err < nu and t_err < 0.25 * abs(t_c) and t_lo <= t_c <= t_hi
+            and 0.1 < nu < 10)
 
 
 def onset_trend(onsets: dict) -> str:
@@ -443,13 +456,17 @@ def onset_trend(onsets: dict) -> str:
     (l0, (t0, e0)), (l1, (t1, e1)) = known[0], known[-1]
     gap = t1 - t0
     sigma = math.hypot(e0, e1)
+    word = "grows" if gap > 0 else "falls"
     if abs(gap) > 3 * sigma:
-        word = "grows" if gap > 0 else "falls"
         return (f"t_c does not settle: it {word} from {t0:.2f} at L = {l0} to {t1:.2f} at "
                 f"L = {l1} ({abs(gap) / sigma:.0f} sigma), so in this model the onset of "
-                "spanning moves to later etch times as the array grows.")
-    return (f"t_c settles within the errors: {t0:.2f} ± {e0:.2f} at L = {l0}, "
-            f"{t1:.2f} ± {e1:.2f} at L = {l1}.")
+                "spanning moves with the array size.")
+    if abs(gap) <= sigma:
+        return (f"t_c settles within the errors: {t0:.2f} ± {e0:.2f} at L = {l0}, "
+                f"{t1:.2f} ± {e1:.2f} at L = {l1}.")
+    return (f"Undecided: t_c {word} from {t0:.2f} ± {e0:.2f} at L = {l0} to {t1:.2f} ± "
+            f"{e1:.2f} at L = {l1} ({abs(gap) / sigma:.1f} sigma); more runs or sizes are "
+            "needed to tell whether it settles.")
 
 
 def _differences(n) -> list[str]:
