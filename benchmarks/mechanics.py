@@ -58,14 +58,15 @@ def _report(preset: str, size: int, seed: int, zipping: bool = True) -> None:
 
 def _one(size: int, seed: int, direct: bool = False):
     params = cp.preset("paper", rows=size, cols=size)
-    saved = _relax.DIRECT_MAX
-    _relax.DIRECT_MAX = 10**9 if direct else saved
+    saved = _relax.DIRECT_MAX, _relax.DENSE_MAX
+    if direct:  # every solve by SuperLU, even the few-bundle ones
+        _relax.DIRECT_MAX, _relax.DENSE_MAX = 10**9, 0
     try:
         t0 = time.perf_counter()
         run = cp.simulate_etch(params, rng=seed)
         wall = time.perf_counter() - t0
     finally:
-        _relax.DIRECT_MAX = saved
+        _relax.DIRECT_MAX, _relax.DENSE_MAX = saved
     steps = round(params.t_max / params.dt)
     return wall, steps, int(run.iterations.sum()), len(run.contacts)
 

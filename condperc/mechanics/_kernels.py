@@ -776,3 +776,60 @@ def spring_terms(u, wires, kappa, want_grad):
             grad[k, 0] = kappa[k] * x
             grad[k, 1] = kappa[k] * y
     return 0.5 * _pairwise_sum(q), grad
+
+
+@njit(cache=True)
+def dense_solve(dspring, qi, qj, qh, shift, rhs):
+    """Solve ``(H + diag(shift)) x = rhs`` by dense Cholesky, for a few bundles.
+
+    ``H`` as in :func:`pcg`.  Returns ``(x, ok)``; ``ok`` is False (and ``x``
+    meaningless) when the matrix is not positive definite, which the
+    Cholesky pivots decide exactly.  ``O(nb^3)``: for ``2 nb <= 16`` unknowns.
+    """
+    nb = dspring.shape[0]
+    m = 2 * nb
+    a = np.zeros((m, m))
+    for b in range(nb):
+        a[2 * b, 2 * b] = dspring[b, 0] + shift[b]
+        a[2 * b, 2 * b + 1] = dspring[b, 1]
+        a[2 * b + 1, 2 * b] = dspring[b, 1]
+        a[2 * b + 1, 2 * b + 1] = dspring[b, 2] + shift[b]
+    for k in range(qi.shape[0]):
+        for s in range(2):
+            bs = qi[k] if s == 0 else qj[k]
+            if bs < 0:
+                continue
+            for t in range(2):
+                bt = qi[k] if t == 0 else qj[k]
+                if bt < 0:
+                    continue
+                sign = 1.0 if s == t else -1.0
+                a[2 * bs, 2 * bt] += sign * qh[k, 0]
+                a[2 * bs, 2 * bt + 1] += sign * qh[k, 1]
+                a[2 * bs + 1, 2 * bt] += sign * qh[k, 1]
+                a[2 * bs + 1, 2 * bt + 1] += sign * qh[k, 2]
+    x = rhs.copy().reshape(m)
+    for j in range(m):  # Cholesky, lower triangle in place
+        d = a[j, j]
+        for k in range(j):
+            d -= a[j, k] * a[j, k]
+        if not d > 0.0:
+            return x.reshape(nb, 2), False
+        d = np.sqrt(d)
+        a[j, j] = d
+        for i in range(j + 1, m):
+            s = a[i, j]
+            for k in range(j):
+                s -= a[i, k] * a[j, k]
+            a[i, j] = s / d
+    for i in range(m):  # L y = b
+        s = x[i]
+        for k in range(i):
+            s -= a[i, k] * x[k]
+        x[i] = s / a[i, i]
+    for i in range(m - 1, -1, -1):  # L^T x = y
+        s = x[i]
+        for k in range(i + 1, m):
+            s -= a[k, i] * x[k]
+        x[i] = s / a[i, i]
+    return x.reshape(nb, 2), True

@@ -30,9 +30,9 @@ The method, and why (measured on the paper preset; see BENCHMARKS.md):
   of the overdamped motion ``M du/dtau = -grad``, stepped to the trust
   radius ``TRUST`` so that a snap takes a few steps and a cascade follows
   the overdamped path from pair to pair instead of jumping over a
-  neighbour.  Small systems are solved by SuperLU in symmetric mode, whose
-  pivots give the inertia exactly; above ``DIRECT_MAX`` unknowns by
-  matrix-free block-Jacobi preconditioned CG, which stops on negative
+  neighbour.  Small systems (a few bundles) are solved by a compiled
+  dense Cholesky, whose pivots decide positive definiteness exactly;
+  above ``DIRECT_MAX`` unknowns by matrix-free block-Jacobi preconditioned CG, which stops on negative
   curvature (SuperLU costs 105 ms per factorisation at 100 x 100 and 1.3 s
   at 300 x 300, measured).
 * **Localisation.**  When a Newton step fails somewhere in a large array,
@@ -69,6 +69,7 @@ from .._errors import ConvergenceError
 from ._kernels import (
     assemble_hessian,
     bundle_system,
+    dense_solve,
     pair_energy,
     pair_terms,
     pair_terms_rows,
@@ -198,6 +199,9 @@ def _factor(a):
 #: regions of a cascade scipy's sparse overhead makes it slower: a 20 x 20
 #: etch takes 0.9 s with CG above 16 unknowns, 2.2-2.6 s with LU up to 200.
 DIRECT_MAX = 16
+#: Up to this many unknowns the direct solve is a dense Cholesky (compiled;
+#: its pivots decide positive definiteness as SuperLU's do), not SuperLU.
+DENSE_MAX = 16
 #: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
 CG_RTOL_NEWTON = 1e-6
 CG_RTOL_FLOW = 1e-3
@@ -207,8 +211,9 @@ CG_MAXIT = 2000
 class _Linear:
     """The bundle Hessian at one point, and solves with ``H + sigma M``.
 
-    Small systems use SuperLU in symmetric mode, whose pivots give the
-    inertia exactly; large ones use matrix-free block-Jacobi preconditioned
+    Small systems use a dense Cholesky (up to ``DENSE_MAX`` unknowns) or
+    SuperLU in symmetric mode, whose pivots decide positive definiteness
+    exactly; large ones use matrix-free block-Jacobi preconditioned
     CG, which meets negative curvature when ``H + sigma M`` is not positive
     definite.
     """
@@ -222,13 +227,18 @@ class _Linear:
         ddiag = self.ddiag
         self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
         self.direct = 2 * nb <= DIRECT_MAX
+        self.dense = 2 * nb <= DENSE_MAX
         self.cg_iterations = 0
-        if self.direct:
+        if self.direct and not self.dense:
             rows, cols, vals = assemble_hessian(self.dspring, self.qi, self.qj, self.qh)
             self.hess = sp.csc_matrix((vals, (rows, cols)), shape=(2 * nb, 2 * nb))
 
     def solve(self, rhs: np.ndarray, sigma: float):
         """``(H + sigma M)^-1 rhs`` (nb, 2), or None if that matrix is not positive definite."""
+        if self.dense:
+            x, ok = dense_solve(self.dspring, self.qi, self.qj, self.qh, sigma * self.mdiag,
+                                np.ascontiguousarray(rhs))
+            return x if ok else None
         if self.direct:
             a = self.hess
             if sigma:
@@ -241,6 +251,9 @@ class _Linear:
         return x if status == 0 else None
 
     def positive_definite(self, rng: np.random.Generator) -> bool:
+        if self.dense:
+            return dense_solve(self.dspring, self.qi, self.qj, self.qh, 0.0 * self.mdiag,
+                               np.zeros((self.nb, 2)))[1]
         if self.direct:
             return _factor(self.hess) is not None
         probe = rng.standard_normal((self.nb, 2))
