@@ -297,7 +297,7 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
             why = ("no collapse" if collapse is None or isinstance(collapse, str) else
                    f"no collapse with a finite t_c (best fit: t_c = {collapse.p_c:.3g}, "
                    f"ν = {collapse.nu:.3g}, χ²/dof = {collapse.chi2_per_dof:.1f})")
-            ax1.set_title(f"P_span(t) by array size: {why}", fontsize=9)
+            ax1.set_title(f"P_span(t) by array size\n{why}", fontsize=8)
         _savefig(fig, figs / "fss.png")
 
 
@@ -450,9 +450,15 @@ def collapse_ok(fss: dict) -> bool:
 
 def onset_trend(onsets: dict) -> str:
     """One sentence on whether the fitted onset settles as the array grows."""
-    known = [(int(L), v) for L, v in onsets.items() if v is not None]
+    # An onset known to worse than one etch-time unit (the snapshot spacing) says
+    # nothing about a trend: such sizes are named, not used.
+    known = [(int(L), v) for L, v in onsets.items() if v is not None and v[1] <= 1.0]
+    vague = [str(L) for L, v in onsets.items() if v is None or v[1] > 1.0]
+    note = (f" (L = {', '.join(vague)}: onset not determined to one etch-time unit, "
+            "left out)" if vague else "")
     if len(known) < 2:
-        return "Too few sizes with a fitted onset to tell whether t_c settles."
+        return "Too few sizes with a well-determined onset to tell whether t_c settles" + (
+            note + ".")
     (l0, (t0, e0)), (l1, (t1, e1)) = known[0], known[-1]
     gap = t1 - t0
     sigma = math.hypot(e0, e1)
@@ -460,13 +466,13 @@ def onset_trend(onsets: dict) -> str:
     if abs(gap) > 3 * sigma:
         return (f"t_c does not settle: it {word} from {t0:.2f} at L = {l0} to {t1:.2f} at "
                 f"L = {l1} ({abs(gap) / sigma:.0f} sigma), so in this model the onset of "
-                "spanning moves with the array size.")
+                f"spanning moves with the array size{note}.")
     if abs(gap) <= sigma:
         return (f"t_c settles within the errors: {t0:.2f} ± {e0:.2f} at L = {l0}, "
-                f"{t1:.2f} ± {e1:.2f} at L = {l1}.")
+                f"{t1:.2f} ± {e1:.2f} at L = {l1}{note}.")
     return (f"Undecided: t_c {word} from {t0:.2f} ± {e0:.2f} at L = {l0} to {t1:.2f} ± "
-            f"{e1:.2f} at L = {l1} ({abs(gap) / sigma:.1f} sigma); more runs or sizes are "
-            "needed to tell whether it settles.")
+            f"{e1:.2f} at L = {l1} ({abs(gap) / sigma:.1f} sigma){note}; more runs or sizes "
+            "are needed to tell whether it settles.")
 
 
 def _differences(n) -> list[str]:
