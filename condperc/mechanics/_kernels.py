@@ -27,6 +27,17 @@ def _switch(g, g_on, width):
     return s, ds, d2s
 
 
+@njit(cache=True, inline="always")
+def _separation(sites, u, i, j, box_x, box_y):
+    """Vector from tip j to tip i, minimum image when periodic (box_x > 0)."""
+    dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
+    dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
+    if box_x > 0.0:
+        dx -= box_x * np.rint(dx / box_x)
+        dy -= box_y * np.rint(dy / box_y)
+    return dx, dy
+
+
 @njit(cache=True)
 def pair_terms(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
                want_hessian):
@@ -62,50 +73,9 @@ def pair_terms(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
     dvec : (P, 2) unit vectors from tip j to tip i
     """
     n = u.shape[0]
-    p = pi.shape[0]
-    grad = np.zeros((n, 2))
-    hess = np.zeros((p, 3))
-    gap = np.empty(p)
-    dvec = np.empty((p, 2))
-    energy = 0.0
-    for k in range(p):
-        i = pi[k]
-        j = pj[k]
-        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
-        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
-        if box_x > 0.0:
-            dx -= box_x * np.rint(dx / box_x)
-            dy -= box_y * np.rint(dy / box_y)
-        r = np.sqrt(dx * dx + dy * dy)
-        g = r - two_r
-        gap[k] = g
-        nx = dx / r
-        ny = dy / r
-        dvec[k, 0] = nx
-        dvec[k, 1] = ny
-        if bundle[i] == bundle[j] or g >= g_on + width:
-            continue
-        a = coef[k]
-        if g <= 0.0:
-            g = 1e-12  # never reached: contact events stop every gap at D0 > 0
-        gm15 = g ** -1.5
-        e = -2.0 / 3.0 * a * gm15
-        du = a * gm15 / g
-        s, ds, d2s = _switch(g, g_on, width)
-        energy += e * s
-        dphi = du * s + e * ds
-        grad[i, 0] += dphi * nx
-        grad[i, 1] += dphi * ny
-        grad[j, 0] -= dphi * nx
-        grad[j, 1] -= dphi * ny
-        if want_hessian:
-            d2u = -2.5 * du / g
-            d2phi = d2u * s + 2.0 * du * ds + e * d2s
-            t = dphi / r
-            hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
-            hess[k, 1] = (d2phi - t) * nx * ny
-            hess[k, 2] = d2phi * ny * ny + t * (1.0 - ny * ny)
-    return energy, grad, hess, gap, dvec
+    # every tip in its own row: the same terms in the same order as the rows variant
+    return pair_terms_rows(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width,
+                           want_hessian, np.arange(n), n)
 
 
 @njit(cache=True)
@@ -125,11 +95,7 @@ def pair_terms_rows(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, w
     for k in range(p):
         i = pi[k]
         j = pj[k]
-        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
-        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
-        if box_x > 0.0:
-            dx -= box_x * np.rint(dx / box_x)
-            dy -= box_y * np.rint(dy / box_y)
+        dx, dy = _separation(sites, u, i, j, box_x, box_y)
         r = np.sqrt(dx * dx + dy * dy)
         g = r - two_r
         gap[k] = g
@@ -248,11 +214,7 @@ def contact_fractions(pi, pj, sites, u, step, dof, box_x, box_y, bundle, contact
         j = pj[k]
         if bundle[i] == bundle[j]:
             continue
-        rx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
-        ry = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
-        if box_x > 0.0:
-            rx -= box_x * np.rint(rx / box_x)
-            ry -= box_y * np.rint(ry / box_y)
+        rx, ry = _separation(sites, u, i, j, box_x, box_y)
         dx = 0.0
         dy = 0.0
         if dof[i] >= 0:
@@ -389,11 +351,7 @@ def pair_gaps(pi, pj, sites, u, box_x, box_y, two_r):
     for k in range(p):
         i = pi[k]
         j = pj[k]
-        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
-        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
-        if box_x > 0.0:
-            dx -= box_x * np.rint(dx / box_x)
-            dy -= box_y * np.rint(dy / box_y)
+        dx, dy = _separation(sites, u, i, j, box_x, box_y)
         r = np.sqrt(dx * dx + dy * dy)
         gap[k] = r - two_r
         dvec[k, 0] = dx / r
@@ -559,11 +517,7 @@ def pair_energy(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width
         j = pj[k]
         if bundle[i] == bundle[j]:
             continue
-        dx = sites[i, 0] + u[i, 0] - sites[j, 0] - u[j, 0]
-        dy = sites[i, 1] + u[i, 1] - sites[j, 1] - u[j, 1]
-        if box_x > 0.0:
-            dx -= box_x * np.rint(dx / box_x)
-            dy -= box_y * np.rint(dy / box_y)
+        dx, dy = _separation(sites, u, i, j, box_x, box_y)
         r = np.sqrt(dx * dx + dy * dy)
         g = r - two_r
         if g >= g_on + width:
@@ -623,11 +577,7 @@ def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r,
             j = pj[k]
             if bundle[i] == bundle[j]:
                 continue
-            dx = sites[i, 0] + trial[i, 0] - sites[j, 0] - trial[j, 0]
-            dy = sites[i, 1] + trial[i, 1] - sites[j, 1] - trial[j, 1]
-            if box_x > 0.0:
-                dx -= box_x * np.rint(dx / box_x)
-                dy -= box_y * np.rint(dy / box_y)
+            dx, dy = _separation(sites, trial, i, j, box_x, box_y)
             if np.sqrt(dx * dx + dy * dy) - two_r < cross_gap:
                 cross = True
                 break
