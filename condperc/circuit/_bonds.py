@@ -7,19 +7,10 @@ the paper's axis can be used.
 
 from __future__ import annotations
 
-import numpy as np
-
 from .._history import ContactHistory, Contacts
+from ..percolation._random import lattice_bonds, random_bond_history
 
 __all__ = ["lattice_bonds", "uniform_bond_history"]
-
-
-def lattice_bonds(rows: int, cols: int) -> np.ndarray:
-    """(M, 2) nearest-neighbour bonds of a ``rows x cols`` lattice, node ``r*cols + c``."""
-    node = np.arange(rows * cols, dtype=np.int64).reshape(rows, cols)
-    horizontal = np.column_stack((node[:, :-1].ravel(), node[:, 1:].ravel()))
-    vertical = np.column_stack((node[:-1, :].ravel(), node[1:, :].ravel()))
-    return np.vstack((horizontal, vertical))
 
 
 def uniform_bond_history(rows: int, cols: int, *, rng=None, t_scale: float = 1.0,
@@ -29,8 +20,6 @@ def uniform_bond_history(rows: int, cols: int, *, rng=None, t_scale: float = 1.0
     At time ``t_scale * p`` the contacts present are bond percolation at
     occupation probability ``p``.
     """
-    from ..percolation import random_bond_history
-
     h = random_bond_history(rows, cols, rng=rng, boundary=boundary)
     if t_scale == 1.0:
         return h
