@@ -21,7 +21,7 @@ import numpy as np
 
 from .._errors import CondpercError, NetlistError
 from .._history import ContactHistory
-from .._params import atomic_write_text
+from .._io import atomic_write_text
 from .._version import __version__
 from ._network import ResistorNetwork, _default_params, build_network, contact_resistances
 

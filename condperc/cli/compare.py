@@ -80,7 +80,7 @@ def _table(result) -> str:
 def run(args) -> int:
     from .. import labdata
     from .._errors import InputFileError, ParameterError
-    from ..labdata._files import atomic_write
+    from .._io import atomic_write_text as atomic_write
 
     # everything that can fail on the user's input happens before anything is written
     if args.time_offset != 0 and args.etch_rate is None:

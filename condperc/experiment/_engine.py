@@ -144,7 +144,7 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
         "largest": np.asarray(stats.largest, dtype=np.int64),
         "n_clusters": np.asarray(stats.n_clusters, dtype=np.int64),
         "strength": np.asarray(stats.strength, dtype=float),
-        "n_contacts": np.array([run.contacts.count_at(t) for t in times], dtype=np.int64),
+        "n_contacts": np.asarray(stats.n_contacts, dtype=np.int64),
         "conductance_S": conductance,
         "current_A": params.bias_voltage * conductance,
         "size_fraction": size_fractions(stats, params.n_wires),

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import CondpercError, InputFileError
-from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_text
+from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_text, make_folder
 from .._params import Params, save_params
 from .._version import __version__
 from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
@@ -71,13 +71,10 @@ class RunStore:
                 )
         elif path.is_dir() and any(path.iterdir()):
             raise CondpercError(f"{path}: is not empty and is not a condperc output folder")
-        try:
-            for sub in ("", "contacts", "runs", "figures"):
-                (path / sub).mkdir(parents=True, exist_ok=True)
-            if not os.access(path, os.W_OK):
-                raise PermissionError("not writable")
-        except OSError as exc:
-            raise InputFileError(f"{path}: cannot write the output folder ({exc})") from None
+        for sub in ("", "contacts", "runs", "figures"):
+            make_folder(path / sub)
+        if not os.access(path, os.W_OK):
+            raise InputFileError(f"{path}: cannot write the output folder (not writable)")
         store = cls(path, identity, runs)
         store._clean_temporaries()
         atomic_write_text(manifest, json.dumps(

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._files import atomic_output
+from .._io import atomic_path as atomic_output
 from ._fit import LabFit
 
 __all__ = ["plot_overlay", "plot_residuals", "save_figures"]

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputFileError, ParameterError
-from ._files import atomic_write
+from .._io import atomic_write_text as atomic_write
 from ._model import ModelCurve, ScaledModel
 from ._read import LabCurve, _factor
 
