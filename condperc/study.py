@@ -233,10 +233,10 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
             tt = np.linspace(t.min(), t.max(), 300)
             ax.plot(tt, a.onset(tt), "-", label=f"fit: t_c = {a.onset.t_c:.2f}, "
                     f"x = {a.onset.exponent:.2f}")
-        tt = np.linspace(PAPER_ONSET["t_c"], t.max(), 100)
         ax.set_xlabel("etch time t")
         ax.set_ylabel("P (spanning probability)")
-        ax.set_title(f"Fig. 6, {name} preset (paper: t_c = 4, x = 2.8)")
+        ax.set_title(f"Fig. 6, {name} preset (paper: t_c = {PAPER_ONSET['t_c']:g}, "
+                     f"x = {PAPER_ONSET['exponent']:g})")
         ax.legend(fontsize=8)
         _savefig(fig, figs / f"fig6_{name}.png")
         # Figs. 7 and 8
