@@ -152,6 +152,9 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     sizes = _check_study_args(runs, sizes, fss_runs)
     if isinstance(size, bool) or not isinstance(size, int) or size < 3:
         raise ParameterError(f"size: must be an integer >= 3, got {size!r}")
+    # every ensemble's parameters are built (and so validated) before anything is written
+    fss_params = {L: preset("paper", rows=L, cols=L, boundary=fss_boundary, t_max=fss_t_max)
+                  for L in sizes}
     out = make_folder(out)
     figs = make_folder(out / "figures")
 
@@ -169,8 +172,7 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         crossings, times = [], None
         for L in sizes:
             n = fss_runs or max(20, runs if L <= 32 else runs // 4)
-            res = run_experiment(preset("paper", rows=L, cols=L, boundary=fss_boundary,
-                                        t_max=fss_t_max), runs=n, rng=rng,
+            res = run_experiment(fss_params[L], runs=n, rng=rng,
                                  out=out / f"size-{L}", workers=workers, client=client,
                                  progress=progress, figures=False)
             fss_results[L] = res

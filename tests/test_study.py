@@ -60,6 +60,9 @@ def test_gold_and_paper_presets_clump_identically(study):
     (["--runs", "1"], "runs: must be an integer >= 2"),
     (["--sizes", "5,x"], "expected sizes like 16,32,64"),
     (["--sizes", "2,5"], "sizes: array sizes must be integers >= 3"),
+    (["--fss-t-max", "-3"], "t_max: must lie in (0, 1e+06]"),
+    (["--fss-t-max", "nan"], "t_max: must be finite"),
+    (["--fss-boundary", "periodic"], "invalid choice"),
 ])
 def test_bad_input(tmp_path, capsys, argv, message):
     out = tmp_path / "never"
