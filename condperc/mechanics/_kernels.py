@@ -783,3 +783,55 @@ def dense_solve(dspring, qi, qj, qh, shift, rhs):
             s -= a[k, i] * x[k]
         x[i] = s / a[i, i]
     return x.reshape(nb, 2), True
+
+
+@njit(cache=True)
+def pair_adjacency(pi, pj, n):
+    """The listed pairs of every wire: ``pair_of[indptr[w]:indptr[w + 1]]`` (counting sort).
+
+    Each pair appears under both of its wires, in increasing pair order.
+    """
+    indptr = np.zeros(n + 1, np.int64)
+    for k in range(pi.shape[0]):
+        indptr[pi[k] + 1] += 1
+        indptr[pj[k] + 1] += 1
+    for w in range(n):
+        indptr[w + 1] += indptr[w]
+    fill = indptr[:-1].copy()
+    pair_of = np.empty(2 * pi.shape[0], np.int64)
+    for k in range(pi.shape[0]):
+        pair_of[fill[pi[k]]] = k
+        fill[pi[k]] += 1
+        pair_of[fill[pj[k]]] = k
+        fill[pj[k]] += 1
+    return indptr, pair_of
+
+
+@njit(cache=True)
+def touching_pairs(indptr, pair_of, pi, pj, wires, mark, both):
+    """:func:`select_pairs` for the mask of ``wires``, in ``O(sum of their degrees)``.
+
+    ``mark`` is an all-False scratch array of one flag per wire, returned
+    all-False.  The result is sorted, as :func:`select_pairs`'s is.
+    """
+    for q in range(wires.shape[0]):
+        mark[wires[q]] = True
+    total = 0
+    for q in range(wires.shape[0]):
+        total += indptr[wires[q] + 1] - indptr[wires[q]]
+    out = np.empty(total, np.int64)
+    m = 0
+    for q in range(wires.shape[0]):
+        w = wires[q]
+        for a in range(indptr[w], indptr[w + 1]):
+            k = pair_of[a]
+            if w == pi[k]:  # each pair once: from its first end if that is marked
+                if both and not mark[pj[k]]:
+                    continue
+            elif both or mark[pi[k]]:
+                continue
+            out[m] = k
+            m += 1
+    for q in range(wires.shape[0]):
+        mark[wires[q]] = False
+    return np.sort(out[:m])

@@ -25,7 +25,15 @@ from scipy.spatial import cKDTree
 from .. import physics
 from .._errors import ParameterError
 from .._params import Params
-from ._kernels import max_moved, neighbour_pairs, pair_gaps, pair_terms
+from ._kernels import (
+    max_moved,
+    neighbour_pairs,
+    pair_adjacency,
+    pair_gaps,
+    pair_terms,
+    select_pairs,
+    touching_pairs,
+)
 
 __all__ = ["ArrayModel"]
 
@@ -40,6 +48,11 @@ SWITCH_FRACTION = 0.2
 #: rebuilds rare during cascades, when the relaxation is local and an O(N)
 #: rebuild would dominate its cost.
 SKIN = 2.0
+
+#: Arrays of at least this many wires find the pairs touching a set of wires
+#: through a per-wire adjacency of the neighbour list (cost proportional to
+#: the set) instead of one pass over every pair; the result is the same.
+ADJACENCY_MIN = 4096
 
 
 class _Elastica:
@@ -109,6 +122,8 @@ class ArrayModel:
         self.list_id = 0
         self.pi = np.empty(0, np.int64)
         self.pj = np.empty(0, np.int64)
+        self._adjacency = None
+        self.parent = None  # an ArrayModel.subset: the model it was cut from
         self.set_time(1.0)
 
     # -- time dependence --------------------------------------------------
@@ -159,8 +174,70 @@ class ArrayModel:
             self.pj = np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
         self._list_u = u.copy()
         self._coef = None
+        self._adjacency = None
         self.list_id += 1
         return True
+
+    def pairs_touching(self, wires: np.ndarray, both: bool = False) -> np.ndarray:
+        """Sorted indices of the listed pairs with either (or ``both``) ends in ``wires``.
+
+        ``wires`` must not repeat.  Large arrays use the per-wire adjacency of
+        the list (:data:`ADJACENCY_MIN`), small ones one pass over the pairs.
+        """
+        wires = np.asarray(wires, dtype=np.int64)
+        if self.n < ADJACENCY_MIN:
+            mask = np.zeros(self.n, bool)
+            mask[wires] = True
+            return select_pairs(self.pi, self.pj, mask, both)
+        if self._adjacency is None:
+            indptr, pair_of = pair_adjacency(self.pi, self.pj, self.n)
+            self._adjacency = (indptr, pair_of, np.zeros(self.n, bool))
+        indptr, pair_of, mark = self._adjacency
+        return touching_pairs(indptr, pair_of, self.pi, self.pj, wires, mark, both)
+
+    def neighbours_of(self, wires: np.ndarray) -> np.ndarray:
+        """The wires listed as neighbours of ``wires`` (sorted, ``wires`` included)."""
+        k = self.pairs_touching(wires)
+        return np.union1d(wires, np.concatenate((self.pi[k], self.pj[k])))
+
+    def subset(self, wires: np.ndarray, frozen: np.ndarray, u: np.ndarray) -> ArrayModel:
+        """The model of ``wires`` alone (sorted global indices), at the current time.
+
+        Wire ``q`` of the subset is wire ``wires[q]`` of this model, with the
+        same length, stiffness and units (``l_ref``, ``lam_ref`` stay those
+        of the whole array); the wires flagged ``frozen`` are fixed.  A
+        periodic array is unwrapped around the first wire (the caller makes
+        sure the subset spans less than half the box).  ``u`` (the subset's
+        displacements) builds its neighbour list.
+        """
+        sub = object.__new__(ArrayModel)
+        sub.__dict__.update({k: v for k, v in self.__dict__.items()
+                             if k in ("params", "g0", "two_r", "pitch", "d0", "width", "g_on",
+                                      "list_radius", "elastica", "t", "l_ref", "lam_ref",
+                                      "k_ref", "q")})
+        sub.rows, sub.cols = 1, wires.size
+        sub.n = wires.size
+        sub.all_wires = np.arange(sub.n)
+        sub.s = self.s[wires]
+        sub.lengths = self.lengths[wires]
+        sub.ell = self.ell[wires]
+        sites = self.sites[wires]
+        if self.box[0] > 0:
+            box = np.array(self.box)
+            d = sites - sites[0]
+            sites = sites[0] + (d - box * np.rint(d / box))
+        sub.sites = sites
+        sub.fixed = self.fixed[wires] | frozen
+        sub.box = (0.0, 0.0)
+        sub._list_u = None
+        sub.list_id = 0
+        sub.pi = np.empty(0, np.int64)
+        sub.pj = np.empty(0, np.int64)
+        sub._coef = None
+        sub._adjacency = None
+        sub.parent = self
+        sub.update_list(u, force=True)
+        return sub
 
     def coef(self) -> np.ndarray:
         if self._coef is None:

@@ -98,9 +98,10 @@ ITERATIONS_PER_WIRE = 20
 class Bundles:
     """Bundles (connected components of the contacts), as a label per wire.
 
-    ``label[k]`` is the bundle of wire k (a wire index); ``size`` and
-    ``fixed`` are indexed by label.  A union relabels the smaller bundle,
-    ``O(N)`` vectorised work per contact event.
+    ``label[k]`` is the bundle of wire k (a wire index, the root, which is
+    itself a member); ``size`` and ``fixed`` are indexed by label.  A union
+    relabels the smaller bundle: ``O(size of the smaller)`` per contact
+    event, ``O(N log N)`` over a whole etch.
     """
 
     def __init__(self, fixed: np.ndarray):
@@ -108,7 +109,13 @@ class Bundles:
         self.label = np.arange(n, dtype=np.int64)
         self.size = np.ones(n, np.int64)
         self.fixed = fixed.copy()
+        self._members: dict[int, list[int]] = {}  # roots of bundles of two or more
         self._dof = None
+
+    def members(self, root: int) -> np.ndarray:
+        """The wires of the bundle ``root``."""
+        m = self._members.get(int(root))
+        return np.array([root] if m is None else m, dtype=np.int64)
 
     def union(self, a: int, b: int) -> int:
         ra, rb = int(self.label[a]), int(self.label[b])
@@ -116,7 +123,9 @@ class Bundles:
             return ra
         if self.size[ra] < self.size[rb]:
             ra, rb = rb, ra
-        self.label[self.label == rb] = ra
+        moved = self._members.pop(rb, [rb])
+        self.label[moved] = ra
+        self._members.setdefault(ra, [ra]).extend(moved)
         self._dof = None
         self.size[ra] += self.size[rb]
         self.fixed[ra] = self.fixed[ra] or self.fixed[rb]
@@ -270,9 +279,7 @@ def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.nda
     """Smallest displacement of the ``movable`` tips that puts every pair in ``cons``
     at the contact distance (Gauss-Newton on the constraints); None if infeasible."""
     target = model.two_r + model.d0
-    col = np.full(model.n, -1, np.int64)
-    col[movable] = np.arange(movable.size)
-    ca, cb = col[cons[:, 0]], col[cons[:, 1]]
+    ca, cb = _position(movable, cons[:, 0]), _position(movable, cons[:, 1])
     ra, rb = np.flatnonzero(ca >= 0), np.flatnonzero(cb >= 0)
     ca, cb = 2 * ca[ra], 2 * cb[rb]
     sa, sb = model.sites[cons[:, 0]], model.sites[cons[:, 1]]
@@ -300,6 +307,19 @@ def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.nda
     return None
 
 
+def _position(sorted_wires: np.ndarray, wires: np.ndarray) -> np.ndarray:
+    """Index of each of ``wires`` in ``sorted_wires``, -1 where absent."""
+    pos = np.searchsorted(sorted_wires, wires)
+    hit = pos < sorted_wires.size
+    hit[hit] = sorted_wires[pos[hit]] == wires[hit]
+    return np.where(hit, pos, -1)
+
+
+def _compliance(model: ArrayModel, wires: np.ndarray) -> np.ndarray:
+    """Tip compliance ``l^3`` of ``wires`` (dimensionless), 0 for fixed wires."""
+    return np.where(model.fixed[wires], 0.0, model.ell[wires] ** 3)
+
+
 def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float,
          contacts: ContactLog) -> int:
     """Close the pairs of a freshly merged bundle that cannot stay open.
@@ -317,17 +337,14 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
     """
     formed = 0
     rejected: set[tuple[int, int]] = set()
-    compliance = np.where(model.fixed, 0.0, model.ell**3)
     for _ in range(ZIP_ROUNDS):
-        lab = bundles.label
-        mem = lab == root
-        both = select_pairs(model.pi, model.pj, mem, True)
+        both = model.pairs_touching(bundles.members(root), True)
         gap = model.gaps(u, both)[0]
         idx = both[gap < model.g_on]
         gap = gap[gap < model.g_on]
         if idx.size == 0:
             return formed
-        cinv = compliance[model.pi[idx]] + compliance[model.pj[idx]]
+        cinv = _compliance(model, model.pi[idx]) + _compliance(model, model.pj[idx])
         g = gap
         closing = (cinv > 0) & (2.5 * model.coef()[idx] / g**3.5 * cinv >= 1.0)
         order = idx[closing][np.argsort(g[closing])]
@@ -347,9 +364,7 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
         cons = np.array([*sorted(set(cons)), pick], dtype=np.int64).reshape(-1, 2)
         trial = _project(model, u, movable, cons) if movable.size else None
         if trial is not None:
-            moved = np.zeros(model.n, bool)
-            moved[movable] = True
-            g_t = model.gaps(trial, select_pairs(model.pi, model.pj, moved, False))[0]
+            g_t = model.gaps(trial, model.pairs_touching(movable))[0]
             if g_t.size and g_t.min() < model.d0 * (1.0 - 1e-9):
                 trial = None
         if trial is None:
@@ -491,16 +506,16 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
         # move the free, lighter bundle by the remaining gap, along the line of centres
         move_j = bundles.fixed[ri] or (not bundles.fixed[rj]
                                        and bundles.size[rj] <= bundles.size[ri])
+        members = np.concatenate((bundles.members(ri), bundles.members(rj)))
         if move_j:
-            u[lab == rj] += excess * dvec_k
+            u[bundles.members(rj)] += excess * dvec_k
         else:
-            u[lab == ri] -= excess * dvec_k
-        members = (lab == ri) | (lab == rj)
+            u[bundles.members(ri)] -= excess * dvec_k
         bundles.union(i, j)
         formed += contacts.add(i, j, t)
         # other pairs of the two bundles that touch too (within CONTACT_EPS)
-        touching = select_pairs(model.pi, model.pj, members, False)
-        both = touching[members[model.pi[touching]] & members[model.pj[touching]]]
+        touching = model.pairs_touching(members)
+        both = model.pairs_touching(members, True)
         g_b = model.gaps(u, both)[0]
         for q in both[g_b < model.d0 + CONTACT_EPS]:
             formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
