@@ -2,12 +2,14 @@
 
     python benchmarks/memory.py --size 100          # the mechanics and G(t) of one run
     python benchmarks/memory.py --circuit-only 1000  # G(t) of a 1000 x 1000 random history
+    python benchmarks/memory.py --size 1000 --circuit-only --progress  # the 10^6-wire etch
 
 Each measurement runs in a fresh subprocess so that its peak resident set
 size (``ru_maxrss``) is its own.  The circuit-only mode uses a random bond
 history whose bonds form uniformly over the etch (``circuit._bonds``), the
-stand-in for a 1000 x 1000 etch run, which the mechanics cannot yet produce
-in reasonable time (BENCHMARKS.md, mechanics).
+cheap stand-in for a 1000 x 1000 etch run (an etch of that size takes hours:
+BENCHMARKS.md, memory and scale).  ``--progress`` shows the etch's progress
+bar (on standard error).
 """
 
 from __future__ import annotations
@@ -22,12 +24,12 @@ import json, resource, sys, time
 import numpy as np
 import condperc as cp
 from condperc.circuit import conductance_history
-mode, size = sys.argv[1], int(sys.argv[2])
+mode, size, progress = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1"
 times = np.arange(1.0, 14.0)
 out = {}
 t0 = time.perf_counter()
 if mode == "etch":
-    run = cp.simulate_etch(cp.preset("paper", rows=size, cols=size), rng=1)
+    run = cp.simulate_etch(cp.preset("paper", rows=size, cols=size), rng=1, progress=progress)
     out["mechanics_s"] = time.perf_counter() - t0
     out["contacts"] = len(run.contacts)
     hist = run
@@ -44,9 +46,9 @@ print(json.dumps(out))
 """
 
 
-def measure(mode: str, size: int) -> dict:
-    res = subprocess.run([sys.executable, "-c", CHILD, mode, str(size)], capture_output=True,
-                         text=True, check=True)
+def measure(mode: str, size: int, progress: bool = False) -> dict:
+    res = subprocess.run([sys.executable, "-c", CHILD, mode, str(size), str(int(progress))],
+                         stdout=subprocess.PIPE, text=True, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -54,9 +56,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, nargs="*", default=[50, 100])
     ap.add_argument("--circuit-only", type=int, nargs="*", default=[1000])
+    ap.add_argument("--progress", action="store_true", help="show the etch progress bar")
     args = ap.parse_args(argv)
     for size in args.size:
-        print(f"etch {size}x{size}:", measure("etch", size), flush=True)
+        print(f"etch {size}x{size}:", measure("etch", size, args.progress), flush=True)
     for size in args.circuit_only:
         print(f"G(t) of a random {size}x{size} history:", measure("random", size), flush=True)
 

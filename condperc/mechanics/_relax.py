@@ -551,6 +551,115 @@ def _components(model: ArrayModel, region: np.ndarray) -> list[np.ndarray]:
     return [np.sort(g) for g in np.split(region[order], cuts)]
 
 
+#: Arrays of at least this many wires relax each snap region on a model of
+#: that region alone (:func:`_relax_part`), so that its cost does not grow
+#: with the array; smaller arrays iterate a local view of the whole model.
+EXTRACT_MIN = 4096
+#: A region grows (to the bundles its snap reaches) at most this many times.
+GROW_ROUNDS = 32
+
+
+def _bundle_closure(bundles: Bundles, wires: np.ndarray) -> np.ndarray:
+    """Every wire of every bundle that has a wire in ``wires`` (sorted)."""
+    roots = np.unique(bundles.label[wires])
+    return np.unique(np.concatenate([bundles.members(r) for r in roots]))
+
+
+class _PartContacts:
+    """The contacts among the wires of a part, in the part's numbering.
+
+    A view of the array's :class:`ContactLog` (nothing is copied): a
+    contact formed in the part is added to the array's log and its two
+    bundles are merged in the array's :class:`Bundles` at once.  ``grow``
+    collects the halo wires that new contacts reached.
+    """
+
+    def __init__(self, log: ContactLog, bundles: Bundles, wires: np.ndarray,
+                 frozen: np.ndarray):
+        self.log, self.bundles = log, bundles
+        self.wires = wires.tolist()
+        self.local = {w: q for q, w in enumerate(self.wires)}
+        self.frozen = frozen
+        self.grow: list[int] = []
+        self.pairs = self  # ``key in part.pairs``
+        self.neighbours = self  # ``part.neighbours.get(q, ())``
+
+    def __contains__(self, key) -> bool:
+        i, j = self.wires[key[0]], self.wires[key[1]]
+        return (min(i, j), max(i, j)) in self.log.pairs
+
+    def get(self, q: int, default=()):
+        partners = self.log.neighbours.get(self.wires[q])
+        if not partners:
+            return default
+        local = self.local
+        return [local[w] for w in partners if w in local]
+
+    near = ContactLog.near
+
+    def add(self, a: int, b: int, t: float) -> bool:
+        i, j = self.wires[a], self.wires[b]
+        if not self.log.add(i, j, t):
+            return False
+        self.bundles.union(i, j)
+        self.grow += [w for w, q in ((i, a), (j, b)) if self.frozen[q]]
+        return True
+
+
+def _part_bundles(fixed: np.ndarray, label: np.ndarray) -> Bundles:
+    """:class:`Bundles` of a part: wires with equal ``label`` (the array's) form one."""
+    out = Bundles(fixed)
+    order = np.argsort(label, kind="stable")
+    cuts = np.flatnonzero(np.diff(label[order])) + 1
+    for group in np.split(order, cuts):
+        if group.size > 1:
+            root = int(group[0])
+            out.label[group] = root
+            out.size[root] = group.size
+            out.fixed[root] = bool(fixed[group].any())
+            out._members[root] = group.tolist()
+    return out
+
+
+def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
+                contacts: ContactLog, rng: np.random.Generator, tol: float,
+                region: np.ndarray, info: RelaxInfo) -> bool:
+    """Relax the bundles of ``region`` on a model of those wires and their neighbours.
+
+    The region's bundles (``core``) are free; the wires listed as their
+    neighbours (the halo) are fixed where they are, as in a local view.
+    The relaxation runs on :meth:`ArrayModel.subset`, so it costs what the
+    region costs whatever the size of the array.  Its displacements are
+    copied back and its contacts go straight into the array's log and
+    bundles; when a contact reaches a halo wire, that wire's bundle joins
+    the core and the part is relaxed again.  False (and nothing done) if
+    the part cannot be cut out of a periodic array.
+    """
+    core = _bundle_closure(bundles, region)
+    for _ in range(GROW_ROUNDS):
+        wires = model.neighbours_of(core)
+        if model.box[0] > 0:
+            box = np.array(model.box)
+            d = model.sites[wires] - model.sites[wires[0]]
+            d -= box * np.rint(d / box)
+            if np.any(np.ptp(d, axis=0) > box - 2.0 * (model.list_radius + SKIN)):
+                return False
+        frozen = _position(core, wires) < 0
+        u_sub = u[wires]
+        sub = model.subset(wires, frozen, u_sub)
+        part_log = _PartContacts(contacts, bundles, wires, frozen)
+        part = relax(sub, u_sub, _part_bundles(sub.fixed, bundles.label[wires]), t,
+                     part_log, rng, tol)
+        info.iterations += part.iterations
+        info.kicks += part.kicks
+        info.contacts += part.contacts
+        u[wires[~frozen]] = u_sub[~frozen]
+        if not part_log.grow:
+            return True
+        core = _bundle_closure(bundles, np.concatenate((core, part_log.grow)))
+    return True
+
+
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
           rng: np.random.Generator, tol: float) -> RelaxInfo:
     """Relax ``u`` (in place) to mechanical equilibrium at the model's current time.
@@ -595,6 +704,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     info.contacts += _merge_contacts(model, u, bundles, t, contacts)
     view = _View(model, bundles)
     pending: list[np.ndarray] = []  # further regions to relax before the global check
+    stalled = False  # the last extracted regions did not move: take a global step
     budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
     while info.iterations < budget:
         if view.nb == 0:
@@ -651,9 +761,20 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             dw = np.zeros_like(u)
             dw[fw] = d[dof[fw]]
             region = _region(model, dw, dmax)
-            if region.size <= LOCAL_MAX * model.n:
+            if region.size <= LOCAL_MAX * model.n and not stalled:
                 # separate snaps are relaxed one at a time, each at its own pace
                 pending = _components(model, region)
+                if model.n >= EXTRACT_MIN and model.parent is None:
+                    before = info.iterations
+                    pending = [c for c in pending
+                               if not _relax_part(model, u, bundles, t, contacts, rng, tol, c,
+                                                  info)]
+                    # nothing moved (the soft mode reaches beyond the regions): step globally
+                    stalled = not pending and info.iterations == before
+                    if not pending:
+                        view = _View(model, bundles)
+                        sigma, pd_here = 0.0, False
+                        continue
                 view = _View(model, bundles, pending.pop(0))
                 continue
         # Newton: the full step, or less within the trust radius.  Damped (a
@@ -678,6 +799,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             pd_here = False
             continue
         u[:] = trial
+        stalled = False
         # a converged Newton solve met no negative curvature: the minimum is
         # confirmed (LU: exactly; CG: unless the gradient had no component
         # along the soft mode, e.g. an exactly symmetric array, which the
