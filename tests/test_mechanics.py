@@ -146,10 +146,17 @@ def test_elastica_agrees_with_linear_for_small_loads():
 
 # -- invariants of every snapshot ---------------------------------------------
 
-@pytest.fixture(scope="module", params=["rigid", "free", "periodic"])
+@pytest.fixture(scope="module", params=["rigid", "free", "periodic", "rigid-parts",
+                                        "periodic-parts"])
 def array_run(request):
-    params = PAPER.replace(rows=10, cols=10, boundary=request.param)
-    return cp.simulate_etch(params, rng=11)
+    """10 x 10 runs; "-parts": every snap relaxed on a cut-out model of its region,
+    the method of arrays of 4096 wires and more (_relax.EXTRACT_MIN)."""
+    boundary, _, parts = request.param.partition("-")
+    params = PAPER.replace(rows=10, cols=10, boundary=boundary)
+    with pytest.MonkeyPatch.context() as mp:
+        if parts:
+            mp.setattr(_relax, "EXTRACT_MIN", 0)
+        return cp.simulate_etch(params, rng=11)
 
 
 def test_snapshot_invariants(array_run):

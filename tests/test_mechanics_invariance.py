@@ -1,8 +1,9 @@
 """The clumping statistics must not depend on the numerical method's knobs.
 
 Halving the etch step, halving the trust radius of the relaxation and
-tightening the force tolerance 100-fold must leave the contact fraction
-p(t) and the mean bundle size unchanged within statistical error.  The
+tightening the force tolerance 100-fold, or relaxing each snap on a model
+of its region alone (the method of large arrays), must leave the contact
+fraction p(t) and the mean bundle size unchanged within statistical error.  The
 comparison is paired (same seeds, so the same wire lengths); the
 tolerance is three standard errors of the paired differences, plus 0.01
 for the few seeds where the cascades at the onset differ at all.
@@ -15,16 +16,19 @@ import numpy as np
 import pytest
 
 import condperc as cp
-from condperc.mechanics import _relax
+from condperc.mechanics import _model, _relax
 
 SEEDS = range(6)
 TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
 
 
-def _stats(params, monkeypatch=None, trust=None):
+def _stats(params, monkeypatch=None, trust=None, parts=False):
     if trust is not None:
         monkeypatch.setattr(_relax, "TRUST", trust)
+    if parts:
+        monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
+        monkeypatch.setattr(_model, "ADJACENCY_MIN", 0)
     bonds = 2 * BASE.rows * (BASE.cols - 1)
     out = []
     for seed in SEEDS:
@@ -62,3 +66,7 @@ def test_half_the_trust_radius(reference, monkeypatch):
 
 def test_tighter_force_tolerance(reference):
     _assert_same(reference, _stats(BASE.replace(relax_tolerance=BASE.relax_tolerance / 100)))
+
+
+def test_snaps_relaxed_on_cut_out_regions(reference, monkeypatch):
+    _assert_same(reference, _stats(BASE, monkeypatch, parts=True))

@@ -38,7 +38,14 @@ The method, and why (measured on the paper preset; see BENCHMARKS.md):
 * **Localisation.**  When a Newton step fails somewhere in a large array,
   only the wires that the damped step moves appreciably, and their
   neighbours, are iterated until they settle; then the whole array is
-  checked again.
+  checked again.  In arrays of ``EXTRACT_MIN`` wires or more each such
+  region is cut out with its neighbours (frozen) as a model of its own
+  (:func:`_relax_part`), so that relaxing a snap costs what its region
+  costs, not ``O(N)``: bundles keep member lists, the pairs of a set of
+  wires come from a per-wire adjacency, and the contacts a part forms go
+  straight into the array's log.  Below it, and for parts that wrap around
+  most of a periodic box, the region is iterated as a view of the whole
+  model.  Both give the same statistics (tests/test_mechanics_invariance.py).
 * **Contact events.**  Tips move on straight lines during a step, so the
   fraction of the step at which each pair would touch is exact (a
   quadratic); each bundle stops at its first contact and the two bundles

@@ -1,0 +1,119 @@
+"""The bookkeeping that lets large arrays relax snap by snap (condperc.mechanics).
+
+Arrays of 4096 wires and more find the pairs of a set of wires through a
+per-wire adjacency and relax each snap on a model of its region alone
+(``ArrayModel.subset``).  References: the one-pass pair selection these
+replace (``select_pairs``), a brute-force bundle labelling, and brute-force
+geometry (``scipy.spatial.cKDTree``) for the snapshots of a 64 x 64 run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import condperc as cp
+from condperc.mechanics import _model, _relax
+from condperc.mechanics._kernels import select_pairs
+from condperc.mechanics._model import ArrayModel
+
+
+def _model_with_list(rows, cols, seed, boundary="rigid"):
+    params = cp.preset("paper", rows=rows, cols=cols, boundary=boundary)
+    rng = np.random.default_rng(seed)
+    model = ArrayModel(params, rng.uniform(0.85, 1.0, rows * cols))
+    u = rng.normal(0.0, 0.6, (model.n, 2))  # tips well off their sites
+    model.update_list(u, force=True)
+    return model, rng
+
+
+@pytest.mark.parametrize("boundary", ["rigid", "periodic"])
+def test_pairs_touching_by_adjacency_equals_one_pass_selection(monkeypatch, boundary):
+    model, rng = _model_with_list(70, 60, 3, boundary)
+    assert model.n >= _model.ADJACENCY_MIN
+    for size in (1, 7, 100, 2000):
+        wires = np.sort(rng.choice(model.n, size, replace=False))
+        mask = np.zeros(model.n, bool)
+        mask[wires] = True
+        for both in (False, True):
+            expected = select_pairs(model.pi, model.pj, mask, both)
+            got = model.pairs_touching(wires, both)
+            np.testing.assert_array_equal(got, expected)
+    # the scratch flags are left clean, so a second call sees no stale marks
+    np.testing.assert_array_equal(model.pairs_touching(wires[:1], True), [])
+    # neighbours_of: the wires and every listed partner
+    w = wires[:5]
+    k = select_pairs(model.pi, model.pj, np.isin(np.arange(model.n), w), False)
+    np.testing.assert_array_equal(model.neighbours_of(w),
+                                  np.union1d(w, np.r_[model.pi[k], model.pj[k]]))
+
+
+def test_bundle_members_follow_the_unions():
+    rng = np.random.default_rng(5)
+    n = 300
+    fixed = rng.random(n) < 0.05
+    b = _relax.Bundles(fixed)
+    for _ in range(250):
+        i, j = rng.integers(0, n, 2)
+        b.union(int(i), int(j))
+    roots = np.unique(b.label)
+    for r in roots:
+        expected = np.flatnonzero(b.label == r)
+        np.testing.assert_array_equal(np.sort(b.members(r)), expected)
+        assert b.size[r] == expected.size
+        assert b.fixed[r] == fixed[expected].any()
+        assert b.label[r] == r  # a root belongs to its own bundle
+
+
+def test_part_bundles_restrict_the_array_bundles():
+    label = np.array([7, 3, 7, 9, 3, 7])
+    fixed = np.array([False, False, False, True, False, True])
+    b = _relax._part_bundles(fixed, label)
+    groups = {tuple(np.flatnonzero(b.label == r)) for r in np.unique(b.label)}
+    assert groups == {(0, 2, 5), (1, 4), (3,)}
+    assert b.fixed[b.label[0]] and not b.fixed[b.label[1]] and b.fixed[b.label[3]]
+    assert b.size[b.label[0]] == 3
+
+
+def test_subset_keeps_units_and_freezes_the_halo():
+    model, _ = _model_with_list(70, 60, 4, "periodic")
+    model.set_time(7.0)
+    wires = np.array([0, 1, 59, 60, 61, 4140, 4199])  # wraps across both box edges
+    frozen = np.array([False, False, True, False, False, True, False])
+    u = np.zeros((wires.size, 2))
+    sub = model.subset(wires, frozen, u)
+    assert (sub.l_ref, sub.lam_ref, sub.k_ref) == (model.l_ref, model.lam_ref, model.k_ref)
+    np.testing.assert_array_equal(sub.ell, model.ell[wires])
+    np.testing.assert_array_equal(sub.fixed, model.fixed[wires] | frozen)
+    # unwrapped: each wire within one lattice pitch of the minimum image of wire 0
+    d = sub.sites - sub.sites[0]
+    assert np.abs(d).max() <= 1.5 * model.pitch
+    assert sub.box == (0.0, 0.0) and sub.parent is model
+
+
+def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
+    params = cp.preset("paper", rows=64, cols=64, t_max=5.5)
+    assert params.n_wires >= _relax.EXTRACT_MIN
+    calls = []
+    original = _relax._relax_part
+
+    def spy(*args):
+        calls.append(args[7].size)
+        return original(*args)
+
+    monkeypatch.setattr(_relax, "_relax_part", spy)
+    run = cp.simulate_etch(params, rng=2, times=[5.0, 5.5])
+    assert calls, "no snap was relaxed on a cut-out region"
+    assert len(run.contacts) > 50  # first contacts at t = 4.80-4.95 (README)
+    for k, t in enumerate(run.times):
+        assert run.converged[k]
+        x = run.tip_positions(t)
+        pairs = cKDTree(x).query_pairs(2 * params.radius + params.wall_gap,
+                                       output_type="ndarray")
+        gaps = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - 2 * params.radius
+        tol = _relax.CONTACT_EPS * params.wall_gap
+        assert gaps.min() >= params.contact_distance - tol
+        e = run.edges(t)
+        ge = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - 2 * params.radius
+        assert np.abs(ge - params.contact_distance).max() <= tol
