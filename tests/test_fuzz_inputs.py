@@ -53,3 +53,57 @@ def test_other_commands_refuse_it_too(tmp_path, capsys, cmd):
     blocker.write_text("x")
     assert main([*cmd, "--quiet", "--out", str(blocker / "out")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def _lock(monkeypatch, folder):
+    """Make ``folder`` unreadable the way a permission or a broken mount does.
+
+    Root (who runs CI) ignores permission bits, so listing, reading and
+    creating folders under ``folder`` raise PermissionError by substitution.
+    """
+    import pathlib
+
+    folder = pathlib.Path(folder)
+    iterdir, read_text, mkdir = pathlib.Path.iterdir, pathlib.Path.read_text, pathlib.Path.mkdir
+
+    def locked(path):
+        return path == folder or folder in path.parents
+
+    def no_iterdir(self):
+        if locked(self):
+            raise PermissionError(13, "Permission denied", str(self))
+        return iterdir(self)
+
+    def no_read(self, *args, **kwargs):
+        if locked(self):
+            raise PermissionError(13, "Permission denied", str(self))
+        return read_text(self, *args, **kwargs)
+
+    def no_mkdir(self, *args, **kwargs):
+        if folder in self.parents:
+            raise PermissionError(13, "Permission denied", str(self))
+        return mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(pathlib.Path, "iterdir", no_iterdir)
+    monkeypatch.setattr(pathlib.Path, "mkdir", no_mkdir)
+    monkeypatch.setattr(pathlib.Path, "read_text", no_read)
+
+
+@pytest.mark.parametrize("cmd", [["run", "--runs", "1"], ["sweep", "--set", "rows=5,6"],
+                                 ["paper", "--runs", "2"]])
+@pytest.mark.parametrize("with_manifest", [False, True])
+def test_unreadable_output_folder_is_refused(tmp_path, capsys, monkeypatch, cmd, with_manifest):
+    out = tmp_path / "out"
+    out.mkdir()
+    if with_manifest:  # an earlier experiment's folder whose manifest cannot be read
+        (out / "manifest.json").write_text("{}")
+    _lock(monkeypatch, out)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert main([*cmd, "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert str(out) in err and ("cannot read the output folder" in err
+                                or "unreadable manifest" in err
+                                or "cannot write the output folder" in err)
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before  # nothing written

@@ -55,31 +55,46 @@ class RunStore:
         """Create ``out`` or reopen it to resume; refuse a folder of another experiment."""
         path = Path(out)
         identity = _identity(params, root, times, backend)
-        if path.exists() and not path.is_dir():
-            raise InputFileError(f"{path}: exists and is not a folder")
-        manifest = path / MANIFEST
-        if path.is_dir() and manifest.exists():
-            try:
-                old = json.loads(manifest.read_text(encoding="utf-8"))
-            except (OSError, ValueError) as exc:
-                raise InputFileError(f"{manifest}: unreadable manifest ({exc})") from None
-            if old.get("identity") != identity:
-                diff = _first_difference(old.get("identity", {}), identity)
-                raise CondpercError(
-                    f"{path}: holds an experiment with other settings ({diff}); "
-                    "choose another --out folder"
-                )
-        elif path.is_dir() and any(path.iterdir()):
-            raise CondpercError(f"{path}: is not empty and is not a condperc output folder")
+        try:
+            old = cls._inspect(path)
+        except OSError as exc:  # e.g. a folder that may not be listed
+            raise InputFileError(f"{path}: cannot read the output folder "
+                                 f"({exc.strerror or exc})") from None
+        if old is not None and old.get("identity") != identity:
+            diff = _first_difference(old.get("identity", {}), identity)
+            raise CondpercError(
+                f"{path}: holds an experiment with other settings ({diff}); "
+                "choose another --out folder"
+            )
         for sub in ("", "contacts", "runs", "figures"):
             make_folder(path / sub)
         if not os.access(path, os.W_OK):
             raise InputFileError(f"{path}: cannot write the output folder (not writable)")
         store = cls(path, identity, runs)
         store._clean_temporaries()
-        atomic_write_text(manifest, json.dumps(
+        atomic_write_text(path / MANIFEST, json.dumps(
             dict(condperc=__version__, identity=identity, runs=runs), indent=1))
         return store
+
+    @staticmethod
+    def _inspect(path: Path) -> dict | None:
+        """The manifest of an existing output folder; None for a new or empty one."""
+        if path.exists() and not path.is_dir():
+            raise InputFileError(f"{path}: exists and is not a folder")
+        if not path.is_dir():
+            return None
+        manifest = path / MANIFEST
+        if manifest.exists():
+            try:
+                old = json.loads(manifest.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise InputFileError(f"{manifest}: unreadable manifest ({exc})") from None
+            if not isinstance(old, dict):
+                raise InputFileError(f"{manifest}: unreadable manifest (not a JSON object)")
+            return old
+        if any(path.iterdir()):
+            raise CondpercError(f"{path}: is not empty and is not a condperc output folder")
+        return None
 
     def _clean_temporaries(self):
         for tmp in self.path.rglob(TEMPORARY_GLOB):
