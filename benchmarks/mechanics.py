@@ -2,15 +2,19 @@
 
 For each array size: wall time of a full etch (t = 0..13, dt = 0.05, 260
 steps), relaxation iterations per etch step, and time per wire per step.
-Side by side, from the same run of this script: the same etch with every
-linear solve done by sparse LU (SuperLU, the textbook Newton a user would
-write first) instead of preconditioned CG, as a ratio.
+Side by side, from the same run of this script, as ratios: the same etch
+with every linear solve done by sparse LU (SuperLU, the textbook Newton a
+user would write first) instead of preconditioned CG; and, for arrays of
+4096 wires or more, the same etch with every snap region iterated as a view
+of the whole array with O(N) bookkeeping (label scans, one pass over every
+pair), the method of small arrays, instead of a model cut out of the region.
 
 Usage::
 
     python benchmarks/mechanics.py                 # 20x20, 50x50, 100x100
     python benchmarks/mechanics.py --big           # also 300x300 (slow)
     python benchmarks/mechanics.py --sizes 20 --seeds 3
+    python benchmarks/mechanics.py --sizes 100 200 --compare-up-to 0
     python benchmarks/mechanics.py --report paper --sizes 20 --seeds 4
 
 ``--report`` prints, instead of timings, how the clumping proceeds: first
@@ -27,7 +31,7 @@ import networkx as nx
 import numpy as np
 
 import condperc as cp
-from condperc.mechanics import _relax
+from condperc.mechanics import _model, _relax
 
 _BINS = ((1, 1), (2, 2), (3, 3), (4, 4), (5, 8), (9, 16), (17, 64), (65, 10**9))
 
@@ -56,17 +60,27 @@ def _report(preset: str, size: int, seed: int, zipping: bool = True) -> None:
         print(f"{t:4g} {p:6.3f} {sizes.max():7d} {spans!s:>5}  {hist}")
 
 
-def _one(size: int, seed: int, direct: bool = False):
+def _one(size: int, seed: int, mode: str = "default"):
+    """Wall time, steps, iterations and contacts of one etch.
+
+    ``mode``: "lu" solves everything by SuperLU; "views" relaxes every snap
+    region as a view of the whole array with O(N) bookkeeping.
+    """
     params = cp.preset("paper", rows=size, cols=size)
-    saved = _relax.DIRECT_MAX, _relax.DENSE_MAX
-    if direct:  # every solve by SuperLU, even the few-bundle ones
-        _relax.DIRECT_MAX, _relax.DENSE_MAX = 10**9, 0
+    knobs = {(_relax, "DIRECT_MAX"): 10**9, (_relax, "DENSE_MAX"): 0} if mode == "lu" else {}
+    if mode == "views":
+        knobs = {(_relax, "EXTRACT_MIN"): 10**12, (_relax, "MEMBER_LISTS_MIN"): 10**12,
+                 (_model, "ADJACENCY_MIN"): 10**12}
+    saved = {key: getattr(*key) for key in knobs}
+    for (mod, name), value in knobs.items():
+        setattr(mod, name, value)
     try:
         t0 = time.perf_counter()
         run = cp.simulate_etch(params, rng=seed)
         wall = time.perf_counter() - t0
     finally:
-        _relax.DIRECT_MAX, _relax.DENSE_MAX = saved
+        for (mod, name), value in saved.items():
+            setattr(mod, name, value)
     steps = round(params.t_max / params.dt)
     return wall, steps, int(run.iterations.sum()), len(run.contacts)
 
@@ -78,6 +92,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--compare-up-to", type=int, default=50,
                     help="largest size also run with sparse LU for the ratio")
+    ap.add_argument("--compare-views-up-to", type=int, default=200,
+                    help="largest size also run with whole-array views for the ratio")
     ap.add_argument("--report", choices=sorted(cp.PRESETS), help="clumping report instead")
     ap.add_argument("--no-zipping", action="store_true", help="rigid bundles (report only)")
     args = ap.parse_args(argv)
@@ -89,17 +105,21 @@ def main(argv=None) -> int:
         return 0
     cp.simulate_etch(cp.preset("paper", rows=4, cols=4, t_max=6), rng=0)  # numba warm-up
     print(f"{'size':>8} {'seed':>4} {'wall s':>8} {'iter/step':>9} {'us/wire/step':>12} "
-          f"{'contacts':>8} {'LU wall s':>9} {'LU/CG':>6}")
+          f"{'contacts':>8} {'LU wall s':>9} {'LU/CG':>6} {'views s':>8} {'views/parts':>11}")
     for size in sizes:
         for seed in range(args.seeds):
             wall, steps, iters, ncont = _one(size, seed)
             per = wall / (size * size * steps) * 1e6
-            lu = ""
+            lu = f"{'':>9} {'':>6}"
             if size <= args.compare_up_to:
-                lu_wall = _one(size, seed, direct=True)[0]
+                lu_wall = _one(size, seed, "lu")[0]
                 lu = f"{lu_wall:9.2f} {lu_wall / wall:6.2f}"
+            views = ""
+            if _relax.EXTRACT_MIN <= size * size and size <= args.compare_views_up_to:
+                views_wall = _one(size, seed, "views")[0]
+                views = f" {views_wall:8.2f} {views_wall / wall:11.2f}"
             print(f"{size:>4}x{size:<3} {seed:>4} {wall:8.2f} {iters / steps:9.1f} "
-                  f"{per:12.2f} {ncont:8d} {lu}", flush=True)
+                  f"{per:12.2f} {ncont:8d} {lu}{views}", flush=True)
     return 0
 
 

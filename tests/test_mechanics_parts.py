@@ -49,12 +49,14 @@ def test_pairs_touching_by_adjacency_equals_one_pass_selection(monkeypatch, boun
                                   np.union1d(w, np.r_[model.pi[k], model.pj[k]]))
 
 
-def test_bundle_members_follow_the_unions():
+@pytest.mark.parametrize("n", [300, 5000])  # label scans, member lists (MEMBER_LISTS_MIN)
+def test_bundle_members_follow_the_unions(n):
     rng = np.random.default_rng(5)
-    n = 300
+    assert (n >= _relax.MEMBER_LISTS_MIN) == (_relax.Bundles(np.zeros(n, bool))._members
+                                              is not None)
     fixed = rng.random(n) < 0.05
     b = _relax.Bundles(fixed)
-    for _ in range(250):
+    for _ in range(int(0.8 * n)):
         i, j = rng.integers(0, n, 2)
         b.union(int(i), int(j))
     roots = np.unique(b.label)
@@ -66,10 +68,15 @@ def test_bundle_members_follow_the_unions():
         assert b.label[r] == r  # a root belongs to its own bundle
 
 
-def test_part_bundles_restrict_the_array_bundles():
+@pytest.mark.parametrize("lists", [False, True])
+def test_part_bundles_restrict_the_array_bundles(monkeypatch, lists):
+    if lists:
+        monkeypatch.setattr(_relax, "MEMBER_LISTS_MIN", 0)
     label = np.array([7, 3, 7, 9, 3, 7])
     fixed = np.array([False, False, False, True, False, True])
     b = _relax._part_bundles(fixed, label)
+    for r in np.unique(b.label):
+        np.testing.assert_array_equal(np.sort(b.members(r)), np.flatnonzero(b.label == r))
     groups = {tuple(np.flatnonzero(b.label == r)) for r in np.unique(b.label)}
     assert groups == {(0, 2, 5), (1, 4), (3,)}
     assert b.fixed[b.label[0]] and not b.fixed[b.label[1]] and b.fixed[b.label[3]]

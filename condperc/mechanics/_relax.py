@@ -102,13 +102,20 @@ MAX_ITERATIONS = 5000
 ITERATIONS_PER_WIRE = 20
 
 
+#: Bundles of arrays of at least this many wires keep member lists (a union
+#: then costs the smaller bundle's size); smaller ones scan their labels.
+MEMBER_LISTS_MIN = 4096
+
+
 class Bundles:
     """Bundles (connected components of the contacts), as a label per wire.
 
     ``label[k]`` is the bundle of wire k (a wire index, the root, which is
     itself a member); ``size`` and ``fixed`` are indexed by label.  A union
-    relabels the smaller bundle: ``O(size of the smaller)`` per contact
-    event, ``O(N log N)`` over a whole etch.
+    relabels the smaller bundle.  In arrays of ``MEMBER_LISTS_MIN`` wires or
+    more each bundle keeps a member list, so that a union costs the size of
+    the smaller bundle (``O(N log N)`` over a whole etch); smaller arrays
+    scan the labels (``O(N)`` vectorised, cheaper at their size).
     """
 
     def __init__(self, fixed: np.ndarray):
@@ -116,11 +123,14 @@ class Bundles:
         self.label = np.arange(n, dtype=np.int64)
         self.size = np.ones(n, np.int64)
         self.fixed = fixed.copy()
-        self._members: dict[int, list[int]] = {}  # roots of bundles of two or more
+        # roots of bundles of two or more -> members; None: scan the labels
+        self._members: dict[int, list[int]] | None = {} if n >= MEMBER_LISTS_MIN else None
         self._dof = None
 
     def members(self, root: int) -> np.ndarray:
         """The wires of the bundle ``root``."""
+        if self._members is None:
+            return np.flatnonzero(self.label == root)
         m = self._members.get(int(root))
         return np.array([root] if m is None else m, dtype=np.int64)
 
@@ -130,9 +140,12 @@ class Bundles:
             return ra
         if self.size[ra] < self.size[rb]:
             ra, rb = rb, ra
-        moved = self._members.pop(rb, [rb])
-        self.label[moved] = ra
-        self._members.setdefault(ra, [ra]).extend(moved)
+        if self._members is None:
+            self.label[self.label == rb] = ra
+        else:
+            moved = self._members.pop(rb, [rb])
+            self.label[moved] = ra
+            self._members.setdefault(ra, [ra]).extend(moved)
         self._dof = None
         self.size[ra] += self.size[rb]
         self.fixed[ra] = self.fixed[ra] or self.fixed[rb]
@@ -614,17 +627,24 @@ class _PartContacts:
 
 
 def _part_bundles(fixed: np.ndarray, label: np.ndarray) -> Bundles:
-    """:class:`Bundles` of a part: wires with equal ``label`` (the array's) form one."""
+    """:class:`Bundles` of a part: wires with equal ``label`` (the array's) form one.
+
+    Each bundle's root is its first wire in the part's numbering.
+    """
     out = Bundles(fixed)
     order = np.argsort(label, kind="stable")
-    cuts = np.flatnonzero(np.diff(label[order])) + 1
-    for group in np.split(order, cuts):
-        if group.size > 1:
-            root = int(group[0])
-            out.label[group] = root
-            out.size[root] = group.size
-            out.fixed[root] = bool(fixed[group].any())
-            out._members[root] = group.tolist()
+    ordered = label[order]
+    first = np.r_[True, ordered[1:] != ordered[:-1]]
+    starts = np.flatnonzero(first)
+    roots = order[starts]
+    out.label[order] = roots[np.cumsum(first) - 1]
+    out.size[roots] = np.diff(np.r_[starts, label.size])
+    out.fixed[roots] = np.logical_or.reduceat(fixed[order], starts)
+    if out._members is not None:
+        for root, lo, hi in zip(roots.tolist(), starts.tolist(),
+                                np.r_[starts[1:], label.size].tolist(), strict=True):
+            if hi - lo > 1:
+                out._members[root] = order[lo:hi].tolist()
     return out
 
 
