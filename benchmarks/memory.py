@@ -42,12 +42,21 @@ g = conductance_history(hist, times, cp.preset("paper", rows=size, cols=size))
 out["conductance_s"] = time.perf_counter() - t1
 out["G_last_S"] = float(g[-1])
 out["peak_rss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+if mode == "etch":  # what the array did (after the peak was read)
+    from condperc.percolation import history_stats
+    st = history_stats(run, [13.0])
+    out.update(p_contact_13=float(st.p_contact[0]), largest_13=int(st.largest[0]),
+               spans_13=bool(st.spans[0]), first_contact=float(run.contacts.t_on[0]))
+    if len(sys.argv) > 4:
+        run.save(sys.argv[4])
 print(json.dumps(out))
 """
 
 
-def measure(mode: str, size: int, progress: bool = False) -> dict:
-    res = subprocess.run([sys.executable, "-c", CHILD, mode, str(size), str(int(progress))],
+def measure(mode: str, size: int, progress: bool = False, save: str | None = None) -> dict:
+    extra = [save] if save else []
+    res = subprocess.run([sys.executable, "-c", CHILD, mode, str(size), str(int(progress)),
+                          *extra],
                          stdout=subprocess.PIPE, text=True, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -57,9 +66,11 @@ def main(argv=None) -> None:
     ap.add_argument("--size", type=int, nargs="*", default=[50, 100])
     ap.add_argument("--circuit-only", type=int, nargs="*", default=[1000])
     ap.add_argument("--progress", action="store_true", help="show the etch progress bar")
+    ap.add_argument("--save", metavar="DIR", help="write each etch run to DIR/etch-SIZE.npz")
     args = ap.parse_args(argv)
     for size in args.size:
-        print(f"etch {size}x{size}:", measure("etch", size, args.progress), flush=True)
+        save = f"{args.save}/etch-{size}.npz" if args.save else None
+        print(f"etch {size}x{size}:", measure("etch", size, args.progress, save), flush=True)
     for size in args.circuit_only:
         print(f"G(t) of a random {size}x{size} history:", measure("random", size), flush=True)
 
