@@ -124,3 +124,36 @@ def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
         e = run.edges(t)
         ge = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - 2 * params.radius
         assert np.abs(ge - params.contact_distance).max() <= tol
+
+
+def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch):
+    # Found at 1000 x 1000 (t = 10.45): one part of 332 wires, its halo
+    # frozen, did not reach the tolerance within its budget and stopped the
+    # etch.  Now the state it reached is kept and the whole array goes on.
+    monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
+    monkeypatch.setattr(_relax, "PART_ITERATIONS", 1)
+    monkeypatch.setattr(_relax, "ITERATIONS_PER_WIRE", 0)
+    failed = []
+    original = _relax._relax_part
+
+    def spy(*args):
+        try:
+            return original(*args)
+        except _relax._PartFailed:
+            failed.append(args[3])
+            raise
+
+    monkeypatch.setattr(_relax, "_relax_part", spy)
+    params = cp.preset("paper", rows=10, cols=10, t_max=8.0)
+    run = cp.simulate_etch(params, rng=3)
+    assert failed, "no part ran out of iterations"
+    assert run.converged.all() and len(run.contacts) > 30
+    for k, t in enumerate(run.times):
+        x = run.tip_positions(t)
+        d = np.linalg.norm(x[:, None] - x[None], axis=-1) - 2 * params.radius
+        np.fill_diagonal(d, np.inf)
+        assert d.min() >= params.contact_distance - _relax.CONTACT_EPS * params.wall_gap
+        unit = (cp.physics.cantilever_stiffness(params.v0 * t * run.length_factors.max(),
+                                                params.radius, params.youngs_modulus)
+                * params.wall_gap)
+        assert run.residual[k] <= params.relax_tolerance * unit

@@ -579,6 +579,19 @@ EXTRACT_MIN = 4096
 GROW_ROUNDS = 32
 
 
+#: Iteration budget of one part's relaxation (at least ITERATIONS_PER_WIRE
+#: per wire of the part); a part that exhausts it hands its region back to
+#: the whole array (:class:`_PartFailed`).
+PART_ITERATIONS = 5000
+#: After this many failed parts in one relaxation, the rest of it runs on the
+#: whole array without cutting out parts.
+PART_FAILURES = 2
+
+
+class _PartFailed(Exception):
+    """A part did not reach equilibrium within ``PART_ITERATIONS``."""
+
+
 def _bundle_closure(bundles: Bundles, wires: np.ndarray) -> np.ndarray:
     """Every wire of every bundle that has a wire in ``wires`` (sorted)."""
     roots = np.unique(bundles.label[wires])
@@ -675,8 +688,17 @@ def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         u_sub = u[wires]
         sub = model.subset(wires, frozen, u_sub)
         part_log = _PartContacts(contacts, bundles, wires, frozen)
-        part = relax(sub, u_sub, _part_bundles(sub.fixed, bundles.label[wires]), t,
-                     part_log, rng, tol)
+        try:
+            part = relax(sub, u_sub, _part_bundles(sub.fixed, bundles.label[wires]), t,
+                         part_log, rng, tol,
+                         budget=max(PART_ITERATIONS, ITERATIONS_PER_WIRE * sub.n))
+        except ConvergenceError as exc:
+            # its frozen halo may hold the part off equilibrium: keep what it
+            # did (a valid state: contacts at D0, no overlap) and let the
+            # caller continue on the whole array
+            u[wires[~frozen]] = u_sub[~frozen]
+            info.iterations += max(PART_ITERATIONS, ITERATIONS_PER_WIRE * sub.n)
+            raise _PartFailed(str(exc)) from None
         info.iterations += part.iterations
         info.kicks += part.kicks
         info.contacts += part.contacts
@@ -688,7 +710,7 @@ def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
 
 
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
-          rng: np.random.Generator, tol: float) -> RelaxInfo:
+          rng: np.random.Generator, tol: float, budget: int | None = None) -> RelaxInfo:
     """Relax ``u`` (in place) to mechanical equilibrium at the model's current time.
 
     Parameters
@@ -732,7 +754,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     view = _View(model, bundles)
     pending: list[np.ndarray] = []  # further regions to relax before the global check
     stalled = False  # the last extracted regions did not move: take a global step
-    budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
+    if budget is None:
+        budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
+    failures = 0  # parts that did not reach equilibrium
     while info.iterations < budget:
         if view.nb == 0:
             if not view.local:
@@ -791,13 +815,22 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             if region.size <= LOCAL_MAX * model.n and not stalled:
                 # separate snaps are relaxed one at a time, each at its own pace
                 pending = _components(model, region)
-                if model.n >= EXTRACT_MIN and model.parent is None:
+                if (model.n >= EXTRACT_MIN and model.parent is None
+                        and failures < PART_FAILURES):
                     before = info.iterations
-                    pending = [c for c in pending
-                               if not _relax_part(model, u, bundles, t, contacts, rng, tol, c,
-                                                  info)]
-                    # nothing moved (the soft mode reaches beyond the regions): step globally
-                    stalled = not pending and info.iterations == before
+                    rest = []
+                    for c in pending:
+                        try:
+                            if not _relax_part(model, u, bundles, t, contacts, rng, tol, c,
+                                               info):
+                                rest.append(c)
+                        except _PartFailed:
+                            failures += 1
+                            stalled = True
+                    pending = rest
+                    # nothing moved (the soft mode reaches beyond the regions),
+                    # or a part failed: the next step is taken on the whole array
+                    stalled = stalled or (not pending and info.iterations == before)
                     if not pending:
                         view = _View(model, bundles)
                         sigma, pd_here = 0.0, False
