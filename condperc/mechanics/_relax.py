@@ -757,11 +757,13 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     if budget is None:
         budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
     failures = 0  # parts that did not reach equilibrium
+    batch = -1  # iteration count when the current batch of local views began
     while info.iterations < budget:
         if view.nb == 0:
             if not view.local:
                 info.converged = True
                 return info
+            stalled = stalled or (not pending and info.iterations == batch)
             view = _View(model, bundles, pending.pop(0) if pending else None)
             continue
         model.update_list(u, wires=view.wires)
@@ -775,7 +777,11 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         info.residual = res
         if res < tol:
             if view.local:
-                # the region is at equilibrium: on to the next, then the whole array
+                # the region is at equilibrium: on to the next, then the whole
+                # array.  If no region of the batch needed an iteration, the
+                # soft mode lies elsewhere: the next damped step is taken on
+                # the whole view (else the same regions would be chosen again)
+                stalled = stalled or (not pending and info.iterations == batch)
                 view = _View(model, bundles, pending.pop(0) if pending else None)
                 sigma, pd_here = 0.0, False
                 continue
@@ -836,6 +842,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                         sigma, pd_here = 0.0, False
                         continue
                 view = _View(model, bundles, pending.pop(0))
+                batch = info.iterations
                 continue
         # Newton: the full step, or less within the trust radius.  Damped (a
         # snap): the direction of the implicit overdamped flow, stepped to
