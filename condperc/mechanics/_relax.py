@@ -46,6 +46,10 @@ The method, and why (measured on the paper preset; see BENCHMARKS.md):
   straight into the array's log.  Below it, and for parts that wrap around
   most of a periodic box, the region is iterated as a view of the whole
   model.  Both give the same statistics (tests/test_mechanics_invariance.py).
+  Two guards keep localisation from stalling: a batch of regions that were
+  all at equilibrium already sends the next damped step to the whole view,
+  and a part that exhausts its budget keeps the (valid) state it reached
+  and hands its region back to the whole array.
 * **Contact events.**  Tips move on straight lines during a step, so the
   fraction of the step at which each pair would touch is exact (a
   quadratic); each bundle stops at its first contact and the two bundles
