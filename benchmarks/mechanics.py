@@ -60,6 +60,15 @@ def _report(preset: str, size: int, seed: int, zipping: bool = True) -> None:
         print(f"{t:4g} {p:6.3f} {sizes.max():7d} {spans!s:>5}  {hist}")
 
 
+#: Module settings of each alternative method (see :func:`_one`).
+_MODES = {
+    "default": {},
+    "lu": {(_relax, "DIRECT_MAX"): 10**9, (_relax, "DENSE_MAX"): 0},
+    "views": {(_relax, "EXTRACT_MIN"): 10**12, (_relax, "MEMBER_LISTS_MIN"): 10**12,
+              (_model, "ADJACENCY_MIN"): 10**12},
+}
+
+
 def _one(size: int, seed: int, mode: str = "default"):
     """Wall time, steps, iterations and contacts of one etch.
 
@@ -67,10 +76,7 @@ def _one(size: int, seed: int, mode: str = "default"):
     region as a view of the whole array with O(N) bookkeeping.
     """
     params = cp.preset("paper", rows=size, cols=size)
-    knobs = {(_relax, "DIRECT_MAX"): 10**9, (_relax, "DENSE_MAX"): 0} if mode == "lu" else {}
-    if mode == "views":
-        knobs = {(_relax, "EXTRACT_MIN"): 10**12, (_relax, "MEMBER_LISTS_MIN"): 10**12,
-                 (_model, "ADJACENCY_MIN"): 10**12}
+    knobs = _MODES[mode]
     saved = {key: getattr(*key) for key in knobs}
     for (mod, name), value in knobs.items():
         setattr(mod, name, value)

@@ -409,6 +409,14 @@ def bundle_system(wire_dof, gw, h_s, pi, pj, dof, bundle, h_p, nb):
     return grad, dspring, ddiag, qi[:m], qj[:m], qh[:m]
 
 
+@njit(cache=True, inline="always")
+def _neighbour_cell(c, nc, periodic):
+    """Cell ``c`` of a row of ``nc`` cells, wrapped if ``periodic``; -1 if outside."""
+    if periodic:
+        return c % nc
+    return c if 0 <= c < nc else -1
+
+
 @njit(cache=True)
 def neighbour_pairs(x, radius, box_x, box_y):
     """All pairs ``i < j`` with centre distance at most ``radius``, sorted by (i, j).
@@ -465,16 +473,12 @@ def neighbour_pairs(x, radius, box_x, box_y):
     for i in range(n):
         nrow = 0
         for oy in range(-1, 2):
-            b = cy[i] + oy
-            if periodic:
-                b %= ncy
-            elif b < 0 or b >= ncy:
+            b = _neighbour_cell(cy[i] + oy, ncy, periodic)
+            if b < 0:
                 continue
             for ox in range(-1, 2):
-                a = cx[i] + ox
-                if periodic:
-                    a %= ncx
-                elif a < 0 or a >= ncx:
+                a = _neighbour_cell(cx[i] + ox, ncx, periodic)
+                if a < 0:
                     continue
                 c = b * ncx + a
                 for q in range(start[c], start[c + 1]):

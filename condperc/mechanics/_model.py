@@ -200,16 +200,26 @@ class ArrayModel:
         k = self.pairs_touching(wires)
         return np.union1d(wires, np.concatenate((self.pi[k], self.pj[k])))
 
-    def subset(self, wires: np.ndarray, frozen: np.ndarray, u: np.ndarray) -> ArrayModel:
+    def subset(self, wires: np.ndarray, frozen: np.ndarray,
+               u: np.ndarray) -> ArrayModel | None:
         """The model of ``wires`` alone (sorted global indices), at the current time.
 
         Wire ``q`` of the subset is wire ``wires[q]`` of this model, with the
         same length, stiffness and units (``l_ref``, ``lam_ref`` stay those
         of the whole array); the wires flagged ``frozen`` are fixed.  A
-        periodic array is unwrapped around the first wire (the caller makes
-        sure the subset spans less than half the box).  ``u`` (the subset's
+        periodic array is unwrapped around the first wire; None if the
+        unwrapped wires would reach around the box (their extent exceeds
+        the box minus twice the list radius and skin).  ``u`` (the subset's
         displacements) builds its neighbour list.
         """
+        sites = self.sites[wires]
+        if self.box[0] > 0:
+            box = np.array(self.box)
+            d = sites - sites[0]
+            d -= box * np.rint(d / box)
+            if np.any(np.ptp(d, axis=0) > box - 2.0 * (self.list_radius + SKIN)):
+                return None
+            sites = sites[0] + d
         sub = object.__new__(ArrayModel)
         sub.__dict__.update({k: v for k, v in self.__dict__.items()
                              if k in ("params", "g0", "two_r", "pitch", "d0", "width", "g_on",
@@ -221,11 +231,6 @@ class ArrayModel:
         sub.s = self.s[wires]
         sub.lengths = self.lengths[wires]
         sub.ell = self.ell[wires]
-        sites = self.sites[wires]
-        if self.box[0] > 0:
-            box = np.array(self.box)
-            d = sites - sites[0]
-            sites = sites[0] + (d - box * np.rint(d / box))
         sub.sites = sites
         sub.fixed = self.fixed[wires] | frozen
         sub.box = (0.0, 0.0)

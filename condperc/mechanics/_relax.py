@@ -530,16 +530,18 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
         # move the free, lighter bundle by the remaining gap, along the line of centres
         move_j = bundles.fixed[ri] or (not bundles.fixed[rj]
                                        and bundles.size[rj] <= bundles.size[ri])
-        members = np.concatenate((bundles.members(ri), bundles.members(rj)))
+        members_i, members_j = bundles.members(ri), bundles.members(rj)
         if move_j:
-            u[bundles.members(rj)] += excess * dvec_k
+            u[members_j] += excess * dvec_k
         else:
-            u[bundles.members(ri)] -= excess * dvec_k
+            u[members_i] -= excess * dvec_k
         bundles.union(i, j)
         formed += contacts.add(i, j, t)
         # other pairs of the two bundles that touch too (within CONTACT_EPS)
+        members = np.concatenate((members_i, members_j))
         touching = model.pairs_touching(members)
-        both = model.pairs_touching(members, True)
+        both = touching[np.isin(model.pi[touching], members)
+                        & np.isin(model.pj[touching], members)]
         g_b = model.gaps(u, both)[0]
         for q in both[g_b < model.d0 + CONTACT_EPS]:
             formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
@@ -677,36 +679,33 @@ def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     copied back and its contacts go straight into the array's log and
     bundles; when a contact reaches a halo wire, that wire's bundle joins
     the core and the part is relaxed again.  False (and nothing done) if
-    the part cannot be cut out of a periodic array.
+    the part cannot be cut out of a periodic array (:meth:`ArrayModel.subset`
+    returns None).
     """
     core = _bundle_closure(bundles, region)
     for _ in range(GROW_ROUNDS):
         wires = model.neighbours_of(core)
-        if model.box[0] > 0:
-            box = np.array(model.box)
-            d = model.sites[wires] - model.sites[wires[0]]
-            d -= box * np.rint(d / box)
-            if np.any(np.ptp(d, axis=0) > box - 2.0 * (model.list_radius + SKIN)):
-                return False
         frozen = _position(core, wires) < 0
         u_sub = u[wires]
         sub = model.subset(wires, frozen, u_sub)
+        if sub is None:  # wraps around too much of a periodic box
+            return False
         part_log = _PartContacts(contacts, bundles, wires, frozen)
+        budget = max(PART_ITERATIONS, ITERATIONS_PER_WIRE * sub.n)
         try:
             part = relax(sub, u_sub, _part_bundles(sub.fixed, bundles.label[wires]), t,
-                         part_log, rng, tol,
-                         budget=max(PART_ITERATIONS, ITERATIONS_PER_WIRE * sub.n))
+                         part_log, rng, tol, budget=budget)
         except ConvergenceError as exc:
-            # its frozen halo may hold the part off equilibrium: keep what it
-            # did (a valid state: contacts at D0, no overlap) and let the
-            # caller continue on the whole array
-            u[wires[~frozen]] = u_sub[~frozen]
-            info.iterations += max(PART_ITERATIONS, ITERATIONS_PER_WIRE * sub.n)
-            raise _PartFailed(str(exc)) from None
+            part, failure = None, exc
+        # a part that failed keeps what it did too (a valid state: contacts at
+        # D0, no overlap); its frozen halo may have held it off equilibrium
+        u[wires[~frozen]] = u_sub[~frozen]
+        if part is None:
+            info.iterations += budget
+            raise _PartFailed(str(failure))
         info.iterations += part.iterations
         info.kicks += part.kicks
         info.contacts += part.contacts
-        u[wires[~frozen]] = u_sub[~frozen]
         if not part_log.grow:
             return True
         core = _bundle_closure(bundles, np.concatenate((core, part_log.grow)))
