@@ -18,6 +18,7 @@ import argparse
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 CHILD = r"""
 import json, resource, sys, time
@@ -68,6 +69,8 @@ def main(argv=None) -> None:
     ap.add_argument("--progress", action="store_true", help="show the etch progress bar")
     ap.add_argument("--save", metavar="DIR", help="write each etch run to DIR/etch-SIZE.npz")
     args = ap.parse_args(argv)
+    if args.save:  # before hours of etch, not after
+        Path(args.save).mkdir(parents=True, exist_ok=True)
     for size in args.size:
         save = f"{args.save}/etch-{size}.npz" if args.save else None
         print(f"etch {size}x{size}:", measure("etch", size, args.progress, save), flush=True)
