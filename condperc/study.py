@@ -429,7 +429,7 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
                   [[L, _fmt(v)] for L, v in n["onset_by_size"].items()])
         rep.paragraph(onset_trend(n["onset_by_size"]))
     rep.heading("Where the paper and condperc differ, and why")
-    rep.bullets(_differences(n))
+    rep.bullets(_differences(n, size))
     atomic_write_text(study.out / "report.md", rep.to_markdown())
     atomic_write_text(study.out / "report.html", rep.to_html())
     atomic_write_text(study.out / "report.json", json.dumps(n, indent=1))
@@ -477,7 +477,7 @@ def onset_trend(onsets: dict) -> str:
             "are needed to tell whether it settles.")
 
 
-def _differences(n) -> list[str]:
+def _differences(n, size: int) -> list[str]:
     items = [
         "The paper's tip force (44 pN) is ten times what its Eq. 6 gives (4.42 pN); its "
         "deflection (19 nm) used the correct force. Its Young's modulus (7.8e7 Pa) is 1000x "
@@ -487,7 +487,7 @@ def _differences(n) -> list[str]:
         "floating-point round-off, which snap cascades amplify: "
         f"mean p at the last time {n['paper']['p_contact_final']:.4f} (paper) against "
         f"{n['gold']['p_contact_final']:.4f} (gold).",
-        "Critical exponents cannot be read from P(t) or P(p) of one 20 x 20 array: "
+        f"Critical exponents cannot be read from P(t) or P(p) of one {size} x {size} array: "
         "P_span is a finite-size crossing function, and the exponent of its rise is not β. "
         "Reparametrising p(t) cannot change exponents. The paper's β = 2.1 and γ = 0.57 "
         "are fit artefacts of that kind; exact 2D percolation has β = 5/36, γ = 43/18.",

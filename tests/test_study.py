@@ -36,6 +36,8 @@ def test_report_sets_the_paper_beside_the_exact_values(study):
         assert exact in text
     assert "44 pN" in text and "4.42 pN" in text  # the audit table
     assert "Where the paper and condperc differ" in text
+    # the text names the size that was run (6 x 6 here), not the default's
+    assert "one 6 x 6 array" in text and "20 x 20" not in text
 
 
 def test_ill_posed_fits_are_said_not_invented(study):
