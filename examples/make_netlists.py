@@ -1,16 +1,19 @@
 """Write the example decks in netlists/ and their expected values.
 
-For now the decks come from random bond histories (every lattice bond gets
-a formation time uniform in [0, t_scale]); once the mechanics lands, the
-same decks are regenerated from simulated etches.  Run from the repository
-root:
+Two kinds of deck: three from random bond histories (every lattice bond
+gets a formation time uniform in [0, t_scale]), whose contact graphs are
+known exactly and cheap to regenerate, and two from a simulated etch (the
+mechanics, paper preset, a 12 x 12 array with a free boundary, seed 6) at
+the first etch time it conducts (t = 12, one thin path) and late in the
+etch (t = 26).  Run from the repository root:
 
     python examples/make_netlists.py [OUTDIR]
 
-Writes ``array5x5_t3.cir``, ``paper20x20_t13.cir``, ``etch10x10_tran.cir``
-and ``expected.json`` (conductance, source current and bias of each .op
-deck from the Kirchhoff solver, and I(t) = bias G(t) of the transient deck
-at its snapshot times).
+Writes ``array5x5_t3.cir``, ``paper20x20_t13.cir``, ``etch10x10_tran.cir``,
+``etch12x12_free_t12.cir``, ``etch12x12_free_t26.cir`` and
+``expected.json`` (conductance, source current and bias of each .op deck
+from the Kirchhoff solver, and I(t) = bias G(t) of the transient deck at
+its snapshot times).
 """
 
 from __future__ import annotations
@@ -49,6 +52,18 @@ def main(outdir: str | Path = "netlists") -> dict:
         write_netlist(net, out / name, bias=params.bias_voltage,
                       title=f"condperc example: {rows} x {cols} array at etch time t = {t:g} "
                             f"(random bond history, seed {seed})")
+        sol = solve(net, bias=params.bias_voltage)
+        expected[name] = dict(conductance_S=sol.conductance, current_A=sol.current,
+                              voltage_V=sol.voltage)
+    # a simulated etch: the first time it conducts, and late in the etch
+    params = condperc.preset("paper", rows=12, cols=12, boundary="free", t_max=26.0)
+    run = condperc.simulate_etch(params, rng=6)
+    for t in (12.0, 26.0):
+        name = f"etch12x12_free_t{t:g}.cir"
+        net = build_network(run, t, params)
+        write_netlist(net, out / name, bias=params.bias_voltage,
+                      title=f"condperc example: simulated etch of a 12 x 12 array (paper "
+                            f"preset, free boundary, seed 6) at etch time t = {t:g}")
         sol = solve(net, bias=params.bias_voltage)
         expected[name] = dict(conductance_S=sol.conductance, current_A=sol.current,
                               voltage_V=sol.voltage)
