@@ -144,19 +144,24 @@ def bench_history(size: int = 300) -> dict:
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the 200x200 ngspice case")
+    parser.add_argument("--small", action="store_true",
+                        help="every case on small networks: checks the script in seconds, "
+                             "measures nothing")
     args = parser.parse_args(argv)
+    ng_sizes = (10,) if args.small else (100,) if args.quick else (100, 200)
+    full, dilute, history = (40, 40, 30) if args.small else (1000, 700, 300)
     rows = []
     if shutil.which("ngspice"):
-        for size in (100,) if args.quick else (100, 200):
+        for size in ng_sizes:
             rows.append(bench_ngspice(size))
             _print(rows[-1])
-    rows.append(bench_spsolve("1000x1000 full lattice, bus bars", full_lattice(1000, 1000)))
+    rows.append(bench_spsolve(f"{full}x{full} full lattice, bus bars", full_lattice(full, full)))
     _print(rows[-1])
-    hist = uniform_bond_history(700, 700, rng=3)
-    params = condperc.preset("paper", rows=700, cols=700, electrode_resistance=0.0)
-    rows.append(bench_spsolve("700x700 at p = 0.6", build_network(hist, 0.6, params)))
+    hist = uniform_bond_history(dilute, dilute, rng=3)
+    params = condperc.preset("paper", rows=dilute, cols=dilute, electrode_resistance=0.0)
+    rows.append(bench_spsolve(f"{dilute}x{dilute} at p = 0.6", build_network(hist, 0.6, params)))
     _print(rows[-1])
-    rows.append(bench_history(300))
+    rows.append(bench_history(history))
     _print(rows[-1])
     return rows
 

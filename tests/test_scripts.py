@@ -1,0 +1,146 @@
+"""The scripts in examples/ and benchmarks/ run, on small inputs, and say what they should.
+
+The README and BENCHMARKS.md quote these scripts; a script that no longer
+runs makes those figures unrepeatable.  Each one is run as a user would,
+in a fresh process in an empty folder, with its smallest settings (which
+check the script, not its timings).
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import condperc as cp
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_script(path: str, *args: str, cwd: Path) -> str:
+    proc = subprocess.run([sys.executable, str(ROOT / path), *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"{path} failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}"
+    return proc.stdout
+
+
+# -- examples ------------------------------------------------------------------
+
+def test_fit_lab_curve_recovers_the_synthetic_scales(tmp_path):
+    out = run_script("examples/fit_lab_curve.py", "--demo-model", "--out", "fit",
+                     cwd=tmp_path)
+    # the synthetic curve is made with tau = 45 s, t0 = 90 s, a = 0.6 (the
+    # example's defaults): each fitted value lies within 3 of its standard errors
+    for name, true in (("tau (s)", 45.0), ("t0 (s)", 90.0), ("a", 0.6)):
+        line = next(x for x in out.splitlines() if x.startswith(name + " "))
+        given, fitted, err, z = (float(v) for v in line[len(name):].split())
+        assert given == true
+        assert abs(fitted - true) < 3 * err and abs(z) < 3
+    for name in ("synthetic_lab_curve.csv", "overlay.png", "residuals.png"):
+        assert (tmp_path / "fit" / name).stat().st_size > 0
+    # the CSV says it is synthetic, and reads back with its units
+    text = (tmp_path / "fit" / "synthetic_lab_curve.csv").read_text()
+    assert "SYNTHETIC" in text.splitlines()[0]
+
+
+def test_virtual_etch_experiment(tmp_path):
+    out = run_script("examples/virtual_etch_experiment.py", "--runs", "4", "--size", "6",
+                     "--t-max", "14", "--workers", "1", "--out", "demo", cwd=tmp_path)
+    assert "figures in demo/figures" in out
+    summary = (tmp_path / "demo" / "summary.csv").read_text().splitlines()
+    assert len(summary) == 1 + 14  # header and t = 1..14
+    assert any((tmp_path / "demo" / "figures").glob("*.png"))
+
+
+def test_paper_study_example(tmp_path):
+    out = run_script("examples/paper_study.py", "--runs", "2", "--size", "5", "--sizes=",
+                     "--workers", "1", "--out", "study", cwd=tmp_path)
+    assert "Where the paper and condperc differ" in out
+    assert (tmp_path / "study" / "report.html").exists()
+
+
+def test_make_netlists_reproduces_the_random_bond_decks(tmp_path):
+    run_script("examples/make_netlists.py", str(tmp_path / "decks"), cwd=tmp_path)
+    stored = json.loads((ROOT / "netlists" / "expected.json").read_text())
+    made = json.loads((tmp_path / "decks" / "expected.json").read_text())
+    assert set(made) == set(stored)
+    # decks of seeded random bond histories are byte-identical to the shipped
+    # ones (the simulated-etch decks depend on the machine's round-off through
+    # the snap cascades, so only their presence is checked)
+    for name in ("array5x5_t3.cir", "paper20x20_t13.cir", "etch10x10_tran.cir"):
+        assert (tmp_path / "decks" / name).read_bytes() == (ROOT / "netlists" / name).read_bytes()
+        assert made[name] == stored[name]
+    for name in ("etch12x12_free_t12.cir", "etch12x12_free_t26.cir"):
+        assert (tmp_path / "decks" / name).stat().st_size > 0
+
+
+# -- benchmarks ----------------------------------------------------------------
+
+def test_mechanics_benchmark(tmp_path):
+    out = run_script("benchmarks/mechanics.py", "--sizes", "6", "--compare-up-to", "6",
+                     cwd=tmp_path)
+    header, row = out.strip().splitlines()[-2:]
+    assert "LU/CG" in header
+    fields = row.split()
+    assert fields[0] == "6x6" and float(fields[2]) > 0 and float(fields[7]) > 0
+
+
+def test_memory_benchmark_saves_the_run(tmp_path):
+    out = run_script("benchmarks/memory.py", "--size", "6", "--circuit-only", "6",
+                     "--save", "saved", cwd=tmp_path)
+    etch = ast.literal_eval(re.search(r"etch 6x6: (\{.*\})", out).group(1))
+    assert etch["peak_rss_MB"] > 0 and etch["mechanics_s"] > 0
+    run = cp.load_run(tmp_path / "saved" / "etch-6.npz")
+    assert len(run.contacts) == etch["contacts"] > 0
+    assert run.contacts.t_on[0] == etch["first_contact"]
+    rand = ast.literal_eval(re.search(r"G\(t\) of a random 6x6 history: (\{.*\})",
+                                      out).group(1))
+    # its bonds form uniformly over [0, 13) (circuit._bonds): by t = 13 the
+    # lattice is complete and conducts
+    assert rand["G_last_S"] > 0
+
+
+def test_percolation_benchmark(tmp_path):
+    out = run_script("benchmarks/percolation.py", "--size", "20", "--times", "3", "--repeat",
+                     "1", cwd=tmp_path)
+    assert "results identical" in out
+
+
+def test_circuits_benchmark(tmp_path):
+    out = run_script("benchmarks/circuits.py", "--small", cwd=tmp_path)
+    assert "40x40 full lattice" in out and "G(t), 13 times, 30x30 history" in out
+    if shutil.which("ngspice"):
+        # full 10 x 10 lattice with bus bars: G = g rows / (cols - 1) = 0.01 * 10 / 9
+        assert "G 0.0111111 vs ngspice 0.0111111" in out
+    diffs = [float(x) for x in re.findall(r"rel\. diff ([0-9.e+-]+)", out)]
+    assert diffs and max(diffs) < 1e-9
+
+
+def test_labdata_benchmark(tmp_path):
+    out = run_script("benchmarks/bench_labdata.py", cwd=tmp_path)
+    assert "labdata.fit" in out and "curve_fit" in out
+
+
+def test_experiment_benchmark(tmp_path):
+    out = run_script("benchmarks/experiment.py", "--runs", "2", "--points", "2",
+                     "--sweep-runs", "1", "--sweep-size", "4", cwd=tmp_path)
+    assert "2 workers" in out and "speed-up" in out
+
+
+@pytest.mark.parametrize("path", sorted(p.relative_to(ROOT).as_posix() for p in
+                                        [*ROOT.glob("examples/*.py"),
+                                         *ROOT.glob("benchmarks/*.py")]))
+def test_every_script_is_covered(path):
+    # a new script gets a test here
+    covered = {"examples/fit_lab_curve.py", "examples/virtual_etch_experiment.py",
+               "examples/paper_study.py", "examples/make_netlists.py",
+               "benchmarks/mechanics.py", "benchmarks/memory.py", "benchmarks/percolation.py",
+               "benchmarks/circuits.py", "benchmarks/bench_labdata.py",
+               "benchmarks/experiment.py"}
+    assert path in covered
