@@ -80,6 +80,10 @@ class Params:
                        doc="outer ring infinitely stiff, free, or a periodic array")
     t_max: float = _p(13.0, lo=0, hi=1e6, doc="last etch time (paper: 13)")
     dt: float = _p(0.05, lo=0, hi=1e6, doc="etch step between mechanical relaxations")
+    contact_time_resolution: float = _p(
+        0.0, lo=0, hi=1e6, lo_open=False,
+        doc="0: a contact's t_on is the first etch step at which it exists; > 0 (below dt): "
+            "a step in which contacts form is bisected until each snap is timed to this")
     relax_tolerance: float = _p(1e-9, lo=0, hi=1e-2,
                                 doc="largest net force on a free bundle at equilibrium, over "
                                     "the force 3EI g0/L^3 that bends the longest wire by g0")
@@ -115,6 +119,10 @@ class Params:
             )
         if self.dt > self.t_max:
             raise ParameterError(f"dt: must not exceed t_max ({self.t_max:g}), got {self.dt:g}")
+        if self.contact_time_resolution >= self.dt:
+            raise ParameterError(
+                f"contact_time_resolution: must be 0 (contacts timed to the etch step) or "
+                f"smaller than dt ({self.dt:g}), got {self.contact_time_resolution:g}")
         if self.bias_voltage == 0:
             raise ParameterError("bias_voltage: must be non-zero")
 

@@ -44,12 +44,13 @@ class Check:
         return {**asdict(self), "deviation": self.deviation, "ok": self.ok}
 
 
-def _pair_snap(params, dt: float = 0.001) -> float:
+def _pair_snap(params, dt: float = 0.001, resolution: float = 0.0) -> float:
     """L at which two free, equal wires of ``params`` first touch, over L*."""
     from .mechanics import simulate_etch
 
     pair = params.replace(rows=1, cols=2, boundary="free", length_spread=0.0,
-                          v0=params.pair_snap_in_length, t_max=1.05, dt=dt)
+                          v0=params.pair_snap_in_length, t_max=1.05, dt=dt,
+                          contact_time_resolution=resolution)
     run = simulate_etch(pair, rng=0, times=[1.05])
     return float(run.contacts.t_on[0]) if len(run.contacts) else float("nan")
 
@@ -59,7 +60,8 @@ def validate_mechanics() -> list[Check]:
 
     Every simulation starts from straight wires and grows the length step by
     step (dt = 0.001 for the pair, 0.005 for the lattice), so the measured
-    lengths are resolved to that step.
+    lengths are resolved to that step; one pair check takes dt = 0.05 and
+    times the snap within the step by bisection to 1e-6.
     """
     from .mechanics import simulate_etch
 
@@ -70,6 +72,10 @@ def validate_mechanics() -> list[Check]:
                             f"(L* = {p.pair_snap_in_length * 1e9:.0f} nm)", _pair_snap(p), 1.0,
                             0.01, "L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7"))
     p = preset("paper")
+    checks.append(Check("pair snap-in length / L*, paper preset, dt = 0.05 bisected to 1e-6",
+                        _pair_snap(p, dt=0.05, resolution=1e-6), 1.0, 2e-6,
+                        "the same L*; the snap timed within the etch step "
+                        "(contact_time_resolution)"))
     lattice = p.replace(rows=6, cols=6, boundary="periodic", length_spread=0.0,
                         v0=p.lattice_instability_length, t_max=1.1, dt=0.005)
     run = simulate_etch(lattice, rng=5, times=[1.1])

@@ -65,6 +65,33 @@ def test_pair_snaps_at_analytic_length(material):
     assert run.contacts.t_on[0] >= 1.0 - 1e-12  # never before the analytic instability
 
 
+@pytest.mark.parametrize("material", [
+    dict(),                                             # paper, as printed: L* = 213 nm
+    dict(youngs_modulus=78e9, hamaker=2.5e-19),         # gold: L* = 535 nm (design.md)
+    dict(youngs_modulus=200e9, hamaker=1.5e-19, radius=30e-9, wall_gap=8e-9),  # Ni, own geometry
+])
+def test_pair_snap_timed_within_a_coarse_step(material):
+    # dt = 0.05 alone would catch the snap at t = 1.05 (5 % late); bisecting the
+    # step to 1e-6 finds the analytic L* (t = 1, as above) to that resolution
+    params = _pair(PAPER.replace(**material), dt=0.05).replace(contact_time_resolution=1e-6)
+    run = cp.simulate_etch(params, rng=0, times=[1.05])
+    assert len(run.contacts) == 1
+    assert 1.0 - 1e-12 <= run.contacts.t_on[0] <= 1.0 + 1e-6
+    coarse = cp.simulate_etch(params.replace(contact_time_resolution=0.0), rng=0, times=[1.05])
+    assert coarse.contacts.t_on[0] == pytest.approx(1.05, abs=1e-12)
+
+
+def test_uniform_lattice_snap_timed_within_a_coarse_step():
+    # L_lat = 1.13 L* (design.md) at t = 1; the relaxation slows down critically
+    # just past it, so the snap can be timed later than the fold by a little
+    # more than the resolution (_run._advance): within 1e-3 of t = 1 here
+    params = PAPER.replace(rows=6, cols=6, boundary="periodic", length_spread=0.0,
+                           v0=PAPER.lattice_instability_length, t_max=1.1, dt=0.05,
+                           contact_time_resolution=1e-4)
+    run = cp.simulate_etch(params, rng=5, times=[1.1])
+    assert 1.0 - 1e-9 <= run.contacts.t_on[0] <= 1.0 + 1e-3
+
+
 def test_pair_reference_lengths_match_design():
     # design.md: 213 nm (paper), 1196 nm (E = 78 GPa, A = 1e-20 J), 535 nm (A = 2.5e-19 J)
     assert PAPER.pair_snap_in_length == pytest.approx(213e-9, rel=3e-3)
@@ -147,14 +174,16 @@ def test_elastica_agrees_with_linear_for_small_loads():
 # -- invariants of every snapshot ---------------------------------------------
 
 @pytest.fixture(scope="module", params=["rigid", "free", "periodic", "rigid-parts",
-                                        "periodic-parts"])
+                                        "periodic-parts", "rigid-timed"])
 def array_run(request):
     """10 x 10 runs; "-parts": every snap relaxed on a cut-out model of its region,
-    the method of arrays of 4096 wires and more (_relax.EXTRACT_MIN)."""
-    boundary, _, parts = request.param.partition("-")
-    params = PAPER.replace(rows=10, cols=10, boundary=boundary)
+    the method of arrays of 4096 wires and more (_relax.EXTRACT_MIN); "-timed":
+    each snap timed within its etch step to 1e-3 (contact_time_resolution)."""
+    boundary, _, variant = request.param.partition("-")
+    params = PAPER.replace(rows=10, cols=10, boundary=boundary,
+                           contact_time_resolution=1e-3 if variant == "timed" else 0.0)
     with pytest.MonkeyPatch.context() as mp:
-        if parts:
+        if variant == "parts":
             mp.setattr(_relax, "EXTRACT_MIN", 0)
         return cp.simulate_etch(params, rng=11)
 
@@ -190,8 +219,13 @@ def test_contacts_sorted_and_consistent(array_run):
     assert np.all(np.diff(c.t_on) >= 0)
     assert np.all(c.i < c.j)
     assert len({(a, b) for a, b in zip(c.i, c.j, strict=True)}) == len(c)  # no duplicates
-    # contact times are etch steps (multiples of dt = 0.05)
-    assert np.allclose(np.round(c.t_on / 0.05) * 0.05, c.t_on)
+    on_grid = np.isclose(np.round(c.t_on / 0.05) * 0.05, c.t_on, rtol=0, atol=1e-12)
+    if array_run.params.contact_time_resolution == 0:
+        # contact times are etch steps (multiples of dt = 0.05)
+        assert np.all(on_grid)
+    else:  # snaps are timed between the steps
+        assert not np.all(on_grid)
+        assert c.t_on.min() > 0 and c.t_on.max() <= array_run.times[-1]
 
 
 def test_exposed_lengths_and_length_factors(array_run):

@@ -1,8 +1,9 @@
 """The clumping statistics must not depend on the numerical method's knobs.
 
 Halving the etch step, halving the trust radius of the relaxation and
-tightening the force tolerance 100-fold, or relaxing each snap on a model
-of its region alone (the method of large arrays), must leave the contact
+tightening the force tolerance 100-fold, relaxing each snap on a model
+of its region alone (the method of large arrays), or timing each snap
+within the etch step (``contact_time_resolution``), must leave the contact
 fraction p(t) and the mean bundle size unchanged within statistical error.  The
 comparison is paired (same seeds, so the same wire lengths); the
 tolerance is three standard errors of the paired differences, plus 0.01
@@ -70,3 +71,8 @@ def test_tighter_force_tolerance(reference):
 
 def test_snaps_relaxed_on_cut_out_regions(reference, monkeypatch):
     _assert_same(reference, _stats(BASE, monkeypatch, parts=True))
+
+
+def test_snaps_timed_within_the_etch_step(reference):
+    # each snap taken at its own time (bisection to 1e-3) instead of the next step
+    _assert_same(reference, _stats(BASE.replace(contact_time_resolution=1e-3)))

@@ -68,6 +68,40 @@ def test_bundle_members_follow_the_unions(n):
         assert b.label[r] == r  # a root belongs to its own bundle
 
 
+@pytest.mark.parametrize("n", [300, 5000])  # label scans, member lists (MEMBER_LISTS_MIN)
+def test_bundles_and_contacts_return_to_a_saved_state(n):
+    # the time refinement (_run._advance) goes back to an earlier state
+    rng = np.random.default_rng(9)
+    b, log = _relax.Bundles(rng.random(n) < 0.05), _relax.ContactLog()
+
+    def grow(k):
+        for _ in range(k):
+            i, j = (int(x) for x in rng.choice(n, 2, replace=False))
+            b.union(i, j)
+            log.add(i, j, 1.0)
+
+    def snapshot():
+        members = {int(r): sorted(b.members(r).tolist()) for r in np.unique(b.label)}
+        return (b.label.copy(), b.size.copy(), b.fixed.copy(), members, list(log.items),
+                set(log.pairs), {k: sorted(v) for k, v in log.neighbours.items()})
+
+    def same(x, y):
+        for a, c in zip(x, y, strict=True):
+            assert np.array_equal(a, c) if isinstance(a, np.ndarray) else a == c
+
+    grow(n // 3)
+    saved, n_saved, before = b.state(), len(log), snapshot()
+    grow(n // 3)
+    after_state, after = b.state(), snapshot()
+    b.restore(saved)
+    log.truncate(n_saved)
+    same(snapshot(), before)
+    b.restore(after_state)  # a state stays valid after a restore
+    for i, j, t in after[4][n_saved:]:
+        log.add(i, j, t)
+    same(snapshot(), after)
+
+
 @pytest.mark.parametrize("lists", [False, True])
 def test_part_bundles_restrict_the_array_bundles(monkeypatch, lists):
     if lists:

@@ -95,6 +95,9 @@ def test_replace_validates():
         ({"bending": 3}, r"bending: expected text"),
         ({"contact_distance": "20 nm"}, r"contact_distance: must be smaller than wall_gap"),
         ({"dt": 20}, r"dt: must not exceed t_max"),
+        ({"contact_time_resolution": 0.05}, r"contact_time_resolution: must be 0 .* smaller "
+                                            r"than dt \(0.05\)"),
+        ({"contact_time_resolution": -1e-3}, r"contact_time_resolution: must lie in \[0, "),
         ({"bias_voltage": 0}, r"bias_voltage: must be non-zero"),
         ({"wire_resistance": "maybe"}, r"wire_resistance: expected true or false"),
         ({"radius": [1, 2]}, r"radius: expected a number"),

@@ -155,6 +155,20 @@ class Bundles:
         self.fixed[ra] = self.fixed[ra] or self.fixed[rb]
         return ra
 
+    def state(self):
+        """A copy of the bundles, for :meth:`restore`."""
+        members = (None if self._members is None
+                   else {root: list(m) for root, m in self._members.items()})
+        return self.label.copy(), self.size.copy(), self.fixed.copy(), members
+
+    def restore(self, state) -> None:
+        """Return to a :meth:`state` (which stays valid for another restore)."""
+        label, size, fixed, members = state
+        self.label[:], self.size[:], self.fixed[:] = label, size, fixed
+        if members is not None:
+            self._members = {root: list(m) for root, m in members.items()}
+        self._dof = None
+
     def dof(self):
         """(dof of every wire, -1 if fixed; number of free bundles; wires per dof).
 
@@ -187,6 +201,17 @@ class ContactLog:
         self.neighbours.setdefault(key[0], []).append(key[1])
         self.neighbours.setdefault(key[1], []).append(key[0])
         return True
+
+    def truncate(self, n: int) -> None:
+        """Forget every contact after the first ``n``."""
+        while len(self.items) > n:
+            i, j, _ = self.items.pop()
+            self.pairs.discard((i, j))
+            for a, b in ((i, j), (j, i)):
+                partners = self.neighbours[a]
+                partners.remove(b)
+                if not partners:
+                    del self.neighbours[a]
 
     def near(self, seeds, hops: int) -> set[int]:
         """Wires within ``hops`` contacts of ``seeds``."""

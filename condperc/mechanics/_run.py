@@ -11,12 +11,12 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
-from .._errors import CondpercError, InputFileError, ParameterError
+from .._errors import CondpercError, ConvergenceError, InputFileError, ParameterError
 from .._history import ContactHistory, Contacts, _readonly
 from .._io import atomic_path
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
-from ._relax import Bundles, ContactLog, relax
+from ._relax import ITERATIONS_PER_WIRE, Bundles, ContactLog, RelaxInfo, relax
 
 __all__ = ["EtchRun", "load_run", "simulate_etch"]
 
@@ -33,7 +33,9 @@ class EtchRun(ContactHistory):
     ----------
     rows, cols, contacts, times, boundary
         As in :class:`condperc.ContactHistory`; ``contacts.t_on`` is the
-        etch step at which each contact formed.
+        etch step at which each contact formed, or with
+        ``params.contact_time_resolution`` the time within the step at which
+        its snap happened (to that resolution).
     params : Params
         The parameters of the run.
     length_factors : ndarray (N,)
@@ -255,9 +257,15 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     -----
     Contacts are detected at the etch steps: ``t_on`` is the first step
     (multiple of ``dt``, or snapshot time) at which the contact exists, so
-    an onset is resolved to ``dt``.  Cost: about one Newton iteration per
-    quiet etch step and five per contact (snap, event, re-equilibration);
-    see BENCHMARKS.md.
+    an onset is resolved to ``dt``.  With ``contact_time_resolution`` > 0 a
+    step in which contacts form is bisected instead, and each snap (with
+    the cascade it sets off) happens at its own time, known to that
+    resolution: two free wires then touch at the analytic L* within 1e-6
+    with dt = 0.05 (``condperc validate mechanics``).  That costs about ten
+    times as much on a 20 x 20 array (5 s instead of 0.6 s at 1e-3) and
+    changes histories, not statistics (tests/test_mechanics_invariance.py).
+    Cost: about one Newton iteration per quiet etch step and five per
+    contact (snap, event, re-equilibration); see BENCHMARKS.md.
 
     Examples
     --------
@@ -295,16 +303,20 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
         bar = tqdm(total=steps.size, desc="etch", unit="step")
     model.update_list(u, force=True)
     history: list[tuple[float, np.ndarray]] = []  # the last two equilibria on a smooth path
+    t_done = 0.0  # etch time of the last equilibrium
     for t in steps:
         model.set_time(t)
+        guess = None
         if len(history) == 2:
             # secant predictor along the smooth equilibrium path (fixed wires stay put)
             (ta, ua), (tb, ub) = history
             guess = ub + (ub - ua) * ((t - tb) / (tb - ta))
-            if _gaps_ok(model, guess, bundles):
-                u[:] = guess
+            if not _gaps_ok(model, guess, bundles):
+                guess = None
         ncont = len(contacts)
-        info = relax(model, u, bundles, float(t), contacts, gen, params.relax_tolerance)
+        info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
+                        float(t), params.contact_time_resolution, guess)
+        t_done = float(t)
         history = [] if len(contacts) != ncont else [*history[-1:], (float(t), u.copy())]
         iters += info.iterations
         ok &= info.converged
@@ -327,6 +339,112 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
                    contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
                    length_factors=s, displacements=disp, residual=residual,
                    min_gap=min_gap, iterations=iterations, converged=converged)
+
+
+#: Iteration budget of a relaxation at a bisection midpoint (at least a fifth
+#: of a full relaxation's per-wire budget): one that does not converge counts
+#: as snapping (critical slowing down just past a fold), and costs no more.
+MIDPOINT_ITERATIONS = 1000
+
+
+class _Checkpoint:
+    """The state of the etch at one etch time, to return to.
+
+    Holds the contacts formed after the first ``base`` of the log, so that
+    a later state (with more contacts) can be returned to as well as an
+    earlier one.
+    """
+
+    def __init__(self, t: float, u: np.ndarray, bundles: Bundles, contacts: ContactLog,
+                 gen: np.random.Generator, base: int):
+        self.t = t
+        self.u = u.copy()
+        self.bundles = bundles.state()
+        self.base = base
+        self.items = contacts.items[base:]
+        self.rng = gen.bit_generator.state
+
+    @property
+    def n_contacts(self) -> int:
+        return self.base + len(self.items)
+
+    def restore(self, model: ArrayModel, u: np.ndarray, bundles: Bundles,
+                contacts: ContactLog, gen: np.random.Generator) -> None:
+        u[:] = self.u
+        bundles.restore(self.bundles)
+        contacts.truncate(self.base)
+        for i, j, t_on in self.items:
+            contacts.add(i, j, t_on)
+        gen.bit_generator.state = self.rng
+        model.set_time(self.t)
+        model.update_list(u)
+
+
+def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: ContactLog,
+             gen: np.random.Generator, tol: float, t_prev: float, t: float,
+             resolution: float, guess: np.ndarray | None = None) -> RelaxInfo:
+    """Relax from the equilibrium at ``t_prev`` to etch time ``t``.
+
+    ``guess``: where to start the relaxation at ``t`` (the predictor), if
+    not from the equilibrium at ``t_prev``.  Returns the last relaxation's
+    :class:`RelaxInfo`, with the iterations of all of them and
+    ``converged`` only if each one converged.
+
+    With ``resolution`` 0 this is one relaxation at ``t``, and contacts that
+    form in it are timed ``t``.  Otherwise, when contacts form, the step is
+    bisected: the state returns to the last equilibrium without them and is
+    relaxed at the midpoint, until the first time at which they form is
+    known to within ``resolution``; the snap (and the cascade it sets off)
+    is taken at that time, which ``t_on`` records, and the etch goes on
+    from there to ``t``, timing each later snap of the step the same way.
+    The bisection assumes that an equilibrium that exists at some time
+    existed at every earlier one (a snap is a fold of the equilibrium
+    path).  Just past a fold the relaxation slows down critically; a
+    midpoint where it does not converge counts as "snapped by then", and
+    the snap is taken at the earliest time that converged, so near such
+    points ``t_on`` can be later than the fold by more than ``resolution``.
+    """
+    total = RelaxInfo(converged=True)
+
+    def relax_at(time: float, budget: int | None = None) -> None:
+        model.set_time(time)
+        info = relax(model, u, bundles, time, contacts, gen, tol, budget=budget)
+        total.iterations += info.iterations
+        total.converged &= info.converged
+        total.residual = info.residual
+
+    base = len(contacts)
+    while True:
+        before = _Checkpoint(t_prev, u, bundles, contacts, gen, base) if resolution else None
+        if guess is not None:
+            u[:] = guess
+            guess = None
+        relax_at(t)
+        if before is None or len(contacts) == before.n_contacts or t - t_prev <= resolution:
+            return total
+        # invariant: ``before`` is the equilibrium at lo without the snap's
+        # contacts, ``after`` the converged state at hi with them, and the
+        # snap happens by ``bound`` (<= hi)
+        lo, hi, bound = t_prev, t, t
+        after = _Checkpoint(hi, u, bundles, contacts, gen, base)
+        while bound - lo > resolution:
+            mid = 0.5 * (lo + bound)
+            before.restore(model, u, bundles, contacts, gen)
+            try:
+                relax_at(mid, max(MIDPOINT_ITERATIONS, ITERATIONS_PER_WIRE * model.n // 5))
+            except ConvergenceError:  # no equilibrium near the fold yet: snapping
+                bound = mid
+                continue
+            if len(contacts) > before.n_contacts:
+                hi = bound = mid
+                after = _Checkpoint(hi, u, bundles, contacts, gen, base)
+            else:
+                lo = mid
+                before = _Checkpoint(lo, u, bundles, contacts, gen, base)
+        after.restore(model, u, bundles, contacts, gen)
+        if hi >= t:
+            return total
+        t_prev = hi
 
 
 def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles) -> bool:
