@@ -8,6 +8,8 @@ user would write first) instead of preconditioned CG; and, for arrays of
 4096 wires or more, the same etch with every snap region iterated as a view
 of the whole array with O(N) bookkeeping (label scans, one pass over every
 pair), the method of small arrays, instead of a model cut out of the region.
+With ``--timed R``, also the cost of timing each snap within its etch step
+(``contact_time_resolution = R``) against contacts timed at the steps.
 
 Usage::
 
@@ -16,6 +18,7 @@ Usage::
     python benchmarks/mechanics.py --sizes 20 --seeds 3
     python benchmarks/mechanics.py --sizes 100 200 --compare-up-to 0
     python benchmarks/mechanics.py --report paper --sizes 20 --seeds 4
+    python benchmarks/mechanics.py --sizes 20 --seeds 5 --timed 1e-3
 
 ``--report`` prints, instead of timings, how the clumping proceeds: first
 contact time, contact fraction p(t), bundle-size distribution, largest
@@ -69,13 +72,14 @@ _MODES = {
 }
 
 
-def _one(size: int, seed: int, mode: str = "default"):
+def _one(size: int, seed: int, mode: str = "default", resolution: float = 0.0):
     """Wall time, steps, iterations and contacts of one etch.
 
     ``mode``: "lu" solves everything by SuperLU; "views" relaxes every snap
     region as a view of the whole array with O(N) bookkeeping.
+    ``resolution``: contact_time_resolution (each snap timed within its step).
     """
-    params = cp.preset("paper", rows=size, cols=size)
+    params = cp.preset("paper", rows=size, cols=size, contact_time_resolution=resolution)
     knobs = _MODES[mode]
     saved = {key: getattr(*key) for key in knobs}
     for (mod, name), value in knobs.items():
@@ -100,6 +104,8 @@ def main(argv=None) -> int:
                     help="largest size also run with sparse LU for the ratio")
     ap.add_argument("--compare-views-up-to", type=int, default=200,
                     help="largest size also run with whole-array views for the ratio")
+    ap.add_argument("--timed", type=float, default=0.0, metavar="R",
+                    help="also run each size with contact_time_resolution = R (ratio to dt)")
     ap.add_argument("--report", choices=sorted(cp.PRESETS), help="clumping report instead")
     ap.add_argument("--no-zipping", action="store_true", help="rigid bundles (report only)")
     args = ap.parse_args(argv)
@@ -111,7 +117,8 @@ def main(argv=None) -> int:
         return 0
     cp.simulate_etch(cp.preset("paper", rows=4, cols=4, t_max=6), rng=0)  # numba warm-up
     print(f"{'size':>8} {'seed':>4} {'wall s':>8} {'iter/step':>9} {'us/wire/step':>12} "
-          f"{'contacts':>8} {'LU wall s':>9} {'LU/CG':>6} {'views s':>8} {'views/parts':>11}")
+          f"{'contacts':>8} {'LU wall s':>9} {'LU/CG':>6} {'views s':>8} {'views/parts':>11}"
+          + (f" {'timed s':>8} {'timed/dt':>8}" if args.timed else ""))
     for size in sizes:
         for seed in range(args.seeds):
             wall, steps, iters, ncont = _one(size, seed)
@@ -124,6 +131,11 @@ def main(argv=None) -> int:
             if _relax.EXTRACT_MIN <= size * size and size <= args.compare_views_up_to:
                 views_wall = _one(size, seed, "views")[0]
                 views = f" {views_wall:8.2f} {views_wall / wall:11.2f}"
+            if args.timed:
+                if not views:
+                    views = f" {'':>8} {'':>11}"
+                timed_wall = _one(size, seed, resolution=args.timed)[0]
+                views += f" {timed_wall:8.2f} {timed_wall / wall:8.2f}"
             print(f"{size:>4}x{size:<3} {seed:>4} {wall:8.2f} {iters / steps:9.1f} "
                   f"{per:12.2f} {ncont:8d} {lu}{views}", flush=True)
     return 0

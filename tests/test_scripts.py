@@ -84,11 +84,13 @@ def test_make_netlists_reproduces_the_random_bond_decks(tmp_path):
 
 def test_mechanics_benchmark(tmp_path):
     out = run_script("benchmarks/mechanics.py", "--sizes", "6", "--compare-up-to", "6",
-                     cwd=tmp_path)
+                     "--timed", "1e-3", cwd=tmp_path)
     header, row = out.strip().splitlines()[-2:]
-    assert "LU/CG" in header
+    assert "LU/CG" in header and "timed/dt" in header
     fields = row.split()
-    assert fields[0] == "6x6" and float(fields[2]) > 0 and float(fields[7]) > 0
+    # size, seed, wall, iter/step, us/wire/step, contacts, LU wall, LU/CG, timed, timed/dt
+    assert fields[0] == "6x6" and len(fields) == 10
+    assert all(float(x) > 0 for x in fields[2:5] + fields[6:])
 
 
 def test_memory_benchmark_saves_the_run(tmp_path):
