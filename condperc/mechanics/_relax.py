@@ -738,7 +738,8 @@ def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
 
 
 def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts: list,
-          rng: np.random.Generator, tol: float, budget: int | None = None) -> RelaxInfo:
+          rng: np.random.Generator, tol: float, budget: int | None = None,
+          stop_at_contact: bool = False) -> RelaxInfo:
     """Relax ``u`` (in place) to mechanical equilibrium at the model's current time.
 
     Parameters
@@ -757,6 +758,10 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         For the kicks off symmetric saddles.
     tol : float
         Largest net force on a free bundle at equilibrium (force units).
+    budget : int, optional
+        Iterations allowed (default ``max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * N)``).
+    stop_at_contact : bool
+        Return (not converged) as soon as a contact has formed.
 
     Returns
     -------
@@ -787,6 +792,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     failures = 0  # parts that did not reach equilibrium
     batch = -1  # iteration count when the current batch of local views began
     while info.iterations < budget:
+        if stop_at_contact and info.contacts:
+            return info  # not converged: the caller only asked whether a contact forms
         if view.nb == 0:
             if not view.local:
                 info.converged = True

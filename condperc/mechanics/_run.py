@@ -261,9 +261,10 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     step in which contacts form is bisected instead, and each snap (with
     the cascade it sets off) happens at its own time, known to that
     resolution: two free wires then touch at the analytic L* within 1e-6
-    with dt = 0.05 (``condperc validate mechanics``).  That costs about ten
-    times as much on a 20 x 20 array (5 s instead of 0.6 s at 1e-3) and
-    changes histories, not statistics (tests/test_mechanics_invariance.py).
+    with dt = 0.05 (``condperc validate mechanics``).  Each snap then costs
+    a relaxation per halving of the step (stopped at the first contact),
+    about five times the etch at 1e-3 on a 20 x 20 array (BENCHMARKS.md),
+    and histories change, not statistics (tests/test_mechanics_invariance.py).
     Cost: about one Newton iteration per quiet etch step and five per
     contact (snap, event, re-equilibration); see BENCHMARKS.md.
 
@@ -406,12 +407,14 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
     """
     total = RelaxInfo(converged=True)
 
-    def relax_at(time: float, budget: int | None = None) -> None:
+    def relax_at(time: float, budget: int | None = None, probe: bool = False) -> None:
         model.set_time(time)
-        info = relax(model, u, bundles, time, contacts, gen, tol, budget=budget)
+        info = relax(model, u, bundles, time, contacts, gen, tol, budget=budget,
+                     stop_at_contact=probe)
         total.iterations += info.iterations
-        total.converged &= info.converged
-        total.residual = info.residual
+        if not probe:  # a probe stops at its first contact, unconverged by design
+            total.converged &= info.converged
+            total.residual = info.residual
 
     base = len(contacts)
     while True:
@@ -423,26 +426,33 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
         if before is None or len(contacts) == before.n_contacts or t - t_prev <= resolution:
             return total
         # invariant: ``before`` is the equilibrium at lo without the snap's
-        # contacts, ``after`` the converged state at hi with them, and the
-        # snap happens by ``bound`` (<= hi)
+        # contacts, a contact forms when relaxing from it at hi, and the snap
+        # happens by ``bound`` (<= hi).  A midpoint only asks whether a
+        # contact forms (the relaxation stops at the first one).
         lo, hi, bound = t_prev, t, t
-        after = _Checkpoint(hi, u, bundles, contacts, gen, base)
+        after = _Checkpoint(t, u, bundles, contacts, gen, base)  # converged at t
+        budget = max(MIDPOINT_ITERATIONS, ITERATIONS_PER_WIRE * model.n // 5)
         while bound - lo > resolution:
             mid = 0.5 * (lo + bound)
             before.restore(model, u, bundles, contacts, gen)
             try:
-                relax_at(mid, max(MIDPOINT_ITERATIONS, ITERATIONS_PER_WIRE * model.n // 5))
+                relax_at(mid, budget, probe=True)
             except ConvergenceError:  # no equilibrium near the fold yet: snapping
                 bound = mid
                 continue
             if len(contacts) > before.n_contacts:
                 hi = bound = mid
-                after = _Checkpoint(hi, u, bundles, contacts, gen, base)
             else:
                 lo = mid
                 before = _Checkpoint(lo, u, bundles, contacts, gen, base)
-        after.restore(model, u, bundles, contacts, gen)
+        if hi < t:  # the snap and its cascade at hi, relaxed in full
+            before.restore(model, u, bundles, contacts, gen)
+            try:
+                relax_at(hi)
+            except ConvergenceError:  # pragma: no cover - keep the state at t
+                hi = t
         if hi >= t:
+            after.restore(model, u, bundles, contacts, gen)
             return total
         t_prev = hi
 
