@@ -81,6 +81,21 @@ def test_pair_snap_timed_within_a_coarse_step(material):
     assert coarse.contacts.t_on[0] == pytest.approx(1.05, abs=1e-12)
 
 
+def test_snap_timing_falls_back_to_the_step_when_probes_do_not_converge(monkeypatch):
+    # every bisection probe exhausts its budget (as just past a fold): each counts
+    # as "snapped by then", and the snap stays at the converged state of the step
+    from condperc.mechanics import _run
+
+    monkeypatch.setattr(_run, "MIDPOINT_ITERATIONS", 1)
+    monkeypatch.setattr(_run, "ITERATIONS_PER_WIRE", 0)
+    params = _pair(PAPER, dt=0.05).replace(contact_time_resolution=1e-6)
+    run = cp.simulate_etch(params, rng=0, times=[1.05])
+    assert len(run.contacts) == 1 and run.converged.all()
+    assert run.contacts.t_on[0] == pytest.approx(1.05, abs=1e-12)
+    gap = _all_gaps(run, 1.05)[0, 1]
+    assert abs(gap - params.contact_distance) <= GAP_TOL
+
+
 def test_uniform_lattice_snap_timed_within_a_coarse_step():
     # L_lat = 1.13 L* (design.md) at t = 1; the relaxation slows down critically
     # just past it, so the snap can be timed later than the fold by a little
