@@ -238,3 +238,16 @@ def test_ngspice_backend_gives_the_kirchhoff_numbers(experiment):
     np.testing.assert_array_equal(g_ng == 0, g_ki == 0)
     np.testing.assert_allclose(g_ng, g_ki, rtol=1e-9, atol=0)
     assert ng.dataset.attrs["backend"] == "ngspice"
+
+
+@pytest.mark.parametrize("threshold, shown", [(0, True), (10**9, False)])
+def test_large_arrays_show_the_etch_steps(monkeypatch, capsys, threshold, shown):
+    # serial runs on arrays of STEP_PROGRESS_MIN wires or more (hours at 10^6
+    # wires) also show each etch's progress over its 320 steps (t_max 16, dt 0.05)
+    from condperc.experiment import _scheduler
+
+    monkeypatch.setattr(_scheduler, "STEP_PROGRESS_MIN", threshold)
+    cp.run_experiment(PARAMS, runs=1, rng=SEED, progress=True)
+    err = capsys.readouterr().err
+    assert "etch runs" in err
+    assert ("320/320" in err) is shown

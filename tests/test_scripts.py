@@ -1,9 +1,10 @@
-"""The scripts in examples/ and benchmarks/ run, on small inputs, and say what they should.
+"""The scripts in benchmarks/ (and examples/make_netlists.py) run on small inputs.
 
 The README and BENCHMARKS.md quote these scripts; a script that no longer
 runs makes those figures unrepeatable.  Each one is run as a user would,
 in a fresh process in an empty folder, with its smallest settings (which
-check the script, not its timings).
+check the script, not its timings).  The other examples are run by
+tests/test_examples.py and tests/test_labdata_example.py.
 """
 
 from __future__ import annotations
@@ -31,39 +32,6 @@ def run_script(path: str, *args: str, cwd: Path) -> str:
 
 
 # -- examples ------------------------------------------------------------------
-
-def test_fit_lab_curve_recovers_the_synthetic_scales(tmp_path):
-    out = run_script("examples/fit_lab_curve.py", "--demo-model", "--out", "fit",
-                     cwd=tmp_path)
-    # the synthetic curve is made with tau = 45 s, t0 = 90 s, a = 0.6 (the
-    # example's defaults): each fitted value lies within 3 of its standard errors
-    for name, true in (("tau (s)", 45.0), ("t0 (s)", 90.0), ("a", 0.6)):
-        line = next(x for x in out.splitlines() if x.startswith(name + " "))
-        given, fitted, err, z = (float(v) for v in line[len(name):].split())
-        assert given == true
-        assert abs(fitted - true) < 3 * err and abs(z) < 3
-    for name in ("synthetic_lab_curve.csv", "overlay.png", "residuals.png"):
-        assert (tmp_path / "fit" / name).stat().st_size > 0
-    # the CSV says it is synthetic, and reads back with its units
-    text = (tmp_path / "fit" / "synthetic_lab_curve.csv").read_text()
-    assert "SYNTHETIC" in text.splitlines()[0]
-
-
-def test_virtual_etch_experiment(tmp_path):
-    out = run_script("examples/virtual_etch_experiment.py", "--runs", "4", "--size", "6",
-                     "--t-max", "14", "--workers", "1", "--out", "demo", cwd=tmp_path)
-    assert "figures in demo/figures" in out
-    summary = (tmp_path / "demo" / "summary.csv").read_text().splitlines()
-    assert len(summary) == 1 + 14  # header and t = 1..14
-    assert any((tmp_path / "demo" / "figures").glob("*.png"))
-
-
-def test_paper_study_example(tmp_path):
-    out = run_script("examples/paper_study.py", "--runs", "2", "--size", "5", "--sizes=",
-                     "--workers", "1", "--out", "study", cwd=tmp_path)
-    assert "Where the paper and condperc differ" in out
-    assert (tmp_path / "study" / "report.html").exists()
-
 
 def test_make_netlists_reproduces_the_random_bond_decks(tmp_path):
     run_script("examples/make_netlists.py", str(tmp_path / "decks"), cwd=tmp_path)
@@ -139,7 +107,7 @@ def test_experiment_benchmark(tmp_path):
                                         [*ROOT.glob("examples/*.py"),
                                          *ROOT.glob("benchmarks/*.py")]))
 def test_every_script_is_covered(path):
-    # a new script gets a test here
+    # a new script gets a test here (or in test_examples.py / test_labdata_example.py)
     covered = {"examples/fit_lab_curve.py", "examples/virtual_etch_experiment.py",
                "examples/paper_study.py", "examples/make_netlists.py",
                "benchmarks/mechanics.py", "benchmarks/memory.py", "benchmarks/percolation.py",

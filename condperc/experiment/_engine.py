@@ -116,10 +116,11 @@ class RunRecord:
 
 
 def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: int,
-            backend: str = "kirchhoff") -> RunRecord:
+            backend: str = "kirchhoff", progress: bool = False) -> RunRecord:
     """Run ``k`` of an ensemble: etch, statistics and conductance at ``times``.
 
     A module-level function, so process pools and Dask can ship it.
+    ``progress``: show the etch's own progress bar (over its steps).
     """
     import time
 
@@ -128,7 +129,8 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
     from ..percolation import history_stats
 
     t0 = time.perf_counter()
-    run = simulate_etch(params, rng=np.random.default_rng(seed), times=times)
+    run = simulate_etch(params, rng=np.random.default_rng(seed), times=times,
+                        progress=progress)
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()

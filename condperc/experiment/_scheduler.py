@@ -16,6 +16,11 @@ from ._engine import RunRecord, run_one
 
 __all__ = ["execute"]
 
+#: Runs executed in this process on arrays of at least this many wires also
+#: show the etch's progress over its steps (a 100 x 100 etch takes about half
+#: a minute, a 1000 x 1000 one hours).
+STEP_PROGRESS_MIN = 10_000
+
 
 def _progress_bar(total: int, initial: int, enabled: bool):
     from tqdm.auto import tqdm
@@ -33,8 +38,9 @@ def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
         if client is not None:
             yield from _dask(client, params, seeds, times, todo, backend, bar)
         elif workers is None or workers == 1 or len(todo) <= 1:
+            steps = progress and params.n_wires >= STEP_PROGRESS_MIN
             for k in todo:
-                rec = run_one(params, seeds[k], times, k, backend)
+                rec = run_one(params, seeds[k], times, k, backend, progress=steps)
                 bar.update(1)
                 yield rec
         else:
