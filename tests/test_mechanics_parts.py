@@ -193,3 +193,27 @@ def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch
                                                 params.radius, params.youngs_modulus)
                 * params.wall_gap)
         assert run.residual[k] <= params.relax_tolerance * unit
+
+
+def test_a_failed_part_leaves_the_other_regions_to_parts(monkeypatch):
+    # At 1000 x 1000 (t = 11.3) two failed parts used to switch every other
+    # region of the relaxation to whole-array views (8-20 minutes per step).
+    # Now only the failed regions are: parts elsewhere go on in the same step.
+    monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
+    original = _relax._relax_part
+    attempts = {}  # etch time -> "F" (failed) / "." (relaxed), in order
+    bad = {26, 33, 100, 117}  # four wires apart in a 12 x 12 array
+
+    def flaky(model, u, bundles, t, contacts, rng, tol, region, info):
+        failed = bool(bad & set(region.tolist()))
+        attempts[t] = attempts.get(t, "") + ("F" if failed else ".")
+        if failed:
+            raise _relax._PartFailed("forced")
+        return original(model, u, bundles, t, contacts, rng, tol, region, info)
+
+    monkeypatch.setattr(_relax, "_relax_part", flaky)
+    run = cp.simulate_etch(cp.preset("paper", rows=12, cols=12, t_max=8.0), rng=3)
+    assert run.converged.all() and len(run.contacts) > 50
+    # some step (one relaxation) cut out a part after two had failed
+    assert any(len(a.split("F", 2)) == 3 and a.split("F", 2)[2] for a in attempts.values()), \
+        attempts

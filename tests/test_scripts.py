@@ -63,7 +63,8 @@ def test_mechanics_benchmark(tmp_path):
 
 def test_memory_benchmark_saves_the_run(tmp_path):
     out = run_script("benchmarks/memory.py", "--size", "6", "--circuit-only", "6",
-                     "--save", "saved", cwd=tmp_path)
+                     "--save", "saved", "--checkpoint", "ckpt", cwd=tmp_path)
+    assert not list((tmp_path / "ckpt").iterdir())  # a finished etch leaves no checkpoint
     etch = ast.literal_eval(re.search(r"etch 6x6: (\{.*\})", out).group(1))
     assert etch["peak_rss_MB"] > 0 and etch["mechanics_s"] > 0
     run = cp.load_run(tmp_path / "saved" / "etch-6.npz")

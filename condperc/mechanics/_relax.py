@@ -614,9 +614,13 @@ GROW_ROUNDS = 32
 #: per wire of the part); a part that exhausts it hands its region back to
 #: the whole array (:class:`_PartFailed`).
 PART_ITERATIONS = 5000
-#: After this many failed parts in one relaxation, the rest of it runs on the
-#: whole array without cutting out parts.
-PART_FAILURES = 2
+#: A region whose part failed is relaxed as a view of the whole array from
+#: then on (in that relaxation), the other regions still by parts; after this
+#: many failed parts in one relaxation, every region is.  (With the limit at
+#: 2 for every region, the 1000 x 1000 etch spent 8-20 minutes per step from
+#: t = 11.3: thousands of regions relaxed as views, each line-search trial
+#: copying all 10^6 displacements.)
+PART_FAILURES = 16
 
 
 class _PartFailed(Exception):
@@ -790,6 +794,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     if budget is None:
         budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
     failures = 0  # parts that did not reach equilibrium
+    failed = None  # wires of the parts that failed (relaxed as views from then on)
     batch = -1  # iteration count when the current batch of local views began
     while info.iterations < budget:
         if stop_at_contact and info.contacts:
@@ -861,6 +866,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                     before = info.iterations
                     rest = []
                     for c in pending:
+                        if failed is not None and failed[c].any():
+                            rest.append(c)
+                            continue
                         try:
                             if not _relax_part(model, u, bundles, t, contacts, rng, tol, c,
                                                info):
@@ -868,6 +876,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                         except _PartFailed:
                             failures += 1
                             stalled = True
+                            if failed is None:
+                                failed = np.zeros(model.n, bool)
+                            failed[c] = True
                     pending = rest
                     # nothing moved (the soft mode reaches beyond the regions),
                     # or a part failed: the next step is taken on the whole array

@@ -216,7 +216,9 @@ def _step_times(params: Params, snapshots: np.ndarray) -> np.ndarray:
     return grid[grid <= snapshots[-1] + 1e-12]
 
 
-def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = False) -> EtchRun:
+def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = False,
+                  checkpoint: str | os.PathLike | None = None,
+                  checkpoint_interval: float = 600.0) -> EtchRun:
     """Simulate the etch of one array and return its contact history.
 
     The exposed length of wire k grows as ``v0 * t * s_k`` with
@@ -241,6 +243,15 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
         ``1..floor(t_max)``.  The etch stops at the last one.
     progress : bool
         Show a tqdm progress bar over the etch steps.
+    checkpoint : path-like, optional
+        A file (npz) to which the state of the etch is written, atomically,
+        every ``checkpoint_interval`` seconds of wall time.  If it exists
+        when the etch starts, the etch resumes from it (it must come from
+        the same parameters, length factors and snapshot times) and gives
+        the history an uninterrupted etch gives, bit for bit.  Deleted
+        once the etch is complete.  For etches of hours (10^6 wires).
+    checkpoint_interval : float
+        Seconds between checkpoints.
 
     Returns
     -------
@@ -298,14 +309,23 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     iters = 0
     ok = True
     bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=steps.size, desc="etch", unit="step")
     model.update_list(u, force=True)
     history: list[tuple[float, np.ndarray]] = []  # the last two equilibria on a smooth path
     t_done = 0.0  # etch time of the last equilibrium
-    for t in steps:
+    done = 0  # etch steps done
+    saver = None
+    if checkpoint is not None:
+        saver = _EtchCheckpoint(Path(checkpoint), params, s, snapshots)
+        state = saver.load()
+        if state is not None:
+            done, t_done, iters, ok, history = saver.restore(
+                state, model, u, bundles, contacts, gen, disp, residual, min_gap, iterations,
+                converged)
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=steps.size, initial=done, desc="etch", unit="step")
+    for t in steps[done:]:
         model.set_time(t)
         guess = None
         if len(history) == 2:
@@ -330,10 +350,16 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
             iterations[k] = iters
             converged[k] = ok
             iters = 0
+        done += 1
         if bar is not None:
             bar.update(1)
+        if saver is not None and saver.due(checkpoint_interval) and done < steps.size:
+            saver.save(done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
+                       disp, residual, min_gap, iterations, converged)
     if bar is not None:
         bar.close()
+    if saver is not None:
+        saver.remove()
     log = np.array(contacts.items, dtype=float).reshape(-1, 3)
     ci, cj, ct = log[:, 0].astype(np.int64), log[:, 1].astype(np.int64), log[:, 2]
     return EtchRun(rows=params.rows, cols=params.cols, boundary=params.boundary,
@@ -455,6 +481,101 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
             after.restore(model, u, bundles, contacts, gen)
             return total
         t_prev = hi
+
+
+class _EtchCheckpoint:
+    """The state of an unfinished etch on disk (npz, no pickle), for resuming."""
+
+    FORMAT = "condperc.etch-checkpoint"
+
+    def __init__(self, path: Path, params: Params, s: np.ndarray, snapshots: np.ndarray):
+        import time
+
+        self.path, self.params, self.s, self.snapshots = path, params, s, snapshots
+        self._clock = time.monotonic
+        self._last = self._clock()
+
+    def due(self, interval: float) -> bool:
+        return self._clock() - self._last >= interval
+
+    def load(self):
+        """The saved state, None if there is none; refuses one of another etch."""
+        if not self.path.exists():
+            return None
+        try:
+            with np.load(self.path, allow_pickle=False) as z:
+                state = {k: z[k] for k in z.files}
+        except (OSError, ValueError, zipfile.BadZipFile) as exc:
+            raise InputFileError(f"{self.path}: not a readable etch checkpoint ({exc})") from None
+        if str(state.get("format", "")) != self.FORMAT:
+            raise InputFileError(f"{self.path}: not an etch checkpoint")
+        same = (json.loads(str(state["params_json"])) == self.params.to_dict()
+                and np.array_equal(state["length_factors"], self.s)
+                and np.array_equal(state["snapshots"], self.snapshots))
+        if not same:
+            raise InputFileError(f"{self.path}: a checkpoint of another etch (parameters, "
+                                 "seed or snapshot times differ); remove it or choose "
+                                 "another file")
+        return state
+
+    def save(self, done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
+             disp, residual, min_gap, iterations, converged) -> None:
+        label, size, fixed, members = bundles.state()
+        roots = np.array(sorted(members) if members else [], dtype=np.int64)
+        lists = [np.asarray(members[r], dtype=np.int64) for r in roots.tolist()]
+        log = np.array(contacts.items, dtype=float).reshape(-1, 3)
+        arrays = dict(
+            format=np.array(self.FORMAT), params_json=np.array(json.dumps(
+                self.params.to_dict(), sort_keys=True)),
+            length_factors=self.s, snapshots=self.snapshots,
+            done=np.array(done), t_done=np.array(t_done), iters=np.array(iters),
+            ok=np.array(ok), u=u, label=label, size=size, fixed=fixed,
+            has_members=np.array(members is not None), member_roots=roots,
+            member_counts=np.array([m.size for m in lists], dtype=np.int64),
+            member_wires=np.concatenate(lists) if lists else np.empty(0, np.int64),
+            contact_i=log[:, 0].astype(np.int64), contact_j=log[:, 1].astype(np.int64),
+            contact_t=log[:, 2], rng_state=np.array(json.dumps(gen.bit_generator.state)),
+            list_pi=model.pi, list_pj=model.pj, list_u=model._list_u,
+            history_t=np.array([h[0] for h in history], dtype=float),
+            history_u=np.array([h[1] for h in history]).reshape(len(history), *u.shape),
+            disp=disp, residual=residual, min_gap=min_gap, iterations=iterations,
+            converged=converged,
+        )
+        with atomic_path(self.path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        self._last = self._clock()
+
+    def restore(self, state, model, u, bundles, contacts, gen, disp, residual, min_gap,
+                iterations, converged):
+        u[:] = state["u"]
+        members = None
+        if bool(state["has_members"]):
+            cuts = np.cumsum(state["member_counts"])[:-1]
+            members = {int(r): m.tolist() for r, m in zip(
+                state["member_roots"], np.split(state["member_wires"], cuts), strict=True)}
+        bundles.restore((state["label"], state["size"], state["fixed"], members))
+        for i, j, t_on in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
+                              state["contact_t"].tolist(), strict=True):
+            contacts.add(i, j, t_on)
+        gen.bit_generator.state = json.loads(str(state["rng_state"]))
+        model.pi = np.ascontiguousarray(state["list_pi"])
+        model.pj = np.ascontiguousarray(state["list_pj"])
+        model._list_u = state["list_u"].copy()
+        model._coef = None
+        model._adjacency = None
+        model.list_id += 1
+        for name, out in (("disp", disp), ("residual", residual), ("min_gap", min_gap),
+                          ("iterations", iterations), ("converged", converged)):
+            out[:] = state[name]
+        history = [(float(t), x.copy()) for t, x in zip(state["history_t"], state["history_u"],
+                                                         strict=True)]
+        return (int(state["done"]), float(state["t_done"]), int(state["iters"]),
+                bool(state["ok"]), history)
+
+    def remove(self) -> None:
+        self.path.unlink(missing_ok=True)
 
 
 def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles) -> bool:
