@@ -43,7 +43,10 @@ def test_make_netlists_reproduces_the_random_bond_decks(tmp_path):
     # the snap cascades, so only their presence is checked)
     for name in ("array5x5_t3.cir", "paper20x20_t13.cir", "etch10x10_tran.cir"):
         assert (tmp_path / "decks" / name).read_bytes() == (ROOT / "netlists" / name).read_bytes()
-        assert made[name] == stored[name]
+        # solved again here: equal to round-off (the solver path depends on whether
+        # CHOLMOD is installed, as in test_netlist.py)
+        for key, value in stored[name].items():
+            assert made[name][key] == pytest.approx(value, rel=1e-12)
     for name in ("etch12x12_free_t12.cir", "etch12x12_free_t26.cir"):
         assert (tmp_path / "decks" / name).stat().st_size > 0
 
