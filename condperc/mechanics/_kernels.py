@@ -536,19 +536,26 @@ def pair_energy(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, width
 
 
 @njit(cache=True)
-def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r, alpha,
+def trial_step(pi, pj, sites, u, u0, d, dof, box_x, box_y, bundle, two_r, contact_r, alpha,
                free_wires, cross_gap):
-    """One trial of the line search: contact events, per-bundle stops, trial point.
+    """One trial of the line search, in place: contact events, per-bundle stops, trial point.
 
-    Every free bundle ``b`` moves by ``step[b] * d[b]``: ``alpha``, or less
-    where one of its pairs first touches (:func:`contact_fractions`).  If
-    those separate stops bring any pair of different bundles below
-    ``cross_gap``, all stop at the first contact instead.
+    ``u0`` holds the displacements of ``free_wires`` at the start of the
+    line search; they are put back first, so every trial starts from the
+    same point, and then moved: every free bundle ``b`` by
+    ``step[b] * d[b]``, ``alpha`` or less where one of its pairs first
+    touches (:func:`contact_fractions`).  If those separate stops bring any
+    pair of different bundles below ``cross_gap``, all stop at the first
+    contact instead.  Only the free wires are written, so a trial costs the
+    view's size, not the array's.
 
-    Returns ``(step, trial, n_hit, max_move)``: the step of every bundle,
-    the trial displacements (a copy of ``u`` with the free wires moved),
-    the number of pairs that touch, and the largest component of the move.
+    Returns ``(step, n_hit, max_move)``: the step of every bundle, the
+    number of pairs that touch, and the largest component of the move.
     """
+    for q in range(free_wires.shape[0]):
+        w = free_wires[q]
+        u[w, 0] = u0[q, 0]
+        u[w, 1] = u0[q, 1]
     frac = contact_fractions(pi, pj, sites, u, d, dof, box_x, box_y, bundle, contact_r,
                              alpha)
     nb = d.shape[0]
@@ -568,12 +575,11 @@ def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r,
         b = dof[pj[k]]
         if b >= 0 and f < step[b]:
             step[b] = f
-    trial = u.copy()
     for q in range(free_wires.shape[0]):
         w = free_wires[q]
         b = dof[w]
-        trial[w, 0] += step[b] * d[b, 0]
-        trial[w, 1] += step[b] * d[b, 1]
+        u[w, 0] = u0[q, 0] + step[b] * d[b, 0]
+        u[w, 1] = u0[q, 1] + step[b] * d[b, 1]
     if n_hit:
         cross = False
         for k in range(pi.shape[0]):
@@ -581,7 +587,7 @@ def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r,
             j = pj[k]
             if bundle[i] == bundle[j]:
                 continue
-            dx, dy = _separation(sites, trial, i, j, box_x, box_y)
+            dx, dy = _separation(sites, u, i, j, box_x, box_y)
             if np.sqrt(dx * dx + dy * dy) - two_r < cross_gap:
                 cross = True
                 break
@@ -589,8 +595,8 @@ def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r,
             step[:] = fmin
             for q in range(free_wires.shape[0]):
                 w = free_wires[q]
-                trial[w, 0] = u[w, 0] + step[dof[w]] * d[dof[w], 0]
-                trial[w, 1] = u[w, 1] + step[dof[w]] * d[dof[w], 1]
+                u[w, 0] = u0[q, 0] + step[dof[w]] * d[dof[w], 0]
+                u[w, 1] = u0[q, 1] + step[dof[w]] * d[dof[w], 1]
     max_move = 0.0
     for q in range(free_wires.shape[0]):
         b = dof[free_wires[q]]
@@ -598,7 +604,7 @@ def trial_step(pi, pj, sites, u, d, dof, box_x, box_y, bundle, two_r, contact_r,
             m = abs(step[b] * d[b, c])
             if m > max_move:
                 max_move = m
-    return step, trial, n_hit, max_move
+    return step, n_hit, max_move
 
 
 @njit(cache=True)

@@ -896,22 +896,23 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
         alpha = min(alpha, 0.25 * SKIN / dmax)
         cross_gap = model.d0 * (1.0 - 1e-9)
-        for _ in range(40):  # backtracking line search
+        u0 = u[fw]  # the free wires at the start of the line search (a copy)
+        for _ in range(40):  # backtracking line search, trial points written into u
             # contact events: each bundle stops where its first contact forms
-            step, trial, n_hit, max_move = trial_step(
-                view.pi, view.pj, model.sites, u, d, dof, model.box[0], model.box[1], lab,
-                model.two_r, model.two_r + model.d0, alpha, fw, cross_gap)
-            e_t = view.energy(model, trial, lab)
+            step, n_hit, max_move = trial_step(
+                view.pi, view.pj, model.sites, u, u0, d, dof, model.box[0], model.box[1],
+                lab, model.two_r, model.two_r + model.d0, alpha, fw, cross_gap)
+            e_t = view.energy(model, u, lab)
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
             if e_t <= energy + 1e-4 * slope or tiny or (n_hit and e_t <= energy):
                 break
             alpha *= 0.5
         else:
+            u[fw] = u0  # no acceptable trial: back to the start
             sigma = max(4.0 * sigma, 1e-3 * scale)
             pd_here = False
             continue
-        u[:] = trial
         stalled = False
         # a converged Newton solve met no negative curvature: the minimum is
         # confirmed (LU: exactly; CG: unless the gradient had no component
