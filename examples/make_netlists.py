@@ -36,6 +36,14 @@ from condperc.circuit import (
 from condperc.circuit._bonds import uniform_bond_history
 
 
+def _op_deck(history, t: float, params, path: Path, title: str) -> dict:
+    """Write the .op deck of ``history`` at ``t``; its Kirchhoff values."""
+    net = build_network(history, t, params)
+    write_netlist(net, path, bias=params.bias_voltage, title=title)
+    sol = solve(net, bias=params.bias_voltage)
+    return dict(conductance_S=sol.conductance, current_A=sol.current, voltage_V=sol.voltage)
+
+
 def main(outdir: str | Path = "netlists") -> dict:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -48,25 +56,18 @@ def main(outdir: str | Path = "netlists") -> dict:
     for name, rows, cols, t, t_scale, seed in decks:
         params = condperc.preset("paper", rows=rows, cols=cols)
         history = uniform_bond_history(rows, cols, rng=seed, t_scale=t_scale)
-        net = build_network(history, t, params)
-        write_netlist(net, out / name, bias=params.bias_voltage,
-                      title=f"condperc example: {rows} x {cols} array at etch time t = {t:g} "
-                            f"(random bond history, seed {seed})")
-        sol = solve(net, bias=params.bias_voltage)
-        expected[name] = dict(conductance_S=sol.conductance, current_A=sol.current,
-                              voltage_V=sol.voltage)
+        expected[name] = _op_deck(history, t, params, out / name,
+                                  f"condperc example: {rows} x {cols} array at etch time "
+                                  f"t = {t:g} (random bond history, seed {seed})")
     # a simulated etch: the first time it conducts, and late in the etch
     params = condperc.preset("paper", rows=12, cols=12, boundary="free", t_max=26.0)
     run = condperc.simulate_etch(params, rng=6)
     for t in (12.0, 26.0):
         name = f"etch12x12_free_t{t:g}.cir"
-        net = build_network(run, t, params)
-        write_netlist(net, out / name, bias=params.bias_voltage,
-                      title=f"condperc example: simulated etch of a 12 x 12 array (paper "
-                            f"preset, free boundary, seed 6) at etch time t = {t:g}")
-        sol = solve(net, bias=params.bias_voltage)
-        expected[name] = dict(conductance_S=sol.conductance, current_A=sol.current,
-                              voltage_V=sol.voltage)
+        expected[name] = _op_deck(run, t, params, out / name,
+                                  f"condperc example: simulated etch of a 12 x 12 array "
+                                  f"(paper preset, free boundary, seed 6) at etch time "
+                                  f"t = {t:g}")
     params = condperc.preset("paper", rows=10, cols=10)
     history = uniform_bond_history(10, 10, rng=13, t_scale=13.0)
     times = np.arange(1.0, 14.0)
