@@ -251,3 +251,33 @@ def test_large_arrays_show_the_etch_steps(monkeypatch, capsys, threshold, shown)
     err = capsys.readouterr().err
     assert "etch runs" in err
     assert ("320/320" in err) is shown
+
+
+def test_an_interrupted_etch_resumes_inside_the_run(tmp_path, monkeypatch):
+    # a run of hours (10^6 wires) keeps its etch's state in runs/run-K.etch.npz:
+    # interrupted in the middle of run 0 (step 150 of 320), the experiment run
+    # again goes on from there and ends with the uninterrupted numbers
+    from condperc.experiment import _engine
+    from condperc.mechanics import _run
+
+    monkeypatch.setattr(_engine, "CHECKPOINT_INTERVAL", 0.0)  # a checkpoint every step
+    whole = cp.run_experiment(PARAMS, runs=2, rng=SEED, progress=False)
+    original, calls = _run._advance, []
+
+    def advance(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 151 and interrupt:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(_run, "_advance", advance)
+    out = tmp_path / "out"
+    interrupt = True
+    with pytest.raises(KeyboardInterrupt):
+        cp.run_experiment(PARAMS, runs=2, rng=SEED, out=out, progress=False)
+    assert (out / "runs" / "run-00000.etch.npz").exists()
+    interrupt, calls[:] = False, []
+    resumed = cp.run_experiment(PARAMS, runs=2, rng=SEED, out=out, progress=False)
+    assert len(calls) == (320 - 150) + 320  # run 0 from its checkpoint, run 1 whole
+    xr.testing.assert_identical(resumed.dataset, whole.dataset)
+    assert not list(out.rglob("*.etch.npz")) and not list(out.rglob(".*.tmp*"))

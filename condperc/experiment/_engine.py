@@ -115,12 +115,20 @@ class RunRecord:
     timings: dict[str, float]
 
 
+#: Seconds between the checkpoints of a run's etch (an etch that ends sooner
+#: never writes one).
+CHECKPOINT_INTERVAL = 600.0
+
+
 def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: int,
-            backend: str = "kirchhoff", progress: bool = False) -> RunRecord:
+            backend: str = "kirchhoff", progress: bool = False,
+            checkpoint: str | None = None) -> RunRecord:
     """Run ``k`` of an ensemble: etch, statistics and conductance at ``times``.
 
     A module-level function, so process pools and Dask can ship it.
     ``progress``: show the etch's own progress bar (over its steps).
+    ``checkpoint``: file of the etch's state (``simulate_etch(checkpoint=...)``),
+    so that an etch of hours resumes where it was interrupted.
     """
     import time
 
@@ -130,7 +138,8 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
 
     t0 = time.perf_counter()
     run = simulate_etch(params, rng=np.random.default_rng(seed), times=times,
-                        progress=progress)
+                        progress=progress, checkpoint=checkpoint,
+                        checkpoint_interval=CHECKPOINT_INTERVAL)
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()
@@ -264,9 +273,13 @@ def run_experiment(
     records: dict[int, dict[str, np.ndarray]] = dict(done)
     timings: list[dict[str, float]] = []
     example = None
+    # etch checkpoints in the output folder, for the local modes (Dask workers
+    # need not share a file system)
+    ckpt = ({k: str(store.etch_checkpoint_path(k)) for k in todo}
+            if store and client is None else {})
     for rec in _scheduler.execute(params, seeds, times, todo, backend=backend,
                                   workers=workers, client=client, progress=progress,
-                                  total=int(runs), initial=len(done)):
+                                  total=int(runs), initial=len(done), checkpoints=ckpt):
         if store:
             store.save_run(rec)
         records[rec.k] = rec.values

@@ -8,6 +8,8 @@ Layout of ``DIR``::
     runs.nc           NetCDF, every variable over (run, t); attributes: parameters, seed
     contacts/run-K.npz  run K's EtchRun (condperc.load_run)
     runs/run-K.npz      run K's per-time statistics (the checkpoint)
+    runs/run-K.etch.npz the state of run K's etch while it runs (long etches; removed
+                        when it completes)
     figures/          PNG figures and a GIF of one run's etch
 
 Every file is written to a temporary name in the same folder and renamed
@@ -103,6 +105,10 @@ class RunStore:
 
     def _stats_path(self, k: int) -> Path:
         return self.path / "runs" / f"run-{k:05d}.npz"
+
+    def etch_checkpoint_path(self, k: int) -> Path:
+        """Where run k's unfinished etch keeps its state (deleted when it completes)."""
+        return self.path / "runs" / f"run-{k:05d}.etch.npz"
 
     def contacts_path(self, k: int) -> Path:
         return self.path / "contacts" / f"run-{k:05d}.npz"

@@ -31,8 +31,13 @@ def _progress_bar(total: int, initial: int, enabled: bool):
 
 def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
             todo: Sequence[int], *, backend: str, workers: int | None, client,
-            progress: bool, total: int, initial: int = 0) -> Iterator[RunRecord]:
-    """Run ``run_one`` for each index in ``todo``, yielding records as they finish."""
+            progress: bool, total: int, initial: int = 0,
+            checkpoints: dict[int, str] | None = None) -> Iterator[RunRecord]:
+    """Run ``run_one`` for each index in ``todo``, yielding records as they finish.
+
+    ``checkpoints``: the etch checkpoint file of each run (local modes).
+    """
+    checkpoints = checkpoints or {}
     bar = _progress_bar(total, initial, progress)
     try:
         if client is not None:
@@ -40,23 +45,25 @@ def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
         elif workers is None or workers == 1 or len(todo) <= 1:
             steps = progress and params.n_wires >= STEP_PROGRESS_MIN
             for k in todo:
-                rec = run_one(params, seeds[k], times, k, backend, progress=steps)
+                rec = run_one(params, seeds[k], times, k, backend, progress=steps,
+                              checkpoint=checkpoints.get(k))
                 bar.update(1)
                 yield rec
         else:
-            yield from _pool(workers, params, seeds, times, todo, backend, bar)
+            yield from _pool(workers, params, seeds, times, todo, backend, bar, checkpoints)
     finally:
         bar.close()
 
 
-def _pool(workers, params, seeds, times, todo, backend, bar):
+def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        pending = {pool.submit(run_one, params, seeds[k], times, k, backend) for k in todo}
+        pending = {pool.submit(run_one, params, seeds[k], times, k, backend, False,
+                               checkpoints.get(k)) for k in todo}
         try:
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
