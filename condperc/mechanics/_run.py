@@ -321,6 +321,7 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
             done, t_done, iters, ok, history = saver.restore(
                 state, model, u, bundles, contacts, gen, disp, residual, min_gap, iterations,
                 converged)
+        del state  # hundreds of MB at 10^6 wires, copied into the etch's own arrays
     if progress:
         from tqdm.auto import tqdm
 
