@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -155,10 +156,21 @@ class EtchRun(ContactHistory):
             residual=self.residual, min_gap=self.min_gap, iterations=self.iterations,
             converged=self.converged,
         )
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
+        _write_npz(path, arrays, compressed=True)
+
+
+def _write_npz(path: Path, arrays: dict, compressed: bool) -> None:
+    """Write ``arrays`` to ``path`` as npz, atomically and synced to disk."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        (np.savez_compressed if compressed else np.savez)(fh, **arrays)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _log_arrays(contacts: ContactLog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The contact log as arrays i, j (int) and t_on, in the order the contacts formed."""
+    log = np.array(contacts.items, dtype=float).reshape(-1, 3)
+    return log[:, 0].astype(np.int64), log[:, 1].astype(np.int64), log[:, 2]
 
 
 def load_run(path: str | os.PathLike) -> EtchRun:
@@ -314,14 +326,13 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     t_done = 0.0  # etch time of the last equilibrium
     done = 0  # etch steps done
     saver = None
+    outputs = dict(disp=disp, residual=residual, min_gap=min_gap, iterations=iterations,
+                   converged=converged)  # the snapshot records, filled in place
     if checkpoint is not None:
         saver = _EtchCheckpoint(Path(checkpoint), params, s, snapshots)
-        state = saver.load()
-        if state is not None:
-            done, t_done, iters, ok, history = saver.restore(
-                state, model, u, bundles, contacts, gen, disp, residual, min_gap, iterations,
-                converged)
-        del state  # hundreds of MB at 10^6 wires, copied into the etch's own arrays
+        resumed = saver.resume(model, u, bundles, contacts, gen, outputs)
+        if resumed is not None:
+            done, t_done, iters, ok, history = resumed
     if progress:
         from tqdm.auto import tqdm
 
@@ -356,13 +367,12 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
             bar.update(1)
         if saver is not None and saver.due(checkpoint_interval) and done < steps.size:
             saver.save(done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
-                       disp, residual, min_gap, iterations, converged)
+                       outputs)
     if bar is not None:
         bar.close()
     if saver is not None:
         saver.remove()
-    log = np.array(contacts.items, dtype=float).reshape(-1, 3)
-    ci, cj, ct = log[:, 0].astype(np.int64), log[:, 1].astype(np.int64), log[:, 2]
+    ci, cj, ct = _log_arrays(contacts)
     return EtchRun(rows=params.rows, cols=params.cols, boundary=params.boundary,
                    contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
                    length_factors=s, displacements=disp, residual=residual,
@@ -375,8 +385,8 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
 MIDPOINT_ITERATIONS = 1000
 
 
-class _Checkpoint:
-    """The state of the etch at one etch time, to return to.
+class _SavedState:
+    """The state of the etch at one etch time, in memory, to return to.
 
     Holds the contacts formed after the first ``base`` of the log, so that
     a later state (with more contacts) can be returned to as well as an
@@ -434,9 +444,9 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
     """
     total = RelaxInfo(converged=True)
 
-    def relax_at(time: float, budget: int | None = None, probe: bool = False) -> None:
-        model.set_time(time)
-        info = relax(model, u, bundles, time, contacts, gen, tol, budget=budget,
+    def relax_at(at: float, budget: int | None = None, probe: bool = False) -> None:
+        model.set_time(at)
+        info = relax(model, u, bundles, at, contacts, gen, tol, budget=budget,
                      stop_at_contact=probe)
         total.iterations += info.iterations
         if not probe:  # a probe stops at its first contact, unconverged by design
@@ -445,7 +455,7 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
 
     base = len(contacts)
     while True:
-        before = _Checkpoint(t_prev, u, bundles, contacts, gen, base) if resolution else None
+        before = _SavedState(t_prev, u, bundles, contacts, gen, base) if resolution else None
         if guess is not None:
             u[:] = guess
             guess = None
@@ -457,7 +467,7 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
         # happens by ``bound`` (<= hi).  A midpoint only asks whether a
         # contact forms (the relaxation stops at the first one).
         lo, hi, bound = t_prev, t, t
-        after = _Checkpoint(t, u, bundles, contacts, gen, base)  # converged at t
+        after = _SavedState(t, u, bundles, contacts, gen, base)  # converged at t
         budget = max(MIDPOINT_ITERATIONS, ITERATIONS_PER_WIRE * model.n // 5)
         while bound - lo > resolution:
             mid = 0.5 * (lo + bound)
@@ -471,7 +481,7 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
                 hi = bound = mid
             else:
                 lo = mid
-                before = _Checkpoint(lo, u, bundles, contacts, gen, base)
+                before = _SavedState(lo, u, bundles, contacts, gen, base)
         if hi < t:  # the snap and its cascade at hi, relaxed in full
             before.restore(model, u, bundles, contacts, gen)
             try:
@@ -490,16 +500,13 @@ class _EtchCheckpoint:
     FORMAT = "condperc.etch-checkpoint"
 
     def __init__(self, path: Path, params: Params, s: np.ndarray, snapshots: np.ndarray):
-        import time
-
         self.path, self.params, self.s, self.snapshots = path, params, s, snapshots
-        self._clock = time.monotonic
-        self._last = self._clock()
+        self._last = time.monotonic()
 
     def due(self, interval: float) -> bool:
-        return self._clock() - self._last >= interval
+        return time.monotonic() - self._last >= interval
 
-    def load(self):
+    def _load(self):
         """The saved state, None if there is none; refuses one of another etch."""
         if not self.path.exists():
             return None
@@ -520,11 +527,11 @@ class _EtchCheckpoint:
         return state
 
     def save(self, done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
-             disp, residual, min_gap, iterations, converged) -> None:
+             outputs) -> None:
         label, size, fixed, members = bundles.state()
         roots = np.array(sorted(members) if members else [], dtype=np.int64)
         lists = [np.asarray(members[r], dtype=np.int64) for r in roots.tolist()]
-        log = np.array(contacts.items, dtype=float).reshape(-1, 3)
+        ci, cj, ct = _log_arrays(contacts)
         arrays = dict(
             format=np.array(self.FORMAT), params_json=np.array(json.dumps(
                 self.params.to_dict(), sort_keys=True)),
@@ -534,22 +541,24 @@ class _EtchCheckpoint:
             has_members=np.array(members is not None), member_roots=roots,
             member_counts=np.array([m.size for m in lists], dtype=np.int64),
             member_wires=np.concatenate(lists) if lists else np.empty(0, np.int64),
-            contact_i=log[:, 0].astype(np.int64), contact_j=log[:, 1].astype(np.int64),
-            contact_t=log[:, 2], rng_state=np.array(json.dumps(gen.bit_generator.state)),
+            contact_i=ci, contact_j=cj, contact_t=ct, rng_state=np.array(json.dumps(gen.bit_generator.state)),
             list_pi=model.pi, list_pj=model.pj, list_u=model._list_u,
             history_t=np.array([h[0] for h in history], dtype=float),
             history_u=np.array([h[1] for h in history]).reshape(len(history), *u.shape),
-            disp=disp, residual=residual, min_gap=min_gap, iterations=iterations,
-            converged=converged,
+            **outputs,
         )
-        with atomic_path(self.path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        self._last = self._clock()
+        _write_npz(self.path, arrays, compressed=False)
+        self._last = time.monotonic()
 
-    def restore(self, state, model, u, bundles, contacts, gen, disp, residual, min_gap,
-                iterations, converged):
+    def resume(self, model, u, bundles, contacts, gen, outputs):
+        """Put the saved state into the etch's objects (in place).
+
+        Returns ``(steps done, t_done, iterations since the last snapshot,
+        converged so far, predictor history)``, or None without a checkpoint.
+        """
+        state = self._load()
+        if state is None:
+            return None
         u[:] = state["u"]
         members = None
         if bool(state["has_members"]):
@@ -567,8 +576,7 @@ class _EtchCheckpoint:
         model._coef = None
         model._adjacency = None
         model.list_id += 1
-        for name, out in (("disp", disp), ("residual", residual), ("min_gap", min_gap),
-                          ("iterations", iterations), ("converged", converged)):
+        for name, out in outputs.items():
             out[:] = state[name]
         history = [(float(t), x.copy()) for t, x in zip(state["history_t"], state["history_u"],
                                                          strict=True)]
