@@ -18,7 +18,7 @@ import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_text", "make_folder"]
+__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_npz", "atomic_write_text", "make_folder"]
 
 #: Glob of the temporary files :func:`atomic_path` creates.
 TEMPORARY_GLOB = ".*.tmp*"
@@ -26,12 +26,18 @@ TEMPORARY_GLOB = ".*.tmp*"
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` on success."""
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    The file is flushed to disk before the rename, so what a reader finds under
+    ``path`` is complete even after a power cut, whoever wrote it (numpy,
+    pandas, netCDF, matplotlib).
+    """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
     os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
         yield tmp
+        _sync(tmp)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -39,12 +45,27 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
+def _sync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically, flushed to disk."""
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
+
+
+def atomic_write_npz(path: str | os.PathLike, arrays: dict, *, compressed: bool = False) -> None:
+    """Write ``arrays`` to ``path`` as npz (no pickles) atomically, flushed to disk."""
+    import numpy as np
+
+    # a file object, not the name: numpy would append ".npz" to other names
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        (np.savez_compressed if compressed else np.savez)(fh, **arrays)
 
 
 def make_folder(path: str | os.PathLike) -> Path:

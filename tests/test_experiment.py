@@ -228,6 +228,29 @@ def test_contact_files_have_ordinary_permissions(experiment):
         assert path.stat().st_mode & 0o777 == 0o666 & ~umask, path.name
 
 
+def test_run_files_reach_the_disk_before_they_count(tmp_path, monkeypatch):
+    # a run's stats file marks it finished, so it (and its contacts before it)
+    # must be on disk, not only in the page cache, when it is renamed into
+    # place: a power cut after the rename must not leave an empty "finished" run
+    import os
+
+    from condperc import _io
+
+    synced, renamed = [], []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(_io.os, "fsync", lambda fd: (synced.append(os.readlink(
+        f"/proc/self/fd/{fd}")), real_fsync(fd))[1])
+    monkeypatch.setattr(_io.os, "replace", lambda a, b: (renamed.append((str(a), str(b))),
+                                                         real_replace(a, b))[1])
+    cp.run_experiment(PARAMS, runs=2, rng=SEED, out=tmp_path / "out", progress=False)
+    for kind in ("contacts", "runs"):
+        for k in range(2):
+            final = str(tmp_path / "out" / kind / f"run-{k:05d}.npz")
+            tmps = [a for a, b in renamed if b == final]
+            assert len(tmps) == 1, final
+            assert tmps[0] in synced, final
+
+
 @pytest.mark.ngspice
 def test_ngspice_backend_gives_the_kirchhoff_numbers(experiment):
     # issue 5: the backends agree to 1e-9 relative; here inside whole experiments

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import CondpercError, InputFileError
-from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_text, make_folder
+from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_npz, atomic_write_text, make_folder
 from .._params import Params, save_params
 from .._version import __version__
 from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
@@ -130,8 +130,7 @@ class RunStore:
     def save_run(self, rec: RunRecord) -> None:
         # contacts first: a stats file is the mark of a finished run
         rec.run.save(self.contacts_path(rec.k))
-        with atomic_path(self._stats_path(rec.k)) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **rec.values)
+        atomic_write_npz(self._stats_path(rec.k), rec.values)
 
     def load_run(self, k: int):
         from ..mechanics import load_run

@@ -14,7 +14,7 @@ import numpy as np
 
 from .._errors import CondpercError, ConvergenceError, InputFileError, ParameterError
 from .._history import ContactHistory, Contacts, _readonly
-from .._io import atomic_path
+from .._io import atomic_write_npz
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
 from ._relax import ITERATIONS_PER_WIRE, Bundles, ContactLog, RelaxInfo, relax
@@ -156,15 +156,7 @@ class EtchRun(ContactHistory):
             residual=self.residual, min_gap=self.min_gap, iterations=self.iterations,
             converged=self.converged,
         )
-        _write_npz(path, arrays, compressed=True)
-
-
-def _write_npz(path: Path, arrays: dict, compressed: bool) -> None:
-    """Write ``arrays`` to ``path`` as npz, atomically and synced to disk."""
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        (np.savez_compressed if compressed else np.savez)(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
+        atomic_write_npz(path, arrays, compressed=True)
 
 
 def _log_arrays(contacts: ContactLog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -547,7 +539,7 @@ class _EtchCheckpoint:
             history_u=np.array([h[1] for h in history]).reshape(len(history), *u.shape),
             **outputs,
         )
-        _write_npz(self.path, arrays, compressed=False)
+        atomic_write_npz(self.path, arrays)
         self._last = time.monotonic()
 
     def resume(self, model, u, bundles, contacts, gen, outputs):
