@@ -1,6 +1,9 @@
 """Regressions found by running the pipeline: each one a seed that once failed."""
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 import condperc as cp
 from condperc.experiment._seeds import root_seed_sequence, run_seeds
@@ -39,3 +42,48 @@ def test_regions_already_at_equilibrium_do_not_stall_the_relaxation(monkeypatch)
     run = cp.simulate_etch(params, rng=4)
     assert chosen, "no damped step chose a region"
     assert run.converged.all() and len(run.contacts) > 20  # p(7) ~ 0.4 (README)
+
+
+STALLED_PARTS = Path(__file__).parent / "data" / "stalled_parts_1000x1000.npz"
+
+
+@pytest.mark.parametrize("tag", ["t10_65", "t10_90"])
+def test_newton_steps_below_the_energy_noise_are_taken(tag):
+    # Two cut-out parts of the 1000 x 1000 etch (paper preset, rigid ring,
+    # seed 1) that exhausted their 5000 iterations at t = 10.65 and 10.9
+    # (captured by resuming the etch from a checkpoint at step 196 and
+    # saving each failing part: wires, frozen halo, displacements, bundles,
+    # contacts, generator state).  Their residual sat at 1.6e-9 and 2.2e-7
+    # (tolerance 1e-9): the Newton step (7e-9 g0 or less) gains less energy
+    # than the rounding noise of the energy sum (~5e-12 on 0.31, terms
+    # that nearly cancel), so the Armijo test refused every trial, 40
+    # halvings per iteration.  Now such a step is taken; both reach the
+    # tolerance in a few iterations, at residuals of ~1e-11.
+    import json
+
+    from condperc.mechanics._model import ArrayModel
+    from condperc.mechanics._relax import ContactLog, _part_bundles, relax
+
+    params = cp.preset("paper", rows=1000, cols=1000)
+    s = np.random.default_rng(1).uniform(1.0 - params.length_spread, 1.0, params.n_wires)
+    with np.load(STALLED_PARTS, allow_pickle=False) as z:
+        case = {k[len(tag) + 1:]: z[k] for k in z.files if k.startswith(tag + "_")}
+    model = ArrayModel(params, s)
+    model.set_time(float(case["t"]))
+    part = model.subset(case["wires"], case["frozen"], case["u"])
+    u = case["u"].copy()
+    log = ContactLog()
+    for a, b in case["contacts"].tolist():
+        log.add(a, b, 0.0)
+    n_contacts = len(log)
+    rng = np.random.default_rng()
+    state = json.loads(str(case["rng"]))
+    rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": 0, "uinteger": 0,
+                               "state": {"state": int(state["state"]), "inc": int(state["inc"])}}
+    info = relax(part, u, _part_bundles(part.fixed, case["label"]), part.t, log, rng,
+                 float(case["tol"]), budget=int(case["budget"]))
+    assert info.converged and info.residual < float(case["tol"])
+    assert info.iterations < 50  # 2-3 measured; 5000 (the budget) before
+    assert len(log) >= n_contacts
+    gaps = part.gaps(u)[0]
+    assert gaps.min() >= part.d0 * (1.0 - 1e-9)  # no overlap (design.md)

@@ -623,6 +623,12 @@ PART_ITERATIONS = 5000
 PART_FAILURES = 16
 
 
+#: A Newton step (positive-definite Hessian) that moves no tip by more than
+#: this (in g0) is taken without the energy test: the energy it gains is
+#: below the rounding noise of the energy sum.
+NOISE_STEP = 1e-6
+
+
 class _PartFailed(Exception):
     """A part did not reach equilibrium within ``PART_ITERATIONS``."""
 
@@ -905,7 +911,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             e_t = view.energy(model, u, lab)
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
-            if e_t <= energy + 1e-4 * slope or tiny or (n_hit and e_t <= energy):
+            if (e_t <= energy + 1e-4 * slope or tiny or (n_hit and e_t <= energy)
+                    or (newton and max_move < NOISE_STEP)):
                 break
             alpha *= 0.5
         else:
