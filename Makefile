@@ -2,13 +2,15 @@
 #   make run    the virtual etch experiment with the paper's parameters
 #   make test   the test suite
 # Set-up: a virtualenv in .venv with condperc and every extra installed, and
-# Debian's ngspice (the second circuit backend), installed with apt-get when
-# running as root, otherwise named in one line.
+# Debian's ngspice (the second circuit backend) and SuiteSparse (for the
+# optional CHOLMOD solver), installed with apt-get when running as root,
+# otherwise named in one line.  If scikit-sparse does not build, condperc is
+# installed without it (one line says so) and the CHOLMOD tests are skipped.
 
 PYTHON ?= python3
 VENV   ?= .venv
 OUT    ?= out
-APT_PACKAGES = ngspice libngspice0-dev
+APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev
 
 .PHONY: run test setup system-packages clean
 
@@ -28,7 +30,9 @@ $(VENV)/.installed: pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "condperc needs Python >= 3.10, found " + sys.version.split()[0])'
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --upgrade "pip>=23,<27"
-	$(VENV)/bin/python -m pip install --quiet -e ".[all]"
+	$(VENV)/bin/python -m pip install --quiet -e ".[all,cholmod]" 2>/dev/null || { \
+	  echo "condperc: scikit-sparse (CHOLMOD) did not build; installing without it"; \
+	  $(VENV)/bin/python -m pip install --quiet -e ".[all]"; }
 	@touch $@
 
 system-packages:
@@ -40,7 +44,7 @@ system-packages:
 	  DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
 	else \
-	  echo "condperc: the ngspice backend needs Debian packages:$$missing (sudo apt-get install$$missing); continuing without them"; \
+	  echo "condperc: the ngspice backend and CHOLMOD need Debian packages:$$missing (sudo apt-get install$$missing); continuing without them"; \
 	fi
 
 clean:
