@@ -18,6 +18,8 @@ import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_npz", "atomic_write_text", "make_folder"]
 
 #: Glob of the temporary files :func:`atomic_path` creates.
@@ -61,8 +63,6 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 def atomic_write_npz(path: str | os.PathLike, arrays: dict, *, compressed: bool = False) -> None:
     """Write ``arrays`` to ``path`` as npz (no pickles) atomically, flushed to disk."""
-    import numpy as np
-
     # a file object, not the name: numpy would append ".npz" to other names
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         (np.savez_compressed if compressed else np.savez)(fh, **arrays)

@@ -77,9 +77,7 @@ def test_newton_steps_below_the_energy_noise_are_taken(tag):
         log.add(a, b, 0.0)
     n_contacts = len(log)
     rng = np.random.default_rng()
-    state = json.loads(str(case["rng"]))
-    rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": 0, "uinteger": 0,
-                               "state": {"state": int(state["state"]), "inc": int(state["inc"])}}
+    rng.bit_generator.state = json.loads(str(case["rng"]))
     info = relax(part, u, _part_bundles(part.fixed, case["label"]), part.t, log, rng,
                  float(case["tol"]), budget=int(case["budget"]))
     assert info.converged and info.residual < float(case["tol"])

@@ -96,6 +96,11 @@ __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
 #: Largest translation of a bundle in one step (wall gaps).  Halving it
 #: leaves the contact statistics unchanged (tests/test_mechanics_invariance.py).
 TRUST = 0.2
+#: A Newton step (positive-definite Hessian) that moves no tip by more than
+#: this (wall gaps) is taken without the energy test: the energy it gains is
+#: below the rounding noise of the energy sum (parts of the 1000 x 1000 etch
+#: stalled on such steps, tests/test_mechanics_regressions.py).
+NOISE_STEP = 1e-6
 #: A gap within this distance of contact (wall gaps) becomes a contact
 #: (1e-4 g0 = 0.001 nm for the paper's 10 nm wall gap).
 CONTACT_EPS = 1e-4
@@ -621,12 +626,6 @@ PART_ITERATIONS = 5000
 #: t = 11.3: thousands of regions relaxed as views, each line-search trial
 #: copying all 10^6 displacements.)
 PART_FAILURES = 16
-
-
-#: A Newton step (positive-definite Hessian) that moves no tip by more than
-#: this (in g0) is taken without the energy test: the energy it gains is
-#: below the rounding noise of the energy sum.
-NOISE_STEP = 1e-6
 
 
 class _PartFailed(Exception):
