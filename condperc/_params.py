@@ -68,6 +68,15 @@ class Params:
                                    doc="tips further apart than this gap do not attract")
     bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
                       doc="cantilever compliance: small deflection or the elastica")
+    contact_model: str = _p(
+        "welded", choices=("sliding", "welded"), kind=str,
+        doc="sliding: every wire its own cantilever, touching tips keep their distance but "
+            "slide around each other (the paper's model); welded: each bundle one rigid body")
+    neighbours: str = _p(
+        "geometric", choices=("geometric", "lattice"), kind=str,
+        doc="which tips attract: every pair within the cut-off (geometric) or only the four "
+            "lattice neighbours (the paper's 'nearest neighbour interactions'); the hard "
+            "core applies to every pair")
     zipping: bool = _p(True, kind=bool,
                        doc="close pairs inside a new bundle that cannot stay open "
                            "(e.g. the fourth side of a 2x2 bundle); false: rigid bundles")

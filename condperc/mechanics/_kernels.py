@@ -845,3 +845,188 @@ def touching_pairs(indptr, pair_of, pi, pj, wires, mark, both):
     for q in range(wires.shape[0]):
         mark[wires[q]] = False
     return np.sort(out[:m])
+
+
+# -- the sliding model: every wire its own unknown, contacts as stiff central springs --
+
+
+@njit(cache=True, inline="always")
+def _separation_sliding(sites, u, i, j, box_x, box_y):
+    """:func:`_separation` with the rest sites subtracted first.
+
+    Neighbouring rest sites differ by an exact multiple of the pitch, so the
+    vector is known to the rounding of the displacements, not of the
+    positions (which are up to an array width from the origin): the contact
+    springs multiply it by their large stiffness.
+    """
+    dx = (sites[i, 0] - sites[j, 0]) + (u[i, 0] - u[j, 0])
+    dy = (sites[i, 1] - sites[j, 1]) + (u[i, 1] - u[j, 1])
+    if box_x > 0.0:
+        dx -= box_x * np.rint(dx / box_x)
+        dy -= box_y * np.rint(dy / box_y)
+    return dx, dy
+
+
+@njit(cache=True)
+def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_c, tension,
+                  curv_cap, g_on, width, want_hessian, row, nrow):
+    """Energy, gradient rows and 2x2 pair blocks of the pairs of the sliding model.
+
+    A pair with ``contact[k]`` is a contact: an augmented-Lagrangian term
+    ``tension[k] (r - rest) + k_c (r - rest)^2 / 2`` on the centre distance
+    ``r``, which holds the two tips at the contact distance ``rest`` (exactly
+    once ``tension`` is the contact's force) but lets them slide around
+    each other freely, and no van der Waals term (its adhesion is the
+    constraint).  Any
+    other pair attracts as in :func:`pair_terms` (``coef`` 0: not at all),
+    down to the gap at which the curvature of the attraction reaches
+    ``curv_cap``; below it the energy is continued by its second-order
+    Taylor polynomial there, so that the force of a near contact (a gap
+    held open at a fraction of a nanometre) stays bounded and the contacts'
+    springs stay much stiffer than any open pair.
+    The gradient of tip k goes to row ``row[k]`` of an ``(nrow, 2)`` array
+    (``row[k] < 0``: not returned).
+
+    Returns ``energy, grad, hess (P, 3), gap (P,)``.
+    """
+    p = pi.shape[0]
+    grad = np.zeros((nrow, 2))
+    hess = np.zeros((p, 3))
+    gap = np.empty(p)
+    energy = 0.0
+    for k in range(p):
+        i = pi[k]
+        j = pj[k]
+        dx, dy = _separation_sliding(sites, u, i, j, box_x, box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        g = r - two_r
+        gap[k] = g
+        nx = dx / r
+        ny = dy / r
+        if contact[k]:
+            ext = r - rest
+            energy += (tension[k] + 0.5 * k_c * ext) * ext
+            dphi = tension[k] + k_c * ext
+            d2phi = k_c
+        else:
+            a = coef[k]
+            if a == 0.0 or g >= g_on + width:
+                continue
+            # below g_b, where the attraction's curvature reaches curv_cap,
+            # its energy goes on as the quadratic that matches it to second order
+            g_b = (2.5 * a / curv_cap) ** (1.0 / 3.5)
+            if g < g_b:
+                e_b = -2.0 / 3.0 * a * g_b ** -1.5
+                du_b = a * g_b ** -2.5
+                d2_b = -2.5 * du_b / g_b
+                x = g - g_b
+                energy += e_b + du_b * x + 0.5 * d2_b * x * x
+                dphi = du_b + d2_b * x
+                d2phi = d2_b
+            else:
+                gm15 = g ** -1.5
+                e = -2.0 / 3.0 * a * gm15
+                du = a * gm15 / g
+                s, ds, d2s = _switch(g, g_on, width)
+                energy += e * s
+                dphi = du * s + e * ds
+                d2phi = -2.5 * du / g * s + 2.0 * du * ds + e * d2s
+        ri = row[i]
+        rj = row[j]
+        if ri >= 0:
+            grad[ri, 0] += dphi * nx
+            grad[ri, 1] += dphi * ny
+        if rj >= 0:
+            grad[rj, 0] -= dphi * nx
+            grad[rj, 1] -= dphi * ny
+        if want_hessian:
+            t = dphi / r
+            hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
+            hess[k, 1] = (d2phi - t) * nx * ny
+            hess[k, 2] = d2phi * ny * ny + t * (1.0 - ny * ny)
+    return energy, grad, hess, gap
+
+
+@njit(cache=True)
+def sliding_fractions(pi, pj, contact, sites, u, d, row, box_x, box_y, contact_r, amax):
+    """Fraction ``a <= amax`` of the step at which each open pair first touches.
+
+    Tip k moves on the straight line ``sites[k] + u[k] + a d[row[k]]`` (no
+    motion when ``row[k] < 0``); ``inf`` for contacts, pairs moving apart and
+    pairs that do not touch before ``amax``.
+    """
+    p = pi.shape[0]
+    out = np.full(p, np.inf)
+    c2 = contact_r * contact_r
+    for k in range(p):
+        if contact[k]:
+            continue
+        i = pi[k]
+        j = pj[k]
+        ri = row[i]
+        rj = row[j]
+        if ri < 0 and rj < 0:
+            continue
+        rx, ry = _separation_sliding(sites, u, i, j, box_x, box_y)
+        dx = 0.0
+        dy = 0.0
+        if ri >= 0:
+            dx += d[ri, 0]
+            dy += d[ri, 1]
+        if rj >= 0:
+            dx -= d[rj, 0]
+            dy -= d[rj, 1]
+        a2 = dx * dx + dy * dy
+        b = rx * dx + ry * dy
+        if a2 == 0.0 or b >= 0.0:
+            continue
+        c = rx * rx + ry * ry - c2
+        disc = b * b - a2 * c
+        if disc < 0.0:
+            continue
+        a = c / (-b + np.sqrt(disc))  # the smaller root, computed stably
+        if a < 0.0:
+            a = 0.0
+        if a <= amax:
+            out[k] = a
+    return out
+
+
+@njit(cache=True)
+def project_contacts(ci, cj, row, sites, u, box_x, box_y, rest, tol, maxit):
+    """Put every contact (``ci[k]``, ``cj[k]``) at the centre distance ``rest[k]``, in place.
+
+    Gauss-Seidel sweeps over the contacts (SHAKE): each moves its tips along
+    the line of centres by its mismatch, shared equally between the tips
+    that may move (``row >= 0``), until every mismatch is below ``tol``.
+    Returns the largest mismatch left and the largest move of a tip.
+    """
+    worst = 0.0
+    moved = 0.0
+    for _ in range(maxit):
+        worst = 0.0
+        for k in range(ci.shape[0]):
+            i = ci[k]
+            j = cj[k]
+            wi = 1.0 if row[i] >= 0 else 0.0
+            wj = 1.0 if row[j] >= 0 else 0.0
+            if wi + wj == 0.0:
+                continue
+            dx, dy = _separation_sliding(sites, u, i, j, box_x, box_y)
+            r = np.sqrt(dx * dx + dy * dy)
+            c = r - rest[k]
+            if abs(c) > worst:
+                worst = abs(c)
+            if abs(c) <= tol:
+                continue
+            f = c / (r * (wi + wj))
+            u[i, 0] -= wi * f * dx
+            u[i, 1] -= wi * f * dy
+            u[j, 0] += wj * f * dx
+            u[j, 1] += wj * f * dy
+            m = abs(f) * r
+            if m > moved:
+                moved = m
+        if worst <= tol:
+            break
+    return worst, moved

@@ -245,9 +245,22 @@ class ArrayModel:
         return sub
 
     def coef(self) -> np.ndarray:
+        """``a_ij`` of every listed pair; 0 for pairs that do not attract.
+
+        With ``neighbours = "lattice"`` only the four lattice neighbours of
+        a wire (rest sites one pitch apart) attract it; every pair keeps its
+        hard core (contact events see all listed pairs).
+        """
         if self._coef is None:
-            self._coef = (self.lam_ref / 3.0) * np.minimum(self.ell[self.pi],
-                                                           self.ell[self.pj])
+            coef = (self.lam_ref / 3.0) * np.minimum(self.ell[self.pi], self.ell[self.pj])
+            if self.params.neighbours == "lattice":
+                d = self.sites[self.pi] - self.sites[self.pj]
+                if self.box[0] > 0:
+                    box = np.array(self.box)
+                    d -= box * np.rint(d / box)
+                coef = np.where(np.abs(np.hypot(d[:, 0], d[:, 1]) - self.pitch)
+                                < 1e-6 * self.pitch, coef, 0.0)
+            self._coef = coef
         return self._coef
 
     # -- energy -----------------------------------------------------------

@@ -18,6 +18,10 @@ from .._io import atomic_write_npz
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
 from ._relax import ITERATIONS_PER_WIRE, Bundles, ContactLog, RelaxInfo, relax
+from ._sliding import relax_sliding
+
+#: The relaxation of each contact model (``Params.contact_model``).
+_RELAX = {"welded": relax, "sliding": relax_sliding}
 
 __all__ = ["EtchRun", "load_run", "simulate_etch"]
 
@@ -336,7 +340,7 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
             # secant predictor along the smooth equilibrium path (fixed wires stay put)
             (ta, ua), (tb, ub) = history
             guess = ub + (ub - ua) * ((t - tb) / (tb - ta))
-            if not _gaps_ok(model, guess, bundles):
+            if not _gaps_ok(model, guess, bundles, contacts):
                 guess = None
         ncont = len(contacts)
         info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
@@ -438,8 +442,8 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
 
     def relax_at(at: float, budget: int | None = None, probe: bool = False) -> None:
         model.set_time(at)
-        info = relax(model, u, bundles, at, contacts, gen, tol, budget=budget,
-                     stop_at_contact=probe)
+        info = _RELAX[model.params.contact_model](model, u, bundles, at, contacts, gen, tol,
+                                                  budget=budget, stop_at_contact=probe)
         total.iterations += info.iterations
         if not probe:  # a probe stops at its first contact, unconverged by design
             total.converged &= info.converged
@@ -579,13 +583,22 @@ class _EtchCheckpoint:
         self.path.unlink(missing_ok=True)
 
 
-def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles) -> bool:
-    """True if no inter-bundle gap is within twice the contact distance (safe predictor)."""
+def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: ContactLog) -> bool:
+    """True if no open gap is within twice the contact distance (a safe predictor).
+
+    Open: between two bundles (welded), or not a contact (sliding).
+    """
     model.update_list(u)
-    lab = bundles.label
     gap = model.gaps(u)[0]
-    inter = lab[model.pi] != lab[model.pj]
-    return not np.any(inter & (gap < 2.0 * model.d0))
+    if model.params.contact_model == "welded":
+        lab = bundles.label
+        open_ = lab[model.pi] != lab[model.pj]
+    else:
+        n = model.n
+        keys = np.fromiter((i * n + j for i, j in contacts.pairs), np.int64,
+                           count=len(contacts.pairs))
+        open_ = ~np.isin(model.pi * n + model.pj, keys)
+    return not np.any(open_ & (gap < 2.0 * model.d0))
 
 
 def _min_gap(model: ArrayModel, u: np.ndarray) -> float:

@@ -1,0 +1,440 @@
+"""Quasi-static relaxation of the sliding model: every wire its own cantilever.
+
+The paper simulates "each grid site as an individual nanowire": every free
+tip has its own in-plane displacement (two unknowns per wire), held by its
+cantilever and pulled by the van der Waals attraction of the open pairs
+around it.  Two tips that touch stay touching (the adhesion at D0 exceeds
+anything the cantilevers can pull with) but may slide around each other
+without friction, so a bundle can shear from square into close packing,
+rotate, deform, and one of its wires can bridge to the next bundle.
+
+The method, and why:
+
+* **Contacts as stiff central springs.**  A contact is a spring
+  ``k_c (r - 2R - D0)^2 / 2`` on the centre distance of its two tips
+  (:func:`condperc.mechanics._kernels.sliding_terms`).  A central spring
+  at its rest length has no tangential stiffness, so the tips slide freely;
+  its radial stiffness ``k_c`` (:data:`CONTACT_STIFFNESS` times the
+  stiffest van der Waals scale of the step) holds the distance to
+  ``F / k_c`` of the contact distance under a load ``F``, far below the
+  1e-3 nm that the model promises (measured in the tests).  The pair's own
+  van der Waals term is dropped: at a fixed distance it is a constant.
+  The energy is one function of the displacements (springs, open pairs,
+  contacts), so a change to the force law is one edit in the kernel.
+* **Damped Newton = implicit overdamped flow**, as in the welded model
+  (:mod:`._relax`): ``(H + sigma I) d = -grad`` with a sparse Cholesky-like
+  factorisation (SuperLU in symmetric mode, or a dense Cholesky for small
+  systems), whose pivots decide positive definiteness.  ``sigma = 0`` is
+  Newton's method; a snap (not positive definite, or no decrease) raises
+  ``sigma`` and steps the flow to the trust radius :data:`TRUST`.  Newton
+  copes with the stiff contacts that throttle first-order methods: the
+  contact directions are solved exactly in every step.
+* **Contact events.**  Tips move on straight lines during a step, so the
+  fraction of the step at which each open pair would touch is a quadratic
+  root; the step stops at the first one and the pair becomes a contact at
+  exactly D0.  No open gap ever falls below D0.
+* **Localisation.**  A damped step in an array of :data:`LOCAL_MIN` wires
+  or more relaxes only the wires that move appreciably, and their
+  neighbours, until they settle; then the whole array is checked again.
+* A stationary point that is not a minimum (an exactly symmetric array) is
+  left by a random kick of :data:`KICK` wall gaps from the run's generator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import ConvergenceError
+from ._kernels import (
+    assemble_hessian,
+    project_contacts,
+    select_pairs,
+    sliding_fractions,
+    sliding_terms,
+)
+from ._model import SKIN, ArrayModel
+from ._relax import (
+    CONTACT_EPS,
+    ITERATIONS_PER_WIRE,
+    KICK,
+    MAX_ITERATIONS,
+    NOISE_STEP,
+    TRUST,
+    Bundles,
+    ContactLog,
+    RelaxInfo,
+    _factor,
+)
+
+__all__ = ["relax_sliding"]
+
+#: Radial stiffness of a contact over the largest of 1 (the stiffest
+#: cantilever) and the van der Waals coefficient ``lambda_ref / 3``.  With
+#: 3e5 a load of 10 k_ref g0 (a strongly bent wire) compresses a contact by
+#: 3e-5 g0 (3e-4 nm at the paper's 10 nm wall gap), while the rounding of a
+#: centre distance (1e-15 g0) makes a force noise of 3e-10, below the
+#: default tolerance 1e-9.
+CONTACT_STIFFNESS = 1e6
+#: The curvature of an open pair's attraction is capped at this fraction of
+#: the contact stiffness (below a gap of 0.48 nm at the paper's scale; the
+#: snaps happen at gaps of several nanometres).
+CURVATURE_CAP = 0.1
+#: The projection back onto the contacts stops at this mismatch (wall gaps)
+#: or after this many sweeps.
+PROJECT_TOL = 1e-12
+PROJECT_SWEEPS = 200
+#: A Newton step (positive-definite Hessian) that moves no tip by more than
+#: this (wall gaps) means equilibrium to rounding, whatever the residual.
+ROUNDING_STEP = 1e-11
+#: At equilibrium every contact sits at the contact distance within this
+#: (wall gaps; 1e-7 g0 = 1e-6 nm at the paper's wall gap).
+CONTACT_TOL = 1e-7
+#: Systems of at most this many unknowns are factorised densely.
+DENSE_MAX = 96
+#: Arrays of at least this many wires relax a snap locally first.
+LOCAL_MIN = 256
+#: A damped step localises to the wires moving by more than this fraction
+#: of the largest move, plus LOCAL_HOPS rings of listed neighbours.
+LOCAL_FRACTION = 1e-2
+LOCAL_HOPS = 2
+#: ...if that region holds at most this fraction of the free wires.
+LOCAL_MAX = 0.5
+
+
+def contact_stiffness(model: ArrayModel) -> float:
+    """The radial stiffness of a contact at the model's current time (k_ref units)."""
+    return CONTACT_STIFFNESS * max(1.0, model.lam_ref / 3.0)
+
+
+class _System:
+    """The wires being relaxed (all free wires, or a region) and their pairs.
+
+    ``active`` are the moving wires (sorted), ``row[k]`` the row of wire k
+    in the unknowns (-1: held), ``sel`` the listed pairs touching them and
+    ``contact`` which of those are contacts.
+    """
+
+    def __init__(self, model: ArrayModel, contacts: ContactLog, active: np.ndarray,
+                 local: bool, tension: dict):
+        self.active = active
+        self.local = local
+        self.row = np.full(model.n, -1, np.int64)
+        self.row[active] = np.arange(active.size)
+        self.list_id = -1
+        self.n_contacts = -1
+        self.k_c = contact_stiffness(model)
+        self.rest = model.two_r + model.d0
+        self.tensions = tension  # contact key -> its multiplier
+        self._kappa = None
+        self.update(model, contacts)
+
+    def update(self, model: ArrayModel, contacts: ContactLog) -> None:
+        """Follow a rebuilt neighbour list or new contacts."""
+        if self.list_id == model.list_id and self.n_contacts == len(contacts):
+            return
+        if self.list_id != model.list_id:
+            mark = np.zeros(model.n, bool)
+            mark[self.active] = True
+            self.sel = select_pairs(model.pi, model.pj, mark, False)
+            self.pi = model.pi[self.sel]
+            self.pj = model.pj[self.sel]
+            self.coef = model.coef()[self.sel]
+            self.list_id = model.list_id
+        n = model.n
+        keys = np.fromiter((i * n + j for i, j in contacts.pairs), np.int64,
+                           count=len(contacts.pairs))
+        key = self.pi * n + self.pj
+        self.contact = np.isin(key, keys)
+        self.key = key
+        self.n_contacts = len(contacts)
+        self.set_tensions()
+
+    def set_tensions(self) -> None:
+        t = self.tensions
+        self.tension = np.array([t.get(int(k), 0.0) if c else 0.0
+                                 for k, c in zip(self.key.tolist(), self.contact.tolist(),
+                                                 strict=True)])
+
+    def springs(self, model: ArrayModel, u: np.ndarray, want_hessian: bool):
+        if model.elastica is not None:
+            return model.springs(u, want_hessian, wires=self.active)
+        if self._kappa is None:  # lengths are fixed during one relaxation
+            self._kappa = model.ell[self.active] ** -3
+            self._h_s = np.zeros((self.active.size, 3))
+            self._h_s[:, 0] = self._kappa
+            self._h_s[:, 2] = self._kappa
+        ua = u[self.active]
+        energy = 0.5 * float(np.sum(self._kappa * np.einsum("ij,ij->i", ua, ua)))
+        return energy, self._kappa[:, None] * ua, self._h_s
+
+    def evaluate(self, model: ArrayModel, u: np.ndarray, want_hessian: bool = True):
+        """Energy, gradient (rows of ``active``), spring and pair blocks, gaps."""
+        e_s, g_s, h_s = self.springs(model, u, want_hessian)
+        e_p, g_p, h_p, gap = sliding_terms(
+            self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
+            self.coef, model.two_r, self.rest, self.k_c, self.tension,
+            CURVATURE_CAP * self.k_c, model.g_on, model.width,
+            want_hessian, self.row, self.active.size)
+        return e_s + e_p, g_s + g_p, h_s, h_p, gap
+
+    def energy(self, model: ArrayModel, u: np.ndarray) -> float:
+        return self.evaluate(model, u, want_hessian=False)[0]
+
+
+class _Hessian:
+    """``H + sigma I`` of one evaluation, factorised on demand."""
+
+    def __init__(self, system: _System, h_s: np.ndarray, h_p: np.ndarray):
+        qi, qj = system.row[system.pi], system.row[system.pj]
+        keep = ((qi >= 0) | (qj >= 0)) & np.any(h_p != 0.0, axis=1)
+        rows, cols, vals = assemble_hessian(np.ascontiguousarray(h_s), qi[keep], qj[keep],
+                                            np.ascontiguousarray(h_p[keep]))
+        m = 2 * system.active.size
+        self.m = m
+        self.dense = m <= DENSE_MAX
+        if self.dense:
+            a = np.zeros((m, m))
+            np.add.at(a, (rows, cols), vals)
+            self.a = a
+        else:
+            self.a = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
+        # the damping is measured against the cantilevers, not the contacts
+        self.scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0 if m else 1.0
+
+    def solve(self, rhs: np.ndarray, sigma: float):
+        """``(H + sigma I)^-1 rhs`` (rows, 2), or None unless that matrix is positive definite."""
+        m = self.m
+        if self.dense:
+            a = self.a + sigma * np.eye(m) if sigma else self.a
+            try:
+                c = np.linalg.cholesky(a)
+            except np.linalg.LinAlgError:
+                return None
+            y = np.linalg.solve(c, rhs.ravel())
+            return np.linalg.solve(c.T, y).reshape(-1, 2)
+        a = self.a
+        if sigma:
+            a = a + sp.identity(m, format="csc") * sigma
+        lu = _factor(a)
+        return None if lu is None else lu.solve(rhs.ravel()).reshape(-1, 2)
+
+
+def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundles,
+              contacts: ContactLog, t: float, forced=()) -> int:
+    """Make the open pairs of ``system`` within CONTACT_EPS of contact (and ``forced``) contacts."""
+    gap = system.evaluate(model, u, want_hessian=False)[4]
+    near = (~system.contact) & (gap < model.d0 + CONTACT_EPS)
+    near[list(forced)] = True
+    formed = 0
+    for k in np.flatnonzero(near):
+        i, j = int(system.pi[k]), int(system.pj[k])
+        if contacts.add(i, j, t):
+            bundles.union(i, j)
+            formed += 1
+    if formed:
+        system.update(model, contacts)
+    return formed
+
+
+def _update_tensions(model: ArrayModel, u: np.ndarray, system: _System) -> bool:
+    """Augmented-Lagrangian update of the contacts' multipliers at an equilibrium.
+
+    If a contact is off the contact distance by more than :data:`CONTACT_TOL`,
+    its multiplier takes up the force its spring carries (``tension +=
+    k_c (r - rest)``), so that relaxing again puts it at the distance; True
+    if any was updated.
+    """
+    gap = system.evaluate(model, u, want_hessian=False)[4]
+    ext = gap[system.contact] - model.d0
+    if ext.size == 0 or float(np.max(np.abs(ext))) <= CONTACT_TOL:
+        return False
+    for k, e in zip(system.key[system.contact].tolist(), ext.tolist(), strict=True):
+        system.tensions[k] = system.tensions.get(k, 0.0) + system.k_c * e
+    system.set_tensions()
+    return True
+
+
+def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
+                   cj: np.ndarray, d: np.ndarray):
+    """Centre distance of each contact and its rate of change along the step ``d``."""
+    sep = (model.sites[ci] - model.sites[cj]) + (u[ci] - u[cj])
+    if model.box[0] > 0:
+        box = np.array(model.box)
+        sep -= box * np.rint(sep / box)
+    r0 = np.hypot(sep[:, 0], sep[:, 1])
+    di, dj = system.row[ci], system.row[cj]
+    rel = np.where(di[:, None] >= 0, d[np.maximum(di, 0)], 0.0) - np.where(
+        dj[:, None] >= 0, d[np.maximum(dj, 0)], 0.0)
+    return r0, np.einsum("ij,ij->i", sep, rel) / r0
+
+
+def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray):
+    """The free wires moving by more than LOCAL_FRACTION of the largest move, plus rings."""
+    move = np.zeros(model.n)
+    move[system.active] = np.sqrt((d * d).sum(1))
+    inside = move > LOCAL_FRACTION * move.max()
+    for _ in range(LOCAL_HOPS):
+        grow = select_pairs(model.pi, model.pj, inside, False)
+        inside[model.pi[grow]] = True
+        inside[model.pj[grow]] = True
+    return np.flatnonzero(inside & free)
+
+
+def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
+                  contacts: ContactLog, rng: np.random.Generator, tol: float,
+                  budget: int | None = None, stop_at_contact: bool = False) -> RelaxInfo:
+    """Relax ``u`` (in place) to mechanical equilibrium, every wire its own unknown.
+
+    The same contract as :func:`condperc.mechanics._relax.relax`: ``bundles``
+    (connected components of the contacts) and ``contacts`` are updated as
+    contacts form, ``tol`` is the largest net force on a free tip at
+    equilibrium (``k_ref g0`` units), ``stop_at_contact`` returns as soon as
+    a contact has formed.
+
+    Raises
+    ------
+    ConvergenceError
+        If no equilibrium is reached within the iteration budget.
+
+    Notes
+    -----
+    One iteration costs one sparse factorisation of the ``2 n x 2 n``
+    Hessian of the ``n`` moving wires (more while a snap raises the
+    damping), an evaluation of the pairs touching them and the contact
+    events of the step.
+    """
+    info = RelaxInfo()
+    free_mask = ~model.fixed
+    free = np.flatnonzero(free_mask)
+    if budget is None:
+        budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
+    if free.size == 0:
+        info.converged = True
+        return info
+    model.update_list(u)
+    tension: dict[int, float] = {}  # augmented-Lagrangian multiplier of each contact
+    system = _System(model, contacts, free, False, tension)
+    info.contacts += _register(model, u, system, bundles, contacts, t)
+    sigma = sigma_mem = 0.0
+    while info.iterations < budget:
+        if stop_at_contact and info.contacts:
+            return info
+        if model.update_list(u, wires=system.active):
+            pass
+        system.update(model, contacts)
+        energy, grad, h_s, h_p, _ = system.evaluate(model, u)
+        res = float(np.max(np.abs(grad)))
+        info.residual = res
+        hess = _Hessian(system, h_s, h_p)
+        if res < tol:
+            if system.local:  # the region is settled: check the whole array
+                system = _System(model, contacts, free, False, tension)
+                sigma = 0.0
+                continue
+            if hess.solve(np.zeros_like(grad), 0.0) is not None:
+                if _update_tensions(model, u, system):
+                    continue
+                info.converged = True
+                return info
+            u[free] += KICK * rng.standard_normal((free.size, 2))  # off a saddle
+            info.kicks += 1
+            continue
+        info.iterations += 1
+        scale = hess.scale
+        if 0.0 < sigma < 4e-3 * scale:
+            sigma = 0.0
+        while True:
+            d = hess.solve(-grad, sigma)
+            if d is not None:
+                break
+            sigma = (max(4.0 * sigma, 1e-3 * scale) if sigma
+                     else max(0.25 * sigma_mem, 1e-3 * scale))
+        if sigma:
+            sigma_mem = sigma
+        newton = sigma == 0.0
+        dmax = float(np.max(np.abs(d)))
+        if dmax == 0.0:
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+            continue
+        if newton and dmax < ROUNDING_STEP:
+            # at the rounding floor of the gradient (the contacts' stiffness
+            # times the rounding of their lengths) with a positive-definite
+            # Hessian: an equilibrium to the precision of the arithmetic
+            if system.local:
+                system = _System(model, contacts, free, False, tension)
+                continue
+            if _update_tensions(model, u, system):
+                continue
+            info.converged = True
+            return info
+        if not newton and not system.local and free.size >= LOCAL_MIN:
+            region = _region(model, system, d, free_mask)
+            if 0 < region.size <= LOCAL_MAX * free.size:
+                system = _System(model, contacts, region, True, tension)
+                continue
+        alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
+        alpha = min(alpha, 0.25 * SKIN / dmax)
+        active = system.active
+        u0 = u[active].copy()
+        frac = sliding_fractions(system.pi, system.pj, system.contact, model.sites, u, d,
+                                 system.row, model.box[0], model.box[1],
+                                 model.two_r + model.d0, alpha)
+        slope = float(np.sum(grad * d))
+        # the contact lengths the linearised step predicts: the projection
+        # removes only the second-order stretch of a straight step
+        ci, cj = system.pi[system.contact], system.pj[system.contact]
+        r0, dr = _contact_rates(model, u, system, ci, cj, d)
+        is_open = ~system.contact
+        crossing = model.d0 * (1.0 - 1e-9)
+
+        def trial(a: float) -> np.ndarray:
+            """Move to ``a`` along the step, back onto the contact circles; open gaps."""
+            u[active] = u0 + a * d
+            # a straight step along a contact's tangent stretches it at second
+            # order: slide the tips back to the lengths the step predicts
+            project_contacts(ci, cj, system.row, model.sites, u, model.box[0],
+                             model.box[1], r0 + a * dr, PROJECT_TOL, PROJECT_SWEEPS)
+            return system.evaluate(model, u, want_hessian=False)[4]
+
+        for _ in range(40):  # backtracking line search with contact events
+            first = float(frac.min()) if frac.size else np.inf
+            hit = first <= alpha
+            step = first if hit else alpha
+            gap_t = trial(step)
+            if np.any(is_open & (gap_t < crossing)):
+                # the projection closed an open pair: bisect to where it touches
+                lo, hi = 0.0, step
+                while hi - lo > 1e-13 * step:
+                    mid = 0.5 * (lo + hi)
+                    if np.any(is_open & (trial(mid) < crossing)):
+                        hi = mid
+                    else:
+                        lo = mid
+                step = lo
+                gap_t = trial(step)
+            e_t = system.energy(model, u)
+            closed = is_open & (gap_t < model.d0 + CONTACT_EPS)
+            hit = hit or bool(closed.any())
+            tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
+            if (e_t <= energy + 1e-4 * step * slope or tiny or (hit and e_t <= energy)
+                    or (newton and step * dmax < NOISE_STEP)):
+                break
+            alpha = 0.5 * step
+        else:
+            u[active] = u0
+            sigma = max(4.0 * sigma, 1e-3 * scale)
+            continue
+        if not newton:
+            sigma *= 0.25
+        if hit:
+            at_first = (frac <= first * (1.0 + 1e-12) + 1e-15) & (frac <= step)
+            touching = np.flatnonzero(at_first | closed)
+            n_new = _register(model, u, system, bundles, contacts, t, touching)
+            if n_new:
+                info.contacts += n_new
+                sigma = 0.0
+    raise ConvergenceError(
+        f"relaxation: no equilibrium at etch time {t:g} after {budget} iterations "
+        f"(force residual {info.residual:.3g} in units of k_ref g0, tolerance {tol:g})"
+    )
