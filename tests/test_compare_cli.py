@@ -74,16 +74,29 @@ def test_compare_default_out_and_table(run_dir, lab_csv, capsys):
     assert (run_dir / "compare" / "overlay.png").exists()
 
 
-def test_compare_etch_rate_predicts_without_fitting(run_dir, lab_csv, tmp_path, capsys):
-    # tau = v0 / rate = 50 nm / (0.5 nm/s) = 100 s (paper preset v0 = 50 nm per unit)
-    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--json", "--etch-rate", "0.5",
-                 "--out", str(tmp_path / "p")]) == 0
+def test_compare_etch_rate_fixes_tau_and_fits_the_amplitude(run_dir, lab_csv, tmp_path,
+                                                            capsys):
+    # tau = v0 / rate: the paper preset's v0 = 50 nm at 50/90 nm/s is the true 90 s,
+    # to rounding; t0 and a are still fitted and must come back within 3 sigma.
+    rate = 50.0 / 90.0
+    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--json", "--etch-rate",
+                 repr(rate), "--out", str(tmp_path / "p")]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["time_scale_s"] == pytest.approx(100.0, rel=1e-12)
-    assert data["time_offset_s"] == 0.0 and data["current_scale"] == 1.0
-    assert data["time_scale_s_err"] is None and data["fitted"] is False
-    # a = 1 against a lab curve at 0.4x the model: a poor match, R^2 well below 1
-    assert data["r_squared"] < 0.9
+    assert data["time_scale_s"] == pytest.approx(90.0, rel=1e-12)
+    assert data["time_scale_s_err"] is None and data["fixed"] == ["time_scale_s"]
+    assert data["fitted"] is True and data["ok"] is True
+    assert abs(data["time_offset_s"] - TRUE[1]) < 3 * data["time_offset_s_err"]
+    assert abs(data["current_scale"] - TRUE[2]) < 3 * data["current_scale_err"]
+    # a = 0.4 at the model's own bias (no voltage column): 0.4 "parallel arrays"
+    assert data["parallel_arrays"] == data["current_scale"]
+    assert data["model_rows"] == 20 and data["model_cols"] == 20  # paper preset
+    # the table says what tau is and what a means for a sample
+    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--etch-rate", repr(rate),
+                 "--out", str(tmp_path / "p")]) == 0
+    out = capsys.readouterr().out
+    assert "(fixed: v0 / etch rate = 50 nm / 0.555556 nm/s)" in out
+    assert "20 x 20 arrays in parallel" in out
+    assert "1 etch-time unit = v0 = 50 nm of exposed wire = 90 s in the lab" in out
 
 
 def test_compare_column_overrides(run_dir, tmp_path, capsys):
@@ -148,13 +161,13 @@ def test_missing_files_exit_2(run_dir, lab_csv, tmp_path, capsys):
         assert not out.exists()
 
 
-def test_time_offset_needs_etch_rate(run_dir, lab_csv, tmp_path, capsys):
-    out = tmp_path / "out"
-    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--time-offset", "5",
-                 "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "--time-offset: only with --etch-rate" in err
-    assert not out.exists()
+def test_time_offset_is_held_fixed(run_dir, lab_csv, tmp_path, capsys):
+    assert main(["compare", str(lab_csv), "--run", str(run_dir), "--time-offset",
+                 "120", "--json", "--out", str(tmp_path / "o")]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["time_offset_s"] == TRUE[1] and data["fixed"] == ["time_offset_s"]
+    assert abs(data["time_scale_s"] - TRUE[0]) < 3 * data["time_scale_s_err"]
+    assert abs(data["current_scale"] - TRUE[2]) < 3 * data["current_scale_err"]
 
 
 def test_band_choice(run_dir, lab_csv, tmp_path, capsys):

@@ -51,10 +51,18 @@ def test_keithley_style_export_with_preamble_and_no_units(tmp_path):
     text = ("Keithley 2400 export\nSource: 0.1 V\n"
             "Time,Current,Voltage\n" + "".join(f"{t:g},{i:g},0.1\n" for t, i in zip(T, CUR,
                                                                                    strict=True)))
-    curve = read_curve(write(tmp_path, text))
+    with pytest.warns(labdata.AssumedUnitWarning) as record:
+        curve = read_curve(write(tmp_path, text))
+    assert len(record) == 1  # one line for both columns
+    assert str(record[0].message).endswith(
+        "time: no unit in column 'Time', assuming s; give time_unit; "
+        "current: no unit in column 'Current', assuming A; give current_unit")
     np.testing.assert_array_equal(curve.time_s, T)
     np.testing.assert_array_equal(curve.current_A, CUR)
     assert curve.columns == ("Time", "Current") and curve.units == ("s", "A")
+    # saying the units silences the warning (filterwarnings=error) and keeps the values
+    again = read_curve(write(tmp_path, text), time_unit="s", current_unit="A")
+    np.testing.assert_array_equal(again.time_s, T)
 
 
 def test_units_row_under_the_header(tmp_path):
@@ -125,7 +133,8 @@ def test_unsorted_duplicated_nan_rows_sorted_and_dropped_with_one_warning(tmp_pa
     msg = str(record[0].message)
     # 2 non-finite rows ("nan" and the empty cell), 1 repeated time (t = 1);
     # descents in the file order: 3 -> 0 and 5 -> 4 (the NaN rows are gone first).
-    assert "dropped 3 rows (2 with a missing or non-finite value, 1 repeating an earlier time)" in msg
+    assert ("dropped 3 rows: 2 with a missing or non-finite value (lines 6, 10), "
+            "1 repeating an earlier time (line 5)") in msg
     assert "2 were earlier than the row before them" in msg
     assert curve.n_dropped == 3
     np.testing.assert_array_equal(curve.time_s, [0, 1, 2, 3, 4, 5, 7])
@@ -204,7 +213,8 @@ def test_bad_input_raises_one_line(tmp_path, case):
 
 def test_too_few_after_dropping_nan(tmp_path):
     rows = [(0, 0), (1, "nan"), (2, 2), (3, "nan"), (4, 4), (5, 5)]
-    with pytest.raises(InputFileError, match="only 4 valid points; at least 5"):
+    with pytest.raises(InputFileError, match="only 4 valid points after dropping 2 rows; at "
+                       "least 5"):
         read_curve(write(tmp_path, table("time (s),current (A)", rows=rows)))
 
 

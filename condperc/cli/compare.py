@@ -1,4 +1,10 @@
-"""``condperc compare``: fit the model to a measured I–t curve, or predict it from an etch rate."""
+"""``condperc compare``: fit the model to a measured I–t curve.
+
+Exit status: 0 for a fit that passes the quality checks, 2 for bad input
+(nothing written), 3 for a fit that converged but is no result (R² < 0.5 or
+a relative standard error above 1): its figures and compare.json are
+written for inspection and one line on stderr says why.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +15,38 @@ from pathlib import Path
 
 HELP = "compare a measured current-versus-time curve with an experiment's model curve"
 
+#: The exit status of a fit that fails the quality checks.
+EXIT_POOR_FIT = 3
 
-def _etch_rate(text: str) -> float:
+# How the reader's options are called on this command line (for its messages).
+FLAGS = {"time_col": "--time-col", "current_col": "--current-col",
+         "voltage_col": "--voltage-col", "columns": "--columns", "time_unit": "--time-unit",
+         "current_unit": "--current-unit", "voltage_unit": "--voltage-unit"}
+
+
+def _positive(what: str, unit: str):
+    def convert(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
+        if not (value > 0 and value < float("inf")):
+            raise argparse.ArgumentTypeError(f"expected a positive {what} in {unit}, got {text}")
+        return value
+
+    convert.__name__ = what.replace(" ", "_")
+    return convert
+
+
+def _volts(text: str) -> float:
+    from ..units import to_si
+
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of nm/s, got {text!r}") from None
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive etch rate in nm/s, got {text}")
+        value = to_si(text, "V", name="--bias")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--bias: ")) from None
+    if not (value != 0 and abs(value) < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a non-zero voltage, got {text}")
     return value
 
 
@@ -30,42 +60,87 @@ def add_arguments(parser):
                         help="where the figures and compare.json go (default DIR/compare)")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object instead of the table")
-    parser.add_argument("--etch-rate", metavar="NM_PER_S", type=_etch_rate, default=None,
-                        help="known etch rate (nm/s): predict the curve with tau = v0 / rate "
-                             "instead of fitting")
-    parser.add_argument("--time-offset", metavar="SECONDS", type=float, default=0.0,
-                        help="with --etch-rate: lab time at which the etch starts (0)")
-    parser.add_argument("--time-col", metavar="NAME", default=None,
-                        help="name of the time column (default: found by name)")
-    parser.add_argument("--current-col", metavar="NAME", default=None,
-                        help="name of the current column (default: found by name)")
-    parser.add_argument("--loss", default="soft_l1",
-                        choices=("soft_l1", "huber", "cauchy", "arctan", "linear"),
-                        help="robust loss of the fit (soft_l1)")
-    parser.add_argument("--band", default="auto", choices=("auto", "percentile", "std"),
-                        help="model spread band: 10-90 %% of runs (auto, if runs.nc is "
-                             "there) or mean +- 1 std")
+    g = parser.add_argument_group("the lab file")
+    g.add_argument("--time-col", metavar="NAME", default=None,
+                   help="name of the time column (default: found by name)")
+    g.add_argument("--current-col", metavar="NAME", default=None,
+                   help="name of the current column (default: found by name)")
+    g.add_argument("--voltage-col", metavar="NAME", default=None,
+                   help="name of the voltage column for --quantity conductance (default: "
+                        "found by name)")
+    g.add_argument("--columns", metavar="time,current[,voltage]", default=None,
+                   help="for a file without a header: what its columns are, in order "
+                        "('-' skips one)")
+    g.add_argument("--time-unit", metavar="UNIT", default=None,
+                   help="unit of a time column whose header has none (s, min, h; 'excel' "
+                        "for Excel serial days); timestamps need none")
+    g.add_argument("--current-unit", metavar="UNIT", default=None,
+                   help="unit of a current column whose header has none (A, mA, uA, nA)")
+    g.add_argument("--voltage-unit", metavar="UNIT", default=None,
+                   help="unit of a voltage column whose header has none (V, mV)")
+    g = parser.add_argument_group("the fit")
+    g.add_argument("--quantity", choices=("current", "conductance"), default="current",
+                   help="fit the current I (default) or the conductance G = I/V, V from the "
+                        "voltage column or --bias (the bias then drops out)")
+    g.add_argument("--bias", metavar="VOLTS", type=_volts, default=None,
+                   help="the lab's bias voltage (a number of volts or '50 mV'): for "
+                        "--quantity conductance without a voltage column, and for the "
+                        "number of parallel arrays")
+    g.add_argument("--etch-rate", metavar="NM_PER_S", type=_positive("etch rate", "nm/s"),
+                   default=None,
+                   help="known etch rate (nm/s): hold tau = v0 / rate fixed and fit the "
+                        "offset t0 and the scale a")
+    g.add_argument("--time-offset", metavar="SECONDS", type=float, default=None,
+                   help="hold the offset t0 (lab time at which the etch starts) fixed")
+    g.add_argument("--loss", default="soft_l1",
+                   choices=("soft_l1", "huber", "cauchy", "arctan", "linear"),
+                   help="robust loss of the fit (soft_l1)")
+    g.add_argument("--band", default="auto", choices=("auto", "percentile", "std"),
+                   help="model spread band: 10-90 %% of runs (auto, if runs.nc is there) or "
+                        "mean +- 1 std")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
 
 
-def _table(result) -> str:
+def _pm(v, e, unit):
     from ..units import format_si
 
-    def pm(v, e, unit):
-        s = format_si(v, unit) if unit else f"{v:.5g}"
-        if e == e:  # not NaN
-            s += " ± " + (format_si(e, unit, 2) if unit else f"{e:.2g}")
-        return s
+    s = format_si(v, unit) if unit else f"{v:.5g}"
+    if e == e:  # not NaN
+        s += " ± " + (format_si(e, unit, 2) if unit else f"{e:.2g}")
+    return s
 
-    how = "fitted" if result.fitted else "predicted (from the etch rate, not fitted)"
-    lines = [
-        f"model {how}: I_lab(t) = a * I_model((t - t0) / tau)",
-        f"  tau (s per etch-time unit) = {pm(result.time_scale_s, result.time_scale_s_err, 's')}",
-        f"  t0  (time offset)          = {pm(result.time_offset_s, result.time_offset_s_err, 's')}",
-        f"  a   (current scale)        = {pm(result.current_scale, result.current_scale_err, '')}",
-        f"  R^2 = {result.r_squared:.5f} over {result.n_points} points; lab noise "
-        f"{format_si(result.noise_A, 'A', 3)}; lab onset {result.lab_onset_s:.5g} s",
-    ]
+
+def _table(result, etch_rate_nm_s=None) -> str:
+    from ..units import format_si
+
+    g = result.quantity == "conductance"
+    sym = "G" if g else "I"
+    lines = [f"model fitted: {sym}_lab(t) = a * {sym}_model((t - t0) / tau)"
+             + (", G = I/V" if g else "")]
+    tau = _pm(result.time_scale_s, result.time_scale_s_err, "s")
+    if "time_scale_s" in result.fixed:
+        how = (f"v0 / etch rate = {result.model.v0 * 1e9:.4g} nm / {etch_rate_nm_s:g} nm/s"
+               if etch_rate_nm_s is not None and result.model.v0 else "given")
+        tau += f" (fixed: {how})"
+    t0 = _pm(result.time_offset_s, result.time_offset_s_err, "s")
+    if "time_offset_s" in result.fixed:
+        t0 += " (fixed)"
+    what = "conductance" if g else "current"
+    for label, value in (("tau (s per etch-time unit)", tau), ("t0  (time offset)", t0),
+                         (f"a   ({what} scale)", _pm(result.current_scale,
+                                                     result.current_scale_err, ""))):
+        lines.append(f"  {label:26s} = {value}")
+    noise = (format_si(result.noise_A / result.model_bias_V, "S", 3) if g
+             else format_si(result.noise_A, "A", 3))
+    lines.append(f"  R^2 = {result.r_squared:.5f} over {result.n_points} points; lab noise "
+                 f"{noise}; lab onset {result.lab_onset_s:.5g} s")
+    v0 = result.model.v0
+    if v0:
+        rate = v0 / result.time_scale_s
+        lines.append(f"  time: 1 etch-time unit = v0 = {v0 * 1e9:.4g} nm of exposed wire = "
+                     f"{result.time_scale_s:.5g} s in the lab (etch rate "
+                     f"{rate * 1e9:.4g} nm/s)")
+    lines.append("  " + _parallel_line(result))
     if result.n_beyond_model:
         lines.append(f"  {result.n_beyond_model} lab points lie beyond the model's etch-time "
                      "range (model held at its end values there)")
@@ -77,43 +152,113 @@ def _table(result) -> str:
     return "\n".join(lines)
 
 
+def _parallel_line(result) -> str:
+    """What the scale a means for a macroscopic sample: model arrays in parallel."""
+    m = result.model
+    size = f"{m.rows} x {m.cols}" if m.rows and m.cols else "model"
+    n = result.parallel_arrays
+    if n is None:
+        return (f"a = {result.current_scale:.4g} is not positive: no number of parallel "
+                f"{size} arrays gives it")
+    if result.quantity == "conductance":
+        how = "conducts like"
+    elif result.lab_bias_V and result.model_bias_V:
+        how = (f"at {result.lab_bias_V:g} V (model {result.model_bias_V:g} V) carries the "
+               "current of")
+    else:
+        how = "carries, at the model's bias, the current of"
+    length = f" {m.cols} wires" if m.cols else " the model"
+    return (f"the sample {how} about {n:.3g} {size} arrays in parallel (more if it is "
+            f"longer than{length} between its electrodes)")
+
+
 def run(args) -> int:
+    import warnings
+
     from .. import labdata
     from .._errors import InputFileError, ParameterError
     from .._io import atomic_write_text as atomic_write
+    from ..labdata._read import _read_curve
 
     # everything that can fail on the user's input happens before anything is written
-    if args.time_offset != 0 and args.etch_rate is None:
-        raise ParameterError("--time-offset: only with --etch-rate (a fit finds the offset)")
-    curve = labdata.read_curve(args.lab, time_col=args.time_col, current_col=args.current_col)
+    if args.columns is not None and (args.time_col or args.current_col):
+        raise ParameterError("--columns: give either --columns or --time-col/--current-col, "
+                             "not both")
+    voltage_col = args.voltage_col
+    if args.quantity == "conductance" and args.bias is None and voltage_col is None:
+        voltage_col = "auto"
+    if voltage_col is not None and args.columns is not None:
+        voltage_col = None  # --columns names it
+    if args.quantity == "conductance" and args.columns is not None and args.bias is None \
+            and "voltage" not in args.columns:
+        raise ParameterError("--quantity conductance: give --bias or a voltage column in "
+                             "--columns (e.g. time,current,voltage)")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", labdata.LabDataWarning)
+        curve = _read_curve(args.lab, FLAGS, time_col=args.time_col,
+                            current_col=args.current_col, voltage_col=voltage_col,
+                            columns=args.columns, time_unit=args.time_unit,
+                            current_unit=args.current_unit, voltage_unit=args.voltage_unit,
+                            stacklevel=2)
     model = labdata.ModelCurve.from_folder(args.run, band=args.band)
-    if args.etch_rate is not None:
-        scaled = labdata.predict(model, etch_rate=args.etch_rate * 1e-9,
-                                 time_offset_s=args.time_offset)
-        result = labdata.compare(curve, scaled)
-    else:
-        result = labdata.fit(curve, model, loss=args.loss)
+    poor = None
+    try:
+        result = labdata.fit(curve, model, loss=args.loss, quantity=args.quantity,
+                             bias_V=args.bias,
+                             etch_rate=None if args.etch_rate is None else args.etch_rate * 1e-9,
+                             time_offset_s=args.time_offset)
+    except labdata.PoorFitError as exc:
+        result, poor = exc.result, exc
+    # the reader's warnings, one line each, without Python's source line
+    for w in caught:
+        if issubclass(w.category, labdata.LabDataWarning):
+            print(f"condperc compare: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
     out = Path(args.out) if args.out is not None else Path(args.run) / "compare"
     record = result.to_dict()
     written = {}
     try:
         if not args.no_figures:
-            written = labdata.save_figures(result, out)
+            written = labdata.save_figures(result, out, title=_title(result, poor))
         else:
             out.mkdir(parents=True, exist_ok=True)
         atomic_write(out / "compare.json", json.dumps(record, indent=1) + "\n")
     except OSError as exc:
         raise InputFileError(f"{out}: cannot write the output ({exc.strerror or exc})") from None
+    files = ", ".join(str(p) for p in [out / "compare.json", *written.values()])
     if args.json:
         print(json.dumps(record))
-    else:
+    elif poor is None:
         print(f"condperc compare: {curve.source} ({curve.n_points} points, columns "
               f"{curve.columns[0]!r}, {curve.columns[1]!r}) against {model.source}")
         if curve.is_synthetic:
             print("  note: the file says its data are SYNTHETIC (not a measurement)")
-        print(_table(result))
-        files = ", ".join(str(p) for p in written.values())
-        print(f"written: {out / 'compare.json'}" + (f", {files}" if files else ""))
+        for note in curve.notes:
+            if note.startswith(("time: timestamps", "conductance:")):
+                print(f"  note: {note}")
+        print(_table(result, args.etch_rate))
+        print(f"written: {files}")
     sys.stdout.flush()
+    if poor is not None:
+        print(f"condperc compare: fit failed: {result.failure}; not a result (figures for "
+              f"inspection: {files})", file=sys.stderr)
+        return EXIT_POOR_FIT
     return 0
+
+
+def _title(result, poor) -> str | None:
+    """A figure title that says what the figures show when it is not the plain current fit."""
+    extra = []
+    if result.quantity == "conductance":
+        extra.append(f"conductance G = I/V fitted, shown as G x {result.model_bias_V:g} V "
+                     "(the model's bias)")
+    if poor is not None:
+        extra.append(f"FIT FAILED: {result.failure.split(';')[0]}")
+    if not extra:
+        return None
+    c = result.curve
+    name = c.source.name if c.source is not None else "lab curve"
+    head = f"SYNTHETIC data (not a measurement): {name}" if c.is_synthetic else name
+    return head + "\n" + "; ".join(extra)

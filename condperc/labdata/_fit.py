@@ -25,10 +25,31 @@ from ._model import ModelCurve, ScaledModel, as_model
 from ._onset import _starts, estimate_noise, lab_onset
 from ._read import LabCurve
 
-__all__ = ["LOSSES", "LabFit", "compare", "fit", "predict"]
+__all__ = ["LOSSES", "MAX_RELATIVE_ERROR", "MIN_R_SQUARED", "QUANTITIES", "LabFit",
+           "PoorFitError", "compare", "fit", "predict"]
 
 #: Robust losses of :func:`scipy.optimize.least_squares` that :func:`fit` accepts.
 LOSSES = ("soft_l1", "huber", "cauchy", "arctan", "linear")
+#: What :func:`fit` can compare: the current, or the conductance G = I/V.
+QUANTITIES = ("current", "conductance")
+#: A fit explaining less than half the lab curve's variance is no result.
+MIN_R_SQUARED = 0.5
+#: A fitted τ or a whose standard error exceeds its value is not determined.
+MAX_RELATIVE_ERROR = 1.0
+_NAMES = ("time_scale_s", "time_offset_s", "current_scale")
+_SYMBOLS = {"time_scale_s": "tau", "time_offset_s": "t0", "current_scale": "a"}
+
+
+class PoorFitError(IllPosedFitError):
+    """A fit converged but fails the quality checks; ``.result`` is the :class:`LabFit`.
+
+    The result is kept so that it can be inspected (its figures drawn), never
+    reported as a result.
+    """
+
+    def __init__(self, message: str, result: LabFit):
+        super().__init__(message)
+        self.result = result
 
 
 
@@ -78,7 +99,24 @@ class LabFit:
     residuals_A : ndarray
         I_lab − I_model at the lab times (A).
     curve : LabCurve
+        The lab curve compared.  For a conductance fit, its currents are
+        I_lab · V_model / V_lab: the lab conductance G = I/V times the
+        model's bias, on the axes of the model's current.
     model : ModelCurve
+    quantity : {"current", "conductance"}
+        What was compared: I_lab with a · Ī, or G_lab = I/V with a · Ḡ
+        (then a is the ratio of conductances and the bias drops out).
+    fixed : tuple of str
+        The scales held fixed instead of fitted (``"time_scale_s"`` from an
+        etch rate, ``"time_offset_s"``); their errors are NaN.
+    lab_bias_V, model_bias_V : float or None
+        The lab's bias (the median of its voltage column, or as given) and
+        the model's, when known.
+    failure : str or None
+        Why the fit fails the quality checks (R² < :data:`MIN_R_SQUARED`, or
+        a relative standard error of τ or a above
+        :data:`MAX_RELATIVE_ERROR`), else None.  :func:`fit` raises
+        :class:`PoorFitError` for such a fit unless ``check=False``.
     """
 
     time_scale_s: float
@@ -104,6 +142,35 @@ class LabFit:
     residuals_A: np.ndarray = field(repr=False)
     curve: LabCurve = field(repr=False)
     model: ModelCurve = field(repr=False)
+    quantity: str = "current"
+    fixed: tuple[str, ...] = ()
+    lab_bias_V: float | None = None
+    model_bias_V: float | None = None
+    failure: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when the fit passes the quality checks (``failure`` is None)."""
+        return self.failure is None
+
+    @property
+    def parallel_arrays(self) -> float | None:
+        """How many model arrays in parallel carry the lab's current (or conductance).
+
+        A macroscopic sample holds far more wires than the model's
+        rows x cols array; side by side between the same electrodes, N
+        arrays conduct N times one array.  For a conductance fit N = a; for
+        a current fit N = a · V_model / V_lab when the lab bias is known,
+        else a (the same bias assumed).  A sample longer than the model
+        between its electrodes needs more arrays than this (arrays in
+        series divide the conductance).  None if a is not positive.
+        """
+        a = self.current_scale
+        if not (math.isfinite(a) and a > 0):
+            return None
+        if self.quantity == "current" and self.lab_bias_V and self.model_bias_V:
+            return a * self.model_bias_V / self.lab_bias_V
+        return a
 
     @property
     def scaled(self) -> ScaledModel:
@@ -143,6 +210,16 @@ class LabFit:
             "lab_rows_dropped": int(self.curve.n_dropped),
             "model_source": self.model.source,
             "model_runs": self.model.runs,
+            "model_rows": self.model.rows,
+            "model_cols": self.model.cols,
+            "quantity": self.quantity,
+            "fixed": list(self.fixed),
+            "lab_bias_V": None if self.lab_bias_V is None else num(self.lab_bias_V),
+            "model_bias_V": None if self.model_bias_V is None else num(self.model_bias_V),
+            "parallel_arrays": (None if self.parallel_arrays is None
+                                else num(self.parallel_arrays)),
+            "ok": self.ok,
+            "failure": self.failure,
         }
 
 
@@ -221,10 +298,15 @@ def _check_common(curve, noise_k, min_run):
 # ------------------------------------------------------------------ public entries
 
 def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
-        band_k: float = 1.0, noise_k: float = 3.0, min_run: int = 2) -> LabFit:
-    """Fit the model's mean current curve to a lab curve.
+        band_k: float = 1.0, noise_k: float = 3.0, min_run: int = 2,
+        quantity: str = "current", bias_V=None, etch_rate=None,
+        time_scale_s: float | None = None, time_offset_s: float | None = None,
+        check: bool = True) -> LabFit:
+    """Fit the model's mean current (or conductance) curve to a lab curve.
 
-    Finds τ, t0 and a in I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ).
+    Finds τ, t0 and a in I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ), or in
+    G_lab(τ_lab) ≈ a · Ḡ((τ_lab − t0) / τ) with G = I/V; any of τ and t0
+    may be held fixed.
 
     Parameters
     ----------
@@ -250,6 +332,23 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         Fewest consecutive points outside the band that count as leaving
         it (default 2: a single point beyond 3 σ is a glitch more often
         than not; with Gaussian noise 0.27 % of the points are).
+    quantity : {"current", "conductance"}
+        ``"conductance"`` compares G_lab = I/V, V from the curve's voltage
+        column (``read_curve(..., voltage_col="auto")``) or ``bias_V``,
+        with the model's Ḡ = Ī / V_model: the bias drops out and a is the
+        ratio of conductances.
+    bias_V : float or str, optional
+        The lab's bias (V, or a string with units): for a conductance fit
+        without a voltage column, and to turn a current scale into a number
+        of parallel arrays.
+    etch_rate : float or str, optional
+        A known etch rate (m/s, or ``"2 nm/s"``): holds τ = v0 / etch_rate
+        fixed (v0 from the model's parameters) and fits t0 and a.
+    time_scale_s, time_offset_s : float, optional
+        Hold τ (s per etch-time unit) or t0 (s) fixed at this value.
+    check : bool
+        Raise :class:`PoorFitError` (default) when the fit fails the
+        quality checks; with False, return it with ``failure`` set.
 
     Returns
     -------
@@ -257,10 +356,16 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
 
     Raises
     ------
+    PoorFitError
+        R² < :data:`MIN_R_SQUARED` (the model does not describe the curve),
+        or the standard error of τ or a exceeds :data:`MAX_RELATIVE_ERROR`
+        times its value (the data do not determine it).  ``.result`` holds
+        the fit for inspection.
     IllPosedFitError
         The model's mean current is zero everywhere, the lab curve has no
-        clear onset, or the data do not determine the three scales (for
-        instance when the lab curve covers none of the model's rise).
+        clear onset, or the data do not determine the scales (for
+        instance when the lab curve covers none of the model's rise); for a
+        conductance fit, no voltage, a zero voltage, or no model bias.
     ParameterError
         For a bad option.
 
@@ -276,11 +381,16 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     :func:`estimate_noise`.  Standard errors are the square roots of the
     diagonal of the covariance K · s² (JᵀJ)⁻¹: J is the Jacobian of the
     model at the solution (analytic, from the PCHIP interpolant's
-    derivative), s² = Σ r² / (n − 3) the residual variance, and K the
-    robust loss's correction (Huber 1981, Sec. 7.6), with s² K = [Σψ(r)² /
-    (n − 3)] / [mean ψ'(r)]², ψ the loss's influence function; K = 1 for
-    the linear loss, and about 1.1 for soft_l1 with Gaussian noise.  Each evaluation costs
-    O(n) for n lab points; a fit takes a few dozen evaluations.
+    derivative), s² = Σ r² / (n − p) the residual variance (p free
+    scales), and K the robust loss's correction (Huber 1981, Sec. 7.6),
+    with s² K = [Σψ(r)² / (n − p)] / [mean ψ'(r)]², ψ the loss's influence
+    function; K = 1 for the linear loss, and about 1.1 for soft_l1 with
+    Gaussian noise.  Each evaluation costs O(n) for n lab points; a fit
+    takes a few dozen evaluations.
+
+    A conductance fit is the current fit of I_lab · V_model / V_lab
+    (point by point when the voltage column varies): multiplying G_lab =
+    a · Ḡ by V_model gives it, with the same a, τ, t0 and R².
 
     The standard errors assume independent residuals, as for a lab curve
     that is the model plus white noise (what the tests check).  A real
@@ -306,16 +416,39 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     '118.9 ± 1.6 s'
     >>> abs(result.current_scale - 2.5) < 3 * result.current_scale_err
     True
+
+    With τ known (50 nm per etch-time unit at 50/120 nm/s), t0 and a are fitted:
+
+    >>> held = labdata.fit(curve, model, time_scale_s=120.0)
+    >>> held.fixed, abs(held.current_scale - 2.5) < 3 * held.current_scale_err
+    (('time_scale_s',), True)
     """
     from scipy.optimize import least_squares
+
+    from ..units import to_si
 
     _check_common(curve, noise_k, min_run)
     if loss not in LOSSES:
         raise ParameterError(f"loss: must be one of {', '.join(LOSSES)}, got {loss!r}")
+    if quantity not in QUANTITIES:
+        raise ParameterError(f"quantity: must be one of {', '.join(QUANTITIES)}, "
+                             f"got {quantity!r}")
+    if not isinstance(check, bool):
+        raise ParameterError(f"check: must be True or False, got {check!r}")
+    lab_bias = None
+    if bias_V is not None:
+        lab_bias = to_si(bias_V, "V", name="bias_V")
+        if not (math.isfinite(lab_bias) and lab_bias != 0):
+            raise ParameterError(f"bias_V: must be a finite non-zero voltage, got {bias_V!r}")
     model = as_model(model, band=band, band_k=band_k)
+    fixed_values = _fixed_scales(model, etch_rate, time_scale_s, time_offset_s)
     if not np.any(model.mean_A != 0):
         raise IllPosedFitError(f"{model.source}: the model's mean current is zero at every "
                                "etch time (no run conducts); there is nothing to fit")
+    if lab_bias is None and curve.voltage_V is not None:
+        lab_bias = float(np.median(curve.voltage_V))
+    if quantity == "conductance":
+        curve = _at_model_bias(curve, model, lab_bias if bias_V is not None else None)
     t, i = curve.time_s, curve.current_A
     noise = estimate_noise(i)
     scale = float(np.max(np.abs(i)))
@@ -323,42 +456,55 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         raise IllPosedFitError(f"{curve._name}: the lab current is zero everywhere")
     f_scale = max(2.0 * noise, 1e-9 * scale)
 
-    def resid(x):
-        tau, t0, a = x
+    starts = _starts(curve, model, noise, time_scale_s=fixed_values.get("time_scale_s"),
+                     time_offset_s=fixed_values.get("time_offset_s"))
+    free = np.array([name not in fixed_values for name in _NAMES])
+    full = np.array(starts[0], dtype=float)
+
+    def expand(xf):
+        x = full.copy()
+        x[free] = xf
+        return x
+
+    def resid(xf):
+        tau, t0, a = expand(xf)
         return (a * model.mean((t - t0) / tau) - i) / scale
 
-    def jac(x):
-        tau, t0, a = x
+    def jac(xf):
+        tau, t0, a = expand(xf)
         u = (t - t0) / tau
         d = model.mean_derivative(u)
-        return np.column_stack((-a * d * u / tau, -a * d / tau, model.mean(u))) / scale
+        jm = np.column_stack((-a * d * u / tau, -a * d / tau, model.mean(u))) / scale
+        return jm[:, free]
 
-    starts = _starts(curve, model, noise)
-    lower = np.array([starts[0][0] * 1e-6, -np.inf, -np.inf])
+    lower = np.array([starts[0][0] * 1e-6, -np.inf, -np.inf])[free]
     best = None
     nfev = 0
     for x0 in starts:
-        res = least_squares(resid, x0, jac=jac, bounds=(lower, np.inf), loss=loss,
-                            f_scale=f_scale / scale, x_scale="jac", method="trf")
+        res = least_squares(resid, np.asarray(x0, dtype=float)[free], jac=jac,
+                            bounds=(lower, np.inf), loss=loss, f_scale=f_scale / scale,
+                            x_scale="jac", method="trf")
         nfev += int(res.nfev)
         if best is None or res.cost < best.cost:
             best = res
-    x = best.x
-    r = resid(x)
-    jm = jac(x)
+    x = expand(best.x)
+    r = resid(best.x)
+    jm = jac(best.x)
     n = t.size
     sv = np.linalg.svd(jm, compute_uv=False)
     if sv[-1] <= 1e-10 * sv[0] or not np.all(np.isfinite(sv)):
+        what = ", ".join(_SYMBOLS[k] for k, f in zip(_NAMES, free, strict=True) if f)
         raise IllPosedFitError(
-            f"{curve._name}: the lab curve does not determine τ, t0 and a (the fit ends "
+            f"{curve._name}: the lab curve does not determine {what} (the fit ends "
             f"with the lab points at etch times {(t[0] - x[1]) / x[0]:.3g} to "
             f"{(t[-1] - x[1]) / x[0]:.3g}, where the model's curve is flat)")
-    cov = _covariance(jm, r, loss, f_scale / scale)
+    cov = np.full((3, 3), np.nan)
+    cov[np.ix_(free, free)] = _covariance(jm, r, loss, f_scale / scale)
     cov.flags.writeable = False
     err = np.sqrt(np.diag(cov))
     scaled = ScaledModel(model, x[0], x[1], x[2])
     residuals, r2, outside, beyond = _assess(curve, scaled, noise, noise_k, min_run)
-    return LabFit(
+    result = LabFit(
         time_scale_s=float(x[0]), time_scale_s_err=float(err[0]),
         time_offset_s=float(x[1]), time_offset_s_err=float(err[1]),
         current_scale=float(x[2]), current_scale_err=float(err[2]), covariance=cov,
@@ -366,7 +512,75 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         lab_onset_s=lab_onset(curve, noise_A=noise), model_onset=model.onset,
         n_beyond_model=beyond, noise_k=float(noise_k), fitted=True, loss=loss,
         f_scale_A=f_scale, band=model.band, nfev=nfev, residuals_A=residuals, curve=curve,
-        model=model)
+        model=model, quantity=quantity, fixed=tuple(k for k in _NAMES if k in fixed_values),
+        lab_bias_V=lab_bias, model_bias_V=model.bias_voltage,
+        failure=_failure(r2, x, err, free))
+    if check and result.failure is not None:
+        raise PoorFitError(f"{curve._name}: the fit failed: {result.failure}", result)
+    return result
+
+
+def _fixed_scales(model: ModelCurve, etch_rate, time_scale_s, time_offset_s) -> dict:
+    """The scales held fixed, by name, checked."""
+    fixed = {}
+    if etch_rate is not None and time_scale_s is not None:
+        raise ParameterError("etch_rate: give either etch_rate or time_scale_s, not both")
+    if etch_rate is not None:
+        time_scale_s = predict(model, etch_rate=etch_rate).time_scale_s
+    for name, value in (("time_scale_s", time_scale_s), ("time_offset_s", time_offset_s)):
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+                or not math.isfinite(value):
+            raise ParameterError(f"{name}: must be a finite number, got {value!r}")
+        if name == "time_scale_s" and value <= 0:
+            raise ParameterError(f"time_scale_s: must be positive, got {value!r}")
+        fixed[name] = float(value)
+    return fixed
+
+
+def _failure(r2: float, x: np.ndarray, err: np.ndarray, free: np.ndarray) -> str | None:
+    """Why a fit is no result, in one line, or None."""
+    reasons = []
+    if not r2 >= MIN_R_SQUARED:
+        reasons.append(f"R^2 = {r2:.3g} < {MIN_R_SQUARED:g}, the model does not describe "
+                       "the curve")
+    for k in (0, 2):  # tau and a; t0's relative error depends on where time starts
+        if not free[k]:
+            continue
+        rel = err[k] / abs(x[k]) if x[k] != 0 else math.inf
+        if not rel <= MAX_RELATIVE_ERROR:
+            reasons.append(f"{_SYMBOLS[_NAMES[k]]} = {x[k]:.4g} ± {err[k]:.2g} (relative "
+                           f"error {rel:.3g} > {MAX_RELATIVE_ERROR:g}), not determined by "
+                           "the data")
+    return "; ".join(reasons) or None
+
+
+def _at_model_bias(curve: LabCurve, model: ModelCurve, bias_V: float | None) -> LabCurve:
+    """The lab conductance I/V times the model's bias: G_lab on the model's current axis."""
+    import dataclasses
+
+    if model.bias_voltage is None:
+        raise IllPosedFitError(f"{model.source}: the model's bias is unknown (no "
+                               "params.toml); a conductance fit needs it")
+    if bias_V is not None:
+        volts = np.full(curve.n_points, float(bias_V))
+        how = f"I / {bias_V:g} V"
+    elif curve.voltage_V is not None:
+        volts = curve.voltage_V
+        how = f"I / V (column {curve.voltage_column!r})"
+    else:
+        raise IllPosedFitError(f"{curve._name}: a conductance fit needs the voltage: a "
+                               "voltage column or the bias")
+    zero = np.flatnonzero(volts == 0)
+    if zero.size:
+        raise IllPosedFitError(f"{curve._name}: the voltage is 0 at {zero.size} points "
+                               f"(first at t = {curve.time_s[zero[0]]:.6g} s), where G = I/V "
+                               "is undefined")
+    note = (f"conductance: G = {how}, compared as G x {model.bias_voltage:g} V "
+            "(the model's bias)")
+    return dataclasses.replace(curve, current_A=curve.current_A * model.bias_voltage / volts,
+                               notes=(*curve.notes, note))
 
 
 def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: float = 1.0,
@@ -429,7 +643,9 @@ def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0,
     """Score a fixed model curve (from :func:`predict`) against a lab curve.
 
     Returns a :class:`LabFit` with ``fitted=False``: the given scales, NaN
-    errors, and R², the band exits and the residuals as for :func:`fit`.
+    errors, and R², the band exits and the residuals as for :func:`fit`;
+    ``failure`` says so when R² < :data:`MIN_R_SQUARED` (nothing is
+    raised: scoring a prediction is the point).
     """
     _check_common(curve, noise_k, min_run)
     if not isinstance(scaled, ScaledModel):
@@ -452,4 +668,7 @@ def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0,
         lab_onset_s=onset, model_onset=scaled.model.onset, n_beyond_model=beyond,
         noise_k=float(noise_k), fitted=False, loss="none", f_scale_A=nan,
         band=scaled.model.band, nfev=0, residuals_A=residuals, curve=curve,
-        model=scaled.model)
+        model=scaled.model, fixed=_NAMES,
+        lab_bias_V=None if curve.voltage_V is None else float(np.median(curve.voltage_V)),
+        model_bias_V=scaled.model.bias_voltage,
+        failure=_failure(r2, np.zeros(3), cov.diagonal(), np.zeros(3, dtype=bool)))

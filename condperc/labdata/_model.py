@@ -67,6 +67,8 @@ class ModelCurve:
         The model's bias (V).
     source : str
         Where the curve came from.
+    rows, cols : int or None
+        The model array's size, from the parameters.
 
     Notes
     -----
@@ -93,6 +95,8 @@ class ModelCurve:
     v0: float | None = None
     bias_voltage: float | None = None
     source: str = "model"
+    rows: int | None = None
+    cols: int | None = None
     _interp: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -130,7 +134,8 @@ class ModelCurve:
     def from_summary(cls, summary, *, low_A=None, high_A=None, band_k: float = 1.0,
                      runs: int | None = None, v0: float | None = None,
                      bias_voltage: float | None = None, source: str = "model summary",
-                     band_label: str | None = None) -> ModelCurve:
+                     band_label: str | None = None, rows: int | None = None,
+                     cols: int | None = None) -> ModelCurve:
         """A model curve from a table with columns ``t``, ``current_mean_A``, ``current_std_A``.
 
         Parameters
@@ -143,7 +148,7 @@ class ModelCurve:
             at zero when every mean is non-negative).
         band_k : float
             Width of the default band in standard deviations.
-        runs, v0, bias_voltage, source
+        runs, v0, bias_voltage, source, rows, cols
             Stored as they are (see the class attributes).
         band_label : str, optional
             What a given band is (default ``"given band"``).
@@ -169,7 +174,7 @@ class ModelCurve:
         else:
             band = band_label or "given band"
         return cls(t, mean, std, low_A, high_A, band=band, runs=runs, v0=v0,
-                   bias_voltage=bias_voltage, source=source)
+                   bias_voltage=bias_voltage, source=source, rows=rows, cols=cols)
 
     @classmethod
     def _with_dataset(cls, summary, dataset, params, *, band: str, band_k: float,
@@ -188,7 +193,9 @@ class ModelCurve:
             low, high = np.percentile(values, [10.0, 90.0], axis=0)
         return cls.from_summary(summary, low_A=low, high_A=high, band_k=band_k, v0=v0,
                                 bias_voltage=bias, source=source,
-                                band_label="10-90 % of runs")
+                                band_label="10-90 % of runs",
+                                rows=getattr(params, "rows", None),
+                                cols=getattr(params, "cols", None))
 
     @classmethod
     def from_result(cls, result, *, band: str = "auto", band_k: float = 1.0) -> ModelCurve:

@@ -89,8 +89,14 @@ def lab_onset(curve: LabCurve, *, noise_A: float | None = None) -> float:
     return float(curve.time_s[k])
 
 
-def _starts(curve: LabCurve, model: ModelCurve, noise: float) -> list[np.ndarray]:
-    """Starting points (τ, t0, a) from matching the onset and the half rise."""
+def _starts(curve: LabCurve, model: ModelCurve, noise: float, *,
+            time_scale_s: float | None = None,
+            time_offset_s: float | None = None) -> list[np.ndarray]:
+    """Starting points (τ, t0, a) from matching the onset and the half rise.
+
+    A given ``time_scale_s`` or ``time_offset_s`` is kept as it is (the fit
+    holds it fixed); the other values are matched to the lab onset with it.
+    """
     t, i = curve.time_s, curve.current_A
     base, sign, rise, thr = _rise(curve, noise)
     k1 = _first_persistent(sign * (i - base) > thr) if rise > thr else None
@@ -114,4 +120,12 @@ def _starts(curve: LabCurve, model: ModelCurve, noise: float) -> list[np.ndarray
         tau = (t[-1] - t1) / max(model.t[-1] - u1, 0.5 * span_model)
     tau = max(tau, (t[-1] - t[0]) / (100.0 * span_model))
     a = sign * msign * rise / mrise
+    if time_scale_s is not None and time_offset_s is not None:
+        return [np.array([time_scale_s, time_offset_s, a])]
+    if time_scale_s is not None:
+        return [np.array([time_scale_s, t1 - time_scale_s * u1, a])]
+    if time_offset_s is not None and u1 > 0 and t1 > time_offset_s:
+        tau = (t1 - time_offset_s) / u1  # the onset where the model's is, from the given t0
+    if time_offset_s is not None:
+        return [np.array([tau * f, time_offset_s, a]) for f in (1.0, 0.6, 1.7)]
     return [np.array([tau * f, t1 - tau * f * u1, a]) for f in (1.0, 0.6, 1.7)]

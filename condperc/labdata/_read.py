@@ -3,9 +3,12 @@
 Source meters and lab scripts write I–t curves as CSV, TSV or
 whitespace-separated columns, often after a preamble of comment or
 metadata lines, with the units in the column names (``time (s)``,
-``t [min]``, ``current (nA)``, ``I [uA]``, ``Current / A``).
-:func:`read_curve` finds the time and current columns by name, converts
-them to SI through pint, and returns a :class:`LabCurve`.
+``t [min]``, ``current (nA)``, ``I [uA]``, ``Current / A``), sometimes with
+clock timestamps instead of elapsed seconds, without a header, in UTF-16,
+with decimal commas, or with an instrument's overflow marker (9.9E37) where
+there was no reading.  :func:`read_curve` finds the time, current (and, when
+asked, voltage) columns, converts them to SI through pint, drops the rows
+that hold no reading, says what it assumed, and returns a :class:`LabCurve`.
 """
 
 from __future__ import annotations
@@ -15,14 +18,15 @@ import os
 import re
 import warnings
 from dataclasses import dataclass, field
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
 
 from .._errors import InputFileError, ParameterError
 
-__all__ = ["CURRENT_NAMES", "MIN_POINTS", "TIME_NAMES", "LabCurve", "LabDataWarning",
-           "read_curve"]
+__all__ = ["CURRENT_NAMES", "EXCEL_DAYS", "MIN_POINTS", "OVERFLOW_MARKERS", "TIME_NAMES",
+           "VOLTAGE_NAMES", "AssumedUnitWarning", "LabCurve", "LabDataWarning", "read_curve"]
 
 #: Fewest valid (finite, distinct-time) points a curve must have.  A fit has
 #: three parameters; five points leave two degrees of freedom for the noise.
@@ -30,19 +34,54 @@ MIN_POINTS = 5
 
 #: Column names (lower case, unit removed) taken to be the time column.
 TIME_NAMES = ("time", "t", "relative time", "elapsed time", "elapsed", "timestamp",
-              "time stamp", "etch time", "time_s", "seconds")
+              "time stamp", "etch time", "time_s", "seconds", "date/time", "datetime",
+              "date time", "date")
 #: Column names (lower case, unit removed) taken to be the current column.
 CURRENT_NAMES = ("current", "i", "curr", "measured current", "current reading", "imeas",
                  "i_meas", "smu current", "smua.measure.i", "smub.measure.i", "id")
+#: Column names (lower case, unit removed) taken to be the voltage column.
+VOLTAGE_NAMES = ("voltage", "v", "bias", "bias voltage", "source voltage", "vsource",
+                 "v_source", "vmeas", "v_meas", "smu voltage", "smua.measure.v",
+                 "smub.measure.v", "smua.source.v", "smub.source.v", "voltage reading",
+                 "applied voltage")
+
+#: Magnitude from which a reading is an instrument's marker, not a value:
+#: Keithley source meters write +9.9E37 for an overflow and 9.91E37 for
+#: "no reading" (NaN); nothing measured in a lab comes near 1e37 in SI.
+OVERFLOW_MARKERS = 9.9e37
+#: Text cells that mark an overflow or a missing reading (lower case).
+_MARKER_TEXT = {"overflow", "+overflow", "-overflow", "ovfl", "ovrflw", "over", "ol", "+ol",
+                "-ol", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
+#: ``time_unit`` values meaning Excel (and LibreOffice) serial day numbers:
+#: days since 1899-12-30, the fraction being the time of day.
+EXCEL_DAYS = ("excel", "excel days", "excel-days", "excel_days", "serial days")
 
 _COMMENT_CHARS = ("#", "%", ";")
 # "name (unit)", "name [unit]", or "name / unit" (the IUPAC quantity-calculus form)
 _UNIT_RE = re.compile(r"^(?P<name>.*?)\s*(?:[(\[]\s*(?P<u1>[^)\]]*?)\s*[)\]]|/\s*(?P<u2>\S+))\s*$")
 _MISSING = {"", "nan", "-nan", "+nan", "na", "n/a", "none", "null"}
+# A decimal comma in a field separated by semicolons, tabs or spaces: "1,5e-9"
+_DECIMAL_COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
+# Clock timestamps: ISO 8601 and "YYYY-mm-dd HH:MM:SS[.f]" (also with "/")
+_STAMP = re.compile(r"^\d{4}[-/]\d{2}[-/]\d{2}(?:[T ]\d{1,2}:\d{2}(?::\d{2}(?:[.,]\d+)?)?)?"
+                    r"(?:Z|[+-]\d{2}:?\d{2})?$")
+# Date and time separated by spaces: kept in one field of a whitespace table
+_DATE_SPACE_TIME = re.compile(r"(\d{4}[-/]\d{2}[-/]\d{2}) +(\d{1,2}:\d{2})")
+
+_ROLES = ("time", "current", "voltage")
+_SI = {"time": "s", "current": "A", "voltage": "V"}
+#: How :func:`read_curve` names its options in messages; the CLI passes its flags.
+KEYWORDS = {"time_col": "time_col", "current_col": "current_col",
+            "voltage_col": "voltage_col", "columns": "columns", "time_unit": "time_unit",
+            "current_unit": "current_unit", "voltage_unit": "voltage_unit"}
 
 
 class LabDataWarning(UserWarning):
     """A lab curve was repaired on reading: rows were dropped or re-ordered."""
+
+
+class AssumedUnitWarning(LabDataWarning):
+    """A column of a lab curve has no unit, and one was assumed."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,7 +91,8 @@ class LabCurve:
     Attributes
     ----------
     time_s : ndarray
-        Times (s), strictly increasing, read-only.
+        Times (s), strictly increasing, read-only.  From a column of clock
+        timestamps or Excel serial days: seconds from the earliest row.
     current_A : ndarray
         Currents (A) at ``time_s``, read-only.
     source : Path or None
@@ -60,12 +100,21 @@ class LabCurve:
     columns : tuple of str
         The header names of the time and the current column, as written.
     units : tuple of str
-        The units of those columns as written (``"s"`` and ``"A"`` when the
-        header gives none).
+        The units of those columns (``"s"`` and ``"A"`` when the header
+        gives none; ``"s"`` for a timestamp column, whose values are
+        converted to seconds from the earliest row).
     n_dropped : int
-        Rows dropped on reading (non-finite values or a repeated time).
+        Rows dropped on reading (an overflow marker, a missing value or a
+        repeated time).
     comments : tuple of str
         The file's comment lines, without their comment character.
+    voltage_V : ndarray or None
+        The voltage (V) at ``time_s``, when a voltage column was read.
+    voltage_column : str or None
+        Its header name.
+    notes : tuple of str
+        One line for each thing the reader assumed or converted (a unit
+        taken as SI, timestamps turned into seconds).
 
     Raises
     ------
@@ -82,27 +131,39 @@ class LabCurve:
     units: tuple[str, str] = ("s", "A")
     n_dropped: int = 0
     comments: tuple[str, ...] = field(default=(), repr=False)
+    voltage_V: np.ndarray | None = field(default=None, repr=False)
+    voltage_column: str | None = None
+    notes: tuple[str, ...] = field(default=(), repr=False)
 
     def __post_init__(self):
         try:
             t = np.array(self.time_s, dtype=float)
             i = np.array(self.current_A, dtype=float)
+            v = None if self.voltage_V is None else np.array(self.voltage_V, dtype=float)
         except (TypeError, ValueError):
-            raise ParameterError(f"{self._name}: times and currents must be numbers") from None
+            raise ParameterError(f"{self._name}: times, currents and voltages must be "
+                                 "numbers") from None
         if t.ndim != 1 or t.shape != i.shape:
             raise ParameterError(f"{self._name}: time and current must be 1-D arrays of one "
                                  f"length, got shapes {t.shape} and {i.shape}")
+        if v is not None and v.shape != t.shape:
+            raise ParameterError(f"{self._name}: the voltage must have the shape of the time, "
+                                 f"got {v.shape} and {t.shape}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(i))):
             raise ParameterError(f"{self._name}: times and currents must be finite")
+        if v is not None and not np.all(np.isfinite(v)):
+            raise ParameterError(f"{self._name}: voltages must be finite")
         if t.size < MIN_POINTS:
             raise ParameterError(f"{self._name}: only {t.size} valid points; at least "
                                  f"{MIN_POINTS} are needed")
         if np.any(np.diff(t) <= 0):
             raise ParameterError(f"{self._name}: times must be strictly increasing")
-        t.flags.writeable = False
-        i.flags.writeable = False
+        for a in (t, i, v):
+            if a is not None:
+                a.flags.writeable = False
         object.__setattr__(self, "time_s", t)
         object.__setattr__(self, "current_A", i)
+        object.__setattr__(self, "voltage_V", v)
         if self.source is not None:
             object.__setattr__(self, "source", Path(self.source))
 
@@ -152,7 +213,7 @@ def _factor(unit: str, si: str, column: str, where: str) -> float:
 
     ureg = registry()
     text = unit.strip().replace("μ", "u").replace("µ", "u")  # Greek mu, micro sign
-    what = {"s": "time", "A": "current"}[si]
+    what = {"s": "time", "A": "current", "V": "voltage"}[si]
     if not text:
         raise InputFileError(f"{where}: column {column!r} has an empty unit")
     try:
@@ -199,45 +260,68 @@ def _split_header(line: str, delim: str | None, n_fields: int | None) -> list[st
     return glued
 
 
-def _is_float(cell: str) -> bool:
+def _number(cell: str, delim: str | None) -> float | None:
+    """The cell as a float (a decimal comma allowed unless commas separate fields)."""
     try:
-        float(cell)
+        return float(cell)
     except ValueError:
-        return False
-    return True
+        pass
+    if delim != "," and _DECIMAL_COMMA.match(cell.strip()):
+        return float(cell.replace(",", "."))
+    return None
 
 
-def _is_number(cell: str) -> bool:
+def _timestamp(cell: str) -> datetime | None:
+    """The cell as a clock timestamp (ISO 8601, "YYYY-mm-dd HH:MM:SS[.f]"), else None."""
+    s = cell.strip()
+    if not _STAMP.match(s):
+        return None
+    s = s[:10].replace("/", "-") + s[10:]
     try:
-        float(cell)
+        return datetime.fromisoformat(s.replace(",", "."))
     except ValueError:
-        return cell.strip().lower() in _MISSING - {""}
-    return True
+        return None
+
+
+def _is_datum(cell: str, delim: str | None = None) -> bool:
+    """A number, a timestamp, a missing value or an instrument marker: data, not a name."""
+    c = cell.strip().lower()
+    return (_number(cell, delim) is not None or c in _MISSING or c in _MARKER_TEXT
+            or _timestamp(cell) is not None)
 
 
 def _matches(name: str, names: tuple[str, ...]) -> bool:
     return _normal(_split_name_unit(name)[0]) in names
 
 
-def _pick(headers: list[str], wanted, names: tuple[str, ...], what: str, option: str,
-          where: str) -> int | None:
+def _option(names: dict, key: str, value=None) -> str:
+    """How an option is named in a message: ``current_col=7`` or ``--current-col 7``."""
+    flag = names[key]
+    if value is None:
+        return flag
+    return f"{flag} {value}" if flag.startswith("-") else f"{flag}={value!r}"
+
+
+def _pick(headers: list[str], wanted, names: tuple[str, ...], what: str, key: str,
+          where: str, opts: dict) -> int | None:
     """Index of the column ``wanted`` (a name or index) or auto-detected from ``names``."""
+    option = _option(opts, key)
     if wanted is not None:
         if isinstance(wanted, (int, np.integer)) and not isinstance(wanted, bool):
             if not 0 <= wanted < len(headers):
-                raise InputFileError(f"{where}: {option}={wanted} is out of range; the file "
-                                     f"has {len(headers)} columns")
+                raise InputFileError(f"{where}: {_option(opts, key, wanted)} is out of range; "
+                                     f"the file has {len(headers)} columns")
             return int(wanted)
-        key = _normal(str(wanted))
+        key_name = _normal(str(wanted))
         for k, h in enumerate(headers):
-            if _normal(h) == key:
+            if _normal(h) == key_name:
                 return k
-        hits = [k for k, h in enumerate(headers) if _normal(_split_name_unit(h)[0]) == key]
+        hits = [k for k, h in enumerate(headers) if _normal(_split_name_unit(h)[0]) == key_name]
         if len(hits) == 1:
             return hits[0]
         if len(hits) > 1:
-            raise InputFileError(f"{where}: {option}={wanted!r} matches several columns: "
-                                 + ", ".join(repr(headers[k]) for k in hits))
+            raise InputFileError(f"{where}: {_option(opts, key, wanted)} matches several "
+                                 "columns: " + ", ".join(repr(headers[k]) for k in hits))
         raise InputFileError(f"{where}: no column named {wanted!r} for {option} (columns: "
                              + ", ".join(repr(h) for h in headers) + ")")
     hits = [k for k, h in enumerate(headers) if _matches(h, names)]
@@ -272,6 +356,26 @@ def _read_text(path: Path) -> str:
         raise InputFileError(f"{path}: is a folder, not a data file") from None
     except OSError as exc:
         raise InputFileError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    # UTF-16 ("Unicode text" of Excel and LabVIEW): with a byte-order mark, or
+    # recognised by a zero byte in every other place of the first characters
+    head = raw[:200]
+    encoding = None
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        encoding = "utf-16"
+    elif len(head) >= 4 and len(raw) % 2 == 0:
+        if not any(head[1::2]) and all(head[0::2]):
+            encoding = "utf-16-le"
+        elif not any(head[0::2]) and all(head[1::2]):
+            encoding = "utf-16-be"
+    if encoding is not None:
+        try:
+            text = raw.decode(encoding)
+        except UnicodeDecodeError:
+            raise InputFileError(f"{path}: not a text file (it starts like UTF-16 but does "
+                                 "not decode as such)") from None
+        if "\x00" in text:
+            raise InputFileError(f"{path}: not a text file (it contains NUL characters)")
+        return text
     if b"\x00" in raw:
         raise InputFileError(f"{path}: not a text file (it contains NUL bytes)")
     try:
@@ -281,27 +385,41 @@ def _read_text(path: Path) -> str:
 
 
 def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
-               current_col: str | int | None = None) -> LabCurve:
+               current_col: str | int | None = None, voltage_col: str | int | None = None,
+               columns=None, time_unit: str | None = None, current_unit: str | None = None,
+               voltage_unit: str | None = None) -> LabCurve:
     """Read a measured I–t curve from a CSV, TSV or whitespace-separated file.
 
     Parameters
     ----------
     path : path-like
-        The file.  Lines starting with ``#``, ``%`` or ``;`` are comments.
-        The header is the first other line that names a time or a current
-        column; lines before it (an instrument's metadata) are skipped.  If
-        the data start without such a line, the last comment line above
-        them is the header when it names the columns (as
-        ``numpy.savetxt(header=...)`` writes it).
+        The file (UTF-8, Latin-1 or UTF-16).  Lines starting with ``#``,
+        ``%`` or ``;`` are comments.  The header is the first other line
+        that names a time or a current column; lines before it (an
+        instrument's metadata) are skipped.  If the data start without such
+        a line, the last comment line above them is the header when it
+        names the columns (as ``numpy.savetxt(header=...)`` writes it).
         Fields are separated by tabs, commas or semicolons (the first of
-        these found in the header), otherwise by whitespace.  With
-        semicolons, a decimal comma is accepted.
+        these found in the header), otherwise by whitespace.  Unless commas
+        separate the fields, a decimal comma is accepted.
     time_col, current_col : str or int, optional
         The column to use, by header name (with or without its unit,
         case-insensitive) or 0-based index.  By default the columns are
         found by name: time is ``time``, ``t``, ``relative time``,
-        ``elapsed time``, ... (:data:`TIME_NAMES`), current is ``current``,
-        ``I``, ``curr``, ... (:data:`CURRENT_NAMES`).
+        ``elapsed time``, ``timestamp``, ... (:data:`TIME_NAMES`), current
+        is ``current``, ``I``, ``curr``, ... (:data:`CURRENT_NAMES`).
+    voltage_col : str or int, optional
+        Read a voltage column as well: a name or index, or ``"auto"`` to
+        find it by name (``voltage``, ``V``, ``bias``, ...,
+        :data:`VOLTAGE_NAMES`).  By default no voltage is read.
+    columns : str or sequence of str, optional
+        For a file without a header: what its columns are, in order, e.g.
+        ``"time,current"`` or ``("time", "current", "voltage")``; ``-``
+        skips a column.  Every line (except comments) is then data.
+    time_unit, current_unit, voltage_unit : str, optional
+        The unit of a column whose header gives none (``"min"``, ``"nA"``).
+        ``time_unit="excel"`` reads the times as Excel serial day numbers.
+        A unit that contradicts the header's is an error.
 
     Returns
     -------
@@ -311,27 +429,38 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     Raises
     ------
     InputFileError
-        The file is missing or empty; has no current (or time) column; a
-        cell of those columns is not a number (the message gives its line);
-        a unit is unknown or not a time or current; fewer than
-        :data:`MIN_POINTS` valid points remain.
+        The file is missing, empty or binary; has no current (or time)
+        column; a cell of those columns is not a number (the message gives
+        its line); a unit is unknown, not a time or current, or contradicts
+        the header; fewer than :data:`MIN_POINTS` valid points remain.
+    ParameterError
+        A bad ``columns`` or unit option.
 
     Warns
     -----
+    AssumedUnitWarning
+        Once, in one line, when a column has no unit and none was given:
+        seconds, amperes and volts are assumed.
     LabDataWarning
-        Once, counting the rows that were out of order (sorted), had a
-        missing or non-finite value, or repeated an earlier time (dropped,
-        the first occurrence of a time is kept).
+        Once, counting the rows that were out of order (sorted), held an
+        instrument's overflow or no-reading marker (|x| >= 9.9e37,
+        ``OVERFLOW``, ``Inf``), had a missing value (empty, ``NaN``), or
+        repeated an earlier time (dropped; the first occurrence of a time is
+        kept), with the line numbers of the dropped rows.
 
     Notes
     -----
     Units come from the header: ``time (s)``, ``t [min]``, ``current (nA)``,
-    ``I [uA]``, ``I (µA)``, ``Current / A``; any unit pint knows is
-    accepted.  A column without a unit is taken to be in seconds or
-    amperes, as source meters (Keithley's ``Time, Current, Voltage``
-    exports, for instance) write them.  A row of units right under the
-    header (``s, nA``; no cell a number) is read as the columns' units.
-    Times must be numbers (elapsed time), not dates.  Reading takes
+    ``I [uA]``, ``I (µA)`` (micro sign or Greek mu), ``Current / A``; any
+    unit pint knows is accepted.  A row of units right under the header
+    (``s, nA``; no cell a number) is read as the columns' units.  A column
+    without a unit is taken to be in seconds or amperes, as source meters
+    (Keithley's ``Time, Current, Voltage`` exports, for instance) write
+    them, and a warning says so.  A time column of clock timestamps
+    (``2024-05-03 14:22:10.5``, ``2024-05-03T14:22:10Z``) becomes seconds
+    from the earliest row; so do Excel serial days (``time_unit="excel"``,
+    or a column named ``date``/``datetime`` without a unit whose values are
+    Excel dates of 1970-2100, which a warning notes).  Reading takes
     O(n log n) time for n rows (the sort).
 
     Examples
@@ -343,35 +472,108 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     >>> float(curve.time_s[-1]), float(curve.current_A[-1])
     (300.0, 1e-08)
     """
+    return _read_curve(path, KEYWORDS, time_col=time_col, current_col=current_col,
+                       voltage_col=voltage_col, columns=columns, time_unit=time_unit,
+                       current_unit=current_unit, voltage_unit=voltage_unit)
+
+
+def _read_curve(path, names: dict, *, time_col=None, current_col=None, voltage_col=None,
+                columns=None, time_unit=None, current_unit=None, voltage_unit=None,
+                stacklevel: int = 3) -> LabCurve:
+    """:func:`read_curve`, with the options named as ``names`` says in messages.
+
+    ``stacklevel`` is that of a warning issued here: 3 when called from
+    :func:`read_curve`, 2 when called directly.
+    """
     path = Path(path)
     where = str(path)
+    given_units = {"time": _unit_option(time_unit, "time_unit", names),
+                   "current": _unit_option(current_unit, "current_unit", names),
+                   "voltage": _unit_option(voltage_unit, "voltage_unit", names)}
+    roles = _column_roles(columns, names) if columns is not None else None
+    if roles is not None:
+        for key, value in (("time_col", time_col), ("current_col", current_col)):
+            if value is not None:
+                raise ParameterError(f"{_option(names, key)}: give either "
+                                     f"{_option(names, 'columns')} or the column options, "
+                                     "not both")
     lines, comments = _lines(_read_text(path), where)
-    wanted = [w for w in (time_col, current_col) if isinstance(w, str)]
-    header_no, header_line, data = _find_header(lines, comments, wanted, where)
-    delim = _delimiter(header_line)
-    headers = _split_header(header_line, delim,
-                            len(_split(data[0][1], delim)) if data else None)
-
-    ic = _pick(headers, current_col, CURRENT_NAMES, "current", "current_col", where)
-    if ic is None:
-        raise InputFileError(f"{where}: no current column (columns: "
-                             + ", ".join(repr(h) for h in headers)
-                             + "); name it 'current (A)' or choose one with current_col")
-    it = _pick(headers, time_col, TIME_NAMES, "time", "time_col", where)
-    if it is None:
-        raise InputFileError(f"{where}: no time column (columns: "
-                             + ", ".join(repr(h) for h in headers)
-                             + "); name it 'time (s)' or choose one with time_col")
-    if it == ic:
-        raise InputFileError(f"{where}: the time and the current column are the same "
-                             f"({headers[it]!r})")
-    units, factors, data = _units(headers, (it, ic), data, delim, where)
+    if roles is not None:
+        header_no, headers, data, delim = _headerless(lines, roles, where, names)
+        cols = {r: roles.index(r) for r in _ROLES if r in roles}
+        if voltage_col is not None and "voltage" not in cols:
+            raise ParameterError(f"{_option(names, 'voltage_col')}: name the voltage column "
+                                 f"in {_option(names, 'columns')} instead")
+    else:
+        wanted = [w for w in (time_col, current_col, voltage_col)
+                  if isinstance(w, str) and w != "auto"]
+        header_no, header_line, data = _find_header(lines, comments, wanted, where, names)
+        delim = _delimiter(header_line)
+        headers = _split_header(header_line, delim,
+                                len(_split(data[0][1], delim)) if data else None)
+        cols = _pick_columns(headers, time_col, current_col, voltage_col, where, names)
+    units, data = _units(headers, cols, data, delim, where)
     if not data:
         raise InputFileError(f"{where}: no data rows below the header (line {header_no}); "
                              f"at least {MIN_POINTS} points are needed")
-    t_raw, i_raw = _parse(data, delim, headers, it, ic, header_no, where)
-    return _clean(t_raw * factors[0], i_raw * factors[1], path,
-                  (headers[it], headers[ic]), units, tuple(c for _, c in comments))
+    raw = _parse(data, delim, headers, cols, header_no, where)
+    values, units, notes, assumed = _to_si(raw, headers, cols, units, given_units, where,
+                                           names)
+    if assumed:
+        warnings.warn(f"{where}: " + "; ".join(assumed), AssumedUnitWarning,
+                      stacklevel=stacklevel)
+    return _clean(values, raw["kind"], raw["line"], path,
+                  (headers[cols["time"]], headers[cols["current"]]),
+                  (units["time"], units["current"]),
+                  headers[cols["voltage"]] if "voltage" in cols else None,
+                  tuple(c for _, c in comments), tuple(notes), stacklevel + 1)
+
+
+def _unit_option(unit, key: str, names: dict) -> str | None:
+    """A unit option, checked before the file is read (``excel`` allowed for the time)."""
+    if unit is None:
+        return None
+    role = key.split("_")[0]
+    example = {"time": "min", "current": "nA", "voltage": "mV"}[role]
+    option = _option(names, key)
+    if not isinstance(unit, str) or not unit.strip():
+        raise ParameterError(f"{option}: expected a unit such as {example}, got {unit!r}")
+    unit = unit.strip()
+    if not (role == "time" and unit.lower() in EXCEL_DAYS):
+        _unit_factor(unit, _SI[role], option)
+    return unit
+
+
+def _unit_factor(unit: str, si: str, option: str) -> float:
+    """Multiplier from a unit given as an option to ``si``, or ParameterError naming it."""
+    try:
+        return _factor(unit, si, option, option)
+    except InputFileError:
+        what = {"s": "time", "A": "current", "V": "voltage"}[si]
+        raise ParameterError(f"{option}: {unit!r} is not a {what} unit pint knows (expected "
+                             f"a unit like {si})") from None
+
+
+def _column_roles(columns, names: dict) -> list[str | None]:
+    """``"time,current,-,voltage"`` -> ``["time", "current", None, "voltage"]``."""
+    option = _option(names, "columns")
+    items = columns.split(",") if isinstance(columns, str) else list(columns)
+    roles: list[str | None] = []
+    for item in items:
+        role = str(item).strip().lower()
+        if role in ("-", "_", "skip", ""):
+            roles.append(None)
+        elif role in _ROLES:
+            if role in roles:
+                raise ParameterError(f"{option}: {role} given twice in {columns!r}")
+            roles.append(role)
+        else:
+            raise ParameterError(f"{option}: unknown column {item!r}; expected time, current, "
+                                 "voltage or - (skip), e.g. time,current")
+    if "time" not in roles or "current" not in roles:
+        raise ParameterError(f"{option}: must name a time and a current column, e.g. "
+                             f"time,current (got {columns!r})")
+    return roles
 
 
 Line = tuple[int, str]  # (line number, stripped text)
@@ -388,20 +590,40 @@ def _lines(text: str, where: str) -> tuple[list[Line], list[Line]]:
         if s[0] in _COMMENT_CHARS:
             comments.append((lineno, s[1:].strip()))
         else:
-            lines.append((lineno, s))
+            # "2024-05-03 14:22:10" stays one field when spaces separate the fields
+            lines.append((lineno, _DATE_SPACE_TIME.sub(r"\1T\2", s)))
     if not lines:
         raise InputFileError(f"{where}: empty file (no data, only blank or comment lines)"
                              if comments else f"{where}: empty file")
     return lines, comments
 
 
+def _headerless(lines: list[Line], roles, where: str, names: dict):
+    """Header, data and delimiter of a file whose columns ``roles`` names."""
+    first_no, first = lines[0]
+    delim = _delimiter(first)
+    cells = _split(first, delim)
+    if not all(_is_datum(c, delim) for c in cells):
+        raise InputFileError(
+            f"{where}: line {first_no} is not data ({first[:60]!r}); "
+            f"{_option(names, 'columns')} is for files without a header: choose the columns "
+            f"of this one with {_option(names, 'time_col')} and {_option(names, 'current_col')}")
+    if len(cells) < len(roles):
+        raise InputFileError(f"{where}: line {first_no} has {len(cells)} fields, but "
+                             f"{_option(names, 'columns')} names {len(roles)}")
+    headers = [r if r else f"column {k + 1}" for k, r in enumerate(roles)]
+    headers += [f"column {k + 1}" for k in range(len(roles), len(cells))]
+    return 0, headers, lines, delim
+
+
 def _find_header(lines: list[Line], comments: list[Line], wanted: list[str],
-                 where: str) -> tuple[int, str, list[Line]]:
+                 where: str, names: dict) -> tuple[int, str, list[Line]]:
     """The header's line number and text, and the lines below it."""
     for idx, (lineno, s) in enumerate(lines):
         nxt = lines[idx + 1][1] if idx + 1 < len(lines) else None
-        cells = _split_header(s, _delimiter(s), _n_fields(nxt))
-        if all(_is_number(c) for c in cells):
+        delim = _delimiter(s)
+        cells = _split_header(s, delim, _n_fields(nxt))
+        if all(_is_datum(c, delim) for c in cells):
             break  # data began without a header line that names the columns
         if _names_columns(cells, wanted):
             return lineno, s, lines[idx + 1:]
@@ -414,95 +636,284 @@ def _find_header(lines: list[Line], comments: list[Line], wanted: list[str],
         cells = _split_header(text, _delimiter(text), _n_fields(first))
         if len(cells) == _n_fields(first) and _names_columns(cells, wanted):
             return no, text, lines
-    if all(_is_number(c) for c in _split(first, _delimiter(first))):
+    delim = _delimiter(first)
+    if all(_is_datum(c, delim) for c in _split(first, delim)):
         raise InputFileError(f"{where}: no header line naming the columns (line {first_no} "
-                             "is already data); add one such as 'time (s), current (A)'")
+                             "is already data); add one such as 'time (s), current (A)' or "
+                             f"say what the columns are with {_option(names, 'columns')}")
     raise InputFileError(f"{where}: no current column (no line names a time or current "
-                         f"column; line {first_no} is {first[:60]!r})")
+                         f"column; line {first_no} is {first[:60]!r}); choose them with "
+                         f"{_option(names, 'time_col')} and {_option(names, 'current_col')}")
 
 
-def _units(headers: list[str], cols: tuple[int, int], data: list[Line], delim, where):
-    """Units and SI factors of the time and current column; the data without a units row.
+def _pick_columns(headers, time_col, current_col, voltage_col, where, names) -> dict:
+    """Indices of the time, current and (if asked) voltage column."""
+    listed = ", ".join(repr(h) for h in headers)
+    ic = _pick(headers, current_col, CURRENT_NAMES, "current", "current_col", where, names)
+    if ic is None:
+        raise InputFileError(f"{where}: no current column (columns: {listed}); name it "
+                             f"'current (A)' or choose one with {_option(names, 'current_col')}")
+    it = _pick(headers, time_col, TIME_NAMES, "time", "time_col", where, names)
+    if it is None:
+        raise InputFileError(f"{where}: no time column (columns: {listed}); name it "
+                             f"'time (s)' or choose one with {_option(names, 'time_col')}")
+    if it == ic:
+        raise InputFileError(f"{where}: the time and the current column are the same "
+                             f"({headers[it]!r})")
+    cols = {"time": it, "current": ic}
+    if voltage_col is not None:
+        iv = _pick(headers, None if voltage_col == "auto" else voltage_col, VOLTAGE_NAMES,
+                   "voltage", "voltage_col", where, names)
+        if iv is None:
+            raise InputFileError(f"{where}: no voltage column (columns: {listed}); name it "
+                                 f"'voltage (V)' or choose one with "
+                                 f"{_option(names, 'voltage_col')}")
+        if iv in (it, ic):
+            raise InputFileError(f"{where}: the voltage column {headers[iv]!r} is also the "
+                                 f"{'time' if iv == it else 'current'} column")
+        cols["voltage"] = iv
+    return cols
+
+
+def _units(headers: list[str], cols: dict, data: list[Line], delim, where):
+    """The units written for each column (None where none is), and the data without a units row.
 
     The unit comes from the header cell, else from a row of units right under
-    the header (no cell of it a number), else it is SI (s, A).
+    the header (no cell of it a number or a timestamp; "nA" is a unit there,
+    not "not available").
     """
     row_units: dict[int, str] = {}
+    units_line = None
     if data:
         first = _split(data[0][1], delim)
-        cells = [c.replace(",", ".") if delim == ";" else c for c in first]
-        if (len(first) > max(cols) and not any(_is_float(c) for c in cells)
-                and not all(c.lower() in _MISSING for c in cells)):
-            row_units = {k: first[k].strip("()[] ") for k in cols}
+        if (len(first) > max(cols.values())
+                and not any(_number(c, delim) is not None or _timestamp(c) for c in first)
+                and not all(c.lower() in _MISSING | _MARKER_TEXT for c in first)):
+            row_units = {k: first[k].strip("()[] ") for k in cols.values()}
             units_line = data[0][0]
             data = data[1:]
-    units, factors = [], []
-    for k, si in zip(cols, ("s", "A"), strict=True):
+    units: dict[str, str | None] = {}
+    for role, k in cols.items():
         unit = _split_name_unit(headers[k])[1]
         if unit is None:
-            unit = row_units.get(k) or si
+            unit = row_units.get(k) or None
         elif k in row_units:
             raise InputFileError(f"{where}: line {units_line}: column {headers[k]!r} has a "
                                  f"unit in its name and another, {row_units[k]!r}, below")
-        factors.append(_factor(unit, si, headers[k], where))
-        units.append(unit)
-    return (units[0], units[1]), factors, data
+        units[role] = unit
+    return units, data
 
 
-def _parse(data: list[Line], delim, headers: list[str], it: int, ic: int, header_no: int,
-           where: str) -> tuple[np.ndarray, np.ndarray]:
-    """The time and current cells of every data line as floats (NaN where missing)."""
-    decimal_comma = delim == ";"
-    t_raw = np.empty(len(data))
-    i_raw = np.empty(len(data))
-    need = max(it, ic) + 1
+# Kinds of cell: a value, a missing value (empty, NaN), an instrument marker.
+_OK, _MISSING_KIND, _MARKER = 0, 1, 2
+
+
+def _parse(data: list[Line], delim, headers: list[str], cols: dict, header_no: int,
+           where: str) -> dict:
+    """The cells of the chosen columns of every data line.
+
+    Returns a dict: for each role an object array of floats or timestamps
+    (NaN where there is no value), ``kind`` (worst cell kind of each row)
+    and ``line`` (the line numbers), and ``stamps`` (True if the time
+    column holds clock timestamps).
+    """
+    n = len(data)
+    need = max(cols.values()) + 1
+    out = {role: np.empty(n) for role in cols}
+    kind = np.zeros(n, dtype=np.int8)
+    line = np.empty(n, dtype=np.int64)
+    stamps: list | None = None
+    it = cols["time"]
     for row, (lineno, s) in enumerate(data):
+        line[row] = lineno
         cells = _split(s, delim)
         if len(cells) < need:
+            short = min((r for r, k in cols.items() if k >= len(cells)), key=cols.get)
             raise InputFileError(f"{where}: line {lineno} has {len(cells)} fields, but the "
-                                 f"{'time' if it >= len(cells) else 'current'} column is "
-                                 f"field {need} of the header (line {header_no})")
-        for k, out, label in ((it, t_raw, "time"), (ic, i_raw, "current")):
-            cell = cells[k].replace(",", ".") if decimal_comma else cells[k]
-            try:
-                out[row] = float(cell)
-            except ValueError:
-                if cell.strip().lower() not in _MISSING:
-                    raise InputFileError(
-                        f"{where}: line {lineno} (data row {row + 1}): non-numeric {label} "
-                        f"cell {cells[k][:40]!r} in column {headers[k]!r}") from None
-                out[row] = math.nan
-    return t_raw, i_raw
+                                 f"{short} column is field {cols[short] + 1} of the header"
+                                 + (f" (line {header_no})" if header_no else ""))
+        for role, k in cols.items():
+            cell = cells[k]
+            low = cell.strip().lower()
+            x = _number(cell, delim)
+            if x is not None:
+                if math.isnan(x):
+                    kind[row] = max(kind[row], _MISSING_KIND)
+                elif not abs(x) < OVERFLOW_MARKERS:  # also +-inf
+                    kind[row] = _MARKER
+                    x = math.nan
+                elif k == it and stamps is not None:
+                    raise InputFileError(f"{where}: line {lineno} (data row {row + 1}): the "
+                                         f"time column {headers[k]!r} holds timestamps, but "
+                                         f"this cell is a number, {cell[:40]!r}")
+            elif low in _MISSING:
+                x = math.nan
+                kind[row] = max(kind[row], _MISSING_KIND)
+            elif low in _MARKER_TEXT:
+                x = math.nan
+                kind[row] = _MARKER
+            elif k == it and (stamp := _timestamp(cell)) is not None:
+                if stamps is None:
+                    if np.any(np.isfinite(out["time"][:row])):
+                        raise InputFileError(
+                            f"{where}: line {lineno} (data row {row + 1}): the time column "
+                            f"{headers[k]!r} holds numbers above, but this cell is a "
+                            f"timestamp, {cell[:40]!r}")
+                    stamps = [None] * n
+                stamps[row] = stamp
+                x = 0.0  # the seconds are filled in by _to_si
+            else:
+                raise InputFileError(
+                    f"{where}: line {lineno} (data row {row + 1}): non-numeric {role} "
+                    f"cell {cell[:40]!r} in column {headers[k]!r}")
+            out[role][row] = x
+    return {**out, "kind": kind, "line": line, "stamps": stamps}
 
 
-def _clean(t: np.ndarray, i: np.ndarray, path: Path, columns, units, comments) -> LabCurve:
-    """Sort by time, drop non-finite rows and repeated times, warn once with the counts."""
+def _stamp_seconds(stamps: list, time: np.ndarray, where: str) -> tuple[np.ndarray, str]:
+    """Seconds from the earliest timestamp (NaN where a row has none), and that timestamp."""
+    present = [s for s in stamps if s is not None]
+    aware = {s.tzinfo is not None for s in present}
+    if len(aware) > 1:
+        raise InputFileError(f"{where}: the time column mixes timestamps with and without a "
+                             "time zone")
+    origin = min(present)
+    micro = timedelta(microseconds=1)
+    out = np.array(time, dtype=float)
+    for row, s in enumerate(stamps):
+        out[row] = math.nan if s is None else ((s - origin) // micro) / 1e6
+    return out, origin.isoformat(sep=" ")
+
+
+def _to_si(raw: dict, headers, cols: dict, units: dict, given: dict, where: str, names: dict):
+    """The columns in SI; the units recorded; notes; what was assumed (for the warning)."""
+    values: dict[str, np.ndarray] = {}
+    recorded: dict[str, str] = {}
+    notes: list[str] = []
+    assumed: list[str] = []
+    for role, k in cols.items():
+        si = _SI[role]
+        written, option = units[role], _option(names, f"{role}_unit")
+        wanted = given[role]
+        x = raw[role]
+        if role == "time" and raw["stamps"] is not None:
+            if wanted is not None:
+                raise InputFileError(f"{where}: column {headers[k]!r} holds timestamps; "
+                                     f"{option} does not apply to it")
+            values[role], origin = _stamp_seconds(raw["stamps"], x, where)
+            recorded[role] = "s"
+            notes.append(f"time: timestamps in column {headers[k]!r}, read as seconds from "
+                         f"the earliest, {origin}")
+            continue
+        excel = role == "time" and (wanted or "").lower() in EXCEL_DAYS
+        if excel or (role == "time" and wanted is None and written is None
+                     and _looks_like_excel(headers[k], x)):
+            if written is not None and _factor(written, "s", headers[k], where) != 86400.0:
+                raise InputFileError(f"{where}: column {headers[k]!r} has unit {written!r}, "
+                                     f"but {option} says Excel serial days")
+            finite = x[np.isfinite(x)]
+            origin = float(finite.min()) if finite.size else 0.0
+            # x - origin is exact for dates within a factor 2 of each other (Sterbenz)
+            values[role] = (x - origin) * 86400.0
+            recorded[role] = "s"
+            text = (f"time: column {headers[k]!r} read as Excel serial days, in seconds from "
+                    f"the earliest ({_excel_date(origin)})")
+            notes.append(text)
+            if not excel:
+                assumed.append(f"{text}: it has no unit and holds Excel dates; give "
+                               f"{option} if it is another unit")
+            continue
+        if wanted is not None:
+            factor = _unit_factor(wanted, si, option)
+            if written is not None and not math.isclose(
+                    _factor(written, si, headers[k], where), factor, rel_tol=1e-12):
+                raise InputFileError(f"{where}: column {headers[k]!r} gives the unit "
+                                     f"{written!r}, which {option} {wanted!r} contradicts")
+            unit = wanted if written is None else written
+        elif written is not None:
+            factor, unit = _factor(written, si, headers[k], where), written
+        else:
+            factor, unit = 1.0, si
+            text = f"{role}: no unit in column {headers[k]!r}, assuming {si}; give {option}"
+            notes.append(text)
+            assumed.append(text)
+        values[role] = x * factor
+        recorded[role] = unit
+    return values, recorded, notes, assumed
+
+
+def _looks_like_excel(header: str, x: np.ndarray) -> bool:
+    """A column named like a date whose values are Excel serial days of 1970-2100."""
+    if "date" not in _normal(_split_name_unit(header)[0]):
+        return False
+    finite = x[np.isfinite(x)]
+    return bool(finite.size and np.all((finite > 25569) & (finite < 73051)))
+
+
+def _excel_date(days: float) -> str:
+    """An Excel serial day number as a date and time (days since 1899-12-30)."""
+    try:
+        return (datetime(1899, 12, 30) + timedelta(days=days)).isoformat(sep=" ",
+                                                                         timespec="seconds")
+    except OverflowError:
+        return f"serial day {days:g}"
+
+
+def _lines_text(lines: np.ndarray, limit: int = 8) -> str:
+    """``"line 12"``, ``"lines 12, 57, 200"``, ``"lines 3, 4, ... (40 in all)"``."""
+    shown = ", ".join(str(int(n)) for n in lines[:limit])
+    more = f", ... ({lines.size} in all)" if lines.size > limit else ""
+    return ("line " if lines.size == 1 else "lines ") + shown + more
+
+
+def _clean(values: dict, kind: np.ndarray, line: np.ndarray, path: Path, columns, units,
+           voltage_column, comments, notes, stacklevel: int) -> LabCurve:
+    """Drop rows without a reading and repeated times, sort by time, warn once with counts."""
     where = str(path)
-    ok = np.isfinite(t) & np.isfinite(i)
-    n_nan = int(np.count_nonzero(~ok))
-    t, i = t[ok], i[ok]
+    t, i = values["time"], values["current"]
+    v = values.get("voltage")
+    finite = np.isfinite(t) & np.isfinite(i)
+    if v is not None:
+        finite &= np.isfinite(v)
+    marker = kind == _MARKER
+    missing = ~finite & ~marker
+    drop_marker, drop_missing = line[marker], line[missing]
+    ok = ~marker & ~missing
+    t, i, line = t[ok], i[ok], line[ok]
+    v = v[ok] if v is not None else None
     n_unsorted = int(np.count_nonzero(np.diff(t) < 0))
     order = np.argsort(t, kind="stable")
-    t, i = t[order], i[order]
+    t, i, line = t[order], i[order], line[order]
+    v = v[order] if v is not None else None
     first = np.ones(t.size, dtype=bool)
     first[1:] = np.diff(t) > 0
-    n_dup = int(np.count_nonzero(~first))
+    drop_dup = np.sort(line[~first])
     t, i = t[first], i[first]
+    v = v[first] if v is not None else None
+    n_drop = drop_marker.size + drop_missing.size + drop_dup.size
     if t.size < MIN_POINTS:
-        raise InputFileError(f"{where}: only {t.size} valid points; at least {MIN_POINTS} "
-                             "are needed")
-    if n_nan or n_unsorted or n_dup:
+        why = f" after dropping {n_drop} rows" if n_drop else ""
+        raise InputFileError(f"{where}: only {t.size} valid points{why}; at least "
+                             f"{MIN_POINTS} are needed")
+    if n_drop or n_unsorted:
         parts = []
+        dropped = []
+        if drop_marker.size:
+            dropped.append(f"{drop_marker.size} with an instrument overflow or no-reading "
+                           f"marker such as 9.9E37 or OVERFLOW ({_lines_text(drop_marker)})")
+        if drop_missing.size:
+            dropped.append(f"{drop_missing.size} with a missing or non-finite value "
+                           f"({_lines_text(drop_missing)})")
+        if drop_dup.size:
+            dropped.append(f"{drop_dup.size} repeating an earlier time "
+                           f"({_lines_text(drop_dup)})")
+        if dropped:
+            parts.append(f"dropped {n_drop} row{'s' if n_drop > 1 else ''}: "
+                         + ", ".join(dropped))
         if n_unsorted:
             parts.append(f"sorted the rows by time ({n_unsorted} were earlier than the "
                          "row before them)")
-        dropped = []
-        if n_nan:
-            dropped.append(f"{n_nan} with a missing or non-finite value")
-        if n_dup:
-            dropped.append(f"{n_dup} repeating an earlier time")
-        if dropped:
-            parts.append(f"dropped {n_nan + n_dup} rows (" + ", ".join(dropped) + ")")
         warnings.warn(f"{where}: " + "; ".join(parts) + f"; {t.size} points remain",
-                      LabDataWarning, stacklevel=3)
-    return LabCurve(t, i, path, columns, units, n_nan + n_dup, comments)
+                      LabDataWarning, stacklevel=stacklevel)
+    return LabCurve(t, i, path, columns, units, int(n_drop), comments, v, voltage_column,
+                    notes)
