@@ -87,6 +87,9 @@ class Params:
     relax_tolerance: float = _p(1e-9, lo=0, hi=1e-2,
                                 doc="largest net force on a free bundle at equilibrium, over "
                                     "the force 3EI g0/L^3 that bends the longest wire by g0")
+    etch_rate: float = _p(0.0, "m/s", lo=0, hi=1.0, lo_open=False,
+                          doc="template etch rate, e.g. '2 nm/s'; 0: unknown.  One etch-time "
+                              "unit lasts v0 / etch_rate seconds")
     # electrical
     contact_resistance: float = _p(100.0, "ohm", lo=0, hi=1e15,
                                    doc="resistance of one wire-wire contact (not in the paper)")
