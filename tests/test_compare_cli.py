@@ -190,7 +190,8 @@ def test_bad_etch_rate_is_a_usage_error(run_dir, lab_csv, tmp_path, capsys, rate
 @pytest.mark.slow
 def test_run_then_compare_end_to_end(tmp_path, capsys):
     # The real pipeline: `condperc run` (mechanics, percolation, circuits) writes a
-    # folder; a SYNTHETIC lab curve is made from that folder's model curve with known
+    # folder; a SYNTHETIC lab curve is made from that folder's model curve (the
+    # snapshots: 3 runs are too few for `--model-times finest` to re-solve) with known
     # scales; `condperc compare` must recover them within 3 sigma.  A 6 x 6 array
     # with a free boundary etched to t = 20: seed 2 has runs that conduct (checked).
     run = tmp_path / "run"

@@ -98,6 +98,11 @@ def add_arguments(parser):
     g.add_argument("--band", default="auto", choices=("auto", "percentile", "std"),
                    help="model spread band: 10-90 %% of runs (auto, if runs.nc is there) or "
                         "mean +- 1 std")
+    g.add_argument("--model-times", choices=("finest", "steps", "snapshots"), default="finest",
+                   help="etch times of the model curve: every etch step dt, re-solved from "
+                        "the run's contact histories (steps), the snapshots of summary.csv "
+                        "(snapshots), or steps when the folder has its contacts/ and the "
+                        "mean is not a coarse staircase of a few runs (finest, the default)")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
 
 
@@ -134,12 +139,25 @@ def _table(result, etch_rate_nm_s=None) -> str:
              else format_si(result.noise_A, "A", 3))
     lines.append(f"  R^2 = {result.r_squared:.5f} over {result.n_points} points; lab noise "
                  f"{noise}; lab onset {result.lab_onset_s:.5g} s")
-    v0 = result.model.v0
+    m = result.model
+    v0 = m.v0
     if v0:
         rate = v0 / result.time_scale_s
         lines.append(f"  time: 1 etch-time unit = v0 = {v0 * 1e9:.4g} nm of exposed wire = "
                      f"{result.time_scale_s:.5g} s in the lab (etch rate "
                      f"{rate * 1e9:.4g} nm/s)")
+    onset = f"  model onset t = {result.model_onset:.4g}"
+    onset += f" = {result.model_onset * v0 * 1e9:.4g} nm" if v0 else ""
+    onset += (f" = {result.time_offset_s + result.model_onset * result.time_scale_s:.5g} s "
+              "on the lab clock")
+    if m.etch_rate and v0:
+        per_t = v0 / m.etch_rate
+        onset += (f"; the run's etch_rate {m.etch_rate * 1e9:.4g} nm/s makes 1 t = "
+                  f"{per_t:.5g} s, so the onset {result.model_onset * per_t:.5g} s into the "
+                  f"etch (tau / that = {result.time_scale_s / per_t:.4g})")
+    lines.append(onset)
+    lines.append(f"  model: {m.runs or '?'} runs at {m.t.size} etch times, "
+                 f"t = {m.t[0]:.4g} to {m.t[-1]:.4g}")
     lines.append("  " + _parallel_line(result))
     if result.n_beyond_model:
         lines.append(f"  {result.n_beyond_model} lab points lie beyond the model's etch-time "
@@ -200,7 +218,7 @@ def run(args) -> int:
                             columns=args.columns, time_unit=args.time_unit,
                             current_unit=args.current_unit, voltage_unit=args.voltage_unit,
                             stacklevel=2)
-    model = labdata.ModelCurve.from_folder(args.run, band=args.band)
+    model, model_note = _model(args.run, args.band, args.model_times)
     poor = None
     try:
         result = labdata.fit(curve, model, loss=args.loss, quantity=args.quantity,
@@ -238,6 +256,8 @@ def run(args) -> int:
         for note in curve.notes:
             if note.startswith(("time: timestamps", "conductance:")):
                 print(f"  note: {note}")
+        if model_note:
+            print(f"  note: {model_note}")
         print(_table(result, args.etch_rate))
         print(f"written: {files}")
     sys.stdout.flush()
@@ -246,6 +266,33 @@ def run(args) -> int:
               f"inspection: {files})", file=sys.stderr)
         return EXIT_POOR_FIT
     return 0
+
+
+#: Fewest distinct values the re-solved mean current must take for ``--model-times
+#: finest`` to use it: a mean of a few runs is a staircase of a few steps, whose flat
+#: treads give a least-squares fit nothing to hold on to.
+MIN_LEVELS = 10
+
+
+def _model(folder, band: str, choice: str):
+    """The model curve for ``--model-times``, and a note when ``finest`` fell back."""
+    import numpy as np
+
+    from ..labdata import ModelCurve
+
+    if choice != "finest":
+        return ModelCurve.from_folder(folder, band=band, times=choice), None
+    path = Path(folder)
+    if not ((path / "manifest.json").is_file() and any((path / "contacts").glob("run-*.npz"))):
+        return ModelCurve.from_folder(folder, band=band), None
+    steps = ModelCurve.from_folder(folder, band=band, times="steps")
+    levels = np.unique(steps.mean_A).size
+    if levels >= MIN_LEVELS:
+        return steps, None
+    note = (f"model: the mean of {steps.runs} runs takes only {levels} values over "
+            f"{steps.t.size} etch steps (a staircase); fitted on the snapshots of "
+            "summary.csv instead (more runs give a finer model; --model-times steps forces it)")
+    return ModelCurve.from_folder(folder, band=band), note
 
 
 def _title(result, poor) -> str | None:

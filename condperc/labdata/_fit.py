@@ -113,9 +113,11 @@ class LabFit:
         The lab's bias (the median of its voltage column, or as given) and
         the model's, when known.
     failure : str or None
-        Why the fit fails the quality checks (R² < :data:`MIN_R_SQUARED`, or
-        a relative standard error of τ or a above
-        :data:`MAX_RELATIVE_ERROR`), else None.  :func:`fit` raises
+        Why the fit fails the quality checks (R² < :data:`MIN_R_SQUARED`; a
+        relative standard error of τ or a above :data:`MAX_RELATIVE_ERROR`;
+        or no model value strictly inside the range the lab points map to,
+        so that only the interpolation between two model times was
+        fitted), else None.  :func:`fit` raises
         :class:`PoorFitError` for such a fit unless ``check=False``.
     """
 
@@ -210,6 +212,10 @@ class LabFit:
             "lab_rows_dropped": int(self.curve.n_dropped),
             "model_source": self.model.source,
             "model_runs": self.model.runs,
+            "model_etch_rate_m_s": self.model.etch_rate,
+            "model_seconds_per_t": (self.model.v0 / self.model.etch_rate
+                                    if self.model.etch_rate and self.model.v0 else None),
+            "model_times": int(self.model.t.size),
             "model_rows": self.model.rows,
             "model_cols": self.model.cols,
             "quantity": self.quantity,
@@ -358,8 +364,10 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     ------
     PoorFitError
         R² < :data:`MIN_R_SQUARED` (the model does not describe the curve),
-        or the standard error of τ or a exceeds :data:`MAX_RELATIVE_ERROR`
-        times its value (the data do not determine it).  ``.result`` holds
+        the standard error of τ or a exceeds :data:`MAX_RELATIVE_ERROR`
+        times its value (the data do not determine it), or the lab's whole
+        range maps between two adjacent model values (only the
+        interpolation was fitted).  ``.result`` holds
         the fit for inspection.
     IllPosedFitError
         The model's mean current is zero everywhere, the lab curve has no
@@ -514,7 +522,7 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         f_scale_A=f_scale, band=model.band, nfev=nfev, residuals_A=residuals, curve=curve,
         model=model, quantity=quantity, fixed=tuple(k for k in _NAMES if k in fixed_values),
         lab_bias_V=lab_bias, model_bias_V=model.bias_voltage,
-        failure=_failure(r2, x, err, free))
+        failure=_failure(r2, x, err, free, _unresolved(curve, model, x)))
     if check and result.failure is not None:
         raise PoorFitError(f"{curve._name}: the fit failed: {result.failure}", result)
     return result
@@ -539,9 +547,38 @@ def _fixed_scales(model: ModelCurve, etch_rate, time_scale_s, time_offset_s) -> 
     return fixed
 
 
-def _failure(r2: float, x: np.ndarray, err: np.ndarray, free: np.ndarray) -> str | None:
+def _unresolved(curve: LabCurve, model: ModelCurve, x: np.ndarray) -> str | None:
+    """Why the model's own values do not shape the fit, or None.
+
+    The lab points map to etch times u0..u1.  If no model etch time inside
+    that range has a mean strictly between the means at u0 and u1, the
+    lab's whole rise falls between two adjacent model values, and what is
+    fitted is the interpolation between them, not the model (a step of a
+    few-run ensemble can imitate any rise that way).
+    """
+    tau, t0 = x[0], x[1]
+    u0, u1 = (curve.time_s[0] - t0) / tau, (curve.time_s[-1] - t0) / tau
+    knots = model.t[(model.t > u0) & (model.t < u1)]
+    m0, m1 = float(model.mean(u0)), float(model.mean(u1))
+    lo, hi = min(m0, m1), max(m0, m1)
+    tol = 1e-9 * (hi - lo)
+    values = model.mean(knots)
+    if np.any((values > lo + tol) & (values < hi - tol)):
+        return None
+    below = model.t[model.t <= max(u0, model.t[0])]
+    above = model.t[model.t >= min(u1, model.t[-1])]
+    left = float(below[-1]) if below.size else float(model.t[0])
+    right = float(above[0]) if above.size else float(model.t[-1])
+    return (f"the lab curve maps to etch times {u0:.4g} to {u1:.4g}, where the model has "
+            f"no value between its ends (next model times {left:.4g} and {right:.4g}): the "
+            "fit follows the interpolation, not the model (more runs or finer times "
+            "resolve it)")
+
+
+def _failure(r2: float, x: np.ndarray, err: np.ndarray, free: np.ndarray,
+             unresolved: str | None = None) -> str | None:
     """Why a fit is no result, in one line, or None."""
-    reasons = []
+    reasons = [unresolved] if unresolved else []
     if not r2 >= MIN_R_SQUARED:
         reasons.append(f"R^2 = {r2:.3g} < {MIN_R_SQUARED:g}, the model does not describe "
                        "the curve")

@@ -10,6 +10,7 @@ I(τ_lab) = a · Ī((τ_lab − t0) / τ).
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -69,6 +70,9 @@ class ModelCurve:
         Where the curve came from.
     rows, cols : int or None
         The model array's size, from the parameters.
+    etch_rate : float or None
+        The parameters' etch rate (m/s), when set: one etch-time unit is
+        ``v0 / etch_rate`` seconds.
 
     Notes
     -----
@@ -97,6 +101,7 @@ class ModelCurve:
     source: str = "model"
     rows: int | None = None
     cols: int | None = None
+    etch_rate: float | None = None
     _interp: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -135,7 +140,7 @@ class ModelCurve:
                      runs: int | None = None, v0: float | None = None,
                      bias_voltage: float | None = None, source: str = "model summary",
                      band_label: str | None = None, rows: int | None = None,
-                     cols: int | None = None) -> ModelCurve:
+                     cols: int | None = None, etch_rate: float | None = None) -> ModelCurve:
         """A model curve from a table with columns ``t``, ``current_mean_A``, ``current_std_A``.
 
         Parameters
@@ -148,7 +153,7 @@ class ModelCurve:
             at zero when every mean is non-negative).
         band_k : float
             Width of the default band in standard deviations.
-        runs, v0, bias_voltage, source, rows, cols
+        runs, v0, bias_voltage, source, rows, cols, etch_rate
             Stored as they are (see the class attributes).
         band_label : str, optional
             What a given band is (default ``"given band"``).
@@ -174,7 +179,8 @@ class ModelCurve:
         else:
             band = band_label or "given band"
         return cls(t, mean, std, low_A, high_A, band=band, runs=runs, v0=v0,
-                   bias_voltage=bias_voltage, source=source, rows=rows, cols=cols)
+                   bias_voltage=bias_voltage, source=source, rows=rows, cols=cols,
+                   etch_rate=etch_rate or None)
 
     @classmethod
     def _with_dataset(cls, summary, dataset, params, *, band: str, band_k: float,
@@ -195,7 +201,8 @@ class ModelCurve:
                                 bias_voltage=bias, source=source,
                                 band_label="10-90 % of runs",
                                 rows=getattr(params, "rows", None),
-                                cols=getattr(params, "cols", None))
+                                cols=getattr(params, "cols", None),
+                                etch_rate=getattr(params, "etch_rate", None))
 
     @classmethod
     def from_result(cls, result, *, band: str = "auto", band_k: float = 1.0) -> ModelCurve:
@@ -210,16 +217,31 @@ class ModelCurve:
 
     @classmethod
     def from_folder(cls, path: str | os.PathLike, *, band: str = "auto",
-                    band_k: float = 1.0) -> ModelCurve:
+                    band_k: float = 1.0, times="snapshots") -> ModelCurve:
         """A model curve from an output folder of ``condperc run``.
 
         Reads ``summary.csv`` (required), ``runs.nc`` (for the 10–90 % band,
         if present) and ``params.toml`` (for ``v0``, if present).
 
+        Parameters
+        ----------
+        path : path-like
+        band, band_k
+            As for :func:`as_model`.
+        times : "snapshots", "steps" or array_like
+            ``"snapshots"``: the etch times of ``summary.csv``.  ``"steps"``:
+            every etch step ``dt`` of the run (and the snapshots), the
+            finest times the run has: each run's contact history
+            (``contacts/run-K.npz``) is re-solved there with the run's own
+            contact resistances, so at the snapshots the values are those
+            of ``summary.csv``.  An array: those etch times, re-solved alike.
+
         Raises
         ------
         InputFileError
-            The folder or its ``summary.csv`` is missing or malformed.
+            The folder or its ``summary.csv`` is missing or malformed; for
+            re-solved times, the folder has no ``manifest.json`` or misses a
+            run's contact history.
         """
         folder = Path(path)
         if not folder.is_dir():
@@ -251,8 +273,10 @@ class ModelCurve:
             from .._params import load_params
 
             params = load_params(toml)
-        return cls._with_dataset(summary, dataset, params, band=band, band_k=band_k,
-                                 source=str(summary_path))
+        if isinstance(times, str) and times == "snapshots":
+            return cls._with_dataset(summary, dataset, params, band=band, band_k=band_k,
+                                     source=str(summary_path))
+        return _resolved(folder, summary, dataset, times, band=band, band_k=band_k)
 
     # ------------------------------------------------------------------ values
     @property
@@ -292,6 +316,71 @@ class ModelCurve:
         if nz.size == 0:
             return float("nan")
         return float(self.t[max(nz[0] - 1, 0)])
+
+
+def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float):
+    """The model curve of a result folder with every run re-solved at ``times``."""
+    from .._errors import CondpercError
+    from ..circuit import conductance_history
+    from ..experiment._output import open_result_run
+
+    if band not in _BANDS:
+        raise ParameterError(f"band: must be one of {', '.join(_BANDS)}, got {band!r}")
+    snapshots = np.asarray(summary["t"], dtype=float)
+    if dataset is not None and "run" in dataset.coords:
+        ks = [int(k) for k in dataset["run"].values]
+    else:
+        ks = sorted(int(p.stem.split("-")[1]) for p in (folder / "contacts").glob("run-*.npz"))
+    if not ks:
+        raise InputFileError(f"{folder}: no contact histories (contacts/run-K.npz) to "
+                             "re-solve at finer times")
+    grid = None
+    curves = []
+    params = None
+    for k in ks:
+        try:
+            run, params, rng = open_result_run(folder, k)
+        except InputFileError:
+            raise
+        except CondpercError as exc:
+            raise InputFileError(f"{folder}: run {k}: {exc}") from None
+        if grid is None:
+            grid = _grid(times, params, snapshots)
+        curves.append(params.bias_voltage * np.asarray(
+            conductance_history(run, grid, params, rng=rng), dtype=float))
+    currents = np.stack(curves)
+    n = currents.shape[0]
+    mean = currents.mean(axis=0)
+    std = currents.std(axis=0, ddof=1 if n > 1 else 0)
+    low = high = None
+    label = None
+    if band != "std":
+        low, high = np.percentile(currents, [10.0, 90.0], axis=0)
+        label = "10-90 % of runs"
+    what = "every etch step" if isinstance(times, str) else "the given times"
+    return ModelCurve.from_summary(
+        {"t": grid, "current_mean_A": mean, "current_std_A": std}, low_A=low, high_A=high,
+        band_k=band_k, runs=n, v0=params.v0, bias_voltage=params.bias_voltage,
+        source=f"{folder} ({n} runs re-solved at {what}, {grid.size} etch times)",
+        band_label=label, rows=params.rows, cols=params.cols, etch_rate=params.etch_rate)
+
+
+def _grid(times, params, snapshots: np.ndarray) -> np.ndarray:
+    """The etch times to re-solve at: every step ``dt`` and the snapshots, or those given."""
+    if isinstance(times, str):
+        if times != "steps":
+            raise ParameterError(f"times: must be 'snapshots', 'steps' or etch times, "
+                                 f"got {times!r}")
+        n = math.floor(params.t_max / params.dt + 1e-9)
+        steps = np.round(params.dt * np.arange(1, n + 1), 12)
+        return np.union1d(steps, snapshots)
+    try:
+        grid = np.asarray(times, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ParameterError(f"times: expected etch times, got {times!r}") from None
+    if grid.size < 2 or not np.all(np.isfinite(grid)) or np.any(np.diff(grid) <= 0):
+        raise ParameterError("times: at least 2 finite, strictly increasing etch times")
+    return grid
 
 
 def as_model(model, *, band: str = "auto", band_k: float = 1.0) -> ModelCurve:
