@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import IllPosedFitError, ParameterError
+from ._curve import LabCurve
 from ._model import ModelCurve, ScaledModel, as_model
 from ._onset import _starts, estimate_noise, lab_onset
-from ._read import LabCurve
 
 __all__ = ["LOSSES", "MAX_RELATIVE_ERROR", "MIN_R_SQUARED", "QUANTITIES", "LabFit",
            "PoorFitError", "compare", "fit", "predict"]

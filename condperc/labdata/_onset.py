@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from .._errors import IllPosedFitError
+from ._curve import LabCurve
 from ._model import ModelCurve
-from ._read import LabCurve
 
 __all__ = ["estimate_noise", "lab_onset"]
 

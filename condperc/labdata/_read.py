@@ -17,20 +17,32 @@ import math
 import os
 import re
 import warnings
-from dataclasses import dataclass, field
-from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
 
 from .._errors import InputFileError, ParameterError
+from ._cells import (
+    _MARKER,
+    _MARKER_TEXT,
+    _MISSING,
+    _MISSING_KIND,
+    EXCEL_DAYS,
+    OVERFLOW_MARKERS,
+    _is_datum,
+    _normal,
+    _number,
+    _option,
+    _split_name_unit,
+    _timestamp,
+    _to_si,
+    _unit_option,
+)
+from ._curve import MIN_POINTS, AssumedUnitWarning, LabCurve, LabDataWarning
 
 __all__ = ["CURRENT_NAMES", "EXCEL_DAYS", "MIN_POINTS", "OVERFLOW_MARKERS", "TIME_NAMES",
            "VOLTAGE_NAMES", "AssumedUnitWarning", "LabCurve", "LabDataWarning", "read_curve"]
 
-#: Fewest valid (finite, distinct-time) points a curve must have.  A fit has
-#: three parameters; five points leave two degrees of freedom for the noise.
-MIN_POINTS = 5
 
 #: Column names (lower case, unit removed) taken to be the time column.
 TIME_NAMES = ("time", "t", "relative time", "elapsed time", "elapsed", "timestamp",
@@ -45,187 +57,19 @@ VOLTAGE_NAMES = ("voltage", "v", "bias", "bias voltage", "source voltage", "vsou
                  "smub.measure.v", "smua.source.v", "smub.source.v", "voltage reading",
                  "applied voltage")
 
-#: Magnitude from which a reading is an instrument's marker, not a value:
-#: Keithley source meters write +9.9E37 for an overflow and 9.91E37 for
-#: "no reading" (NaN); nothing measured in a lab comes near 1e37 in SI.
-OVERFLOW_MARKERS = 9.9e37
-#: Text cells that mark an overflow or a missing reading (lower case).
-_MARKER_TEXT = {"overflow", "+overflow", "-overflow", "ovfl", "ovrflw", "over", "ol", "+ol",
-                "-ol", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
-#: ``time_unit`` values meaning Excel (and LibreOffice) serial day numbers:
-#: days since 1899-12-30, the fraction being the time of day.
-EXCEL_DAYS = ("excel", "excel days", "excel-days", "excel_days", "serial days")
 
 _COMMENT_CHARS = ("#", "%", ";")
-# "name (unit)", "name [unit]", or "name / unit" (the IUPAC quantity-calculus form)
-_UNIT_RE = re.compile(r"^(?P<name>.*?)\s*(?:[(\[]\s*(?P<u1>[^)\]]*?)\s*[)\]]|/\s*(?P<u2>\S+))\s*$")
-_MISSING = {"", "nan", "-nan", "+nan", "na", "n/a", "none", "null"}
-# A decimal comma in a field separated by semicolons, tabs or spaces: "1,5e-9"
-_DECIMAL_COMMA = re.compile(r"^[+-]?(\d+,\d*|,\d+)([eE][+-]?\d+)?$")
-# Clock timestamps: ISO 8601 and "YYYY-mm-dd HH:MM:SS[.f]" (also with "/")
-_STAMP = re.compile(r"^\d{4}[-/]\d{2}[-/]\d{2}(?:[T ]\d{1,2}:\d{2}(?::\d{2}(?:[.,]\d+)?)?)?"
-                    r"(?:Z|[+-]\d{2}:?\d{2})?$")
 # Date and time separated by spaces: kept in one field of a whitespace table
 _DATE_SPACE_TIME = re.compile(r"(\d{4}[-/]\d{2}[-/]\d{2}) +(\d{1,2}:\d{2})")
 
 _ROLES = ("time", "current", "voltage")
-_SI = {"time": "s", "current": "A", "voltage": "V"}
 #: How :func:`read_curve` names its options in messages; the CLI passes its flags.
 KEYWORDS = {"time_col": "time_col", "current_col": "current_col",
             "voltage_col": "voltage_col", "columns": "columns", "time_unit": "time_unit",
             "current_unit": "current_unit", "voltage_unit": "voltage_unit"}
 
 
-class LabDataWarning(UserWarning):
-    """A lab curve was repaired on reading: rows were dropped or re-ordered."""
-
-
-class AssumedUnitWarning(LabDataWarning):
-    """A column of a lab curve has no unit, and one was assumed."""
-
-
-@dataclass(frozen=True, eq=False)
-class LabCurve:
-    """A measured current-versus-time curve, in SI.
-
-    Attributes
-    ----------
-    time_s : ndarray
-        Times (s), strictly increasing, read-only.  From a column of clock
-        timestamps or Excel serial days: seconds from the earliest row.
-    current_A : ndarray
-        Currents (A) at ``time_s``, read-only.
-    source : Path or None
-        The file the curve was read from.
-    columns : tuple of str
-        The header names of the time and the current column, as written.
-    units : tuple of str
-        The units of those columns (``"s"`` and ``"A"`` when the header
-        gives none; ``"s"`` for a timestamp column, whose values are
-        converted to seconds from the earliest row).
-    n_dropped : int
-        Rows dropped on reading (an overflow marker, a missing value or a
-        repeated time).
-    comments : tuple of str
-        The file's comment lines, without their comment character.
-    voltage_V : ndarray or None
-        The voltage (V) at ``time_s``, when a voltage column was read.
-    voltage_column : str or None
-        Its header name.
-    notes : tuple of str
-        One line for each thing the reader assumed or converted (a unit
-        taken as SI, timestamps turned into seconds).
-
-    Raises
-    ------
-    ParameterError
-        When built directly from arrays that are not 1-D and of one length,
-        not finite, not strictly increasing in time, or fewer than
-        :data:`MIN_POINTS`.
-    """
-
-    time_s: np.ndarray
-    current_A: np.ndarray
-    source: Path | None = None
-    columns: tuple[str, str] = ("time (s)", "current (A)")
-    units: tuple[str, str] = ("s", "A")
-    n_dropped: int = 0
-    comments: tuple[str, ...] = field(default=(), repr=False)
-    voltage_V: np.ndarray | None = field(default=None, repr=False)
-    voltage_column: str | None = None
-    notes: tuple[str, ...] = field(default=(), repr=False)
-
-    def __post_init__(self):
-        try:
-            t = np.array(self.time_s, dtype=float)
-            i = np.array(self.current_A, dtype=float)
-            v = None if self.voltage_V is None else np.array(self.voltage_V, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{self._name}: times, currents and voltages must be "
-                                 "numbers") from None
-        if t.ndim != 1 or t.shape != i.shape:
-            raise ParameterError(f"{self._name}: time and current must be 1-D arrays of one "
-                                 f"length, got shapes {t.shape} and {i.shape}")
-        if v is not None and v.shape != t.shape:
-            raise ParameterError(f"{self._name}: the voltage must have the shape of the time, "
-                                 f"got {v.shape} and {t.shape}")
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(i))):
-            raise ParameterError(f"{self._name}: times and currents must be finite")
-        if v is not None and not np.all(np.isfinite(v)):
-            raise ParameterError(f"{self._name}: voltages must be finite")
-        if t.size < MIN_POINTS:
-            raise ParameterError(f"{self._name}: only {t.size} valid points; at least "
-                                 f"{MIN_POINTS} are needed")
-        if np.any(np.diff(t) <= 0):
-            raise ParameterError(f"{self._name}: times must be strictly increasing")
-        for a in (t, i, v):
-            if a is not None:
-                a.flags.writeable = False
-        object.__setattr__(self, "time_s", t)
-        object.__setattr__(self, "current_A", i)
-        object.__setattr__(self, "voltage_V", v)
-        if self.source is not None:
-            object.__setattr__(self, "source", Path(self.source))
-
-    @property
-    def _name(self) -> str:
-        return str(self.source) if self.source is not None else "lab curve"
-
-    @property
-    def n_points(self) -> int:
-        """Number of points of the curve."""
-        return int(self.time_s.size)
-
-    @property
-    def is_synthetic(self) -> bool:
-        """True if a comment line of the file says the data are synthetic."""
-        return any("synthetic" in c.lower() for c in self.comments)
-
-    def time_factor(self) -> float:
-        """Seconds per unit of the file's time column."""
-        return _factor(self.units[0], "s", self.columns[0], self._name)
-
-    def current_factor(self) -> float:
-        """Amperes per unit of the file's current column."""
-        return _factor(self.units[1], "A", self.columns[1], self._name)
-
-
 # --------------------------------------------------------------------------- parsing
-
-def _split_name_unit(header: str) -> tuple[str, str | None]:
-    """``"time (min)"`` -> ``("time", "min")``; ``"Current"`` -> ``("Current", None)``."""
-    m = _UNIT_RE.match(header.strip())
-    if m and m.group("name"):
-        unit = m.group("u1") if m.group("u1") is not None else m.group("u2")
-        return m.group("name").strip(), unit.strip()
-    return header.strip(), None
-
-
-def _normal(name: str) -> str:
-    return " ".join(name.lower().replace("-", " ").split())
-
-
-def _factor(unit: str, si: str, column: str, where: str) -> float:
-    """Multiplier from ``unit`` to the SI unit ``si``, or InputFileError."""
-    import pint
-
-    from ..units import registry
-
-    ureg = registry()
-    text = unit.strip().replace("μ", "u").replace("µ", "u")  # Greek mu, micro sign
-    what = {"s": "time", "A": "current", "V": "voltage"}[si]
-    if not text:
-        raise InputFileError(f"{where}: column {column!r} has an empty unit")
-    try:
-        q = ureg.Quantity(1.0, text)
-    except (pint.errors.PintError, SyntaxError, ValueError, TypeError, AttributeError,
-            KeyError, IndexError, AssertionError):
-        raise InputFileError(f"{where}: unknown unit {unit!r} in column {column!r}") from None
-    if q.dimensionality != ureg.Quantity(1.0, si).dimensionality:
-        raise InputFileError(f"{where}: column {column!r} has unit {unit!r}, which is not a "
-                             f"{what} (expected a unit like {si})")
-    return float(q.to(si).magnitude)
-
 
 def _delimiter(line: str) -> str | None:
     """Tab, comma or semicolon if the line contains one, else None (whitespace)."""
@@ -260,46 +104,8 @@ def _split_header(line: str, delim: str | None, n_fields: int | None) -> list[st
     return glued
 
 
-def _number(cell: str, delim: str | None) -> float | None:
-    """The cell as a float (a decimal comma allowed unless commas separate fields)."""
-    try:
-        return float(cell)
-    except ValueError:
-        pass
-    if delim != "," and _DECIMAL_COMMA.match(cell.strip()):
-        return float(cell.replace(",", "."))
-    return None
-
-
-def _timestamp(cell: str) -> datetime | None:
-    """The cell as a clock timestamp (ISO 8601, "YYYY-mm-dd HH:MM:SS[.f]"), else None."""
-    s = cell.strip()
-    if not _STAMP.match(s):
-        return None
-    s = s[:10].replace("/", "-") + s[10:]
-    try:
-        return datetime.fromisoformat(s.replace(",", "."))
-    except ValueError:
-        return None
-
-
-def _is_datum(cell: str, delim: str | None = None) -> bool:
-    """A number, a timestamp, a missing value or an instrument marker: data, not a name."""
-    c = cell.strip().lower()
-    return (_number(cell, delim) is not None or c in _MISSING or c in _MARKER_TEXT
-            or _timestamp(cell) is not None)
-
-
 def _matches(name: str, names: tuple[str, ...]) -> bool:
     return _normal(_split_name_unit(name)[0]) in names
-
-
-def _option(names: dict, key: str, value=None) -> str:
-    """How an option is named in a message: ``current_col=7`` or ``--current-col 7``."""
-    flag = names[key]
-    if value is None:
-        return flag
-    return f"{flag} {value}" if flag.startswith("-") else f"{flag}={value!r}"
 
 
 def _pick(headers: list[str], wanted, names: tuple[str, ...], what: str, key: str,
@@ -529,31 +335,6 @@ def _read_curve(path, names: dict, *, time_col=None, current_col=None, voltage_c
                   tuple(c for _, c in comments), tuple(notes), stacklevel + 1)
 
 
-def _unit_option(unit, key: str, names: dict) -> str | None:
-    """A unit option, checked before the file is read (``excel`` allowed for the time)."""
-    if unit is None:
-        return None
-    role = key.split("_")[0]
-    example = {"time": "min", "current": "nA", "voltage": "mV"}[role]
-    option = _option(names, key)
-    if not isinstance(unit, str) or not unit.strip():
-        raise ParameterError(f"{option}: expected a unit such as {example}, got {unit!r}")
-    unit = unit.strip()
-    if not (role == "time" and unit.lower() in EXCEL_DAYS):
-        _unit_factor(unit, _SI[role], option)
-    return unit
-
-
-def _unit_factor(unit: str, si: str, option: str) -> float:
-    """Multiplier from a unit given as an option to ``si``, or ParameterError naming it."""
-    try:
-        return _factor(unit, si, option, option)
-    except InputFileError:
-        what = {"s": "time", "A": "current", "V": "voltage"}[si]
-        raise ParameterError(f"{option}: {unit!r} is not a {what} unit pint knows (expected "
-                             f"a unit like {si})") from None
-
-
 def _column_roles(columns, names: dict) -> list[str | None]:
     """``"time,current,-,voltage"`` -> ``["time", "current", None, "voltage"]``."""
     option = _option(names, "columns")
@@ -704,10 +485,6 @@ def _units(headers: list[str], cols: dict, data: list[Line], delim, where):
     return units, data
 
 
-# Kinds of cell: a value, a missing value (empty, NaN), an instrument marker.
-_OK, _MISSING_KIND, _MARKER = 0, 1, 2
-
-
 def _parse(data: list[Line], delim, headers: list[str], cols: dict, header_no: int,
            where: str) -> dict:
     """The cells of the chosen columns of every data line.
@@ -768,95 +545,6 @@ def _parse(data: list[Line], delim, headers: list[str], cols: dict, header_no: i
                     f"cell {cell[:40]!r} in column {headers[k]!r}")
             out[role][row] = x
     return {**out, "kind": kind, "line": line, "stamps": stamps}
-
-
-def _stamp_seconds(stamps: list, time: np.ndarray, where: str) -> tuple[np.ndarray, str]:
-    """Seconds from the earliest timestamp (NaN where a row has none), and that timestamp."""
-    present = [s for s in stamps if s is not None]
-    aware = {s.tzinfo is not None for s in present}
-    if len(aware) > 1:
-        raise InputFileError(f"{where}: the time column mixes timestamps with and without a "
-                             "time zone")
-    origin = min(present)
-    micro = timedelta(microseconds=1)
-    out = np.array(time, dtype=float)
-    for row, s in enumerate(stamps):
-        out[row] = math.nan if s is None else ((s - origin) // micro) / 1e6
-    return out, origin.isoformat(sep=" ")
-
-
-def _to_si(raw: dict, headers, cols: dict, units: dict, given: dict, where: str, names: dict):
-    """The columns in SI; the units recorded; notes; what was assumed (for the warning)."""
-    values: dict[str, np.ndarray] = {}
-    recorded: dict[str, str] = {}
-    notes: list[str] = []
-    assumed: list[str] = []
-    for role, k in cols.items():
-        si = _SI[role]
-        written, option = units[role], _option(names, f"{role}_unit")
-        wanted = given[role]
-        x = raw[role]
-        if role == "time" and raw["stamps"] is not None:
-            if wanted is not None:
-                raise InputFileError(f"{where}: column {headers[k]!r} holds timestamps; "
-                                     f"{option} does not apply to it")
-            values[role], origin = _stamp_seconds(raw["stamps"], x, where)
-            recorded[role] = "s"
-            notes.append(f"time: timestamps in column {headers[k]!r}, read as seconds from "
-                         f"the earliest, {origin}")
-            continue
-        excel = role == "time" and (wanted or "").lower() in EXCEL_DAYS
-        if excel or (role == "time" and wanted is None and written is None
-                     and _looks_like_excel(headers[k], x)):
-            if written is not None and _factor(written, "s", headers[k], where) != 86400.0:
-                raise InputFileError(f"{where}: column {headers[k]!r} has unit {written!r}, "
-                                     f"but {option} says Excel serial days")
-            finite = x[np.isfinite(x)]
-            origin = float(finite.min()) if finite.size else 0.0
-            # x - origin is exact for dates within a factor 2 of each other (Sterbenz)
-            values[role] = (x - origin) * 86400.0
-            recorded[role] = "s"
-            text = (f"time: column {headers[k]!r} read as Excel serial days, in seconds from "
-                    f"the earliest ({_excel_date(origin)})")
-            notes.append(text)
-            if not excel:
-                assumed.append(f"{text}: it has no unit and holds Excel dates; give "
-                               f"{option} if it is another unit")
-            continue
-        if wanted is not None:
-            factor = _unit_factor(wanted, si, option)
-            if written is not None and not math.isclose(
-                    _factor(written, si, headers[k], where), factor, rel_tol=1e-12):
-                raise InputFileError(f"{where}: column {headers[k]!r} gives the unit "
-                                     f"{written!r}, which {option} {wanted!r} contradicts")
-            unit = wanted if written is None else written
-        elif written is not None:
-            factor, unit = _factor(written, si, headers[k], where), written
-        else:
-            factor, unit = 1.0, si
-            text = f"{role}: no unit in column {headers[k]!r}, assuming {si}; give {option}"
-            notes.append(text)
-            assumed.append(text)
-        values[role] = x * factor
-        recorded[role] = unit
-    return values, recorded, notes, assumed
-
-
-def _looks_like_excel(header: str, x: np.ndarray) -> bool:
-    """A column named like a date whose values are Excel serial days of 1970-2100."""
-    if "date" not in _normal(_split_name_unit(header)[0]):
-        return False
-    finite = x[np.isfinite(x)]
-    return bool(finite.size and np.all((finite > 25569) & (finite < 73051)))
-
-
-def _excel_date(days: float) -> str:
-    """An Excel serial day number as a date and time (days since 1899-12-30)."""
-    try:
-        return (datetime(1899, 12, 30) + timedelta(days=days)).isoformat(sep=" ",
-                                                                         timespec="seconds")
-    except OverflowError:
-        return f"serial day {days:g}"
 
 
 def _lines_text(lines: np.ndarray, limit: int = 8) -> str:

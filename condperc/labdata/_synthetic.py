@@ -16,8 +16,8 @@ import numpy as np
 
 from .._errors import InputFileError, ParameterError
 from .._io import atomic_write_text as atomic_write
+from ._curve import LabCurve, _factor
 from ._model import ModelCurve, ScaledModel
-from ._read import LabCurve, _factor
 
 __all__ = ["SYNTHETIC_NOTE", "demo_model", "synthetic_curve", "write_curve"]
 
