@@ -412,6 +412,13 @@ def test_conductance_fit_recovers_the_scales_with_a_varying_bias(tmp_path, run_d
     assert status == 0 and err == []
     assert_recovered(data)
     assert data["quantity"] == "conductance" and data["lab_bias_V"] == pytest.approx(0.5)
+    main(["compare", str(p), "--run", str(run_dir), "--quantity", "conductance",
+          "--no-figures", "--out", str(tmp_path / "t")])
+    out = capsys.readouterr().out
+    assert ("note: conductance: G = I / V (column 'Voltage (V)'), compared as G x 0.1 V "
+            "(the model's bias)") in out
+    assert "G_lab(t) = a * G_model((t - t0) / tau), G = I/V" in out
+    assert "the sample conducts like about 0.4 12 x 12 arrays in parallel" in out
 
 
 def test_conductance_with_bias_and_parallel_arrays(tmp_path, run_dir, capsys):

@@ -253,7 +253,7 @@ def run(args) -> int:
               f"{curve.columns[0]!r}, {curve.columns[1]!r}) against {model.source}")
         if curve.is_synthetic:
             print("  note: the file says its data are SYNTHETIC (not a measurement)")
-        for note in curve.notes:
+        for note in result.curve.notes:
             if note.startswith(("time: timestamps", "conductance:")):
                 print(f"  note: {note}")
         if model_note:
