@@ -197,81 +197,84 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
 
 # -- figures -----------------------------------------------------------------
 
-def _figure(**kw):
-    from matplotlib.figure import Figure
+def _savefig(fig, path: Path, caption: str):
+    from .plotting import save_figure
 
-    return Figure(layout="constrained", **kw)
+    save_figure(fig, path, caption=caption)
 
 
-def _savefig(fig, path: Path):
-    from ._io import atomic_path
+def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
+    """P or S against the contact probability p, with the paper's fit (its Figs. 7, 8)."""
+    from .plotting._style import OKABE_ITO, new_axes, style
 
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
+    s = a.result.summary
+    p = s["p_contact"].to_numpy()
+    with style():
+        ax = new_axes()
+        ax.plot(p, s[col], "o", color=OKABE_ITO["blue"], label="condperc")
+        if col == "p_span":
+            ax.plot(p, s["strength"], "s", mfc="none", color=OKABE_ITO["orange"],
+                    label="strength P∞")
+        if fit is not None:
+            pp = np.linspace(p.min(), p.max(), 300)
+            if sym == "β":
+                yy = fit.amplitude * np.maximum(pp - fit.p_c, 0) ** fit.exponent
+                sel = np.ones_like(pp, dtype=bool)
+            else:
+                sel = pp < fit.p_c
+                yy = fit.amplitude * np.abs(pp - fit.p_c) ** (-fit.exponent)
+            ax.plot(pp[sel], yy[sel], "--", color=OKABE_ITO["vermillion"],
+                    label=f"fit {sym} = {fit.exponent:.2f} ± {fit.exponent_err:.2f}, "
+                          f"p_c = {fit.p_c:.3f}")
+        elif sym == "β" and not np.any(s["p_span"] > 0):
+            from .plotting._style import note
+
+            note(ax, f"no run spans by t = {s['t'].iloc[-1]:g}: nothing to fit")
+        ax.set_xlabel("contact probability p (fraction of neighbour pairs)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{'Fig. 7' if sym == 'β' else 'Fig. 8'}, {name} preset "
+                     f"(paper: {sym} = {paper_val})")
+        ax.legend(loc="upper left")
+    return ax.figure
 
 
 def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
-    # Fig. 4: a 5 x 5 array etched to t_max = 3
+    from .experiment._figures import conductance_figure
     from .mechanics import simulate_etch
-    from .plotting import plot_snapshots
+    from .plotting import plot_fss, plot_snapshots, plot_spanning
+    from .plotting._style import new_figure, style
 
+    # Fig. 4: a 5 x 5 array etched to t_max = 3
     small = preset("paper", rows=5, cols=5, t_max=3.0)
     run5 = simulate_etch(small, rng=4, times=[1.0, 2.0, 3.0])
-    _savefig(plot_snapshots(run5, [1.0, 2.0, 3.0]), figs / "fig4_5x5.png")
+    _savefig(plot_snapshots(run5, [1.0, 2.0, 3.0])[0].figure, figs / "fig4_5x5.png",
+             "The paper's Fig. 4: a 5 x 5 array, paper preset, at t = 1, 2, 3.")
 
     for name, a in analyses.items():
         res = a.result
-        s = res.summary
+        d = (f"{res.dataset.sizes['run']} runs of a {res.params.rows} x {res.params.cols} "
+             f"array, {name} preset")
         if res.example_run is not None:
             wanted = [t for t in (3.0, 6.0, 8.0, 13.0) if np.any(np.isclose(res.times, t))]
-            _savefig(plot_snapshots(res.example_run, wanted), figs / f"fig5_{name}.png")
-        # Fig. 6
-        fig = _figure(figsize=(5.5, 4))
-        ax = fig.add_subplot()
-        t = s["t"].to_numpy()
-        ax.fill_between(t, s["p_span_low"], s["p_span_high"], alpha=0.25, label="95 % interval")
-        ax.plot(t, s["p_span"], "o", label="condperc")
-        if a.onset is not None:
-            tt = np.linspace(t.min(), t.max(), 300)
-            ax.plot(tt, a.onset(tt), "-", label=f"fit: t_c = {a.onset.t_c:.2f}, "
-                    f"x = {a.onset.exponent:.2f}")
-        ax.set_xlabel("etch time t")
-        ax.set_ylabel("P (spanning probability)")
+            _savefig(plot_snapshots(res, wanted or None, run=0)[0].figure,
+                     figs / f"fig5_{name}.png",
+                     f"The paper's Fig. 5: run 0 of {d} at the paper's snapshot times.")
+        ax = plot_spanning(res, fit=a.onset)
         ax.set_title(f"Fig. 6, {name} preset (paper: t_c = {PAPER_ONSET['t_c']:g}, "
                      f"x = {PAPER_ONSET['exponent']:g})")
-        ax.legend(fontsize=8)
-        _savefig(fig, figs / f"fig6_{name}.png")
-        # Figs. 7 and 8
-        p = s["p_contact"].to_numpy()
+        _savefig(ax.figure, figs / f"fig6_{name}.png",
+                 f"The paper's Fig. 6: spanning probability against etch time, {d}, with "
+                 "the onset fit P = a (t - t_c)^x where it is well-posed.")
         for fname, col, fit, ylabel, paper_val, sym in (
-            ("fig7", "p_span", a.beta_paper, "P (spanning probability)", 2.1, "β"),
-            ("fig8", "mean_size", a.gamma, "S (mean cluster size)", 0.57, "γ"),
+            ("fig7", "p_span", a.beta_paper, "spanning probability P_span", 2.1, "β"),
+            ("fig8", "mean_size", a.gamma, "mean cluster size S (wires)", 0.57, "γ"),
         ):
-            fig = _figure(figsize=(5.5, 4))
-            ax = fig.add_subplot()
-            ax.plot(p, s[col], "o", label="condperc")
-            if col == "p_span":
-                ax.plot(p, s["strength"], "s", mfc="none", label="strength P∞")
-            if fit is not None:
-                pp = np.linspace(p.min(), p.max(), 300)
-                if sym == "β":
-                    yy = fit.amplitude * np.maximum(pp - fit.p_c, 0) ** fit.exponent
-                    sel = np.ones_like(pp, dtype=bool)
-                else:
-                    sel = pp < fit.p_c
-                    yy = fit.amplitude * np.abs(pp - fit.p_c) ** (-fit.exponent)
-                ax.plot(pp[sel], yy[sel], "-", label=f"fit {sym} = {fit.exponent:.2f} ± "
-                        f"{fit.exponent_err:.2f}, p_c = {fit.p_c:.3f}")
-            ax.set_xlabel("contact probability p")
-            ax.set_ylabel(ylabel)
-            ax.set_title(f"{'Fig. 7' if sym == 'β' else 'Fig. 8'}, {name} preset "
-                         f"(paper: {sym} = {paper_val})")
-            ax.legend(fontsize=8)
-            _savefig(fig, figs / f"{fname}_{name}.png")
-        # G(t), I(t)
-        from .experiment._figures import plot_conductance
-
-        _savefig(plot_conductance(s, res.dataset), figs / f"conductance_{name}.png")
+            _savefig(_fig_p(name, a, col, fit, ylabel, paper_val, sym),
+                     figs / f"{fname}_{name}.png",
+                     f"The paper's {'Fig. 7' if sym == 'β' else 'Fig. 8'}: {ylabel} against "
+                     f"the contact probability, {d}, with the paper's {sym} fit.")
+        _savefig(conductance_figure(res), figs / f"conductance_{name}.png",
+                 f"Conductance G(t) and the current at the bias, {d}.")
 
     if fss_results:
         t_all = next(iter(fss_results.values())).times
@@ -280,27 +283,20 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
                                      nu=[collapse.nu, collapse.nu_err],
                                      chi2_per_dof=collapse.chi2_per_dof,
                                      t_range=(t_all[0], t_all[-1]))))
-        fig = _figure(figsize=(10, 4) if good else (5.5, 4))
-        ax1 = fig.add_subplot(1, 2, 1) if good else fig.add_subplot()
-        ax2 = fig.add_subplot(1, 2, 2) if good else None
-        for L, res in fss_results.items():
-            s = res.summary
-            ax1.plot(s["t"], s["p_span"], "o-", ms=3, label=f"L = {L}")
-            if good:
-                ax2.plot(collapse.scaled(s["t"], L), s["p_span"], "o", ms=3, label=f"L = {L}")
-        ax1.set_xlabel("etch time t")
-        ax1.set_ylabel("P_span")
-        ax1.legend(fontsize=8)
+        with style():
+            fig = new_figure(2.0 if good else 1.0, 0.8)
+            axes = fig.subplots(1, 2) if good else [fig.add_subplot()]
+        plot_fss(fss_results, ax=axes[0])
         if good:
-            ax2.set_xlabel("(t - t_c) L^(1/ν)")
-            ax2.set_title(f"collapse: t_c = {collapse.p_c:.2f} ± {collapse.p_c_err:.2f}, "
-                          f"ν = {collapse.nu:.2f} ± {collapse.nu_err:.2f}")
+            plot_fss(fss_results, ax=axes[1], collapse=collapse)
         else:
             why = ("no collapse" if collapse is None or isinstance(collapse, str) else
                    f"no collapse with a finite t_c (best fit: t_c = {collapse.p_c:.3g}, "
                    f"ν = {collapse.nu:.3g}, χ²/dof = {collapse.chi2_per_dof:.1f})")
-            ax1.set_title(f"P_span(t) by array size\n{why}", fontsize=8)
-        _savefig(fig, figs / "fss.png")
+            axes[0].set_title(f"{axes[0].get_title()}\n{why}")
+        _savefig(fig, figs / "fss.png",
+                 "Spanning probability against etch time for several array sizes"
+                 + (" and their data collapse." if good else " (they do not collapse)."))
 
 
 # -- numbers and report ----------------------------------------------------------

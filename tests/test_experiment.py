@@ -47,8 +47,10 @@ def test_output_files_follow_the_contract(experiment):
         f"run-{k:05d}.npz" for k in range(RUNS)]
     assert cp.load_params(out / "params.toml") == PARAMS
     figures = {p.name for p in (out / "figures").iterdir()}
-    assert figures == {"p_span.png", "conductance.png", "snapshots.png", "cluster_sizes.png",
-                       "etch.gif"}
+    # a PNG and a PDF of each; the current map because this array conducts
+    stems = ("p_span", "conductance", "snapshots", "cluster_sizes", "current_map")
+    assert figures == {f"{s}.{ext}" for s in stems for ext in ("png", "pdf")} | (
+        {"etch.gif", "etch.mp4"} if shutil.which("ffmpeg") else {"etch.gif"})
     assert not list(out.rglob(".*.tmp*"))  # no temporary file left
 
 

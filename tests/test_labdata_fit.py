@@ -364,13 +364,14 @@ def test_figures_render(tmp_path, model):
 
     result = labdata.fit(synth(model, 0.02, 1), model)
     paths = labdata.save_figures(result, tmp_path / "fig")
-    for name, (h, w) in {"overlay.png": (576, 900), "residuals.png": (432, 900)}.items():
+    # two 8.5 cm panels and one, at 200 dpi (widths within the tight bounding box)
+    for name, (lo, hi) in {"overlay.png": (1200, 1420), "residuals.png": (600, 720)}.items():
         p = paths[name]
         assert p.exists() and p.stat().st_size > 20_000
         img = imread(p)
-        # figsize (7.5 x 4.8) and (7.5 x 3.6) inches at 120 dpi
-        assert img.shape[:2] == (h, w)
+        assert lo < img.shape[1] < hi
         assert img[..., :3].std() > 0.05  # not a blank canvas
+        assert paths[name.replace(".png", ".pdf")].read_bytes().startswith(b"%PDF")
     assert not list((tmp_path / "fig").glob(".*.tmp"))  # no temporary left behind
     # the permissions of any file the user writes (umask applied), not mkstemp's 0o600
     reference = tmp_path / "reference.txt"

@@ -11,6 +11,7 @@ import pytest
 
 import condperc as cp
 from condperc.plotting import plot_array, plot_snapshots
+from condperc.plotting._array import LARGEST
 
 
 @pytest.fixture(scope="module")
@@ -25,20 +26,22 @@ def test_plot_array_draws_every_tip_and_contact(run):
     # tips drawn at their displaced positions, in nm
     np.testing.assert_allclose(circles.get_offsets(), run.tip_positions(13) * 1e9)
     assert len(segments.get_segments()) == run.contacts.count_at(13)
-    # the largest cluster is coloured: as many red circles as its size
+    # nothing spans this rigid array: the largest cluster is coloured, as many
+    # orange circles as its size
     g = run.graph(13)
     import networkx as nx
     biggest = max(len(c) for c in nx.connected_components(g))
-    red = np.all(np.isclose(circles.get_facecolors()[:, :3],
-                            matplotlib.colors.to_rgb("#d1495b")), axis=1)
-    assert red.sum() == biggest
+    orange = np.all(np.isclose(circles.get_facecolors()[:, :3],
+                               matplotlib.colors.to_rgb(LARGEST)), axis=1)
+    assert orange.sum() == biggest
 
 
 def test_plot_snapshots_one_panel_per_time(run, tmp_path):
-    fig = plot_snapshots(run, [3, 6, 8, 13])
+    axes = plot_snapshots(run, [3, 6, 8, 13])
+    fig = axes[0].figure
     visible = [ax for ax in fig.axes if ax.get_visible()]
-    assert len(visible) == 4
-    assert visible[0].get_title().startswith("t = 3")
+    assert len(visible) == 4 and list(axes) == visible
+    assert visible[0].get_title().startswith("t = 3:")
     fig.savefig(tmp_path / "snap.png")
     assert (tmp_path / "snap.png").stat().st_size > 1000
 
