@@ -130,6 +130,18 @@ class ContactHistory:
     def n_wires(self) -> int:
         return self.rows * self.cols
 
+    def __repr__(self) -> str:
+        """One line: ``EtchRun(20x20, 412 contacts, t = 1..13, rigid, converged)``."""
+        t = self.times
+        span = f"t = {t[0]:g}..{t[-1]:g}" if t.size else "no snapshots"
+        parts = [f"{self.rows}x{self.cols}", f"{len(self.contacts)} contacts", span,
+                 self.boundary]
+        converged = getattr(self, "converged", None)
+        if converged is not None and np.size(converged):
+            bad = int(np.size(converged) - np.count_nonzero(converged))
+            parts.append("converged" if bad == 0 else f"NOT converged at {bad} times")
+        return f"{type(self).__name__}({', '.join(parts)})"
+
     def edges(self, t: float | None = None) -> np.ndarray:
         """(M, 2) array of the contacts present at etch time ``t``."""
         return self.contacts.edges(t)

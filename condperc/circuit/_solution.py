@@ -69,6 +69,43 @@ class CircuitSolution:
         """``1 / conductance`` (ohm), ``inf`` without a path."""
         return math.inf if self.conductance == 0 else 1.0 / self.conductance
 
+    def __repr__(self) -> str:
+        """One line: G, I at the bias, size, how it was solved, the KCL residual."""
+        from ..units import format_si
+
+        return (f"CircuitSolution(G = {format_si(self.conductance, 'S')}, "
+                f"I = {format_si(self.current, 'A')} at {format_si(self.voltage, 'V')}, "
+                f"{self.currents.size} resistors, {self.backend}/{self.method}, "
+                f"KCL residual {self.kcl_residual:.2g} A)")
+
+    def to_dataframe(self, network: ResistorNetwork | None = None):
+        """A :class:`pandas.DataFrame`, one row per resistor: its current (A).
+
+        With the ``network`` that was solved, also the two nodes, the
+        conductance (S) and, for networks built from a contact history, the
+        (row, col) of the wire at each end (-1 for an electrode).
+        """
+        import pandas as pd
+
+        cols = {"current_A": np.asarray(self.currents)}
+        if network is not None:
+            if network.n_resistors != self.currents.size:
+                raise CondpercError(f"network: has {network.n_resistors} resistors, the "
+                                    f"solution {self.currents.size}")
+            cols = {"node_a": network.edges[:, 0], "node_b": network.edges[:, 1],
+                    "conductance_S": network.conductance, **cols}
+            if network.wire is not None:
+                wa, wb = network.wire[network.edges[:, 0]], network.wire[network.edges[:, 1]]
+                cols.update(row_a=wa[:, 0], col_a=wa[:, 1], row_b=wb[:, 0], col_b=wb[:, 1])
+        return pd.DataFrame(cols)
+
+    def to_xarray(self, network: ResistorNetwork | None = None):
+        """The same as :meth:`to_dataframe`, as an :class:`xarray.Dataset` over ``resistor``."""
+        ds = self.to_dataframe(network).rename_axis("resistor").to_xarray()
+        ds.attrs.update(conductance_S=self.conductance, current_A=self.current,
+                        voltage_V=self.voltage, backend=self.backend, method=self.method)
+        return ds
+
 
 @numba.njit(cache=True)
 def _branch_currents(n, u, v, g, phi):  # pragma: no cover (jit)

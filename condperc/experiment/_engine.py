@@ -198,6 +198,28 @@ class ExperimentResult:
     out: Path | None = None
     example_run: Any = None
 
+    def __repr__(self) -> str:
+        """One line: ensemble, array, times, seed, the last P_span and mean G."""
+        from ..units import format_si
+
+        p = self.params
+        t = np.asarray(self.times)
+        s = self.summary
+        tail = (f", P_span({t[-1]:g}) = {float(s['p_span'].iloc[-1]):.2f}, "
+                f"mean G = {format_si(float(s['conductance_mean_S'].iloc[-1]), 'S', 3)}"
+                if len(s) else "")
+        out = f", out={str(self.out)!r}" if self.out is not None else ""
+        return (f"ExperimentResult({self.dataset.sizes['run']} runs of {p.rows}x{p.cols} "
+                f"{p.boundary}, t = {t[0]:g}..{t[-1]:g}, seed {self.seed}{tail}{out})")
+
+    def to_dataframe(self):
+        """Every per-run variable as a :class:`pandas.DataFrame` indexed by (run, t)."""
+        return self.dataset[list(VARIABLES)].to_dataframe()
+
+    def to_xarray(self):
+        """The :attr:`dataset` (every variable over run and t)."""
+        return self.dataset
+
 
 def run_experiment(
     params: Params,

@@ -69,6 +69,33 @@ class HistoryStats:
     size_ptr: np.ndarray
     size_table: np.ndarray
 
+    def __repr__(self) -> str:
+        """One line: size, times, at how many of them a cluster spans, the largest cluster."""
+        t = self.times
+        if not t.size:
+            return f"HistoryStats({self.rows}x{self.cols}, no times)"
+        spans = ("spanning undefined (periodic)" if self.boundary == "periodic" else
+                 f"spans at {int(np.count_nonzero(self.spans))} of {t.size} times")
+        return (f"HistoryStats({self.rows}x{self.cols}, {t.size} times t = {t[0]:g}..{t[-1]:g}, "
+                f"{spans}, largest cluster {int(self.largest[-1])} at t = {t[-1]:g})")
+
+    _COLUMNS = ("spans", "spans_vertical", "largest", "n_clusters", "mean_size", "strength",
+                "p_contact", "n_contacts")
+
+    def to_dataframe(self):
+        """A :class:`pandas.DataFrame`, one row per time: ``t`` and each statistic."""
+        import pandas as pd
+
+        return pd.DataFrame({"t": self.times, **{c: getattr(self, c) for c in self._COLUMNS}})
+
+    def to_xarray(self):
+        """An :class:`xarray.Dataset` of the statistics over dimension ``t``."""
+        import xarray as xr
+
+        return xr.Dataset({c: ("t", np.asarray(getattr(self, c))) for c in self._COLUMNS},
+                          coords={"t": ("t", self.times, {"long_name": "etch time"})},
+                          attrs=dict(rows=self.rows, cols=self.cols, boundary=self.boundary))
+
     def __len__(self) -> int:
         return int(self.times.size)
 
