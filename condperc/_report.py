@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import base64
 import html
+import mimetypes
 from dataclasses import dataclass, field
+from pathlib import Path
 
 __all__ = ["Report"]
 
@@ -55,7 +58,13 @@ class Report:
                 out += ["```", block[1], "```", ""]
         return "\n".join(out)
 
-    def to_html(self) -> str:
+    def to_html(self, base=None) -> str:
+        """The report as one HTML page.
+
+        With ``base`` (the folder the figure paths are relative to), each
+        figure is embedded as a ``data:`` URI, so the page is self-contained:
+        it can be mailed or moved without its ``figures/`` folder.
+        """
         e = html.escape
         out = ["<!DOCTYPE html>", "<html><head><meta charset='utf-8'>",
                f"<title>{e(self.title)}</title>",
@@ -77,9 +86,15 @@ class Report:
                                for r in block[2])
                 out.append(f"<table><tr>{head}</tr>{body}</table>")
             elif kind == "figure":
-                out.append(f"<figure><img src='{e(block[1])}' alt='{e(block[2])}'>"
+                src = block[1] if base is None else _data_uri(Path(base) / block[1])
+                out.append(f"<figure><img src='{e(src)}' alt='{e(block[2])}'>"
                            f"<figcaption>{e(block[2])}</figcaption></figure>")
             elif kind == "code":
                 out.append(f"<pre>{e(block[1])}</pre>")
         out.append("</body></html>")
         return "\n".join(out)
+
+
+def _data_uri(path: Path) -> str:
+    kind = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+    return f"data:{kind};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"

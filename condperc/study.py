@@ -260,8 +260,9 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
                      figs / f"fig5_{name}.png",
                      f"The paper's Fig. 5: run 0 of {d} at the paper's snapshot times.")
         ax = plot_spanning(res, fit=a.onset)
-        ax.set_title(f"Fig. 6, {name} preset (paper: t_c = {PAPER_ONSET['t_c']:g}, "
-                     f"x = {PAPER_ONSET['exponent']:g})")
+        with style():
+            ax.set_title(f"Fig. 6, {name} preset (paper: t_c = {PAPER_ONSET['t_c']:g}, "
+                         f"x = {PAPER_ONSET['exponent']:g})")
         _savefig(ax.figure, figs / f"fig6_{name}.png",
                  f"The paper's Fig. 6: spanning probability against etch time, {d}, with "
                  "the onset fit P = a (t - t_c)^x where it is well-posed.")
@@ -293,7 +294,8 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
             why = ("no collapse" if collapse is None or isinstance(collapse, str) else
                    f"no collapse with a finite t_c (best fit: t_c = {collapse.p_c:.3g}, "
                    f"ν = {collapse.nu:.3g}, χ²/dof = {collapse.chi2_per_dof:.1f})")
-            axes[0].set_title(f"{axes[0].get_title()}\n{why}")
+            with style():
+                axes[0].set_title(f"{axes[0].get_title()}\n{why}")
         _savefig(fig, figs / "fss.png",
                  "Spanning probability against etch time for several array sizes"
                  + (" and their data collapse." if good else " (they do not collapse)."))
@@ -364,6 +366,12 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
     rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset, etch times 1..13; "
                   "the paper preset uses the constants as printed, the gold preset the "
                   "corrected ones (E = 78 GPa, A = 2.5e-19 J) with v0 matched to the onset.")
+    from ._version import __version__
+
+    first = next(iter(study.analyses.values())).result
+    rep.paragraph(f"condperc {__version__}, root seed {first.seed}; each ensemble is a "
+                  "resumable experiment folder beside this report (its params.toml holds "
+                  "every parameter).")
     rep.heading("The paper's arithmetic")
     rep.code(format_table(paper_audit()))
     rep.heading("Fig. 4: a 5 x 5 array at t_max = 3")
@@ -427,7 +435,8 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
     rep.heading("Where the paper and condperc differ, and why")
     rep.bullets(_differences(n, size))
     atomic_write_text(study.out / "report.md", rep.to_markdown())
-    atomic_write_text(study.out / "report.html", rep.to_html())
+    # figures inline: the page stands alone
+    atomic_write_text(study.out / "report.html", rep.to_html(base=study.out))
     atomic_write_text(study.out / "report.json", json.dumps(n, indent=1))
 
 

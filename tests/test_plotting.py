@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import shutil
 from types import SimpleNamespace
 
 import networkx as nx
@@ -340,3 +341,12 @@ def test_movie_without_ffmpeg_says_so_in_one_line(tmp_path, experiment, monkeypa
 
     with Image.open(out["gif"]) as gif:
         assert gif.size[0] == 820 and gif.n_frames == 3
+
+
+@pytest.mark.skipif(shutil.which("ffmpeg") is None,
+                    reason="ffmpeg is not installed (apt-get install ffmpeg)")
+def test_movie_is_also_an_mp4_with_ffmpeg(tmp_path, experiment):
+    run = experiment[0].example_run
+    out = plotting.save_movie(run, tmp_path / "m.gif", times=run.times[-3:])
+    assert set(out) == {"gif", "mp4"}
+    assert out["mp4"].read_bytes()[4:8] == b"ftyp"  # an ISO media (MP4) file

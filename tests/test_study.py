@@ -3,7 +3,9 @@
 import json
 
 import pytest
+from _browser import needs_browser, open_in_browser
 
+import condperc as cp
 from condperc.cli.main import main
 
 
@@ -75,3 +77,16 @@ def test_bad_input(tmp_path, capsys, argv, message):
     assert status == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+@needs_browser
+def test_report_html_stands_alone_in_a_browser(study, tmp_path):
+    import shutil
+
+    text = (study / "report.html").read_text(encoding="utf-8")
+    assert "src='figures/" not in text and f"condperc {cp.__version__}" in text
+    moved = tmp_path / "report.html"  # away from its figures/ folder
+    shutil.copy(study / "report.html", moved)
+    images, loaded, console = open_in_browser(moved)
+    assert images == text.count("<img ") >= 10 and loaded == images
+    assert console == []

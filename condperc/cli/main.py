@@ -27,6 +27,7 @@ COMMANDS = (
     "solve",
     "compare",
     "sweep",
+    "report",
 )
 
 

@@ -34,7 +34,8 @@ Files
     :func:`save_figure` writes a PNG (200 dpi) and a PDF beside it,
     atomically, with a one-line caption in their metadata;
     :func:`read_caption` reads it back; :func:`load_result` reads an
-    experiment folder.
+    experiment folder; :func:`write_report` writes its ``report.html``
+    (``condperc report DIR``).
 
 The functions build figures with :class:`matplotlib.figure.Figure` directly
 (no pyplot state), so they work under any backend, including Agg.  Colours
@@ -53,6 +54,7 @@ from ._ensemble import (
 )
 from ._lab import plot_lab_fit, plot_lab_residuals
 from ._movie import save_movie
+from ._report import write_report
 from ._style import read_caption, save_figure
 
 __all__ = [
@@ -71,4 +73,5 @@ __all__ = [
     "save_figure",
     "save_movie",
     "snapshot_times",
+    "write_report",
 ]

@@ -415,7 +415,7 @@ def plot_fss(data, *, ax=None, collapse=None, **style_kw):
             x = t if collapse is None else collapse.scaled(t, L)
             c = colours[n % len(colours)]
             if collapse is None:
-                ax.fill_between(x, s["p_span_low"], s["p_span_high"], color=c, alpha=0.15,
+                ax.fill_between(x, s["p_span_low"], s["p_span_high"], color=c, alpha=0.12,
                                 lw=0)
             kw = dict(color=c, marker=markers[n % len(markers)], ms=3,
                       ls="-" if collapse is None else "none", lw=1,
