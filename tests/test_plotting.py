@@ -248,7 +248,11 @@ def test_current_map_colours_contacts_by_their_current(experiment):
     (lc,) = coloured
     assert lc.get_array().max() == pytest.approx(np.abs(current).max())
     assert "I = " in ax.get_title() and "at 100 mV" in ax.get_title()
-    assert ax.figure.axes[-1].get_ylabel() == "|current through contact| (A)"
+    colorbar = ax.figure.axes[-1]
+    assert colorbar.get_ylabel() == "|current through contact|"
+    ax.figure.canvas.draw()
+    ticks = [t.get_text() for t in colorbar.get_yticklabels() if t.get_text()]
+    assert ticks and all(t.endswith("A") for t in ticks)
 
 
 def test_current_map_of_an_array_that_does_not_conduct(still):

@@ -93,7 +93,7 @@ def draw_all(result, folder: Path) -> dict[str, Path]:
         t_end = float(run.times[-1])
         if run.boundary != "periodic" and np.any(result.dataset["conductance_S"].values[0] > 0):
             figs["current_map.png"] = plot_current_map(
-                run, t_end, params=result.params, rng=_circuit_rng(result)).figure
+                run, t_end, run=0, params=result.params, rng=_circuit_rng(result)).figure
     written = {}
     for name, fig in figs.items():
         for fmt, path in save_figure(fig, folder / name, caption=caps[name]).items():

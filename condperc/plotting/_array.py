@@ -440,8 +440,11 @@ def plot_current_map(data, t: float | None = None, *, ax=None, run: int | None =
                      f"I = {si_format(solution.current, 'A')} at "
                      f"{si_format(solution.voltage, 'V')}")
         if mappable is not None and colorbar:
+            from ._style import si_log_axis
+
             cb = ax.figure.colorbar(mappable, ax=ax, shrink=0.8, pad=0.02)
-            cb.set_label("|current through contact| (A)")
+            si_log_axis(cb.ax.yaxis, "A", (floor * top, top))
+            cb.set_label("|current through contact|")
         if mappable is None:
             from ._style import note
 
