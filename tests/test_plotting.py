@@ -20,7 +20,8 @@ from matplotlib.patches import Rectangle
 import condperc as cp
 from condperc import labdata, plotting
 from condperc.experiment import wilson_interval
-from condperc.plotting._array import SPANNING, contact_currents
+from condperc.plotting._array import SPANNING
+from condperc.plotting._current import contact_currents
 from condperc.plotting._style import si_prefix
 
 # The free-boundary array of test_experiment: P_span rises from 0 at t = 10 to
@@ -296,7 +297,9 @@ def test_save_figure_writes_png_and_pdf_with_the_caption(tmp_path, experiment):
     paths = plotting.save_figure(ax.figure, tmp_path / "p.png", caption="P_span of 4 runs.")
     assert set(paths) == {"png", "pdf"}
     assert plotting.read_caption(paths["png"]) == "P_span of 4 runs."
-    assert paths["pdf"].read_bytes().startswith(b"%PDF")
+    pdf = paths["pdf"].read_bytes()
+    assert pdf.startswith(b"%PDF")
+    assert b"/FontFile2" in pdf and b"/Type3" not in pdf  # text as TrueType, not Type 3 glyphs
     # one 8.5 cm column at 200 dpi (give or take the tight bounding box)
     width = imread(paths["png"]).shape[1]
     assert 600 < width < 720

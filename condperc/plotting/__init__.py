@@ -43,7 +43,8 @@ are the Okabe-Ito palette and ``cividis``; text is 8 pt, so a figure stays
 readable at 8 cm width.
 """
 
-from ._array import plot_array, plot_current_map, plot_snapshots, snapshot_times
+from ._array import plot_array, plot_snapshots, snapshot_times
+from ._current import plot_current_map
 from ._data import load_result
 from ._ensemble import (
     onset_fit_problem,

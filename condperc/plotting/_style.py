@@ -212,7 +212,7 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
         kwargs = dict(format=fmt, metadata=meta.get(fmt), bbox_inches="tight", pad_inches=0.03)
         if fmt == "png":
             kwargs["dpi"] = dpi
-        with atomic_path(p) as tmp:
+        with style(), atomic_path(p) as tmp:  # style: TrueType text in the PDF
             fig.savefig(tmp, **kwargs)
         out[fmt] = p
     return out
