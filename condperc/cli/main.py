@@ -28,6 +28,7 @@ COMMANDS = (
     "compare",
     "sweep",
     "params",
+    "report",
 )
 
 
