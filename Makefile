@@ -10,7 +10,7 @@
 PYTHON ?= python3
 VENV   ?= .venv
 OUT    ?= out
-APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev
+APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev chromium-headless-shell
 
 .PHONY: run test setup system-packages clean
 

@@ -69,7 +69,7 @@ class Params:
     bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
                       doc="cantilever compliance: small deflection or the elastica")
     contact_model: str = _p(
-        "welded", choices=("sliding", "welded"), kind=str,
+        "sliding", choices=("sliding", "welded"), kind=str,
         doc="sliding: every wire its own cantilever, touching tips keep their distance but "
             "slide around each other (the paper's model); welded: each bundle one rigid body")
     neighbours: str = _p(
@@ -389,6 +389,12 @@ def params_from_dict(values: dict[str, Any]) -> Params:
 
 # -- TOML ----------------------------------------------------------------
 
+#: Fields added after save_params files were first written, with the value
+#: that reproduces what a file without them meant (runs before the sliding
+#: model existed were welded).
+_ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rate": 0.0}
+
+
 def load_params(path: str | os.PathLike) -> Params:
     """Read parameters from a TOML file.
 
@@ -413,8 +419,10 @@ def load_params(path: str | os.PathLike) -> Params:
         if isinstance(value, (dict, list)):
             raise ParameterError(f"{key}: expected a single value in {path}, got a table or array")
     name = data.pop("preset", None)
-    if name is None and set(data) >= set(_FIELDS):
-        return params_from_dict(data)  # a complete set, as save_params writes it
+    if name is None and set(data) | set(_ADDED_FIELDS) >= set(_FIELDS):
+        # a complete set, as save_params writes it; a file written before a
+        # field existed means what that field's old behaviour was
+        return params_from_dict({**_ADDED_FIELDS, **data})
     if name is None:
         name = "paper"
     if not isinstance(name, str):

@@ -30,7 +30,7 @@ _FORMAT_VERSION = 1
 _TIME_MATCH = 1e-9  # snapshot times are matched to this absolute tolerance
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class EtchRun(ContactHistory):
     """One simulated etch: the contact history plus the mechanics behind it.
 

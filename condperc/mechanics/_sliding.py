@@ -23,7 +23,8 @@ The method, and why:
   contacts), so a change to the force law is one edit in the kernel.
 * **Damped Newton = implicit overdamped flow**, as in the welded model
   (:mod:`._relax`): ``(H + sigma I) d = -grad`` with a sparse Cholesky-like
-  factorisation (SuperLU in symmetric mode, or a dense Cholesky for small
+  factorisation (CHOLMOD's supernodal Cholesky when scikit-sparse is
+  installed, else SuperLU in symmetric mode; a dense Cholesky for small
   systems), whose pivots decide positive definiteness.  ``sigma = 0`` is
   Newton's method; a snap (not positive definite, or no decrease) raises
   ``sigma`` and steps the flow to the trust radius :data:`TRUST`.  Newton
@@ -42,8 +43,11 @@ The method, and why:
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg import cho_factor, cho_solve
 
 from .._errors import ConvergenceError
 from ._kernels import (
@@ -82,15 +86,18 @@ CONTACT_STIFFNESS = 1e6
 CURVATURE_CAP = 0.1
 #: The projection back onto the contacts stops at this mismatch (wall gaps)
 #: or after this many sweeps.
-PROJECT_TOL = 1e-12
-PROJECT_SWEEPS = 200
+PROJECT_TOL = 1e-11
+PROJECT_SWEEPS = 30
 #: A Newton step (positive-definite Hessian) that moves no tip by more than
 #: this (wall gaps) means equilibrium to rounding, whatever the residual.
 ROUNDING_STEP = 1e-11
 #: At equilibrium every contact sits at the contact distance within this
 #: (wall gaps; 1e-7 g0 = 1e-6 nm at the paper's wall gap).
 CONTACT_TOL = 1e-7
-#: Systems of at most this many unknowns are factorised densely.
+#: Augmented-Lagrangian updates per relaxation at most.
+AL_ROUNDS = 8
+#: Systems of at most this many unknowns are factorised densely (LAPACK; above
+#: about 100 unknowns OpenBLAS goes multi-threaded, 100x slower on a busy machine).
 DENSE_MAX = 96
 #: Arrays of at least this many wires relax a snap locally first.
 LOCAL_MIN = 256
@@ -151,10 +158,11 @@ class _System:
         self.set_tensions()
 
     def set_tensions(self) -> None:
+        self.tension = np.zeros(self.key.size)
         t = self.tensions
-        self.tension = np.array([t.get(int(k), 0.0) if c else 0.0
-                                 for k, c in zip(self.key.tolist(), self.contact.tolist(),
-                                                 strict=True)])
+        if t:
+            idx = np.flatnonzero(self.contact)
+            self.tension[idx] = [t.get(k, 0.0) for k in self.key[idx].tolist()]
 
     def springs(self, model: ArrayModel, u: np.ndarray, want_hessian: bool):
         if model.elastica is not None:
@@ -199,6 +207,7 @@ class _Hessian:
             self.a = a
         else:
             self.a = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
+        self._analysis = None
         # the damping is measured against the cantilevers, not the contacts
         self.scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0 if m else 1.0
 
@@ -208,16 +217,34 @@ class _Hessian:
         if self.dense:
             a = self.a + sigma * np.eye(m) if sigma else self.a
             try:
-                c = np.linalg.cholesky(a)
+                factor = cho_factor(a, lower=True, check_finite=False)
             except np.linalg.LinAlgError:
                 return None
-            y = np.linalg.solve(c, rhs.ravel())
-            return np.linalg.solve(c.T, y).reshape(-1, 2)
+            return cho_solve(factor, rhs.ravel(), check_finite=False).reshape(-1, 2)
+        cholmod = _cholmod()
+        if cholmod is not None:
+            if self._analysis is None:
+                self._analysis = cholmod.analyze(self.a, mode="supernodal")
+            try:  # supernodal LL^T: fails exactly when not positive definite
+                factor = self._analysis.cholesky(self.a, beta=sigma)
+            except cholmod.CholmodNotPositiveDefiniteError:
+                return None
+            return factor.solve_A(rhs.ravel()).reshape(-1, 2)
         a = self.a
         if sigma:
             a = a + sp.identity(m, format="csc") * sigma
         lu = _factor(a)
         return None if lu is None else lu.solve(rhs.ravel()).reshape(-1, 2)
+
+
+@functools.cache
+def _cholmod():
+    """scikit-sparse's CHOLMOD module if it is installed (optional), else None."""
+    try:
+        from sksparse import cholmod
+    except ImportError:
+        return None
+    return cholmod
 
 
 def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundles,
@@ -237,22 +264,36 @@ def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundle
     return formed
 
 
-def _update_tensions(model: ArrayModel, u: np.ndarray, system: _System) -> bool:
-    """Augmented-Lagrangian update of the contacts' multipliers at an equilibrium.
+class _Multipliers:
+    """Augmented-Lagrangian updates of the contacts' multipliers at equilibria.
 
     If a contact is off the contact distance by more than :data:`CONTACT_TOL`,
     its multiplier takes up the force its spring carries (``tension +=
-    k_c (r - rest)``), so that relaxing again puts it at the distance; True
-    if any was updated.
+    k_c (r - rest)``), so that relaxing again puts it at the distance.  For a
+    consistent set of contacts the mismatch shrinks by the ratio of the soft
+    to the contact stiffness per update; an over-constrained cluster whose
+    contacts cannot all sit at D0 at once (closed at D0 + CONTACT_EPS) stops
+    improving, and then the updates stop (the mismatch stays below
+    CONTACT_EPS), so the multipliers never run away.
     """
-    gap = system.evaluate(model, u, want_hessian=False)[4]
-    ext = gap[system.contact] - model.d0
-    if ext.size == 0 or float(np.max(np.abs(ext))) <= CONTACT_TOL:
-        return False
-    for k, e in zip(system.key[system.contact].tolist(), ext.tolist(), strict=True):
-        system.tensions[k] = system.tensions.get(k, 0.0) + system.k_c * e
-    system.set_tensions()
-    return True
+
+    def __init__(self):
+        self.rounds = 0
+        self.last = np.inf
+
+    def update(self, model: ArrayModel, u: np.ndarray, system: _System) -> bool:
+        """True if the multipliers were updated (relax again), False if done."""
+        gap = system.evaluate(model, u, want_hessian=False)[4]
+        ext = gap[system.contact] - model.d0
+        worst = float(np.max(np.abs(ext))) if ext.size else 0.0
+        if worst <= CONTACT_TOL or self.rounds >= AL_ROUNDS or worst > 0.5 * self.last:
+            return False
+        self.rounds += 1
+        self.last = worst
+        for k, e in zip(system.key[system.contact].tolist(), ext.tolist(), strict=True):
+            system.tensions[k] = system.tensions.get(k, 0.0) + system.k_c * e
+        system.set_tensions()
+        return True
 
 
 def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
@@ -314,6 +355,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         return info
     model.update_list(u)
     tension: dict[int, float] = {}  # augmented-Lagrangian multiplier of each contact
+    multipliers = _Multipliers()
     system = _System(model, contacts, free, False, tension)
     info.contacts += _register(model, u, system, bundles, contacts, t)
     sigma = sigma_mem = 0.0
@@ -333,7 +375,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 sigma = 0.0
                 continue
             if hess.solve(np.zeros_like(grad), 0.0) is not None:
-                if _update_tensions(model, u, system):
+                if multipliers.update(model, u, system):
                     continue
                 info.converged = True
                 return info
@@ -364,7 +406,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             if system.local:
                 system = _System(model, contacts, free, False, tension)
                 continue
-            if _update_tensions(model, u, system):
+            if multipliers.update(model, u, system):
                 continue
             info.converged = True
             return info

@@ -1,0 +1,180 @@
+"""Tests of the sliding contact model (every wire its own cantilever).
+
+Reference values: the analytic pair snap-in length L* and the lattice
+instability length L_lat (docs/physics.md; condperc.physics), the
+lambda = C L^4 / (E I g0^3.5) invariance, the geometry of touching equal
+cylinders (a 2 x 2 bundle closes into two equilateral triangles), and
+brute-force gaps (scipy.spatial.distance) as the check of every snapshot.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.distance import pdist, squareform
+
+import condperc as cp
+from condperc import physics
+
+PAPER = cp.preset("paper", contact_model="sliding")
+#: The promise of the model: every contact at D0 and no gap below it, within
+#: 1e-3 nm (the issue's bound); the relaxation holds contacts to 1e-7 g0.
+GAP_TOL = 1e-12
+
+
+def _gaps(run: cp.EtchRun, t: float) -> np.ndarray:
+    x = run.tip_positions(t)
+    p = run.params
+    if run.boundary == "periodic":
+        box = np.array([p.cols, p.rows]) * p.pitch
+        d = x[:, None, :] - x[None, :, :]
+        d -= box * np.rint(d / box)
+        dist = np.sqrt((d**2).sum(-1))
+    else:
+        dist = squareform(pdist(x))
+    gaps = dist - 2 * p.radius
+    np.fill_diagonal(gaps, np.inf)
+    return gaps
+
+
+@pytest.mark.parametrize("material", [
+    dict(),                                             # paper, as printed: L* = 213 nm
+    dict(youngs_modulus=78e9, hamaker=1e-20),           # L* = 1196 nm
+    dict(youngs_modulus=78e9, hamaker=2.5e-19),         # gold: L* = 535 nm
+    dict(youngs_modulus=200e9, hamaker=1.5e-19, radius=30e-9, wall_gap=8e-9),  # Ni
+])
+def test_pair_snaps_at_analytic_length(material):
+    base = PAPER.replace(**material)
+    params = base.replace(rows=1, cols=2, boundary="free", length_spread=0.0,
+                          v0=base.pair_snap_in_length, t_max=1.05, dt=0.001)
+    run = cp.simulate_etch(params, rng=0, times=[1.05])
+    assert len(run.contacts) == 1
+    # L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7 (condperc.physics); v0 = L*, so
+    # the snap is at t = 1, caught at the next etch step (0.001)
+    assert 1.0 - 1e-12 <= run.contacts.t_on[0] <= 1.0 + 1.5e-3
+    assert _gaps(run, 1.05)[0, 1] == pytest.approx(params.contact_distance, abs=GAP_TOL)
+
+
+def test_uniform_periodic_lattice_first_contacts_just_after_instability():
+    params = PAPER.replace(rows=6, cols=6, boundary="periodic", length_spread=0.0,
+                           v0=PAPER.lattice_instability_length, t_max=1.1, dt=0.005)
+    run = cp.simulate_etch(params, rng=5, times=[1.1])
+    # L_lat^4 = 3 E I g0^3.5 / (10 C) = (1.13 L*)^4 at t = 1 (v0 = L_lat); the
+    # exactly symmetric lattice needs the kick off its saddle to leave it
+    first = run.contacts.t_on[0]
+    assert 1.0 - 1e-9 <= first <= 1.0 + 0.02
+    # (7/5)^(7/8) / 2^(1/4) = 1.1288 from the two formulas
+    assert PAPER.lattice_instability_length / PAPER.pair_snap_in_length == pytest.approx(
+        1.4**0.875 / 2**0.25, rel=1e-12)
+
+
+def test_two_by_two_bundle_shears_into_a_rhombus_of_two_equilateral_triangles():
+    # four free wires of equal length snap into a square at t = 4.3; the square
+    # of touching cylinders holds while the cantilevers resist its shear, and
+    # at t = 9.3 it shears (the tips slide) until one diagonal touches too: 5
+    # contacts, two equilateral triangles
+    params = PAPER.replace(rows=2, cols=2, boundary="free", length_spread=0.0, t_max=14.0)
+    for seed in range(3):
+        run = cp.simulate_etch(params, rng=seed, times=[9.0, 10.0, 12.0, 14.0])
+        assert run.contacts.count_at(9.0) == 4
+        run = cp.simulate_etch(params, rng=seed, times=[10.0, 12.0, 14.0])
+        assert len(run.contacts) == 5
+        for t in run.times:
+            gaps = _gaps(run, t)
+            e = run.edges(t)
+            assert len(e) == 5
+            np.testing.assert_allclose(gaps[e[:, 0], e[:, 1]], params.contact_distance,
+                                       atol=GAP_TOL)
+            x = run.tip_positions(t)
+            for a, b, c in _triangles(e):
+                for p, q, r in ((a, b, c), (b, c, a), (c, a, b)):
+                    v1, v2 = x[q] - x[p], x[r] - x[p]
+                    cos = v1 @ v2 / np.linalg.norm(v1) / np.linalg.norm(v2)
+                    assert np.degrees(np.arccos(cos)) == pytest.approx(60.0, abs=0.1)
+        # and the triangles stay rigid: from t = 10 to 14 nothing changes
+        assert run.contacts.count_at(10.0) == 5
+
+
+def _triangles(edges):
+    es = {tuple(sorted(e)) for e in edges.tolist()}
+    nodes = sorted({n for e in es for n in e})
+    out = []
+    for a in nodes:
+        for b in nodes:
+            for c in nodes:
+                if a < b < c and {(a, b), (b, c), (a, c)} <= es:
+                    out.append((a, b, c))
+    assert len(out) == 2
+    return out
+
+
+def test_welded_square_stays_square():
+    # the comparison model: rigid bundles keep their square packing (no shear)
+    params = PAPER.replace(rows=2, cols=2, boundary="free", length_spread=0.0, t_max=14.0,
+                           contact_model="welded")
+    run = cp.simulate_etch(params, rng=0, times=[14.0])
+    assert len(run.contacts) == 4  # the four sides (zipping), no diagonal
+
+
+def test_stiffer_wires_clump_later_by_lambda_scaling():
+    # lambda = C L^4 / (E I g0^3.5): E x 16 is undone by L x 2, i.e. t x 2
+    base = PAPER.replace(rows=6, cols=6, boundary="free", t_max=10.0, dt=0.1)
+    stiff = base.replace(youngs_modulus=16 * base.youngs_modulus, t_max=20.0, dt=0.2)
+    a = cp.simulate_etch(base, rng=2, times=np.arange(1.0, 11.0))
+    b = cp.simulate_etch(stiff, rng=2, times=2 * np.arange(1.0, 11.0))
+    assert len(a.contacts) > 5
+    np.testing.assert_array_equal(a.contacts.i, b.contacts.i)
+    np.testing.assert_array_equal(a.contacts.j, b.contacts.j)
+    np.testing.assert_allclose(b.contacts.t_on, 2 * a.contacts.t_on, rtol=1e-12)
+    np.testing.assert_allclose(b.displacements, a.displacements, atol=1e-15)
+
+
+@pytest.fixture(scope="module", params=["rigid", "free", "periodic", "lattice"])
+def sliding_run(request):
+    boundary = "rigid" if request.param == "lattice" else request.param
+    neighbours = "lattice" if request.param == "lattice" else "geometric"
+    params = PAPER.replace(rows=10, cols=10, boundary=boundary, neighbours=neighbours,
+                           t_max=16.0)
+    return cp.simulate_etch(params, rng=11)
+
+
+def test_snapshot_invariants(sliding_run):
+    run = sliding_run
+    p = run.params
+    assert len(run.contacts) > 10
+    for k, t in enumerate(run.times):
+        assert run.converged[k]
+        lmax = p.v0 * t * run.length_factors.max()
+        unit = physics.cantilever_stiffness(lmax, p.radius, p.youngs_modulus) * p.wall_gap
+        # at tolerance, or at the rounding floor of the contacts' stiff springs
+        # (k_c up to 1e7 k_ref times a length known to 1e-13 g0: a Newton step of
+        # < 1e-11 g0 on a positive-definite Hessian, _sliding.ROUNDING_STEP)
+        assert run.residual[k] <= 1e-5 * unit
+        gaps = _gaps(run, t)
+        # the model's bound: no gap below D0 by more than 1e-3 nm, every contact
+        # at D0 within 1e-3 nm (1e-4 g0: contacts close at D0 + CONTACT_EPS, and
+        # an over-constrained close-packed cluster keeps that mismatch)
+        assert gaps.min() >= p.contact_distance - 1e-12
+        e = run.edges(t)
+        if len(e):
+            assert np.abs(gaps[e[:, 0], e[:, 1]] - p.contact_distance).max() <= 1e-12
+        if run.boundary == "rigid":
+            r, c = np.divmod(np.arange(run.n_wires), run.cols)
+            ring = (r == 0) | (c == 0) | (r == run.rows - 1) | (c == run.cols - 1)
+            assert np.all(run.displacements[k][ring] == 0.0)
+
+
+def test_sliding_clusters_merge_where_welded_bundles_do_not():
+    # the physics the model is for: at t = 16 (paper preset, 10 x 10, free) the
+    # welded bundles stay small squares, the sliding ones merge into larger
+    # clusters (means over 4 paired seeds, same lengths in both models; measured
+    # 51 against 34 wires in the largest cluster)
+    base = cp.preset("paper", rows=10, cols=10, boundary="free", t_max=16.0)
+    largest = {}
+    for model in ("welded", "sliding"):
+        sizes = []
+        for seed in range(4):
+            run = cp.simulate_etch(base.replace(contact_model=model), rng=seed, times=[16.0])
+            sizes.append(cp.cluster_stats(run.edges(16.0), 10, 10, boundary="free").largest)
+        largest[model] = np.mean(sizes)
+    assert largest["sliding"] > 1.3 * largest["welded"]
