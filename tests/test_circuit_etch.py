@@ -18,8 +18,10 @@ from condperc.cli.main import main
 
 @pytest.fixture(scope="module")
 def run():
-    # an 8 x 8 free array of the paper preset; seed 2 spans before t = 13
-    return condperc.simulate_etch(condperc.preset("paper", rows=8, cols=8, boundary="free"),
+    # an 8 x 8 free array of the paper preset, welded bundles (the subject here is
+    # the circuit); seed 2 spans before t = 13
+    return condperc.simulate_etch(condperc.preset("paper", rows=8, cols=8, boundary="free",
+                                                  contact_model="welded"),
                                   rng=2)
 
 

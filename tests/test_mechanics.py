@@ -18,7 +18,7 @@ import condperc as cp
 from condperc import physics
 from condperc.mechanics import _relax
 
-PAPER = cp.preset("paper")
+PAPER = cp.preset("paper", contact_model="welded")
 #: Stated tolerance on gaps: no gap below the contact distance by more than
 #: this, and every contact at the contact distance within it (metres).
 #: It is _relax.CONTACT_EPS (1e-4 wall gaps = 0.001 nm), far below 0.05 nm.
@@ -373,8 +373,8 @@ def test_zipping_closes_a_two_by_two_bundle():
 def test_gold_preset_is_the_paper_preset_on_the_same_time_axis():
     # the gold preset matches v0 so that lambda(t) = C L^4 / (E I g0^3.5) equals the
     # paper's at every t (condperc._params._onset_matched_v0): the same clumping
-    paper = cp.preset("paper", rows=8, cols=8, t_max=10.0)
-    gold = cp.preset("gold", rows=8, cols=8, t_max=10.0)
+    paper = cp.preset("paper", contact_model="welded", rows=8, cols=8, t_max=10.0)
+    gold = cp.preset("gold", contact_model="welded", rows=8, cols=8, t_max=10.0)
     a, b = cp.simulate_etch(paper, rng=3), cp.simulate_etch(gold, rng=3)
     assert len(a.contacts) > 5
     np.testing.assert_array_equal(a.contacts.i, b.contacts.i)

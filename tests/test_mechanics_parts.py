@@ -20,7 +20,7 @@ from condperc.mechanics._model import ArrayModel
 
 
 def _model_with_list(rows, cols, seed, boundary="rigid"):
-    params = cp.preset("paper", rows=rows, cols=cols, boundary=boundary)
+    params = cp.preset("paper", contact_model="welded", rows=rows, cols=cols, boundary=boundary)
     rng = np.random.default_rng(seed)
     model = ArrayModel(params, rng.uniform(0.85, 1.0, rows * cols))
     u = rng.normal(0.0, 0.6, (model.n, 2))  # tips well off their sites
@@ -134,7 +134,7 @@ def test_subset_keeps_units_and_freezes_the_halo():
 
 
 def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
-    params = cp.preset("paper", rows=64, cols=64, t_max=5.5)
+    params = cp.preset("paper", contact_model="welded", rows=64, cols=64, t_max=5.5)
     assert params.n_wires >= _relax.EXTRACT_MIN
     calls = []
     original = _relax._relax_part
@@ -178,7 +178,7 @@ def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch
             raise
 
     monkeypatch.setattr(_relax, "_relax_part", spy)
-    params = cp.preset("paper", rows=10, cols=10, t_max=8.0)
+    params = cp.preset("paper", contact_model="welded", rows=10, cols=10, t_max=8.0)
     run = cp.simulate_etch(params, rng=3)
     assert failed, "no part ran out of iterations"
     # the array clumps regardless: p(8) is about 0.45 in 10 x 10 paper-preset
@@ -212,7 +212,7 @@ def test_a_failed_part_leaves_the_other_regions_to_parts(monkeypatch):
         return original(model, u, bundles, t, contacts, rng, tol, region, info)
 
     monkeypatch.setattr(_relax, "_relax_part", flaky)
-    run = cp.simulate_etch(cp.preset("paper", rows=12, cols=12, t_max=8.0), rng=3)
+    run = cp.simulate_etch(cp.preset("paper", contact_model="welded", rows=12, cols=12, t_max=8.0), rng=3)
     assert run.converged.all() and len(run.contacts) > 50
     # some step (one relaxation) cut out a part after two had failed
     assert any(len(a.split("F", 2)) == 3 and a.split("F", 2)[2] for a in attempts.values()), \

@@ -12,7 +12,7 @@ from condperc.experiment._seeds import root_seed_sequence, run_seeds
 def test_localised_relaxation_with_every_bundle_fixed():
     # 6 x 6 rigid array, run 2 of seed 1: a localised relaxation whose region held
     # no free bundle raised IndexError (found by `condperc paper --size 6`).
-    params = cp.preset("paper", rows=6, cols=6)
+    params = cp.preset("paper", contact_model="welded", rows=6, cols=6)
     seed = run_seeds(root_seed_sequence(1), 3)[2]
     run = cp.simulate_etch(params, rng=np.random.default_rng(seed))
     assert run.converged.all()
@@ -38,7 +38,7 @@ def test_regions_already_at_equilibrium_do_not_stall_the_relaxation(monkeypatch)
     monkeypatch.setattr(_relax, "_region", quiet_region)
     monkeypatch.setattr(_relax, "MAX_ITERATIONS", 400)
     monkeypatch.setattr(_relax, "ITERATIONS_PER_WIRE", 0)
-    params = cp.preset("paper", rows=10, cols=10, t_max=7.0)
+    params = cp.preset("paper", contact_model="welded", rows=10, cols=10, t_max=7.0)
     run = cp.simulate_etch(params, rng=4)
     assert chosen, "no damped step chose a region"
     assert run.converged.all() and len(run.contacts) > 20  # p(7) ~ 0.4 (README)
@@ -64,7 +64,7 @@ def test_newton_steps_below_the_energy_noise_are_taken(tag):
     from condperc.mechanics._model import ArrayModel
     from condperc.mechanics._relax import ContactLog, _part_bundles, relax
 
-    params = cp.preset("paper", rows=1000, cols=1000)
+    params = cp.preset("paper", contact_model="welded", rows=1000, cols=1000)
     s = np.random.default_rng(1).uniform(1.0 - params.length_spread, 1.0, params.n_wires)
     with np.load(STALLED_PARTS, allow_pickle=False) as z:
         case = {k[len(tag) + 1:]: z[k] for k in z.files if k.startswith(tag + "_")}
