@@ -14,11 +14,15 @@ APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev chromium-headless-shel
 
 .PHONY: run test setup system-packages clean
 
-RUNS    ?= 100
+# The paper's constants and its 20 x 20 array with sliding contacts (the
+# default model).  Nothing spans within the paper's window t <= 13, so the
+# etch goes on to t = 20, where P_span has risen and G(t) with it.
+RUNS    ?= 50
 WORKERS ?= 2
+T_MAX   ?= 20
 
 run: setup
-	$(VENV)/bin/condperc run --preset paper --runs $(RUNS) --workers $(WORKERS) --rng 1 --out $(OUT)
+	$(VENV)/bin/condperc run --preset paper --set t_max=$(T_MAX) --runs $(RUNS) --workers $(WORKERS) --rng 1 --out $(OUT)
 
 test: setup
 	$(VENV)/bin/ruff check condperc tests benchmarks examples

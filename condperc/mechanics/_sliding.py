@@ -296,6 +296,24 @@ class _Multipliers:
         return True
 
 
+class _Path:
+    """Trial points of one line search: ``a`` along the step, back on the contacts."""
+
+    def __init__(self, model, u, system, active, u0, d, ci, cj, r0, dr):
+        self.model, self.u, self.system, self.active = model, u, system, active
+        self.u0, self.d, self.ci, self.cj, self.r0, self.dr = u0, d, ci, cj, r0, dr
+
+    def at(self, a: float) -> np.ndarray:
+        """Move to ``a`` (in place); the gaps of the system's pairs there."""
+        model, u = self.model, self.u
+        u[self.active] = self.u0 + a * self.d
+        # a straight step along a contact's tangent stretches it at second
+        # order: slide the tips back to the lengths the step predicts
+        project_contacts(self.ci, self.cj, self.system.row, model.sites, u, model.box[0],
+                         model.box[1], self.r0 + a * self.dr, PROJECT_TOL, PROJECT_SWEEPS)
+        return self.system.evaluate(model, u, want_hessian=False)[4]
+
+
 def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
                    cj: np.ndarray, d: np.ndarray):
     """Centre distance of each contact and its rate of change along the step ``d``."""
@@ -430,31 +448,24 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         is_open = ~system.contact
         crossing = model.d0 * (1.0 - 1e-9)
 
-        def trial(a: float) -> np.ndarray:
-            """Move to ``a`` along the step, back onto the contact circles; open gaps."""
-            u[active] = u0 + a * d
-            # a straight step along a contact's tangent stretches it at second
-            # order: slide the tips back to the lengths the step predicts
-            project_contacts(ci, cj, system.row, model.sites, u, model.box[0],
-                             model.box[1], r0 + a * dr, PROJECT_TOL, PROJECT_SWEEPS)
-            return system.evaluate(model, u, want_hessian=False)[4]
+        path = _Path(model, u, system, active, u0, d, ci, cj, r0, dr)
 
         for _ in range(40):  # backtracking line search with contact events
             first = float(frac.min()) if frac.size else np.inf
             hit = first <= alpha
             step = first if hit else alpha
-            gap_t = trial(step)
+            gap_t = path.at(step)
             if np.any(is_open & (gap_t < crossing)):
                 # the projection closed an open pair: bisect to where it touches
                 lo, hi = 0.0, step
                 while hi - lo > 1e-13 * step:
                     mid = 0.5 * (lo + hi)
-                    if np.any(is_open & (trial(mid) < crossing)):
+                    if np.any(is_open & (path.at(mid) < crossing)):
                         hi = mid
                     else:
                         lo = mid
                 step = lo
-                gap_t = trial(step)
+                gap_t = path.at(step)
             e_t = system.energy(model, u)
             closed = is_open & (gap_t < model.d0 + CONTACT_EPS)
             hit = hit or bool(closed.any())
