@@ -12,6 +12,11 @@ The pipeline (each step exact):
 4. solve the reduced Laplacian, source at ``V`` and sink at 0, by sparse
    Cholesky with an AMD or nested-dissection ordering, by spectral PCG for
    nearly complete lattices, or by AMG-CG when very large (:mod:`._linalg`);
+   when the block's conductances span more than
+   :data:`._exact.SPREAD_LIMIT`, where Cholesky's pivots and the potential
+   differences next to the electrodes lose every digit, steps 3-6 are
+   replaced by a star-mesh elimination in positive arithmetic
+   (:mod:`._exact`), accurate at any ratio of resistances;
 5. recover the potentials of the nodes removed in step 3 (each is an
    interpolation between two nodes kept longer), in reverse order of
    elimination, and give every node of a part cut off in step 2 the
@@ -26,11 +31,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .._errors import CondpercError
+from .._errors import CondpercError, ConvergenceError
+from ._exact import SPREAD_LIMIT, positive_elimination
 from ._linalg import METHODS, spd_solve
 from ._network import ResistorNetwork
 from ._reduce import current_block, merge_parallel, series_parallel, undo_series
-from ._solution import CircuitSolution, kcl_check
+from ._solution import KCL_TOLERANCE, CircuitSolution, kcl_check
 
 __all__ = ["kirchhoff_solve", "reduced_size"]
 
@@ -161,6 +167,60 @@ def reduced_size(net: ResistorNetwork) -> dict[str, int]:
             "reduced_resistors": int(ur.size), "unknowns": max(int(nodes.size) - 2, 0)}
 
 
+def _fill_hanging(phi, r, n, s, k) -> None:
+    """Give every node of a part cut off in step 2 the potential of its cut vertex."""
+    hu, hv = r["hanging"]
+    if hu.size == 0:
+        return
+    in_block = np.zeros(n, dtype=bool)
+    ub, vb, _ = r["block"]
+    in_block[ub] = in_block[vb] = True
+    in_block[[s, k]] = True
+    adj = sp.coo_matrix((np.ones(hu.size), (hu, hv)), shape=(n, n))
+    _, lab = connected_components(adj, directed=False)
+    cut = np.flatnonzero(in_block)
+    lab_phi = np.full(lab.max() + 1, np.nan)
+    lab_phi[lab[cut]] = phi[cut]
+    hang = np.zeros(n, dtype=bool)
+    hang[hu] = hang[hv] = True
+    hang &= ~in_block
+    phi[hang] = lab_phi[lab[hang]]
+
+
+def _exact_solve(net: ResistorNetwork, r: dict, voltage: float) -> CircuitSolution:
+    """Steps 4-6 by positive elimination (:mod:`._exact`), for widely spread conductances.
+
+    The conductance is the ``s-k`` conductance left after eliminating the
+    block; branch currents come from the elimination's potential
+    differences, and Kirchhoff's current law is checked relative to the
+    largest of them.
+    """
+    n, s, k = net.n_nodes, net.source, net.sink
+    ub, vb, gb = r["block"]
+    in_block = np.zeros(n, dtype=bool)
+    in_block[ub] = in_block[vb] = True
+    eu, ev = net.edges[:, 0], net.edges[:, 1]
+    # two blocks share at most one node: an edge with both ends in this one belongs to it
+    inside = in_block[eu] & in_block[ev]
+    conductance, nodes, pot, diff = positive_elimination(ub, vb, gb, s, k, voltage,
+                                                         net.edges[inside])
+    phi = np.full(n, np.nan)
+    phi[nodes] = pot
+    _fill_hanging(phi, r, n, s, k)
+    currents = np.zeros(net.n_resistors)
+    currents[inside] = net.conductance[inside] * diff
+    net_out = np.bincount(eu, currents, n) - np.bincount(ev, currents, n)
+    net_out[[s, k]] = 0.0
+    residual = float(np.abs(net_out).max())
+    scale = float(np.abs(currents).max())
+    if not residual <= KCL_TOLERANCE * scale:
+        raise ConvergenceError(
+            f"Kirchhoff current law residual {residual:.3g} A exceeds "
+            f"{KCL_TOLERANCE:g} of the largest branch current {scale:.3g} A")
+    return CircuitSolution(conductance, conductance * voltage, voltage, phi, currents, residual,
+                           "kirchhoff", "positive-elimination", int(nodes.size) - 2)
+
+
 def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
                     method: str = "auto") -> CircuitSolution:
     """Solve ``net`` with condperc's sparse Kirchhoff solver.
@@ -198,6 +258,9 @@ def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
         currents, _, residual, _ = kcl_check(net, phi, voltage)
         return CircuitSolution(0.0, 0.0, voltage, phi, currents, residual,
                                "kirchhoff", "no path", 0)
+    gb = r["block"][2]
+    if gb.size and float(gb.max()) > SPREAD_LIMIT * float(gb.min()):
+        return _exact_solve(net, r, voltage)
     known = np.zeros(n, dtype=bool)
     known[[s, k]] = True
     phi[s], phi[k] = voltage, 0.0
@@ -205,22 +268,14 @@ def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
     coords = _lattice_coords(net, ur, vr)
     n_unknowns, used = _dirichlet_solve(n, ur, vr, gr, known, phi, method, coords)
     undo_series(phi, r["steps"])
-    hu, hv = r["hanging"]
-    if hu.size:
-        in_block = np.zeros(n, dtype=bool)
-        ub, vb, _ = r["block"]
-        in_block[ub] = in_block[vb] = True
-        in_block[[s, k]] = True
-        adj = sp.coo_matrix((np.ones(hu.size), (hu, hv)), shape=(n, n))
-        _, lab = connected_components(adj, directed=False)
-        cut = np.flatnonzero(in_block)
-        lab_phi = np.full(lab.max() + 1, np.nan)
-        lab_phi[lab[cut]] = phi[cut]
-        hang = np.zeros(n, dtype=bool)
-        hang[hu] = hang[hv] = True
-        hang &= ~in_block
-        phi[hang] = lab_phi[lab[hang]]
-    currents, current, residual, _ = kcl_check(net, phi, voltage)
-    conductance = current / voltage
+    _fill_hanging(phi, r, n, s, k)
+    currents, _, residual, _ = kcl_check(net, phi, voltage)
+    # the current into the sink, summed over the reduced resistors that reach it: each
+    # term is g * (phi - 0) with phi between 0 and V, so nothing cancels (at the source,
+    # g * (V - phi) loses every digit when phi is within eps * V of V)
+    at_sink = (ur == k) | (vr == k)
+    other = np.where(ur[at_sink] == k, vr[at_sink], ur[at_sink])
+    conductance = float(np.sum(gr[at_sink] * (phi[other] / voltage)))
+    current = conductance * voltage  # a Python float: inf, not a warning, past 1.8e308
     return CircuitSolution(conductance, current, voltage, phi, currents, residual,
                            "kirchhoff", used, n_unknowns)

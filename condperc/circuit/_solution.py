@@ -47,7 +47,8 @@ class CircuitSolution:
         ``"kirchhoff"`` or ``"ngspice"``.
     method : str
         How it was solved, e.g. ``"cholmod+nd"``, ``"splu"``, ``"amg-cg"``,
-        ``"exact"`` (nothing left to factorise), ``"no path"``,
+        ``"exact"`` (nothing left to factorise), ``"positive-elimination"``
+        (conductances spread over more than 6 decades), ``"no path"``,
         ``"ngspice-shared"`` or ``"ngspice-batch"``.
     n_unknowns : int
         Size of the linear system that was solved (after reductions for

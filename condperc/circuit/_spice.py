@@ -47,6 +47,8 @@ import threading
 from pathlib import Path
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .._errors import BackendUnavailableError, CondpercError, ConvergenceError
 from ._netlist import _live_nodes, _node_names, deck_text, transient_deck_text
@@ -195,12 +197,22 @@ def _voltage(vectors: dict[str, np.ndarray], name: str) -> float:
     return float(vectors[key][-1])
 
 
+def _joined(net: ResistorNetwork) -> bool:
+    """Whether some path of resistors joins the electrodes."""
+    n = net.n_nodes
+    adj = coo_matrix((np.ones(net.n_resistors), (net.edges[:, 0], net.edges[:, 1])),
+                     shape=(n, n))
+    _, lab = connected_components(adj, directed=False)
+    return bool(lab[net.source] == lab[net.sink])
+
+
 def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
                   mode: str = "shared") -> CircuitSolution:
     """Solve ``net`` with ngspice on a deck regenerated from it.
 
     Returns a :class:`CircuitSolution` with ``backend="ngspice"``; nodes
-    joined to neither electrode (left out of the deck) get NaN potentials.
+    joined to neither electrode (left out of the deck) get NaN potentials,
+    and the conductance is exactly 0 when no path joins the electrodes.
     """
     text = deck_text(net, bias=voltage, comments=False)
     vectors = run_deck(text, mode=mode)
@@ -212,6 +224,8 @@ def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
     if "i(vbias)" not in vectors:
         raise ConvergenceError("ngspice returned no current for vbias")
     delivered = 0.0 - float(vectors["i(vbias)"][-1])  # 0.0 - x: no -0.0
+    if not _joined(net):
+        delivered = 0.0  # ngspice reports round-off (e.g. -7.3e-16 A) for an open circuit
     currents, _, residual, _ = kcl_check(net, phi, voltage)
     n_unknowns = int(np.count_nonzero(live)) - 1
     return CircuitSolution(delivered / voltage, delivered, voltage, phi, currents, residual,

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
+
+from .._errors import CondpercError
 
 HELP = "solve a SPICE resistor deck: conductance, source current and voltage"
 
@@ -24,8 +27,12 @@ def run(args) -> int:
     out = {"conductance_S": sol.conductance, "current_A": sol.current,
            "voltage_V": sol.voltage, "backend": sol.backend, "method": sol.method,
            "source": deck.source_name}
+    for key in ("conductance_S", "current_A", "voltage_V"):
+        if not math.isfinite(out[key]):  # JSON has no NaN or Infinity; nor has a measurement
+            raise CondpercError(f"{key} is {out[key]!r}: outside the float64 range "
+                                "(about 1.8e308); scale the deck's voltage or resistances")
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
     else:
         for key in ("conductance_S", "current_A", "voltage_V"):
             print(f"{key:14s} {out[key]!r}")
