@@ -35,16 +35,26 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
 
 def params_from_args(args):
     """The :class:`~condperc.Params` that ``--preset``, ``--config`` and ``--set`` describe."""
-    from .._params import load_params, preset
+    from ..experiment._sweep import point_params
 
-    overrides = parse_overrides(args.overrides)
+    return point_params(base_from_args(args), parse_overrides(args.overrides))
+
+
+def base_from_args(args):
+    """What ``--preset`` or ``--config`` names: a preset name, or the file's :class:`Params`.
+
+    ``run`` and ``sweep`` build their parameters from it with
+    :func:`condperc.experiment._sweep.point_params`, so a sweep point is
+    what ``run`` builds from the same preset and settings.
+    """
+    from .._params import load_params
+
     if args.config:
         if args.preset:
             raise ParameterError("--preset: give either --preset or --config, not both "
                                  "(a config file may name its preset)")
-        base = load_params(args.config)
-        return base.replace(**overrides) if overrides else base
-    return preset(args.preset or "paper", **overrides)
+        return load_params(args.config)
+    return args.preset or "paper"
 
 
 def _int_at_least(minimum: int, name: str):

@@ -8,7 +8,7 @@ HELP = "run the experiment for every combination of --set key=v1,v2,... values"
 
 
 def add_arguments(parser):
-    parser.add_argument("--preset", default="paper", help="base preset (paper)")
+    parser.add_argument("--preset", default=None, help="base preset: paper (default) or gold")
     parser.add_argument("--config", metavar="FILE.toml", default=None, help="base parameters")
     parser.add_argument("--set", dest="grid", metavar="KEY=V1,V2,...", action="append",
                         default=[], required=True, help="values of one swept parameter")
@@ -36,11 +36,11 @@ def parse_grid(items):
 
 
 def run(args) -> int:
-    from .._params import load_params, preset
     from ..experiment import run_sweep
+    from ._common import base_from_args
     from .run import _client
 
-    base = load_params(args.config) if args.config else preset(args.preset)
+    base = base_from_args(args)
     grid = parse_grid(args.grid)
     from ..experiment._sweep import sweep_points
 

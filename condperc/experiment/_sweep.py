@@ -8,15 +8,45 @@ import re
 from pathlib import Path
 
 from .._errors import ParameterError
-from .._params import Params
+from .._params import Params, preset
 from ._engine import run_experiment
 
-__all__ = ["run_sweep", "sweep_points"]
+__all__ = ["point_params", "run_sweep", "sweep_points"]
 
 
-def sweep_points(base: Params, grid: dict[str, list]) -> list[tuple[dict, Params]]:
+def point_params(base: Params | str, changes: dict) -> Params:
+    """The parameters of one point: ``base`` with ``changes``, as ``condperc run`` builds them.
+
+    Parameters
+    ----------
+    base : Params or str
+        A preset name (``"paper"``, ``"gold"``): the point is
+        ``preset(base, **changes)``, so a ``material`` takes that metal's
+        constants and the gold preset re-matches ``v0`` to the changed
+        geometry, exactly as ``condperc run --preset base --set ...``.  A
+        :class:`Params` (a ``--config`` file): the point is
+        ``base.replace(**changes)``, as ``condperc run --config``.
+    changes : dict
+        Field names to values (strings with units allowed).
+
+    Raises
+    ------
+    ParameterError
+        For a bad value, or a ``material`` change on a :class:`Params`
+        base (which would change the label and none of the constants).
+    """
+    if isinstance(base, str):
+        return preset(base, **changes)
+    if "material" in changes:
+        raise ParameterError("material: changing it on a parameter file would change only the "
+                             "label; use --preset gold --set material=...")
+    return base.replace(**changes) if changes else base
+
+
+def sweep_points(base: Params | str, grid: dict[str, list]) -> list[tuple[dict, Params]]:
     """Every combination of the grid's values, validated before anything runs.
 
+    ``base`` is a preset name or a :class:`Params` (see :func:`point_params`).
     Returns ``(changes, params)`` pairs in the order of
     :func:`itertools.product` over the keys as given.
     """
@@ -28,7 +58,7 @@ def sweep_points(base: Params, grid: dict[str, list]) -> list[tuple[dict, Params
     points = []
     for combo in itertools.product(*grid.values()):
         changes = dict(zip(grid, combo, strict=True))
-        points.append((changes, base.replace(**changes)))
+        points.append((changes, point_params(base, changes)))
     return points
 
 
@@ -38,10 +68,13 @@ def _folder_name(index: int, changes: dict) -> str:
     return f"point-{index:03d}_{text}"[:120]
 
 
-def run_sweep(base: Params, grid: dict[str, list], *, runs: int, rng=1,
+def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
               out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
               progress: bool = True, figures: bool = False):
     """Run one experiment per grid point; return the combined summary table.
+
+    ``base`` is a preset name or a :class:`Params`; each point is built by
+    :func:`point_params`, as ``condperc run`` would build it.
 
     Every point uses the same root seed (common random numbers), so that
     differences between points are not blurred by different random draws.
