@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_npz", "atomic_write_text", "make_folder"]
+__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_npz", "atomic_write_text", "make_folder",
+           "refuse_links"]
 
 #: Glob of the temporary files :func:`atomic_path` creates.
 TEMPORARY_GLOB = ".*.tmp*"
@@ -79,3 +80,18 @@ def make_folder(path: str | os.PathLike) -> Path:
         raise InputFileError(f"{path}: cannot write the output folder "
                              f"({exc.strerror or exc})") from None
     return path
+
+
+def refuse_links(folder: str | os.PathLike, names) -> None:
+    """Raise a one-line InputFileError if any ``folder / name`` is a symbolic link.
+
+    condperc follows no link inside an output folder: a ``contacts`` folder
+    that points elsewhere would have files outside the folder overwritten.
+    """
+    from ._errors import InputFileError
+
+    for name in names:
+        path = Path(folder, name)
+        if path.is_symlink():
+            raise InputFileError(f"{path}: is a symbolic link; condperc follows no link "
+                                 "inside an output folder (replace it by a real folder or file)")

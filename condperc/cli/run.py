@@ -20,6 +20,8 @@ def add_arguments(parser):
                         help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    parser.add_argument("--force", action="store_true",
+                        help="accept fewer --runs than the --out folder holds")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -64,7 +66,8 @@ def run(args) -> int:
     try:
         result = run_experiment(params, runs=args.runs, rng=args.rng, backend=args.backend,
                                 workers=args.workers, client=client, out=args.out,
-                                progress=not args.quiet, figures=not args.no_figures)
+                                progress=not args.quiet, figures=not args.no_figures,
+                                force=args.force)
     finally:
         if client is not None:
             client.close()

@@ -19,6 +19,8 @@ def add_arguments(parser):
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None)
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
     parser.add_argument("--figures", action="store_true", help="draw each point's figures")
+    parser.add_argument("--force", action="store_true",
+                        help="accept fewer --runs than the point folders hold")
     parser.add_argument("--quiet", action="store_true")
 
 
@@ -49,7 +51,7 @@ def run(args) -> int:
     try:
         table = run_sweep(base, grid, runs=args.runs, rng=args.rng, out=args.out,
                           workers=args.workers, client=client, backend=args.backend,
-                          progress=not args.quiet, figures=args.figures)
+                          progress=not args.quiet, figures=args.figures, force=args.force)
     finally:
         if client is not None:
             client.close()

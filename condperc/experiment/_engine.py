@@ -211,6 +211,7 @@ def run_experiment(
     out: str | os.PathLike | None = None,
     progress: bool = True,
     figures: bool = True,
+    force: bool = False,
 ) -> ExperimentResult:
     """Run the virtual etch-conductance experiment on an ensemble of arrays.
 
@@ -239,6 +240,10 @@ def run_experiment(
         Show a progress bar on stderr.
     figures : bool
         With ``out``, also draw the figures.
+    force : bool
+        With ``out``, accept fewer ``runs`` than the folder's experiment
+        has (its summary, runs.nc and figures are then rewritten from the
+        first ``runs`` runs; the other runs' files stay for a later resume).
 
     Returns
     -------
@@ -267,7 +272,8 @@ def run_experiment(
 
     from . import _output, _scheduler
 
-    store = _output.RunStore.open(out, params, root, times, int(runs), backend) if out else None
+    store = (_output.RunStore.open(out, params, root, times, int(runs), backend, force=force)
+             if out else None)
     done = store.finished() if store else {}
     todo = [k for k in range(runs) if k not in done]
     records: dict[int, dict[str, np.ndarray]] = dict(done)

@@ -28,7 +28,14 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import CondpercError, InputFileError
-from .._io import TEMPORARY_GLOB, atomic_path, atomic_write_npz, atomic_write_text, make_folder
+from .._io import (
+    TEMPORARY_GLOB,
+    atomic_path,
+    atomic_write_npz,
+    atomic_write_text,
+    make_folder,
+    refuse_links,
+)
 from .._params import Params, save_params
 from .._version import __version__
 from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
@@ -36,6 +43,8 @@ from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
 __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_interval"]
 
 MANIFEST = "manifest.json"
+#: What condperc writes in an output folder (none of them may be a symbolic link).
+OWN_NAMES = (MANIFEST, "params.toml", "summary.csv", "runs.nc", "contacts", "runs", "figures")
 
 
 def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> dict:
@@ -53,11 +62,19 @@ class RunStore:
         self.runs = runs
 
     @classmethod
-    def open(cls, out, params, root, times, runs, backend) -> RunStore:
-        """Create ``out`` or reopen it to resume; refuse a folder of another experiment."""
+    def open(cls, out, params, root, times, runs, backend, *, force: bool = False) -> RunStore:
+        """Create ``out`` or reopen it to resume; refuse a folder of another experiment.
+
+        Also refused: symbolic links among condperc's files and subfolders,
+        and (unless ``force``) fewer runs than the folder's experiment has,
+        which would replace its summary, runs.nc and figures by those of
+        fewer runs.
+        """
         path = Path(out)
         identity = _identity(params, root, times, backend)
         try:
+            if path.is_dir():
+                refuse_links(path, OWN_NAMES)
             old = cls._inspect(path)
         except OSError as exc:  # e.g. a folder that may not be listed
             raise InputFileError(f"{path}: cannot read the output folder "
@@ -68,6 +85,14 @@ class RunStore:
                 f"{path}: holds an experiment with other settings ({diff}); "
                 "choose another --out folder"
             )
+        stored = old.get("runs") if old is not None else None
+        if (not force and isinstance(stored, int) and not isinstance(stored, bool)
+                and runs < stored):
+            finished = sum(1 for _ in path.glob("runs/run-[0-9][0-9][0-9][0-9][0-9].npz"))
+            raise CondpercError(
+                f"{path}: holds an experiment of {stored} runs ({finished} finished); "
+                f"--runs {runs} would replace its summary, runs.nc and figures by those of "
+                f"{runs} (give --force to do that, or choose another --out folder)")
         for sub in ("", "contacts", "runs", "figures"):
             make_folder(path / sub)
         if not os.access(path, os.W_OK):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import re
 from pathlib import Path
@@ -68,9 +69,58 @@ def _folder_name(index: int, changes: dict) -> str:
     return f"point-{index:03d}_{text}"[:120]
 
 
+SWEEP_MANIFEST = "sweep.json"
+
+
+def _open_sweep_folder(out: Path, identity: dict, folders: list[str]) -> None:
+    """Create ``out`` or reopen a sweep folder of the same sweep; refuse anything else.
+
+    A non-empty folder without :data:`SWEEP_MANIFEST` holds someone else's
+    files (its ``sweep.csv`` would be replaced); one with a manifest of
+    another sweep would get a table of other points.  Links are not
+    followed (see :func:`condperc._io.refuse_links`).
+    """
+    from .._errors import CondpercError, InputFileError
+    from .._io import atomic_write_text, make_folder, refuse_links
+
+    try:
+        if out.exists() and not out.is_dir():
+            raise InputFileError(f"{out}: exists and is not a folder")
+        if out.is_dir():
+            refuse_links(out, [SWEEP_MANIFEST, "sweep.csv", *folders])
+            manifest = out / SWEEP_MANIFEST
+            if manifest.exists():
+                try:
+                    old = json.loads(manifest.read_text(encoding="utf-8"))
+                except (OSError, ValueError) as exc:
+                    raise InputFileError(f"{manifest}: unreadable sweep manifest "
+                                         f"({' '.join(str(exc).split())})") from None
+                if not isinstance(old, dict) or old.get("identity") != identity:
+                    raise CondpercError(f"{out}: holds a sweep with other settings; "
+                                        "choose another --out folder")
+                return
+            if any(out.iterdir()):
+                raise CondpercError(f"{out}: is not empty and is not a condperc sweep folder "
+                                    f"(no {SWEEP_MANIFEST}); choose another --out folder")
+    except OSError as exc:
+        raise InputFileError(f"{out}: cannot read the output folder "
+                             f"({exc.strerror or exc})") from None
+    make_folder(out)
+    atomic_write_text(out / SWEEP_MANIFEST, json.dumps(dict(identity=identity), indent=1))
+
+
+def _sweep_identity(base, grid, rng, backend) -> dict:
+    from ._seeds import root_seed_sequence
+
+    root = root_seed_sequence(rng)
+    return dict(base=base if isinstance(base, str) else base.to_dict(),
+                grid={k: [str(v) for v in vals] for k, vals in grid.items()},
+                seed=str(root.entropy), spawn_key=list(root.spawn_key), backend=backend)
+
+
 def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
               out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
-              progress: bool = True, figures: bool = False):
+              progress: bool = True, figures: bool = False, force: bool = False):
     """Run one experiment per grid point; return the combined summary table.
 
     ``base`` is a preset name or a :class:`Params`; each point is built by
@@ -80,7 +130,9 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     differences between points are not blurred by different random draws.
     Each point's folder is a complete experiment folder (and resumes like
     one); ``out/sweep.csv`` holds all their summaries, one row per point and
-    etch time, with a column per swept key.
+    etch time, with a column per swept key; ``out/sweep.json`` marks the
+    folder as this sweep's (a folder with other files, or of another
+    sweep, is refused).  ``force``: as for :func:`run_experiment`.
     """
     import pandas as pd
 
@@ -88,16 +140,18 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
 
     points = sweep_points(base, grid)
     out = Path(out)
+    folders = [_folder_name(index, changes) for index, (changes, _) in enumerate(points)]
+    _open_sweep_folder(out, _sweep_identity(base, grid, rng, backend), folders)
     frames = []
-    for index, (changes, params) in enumerate(points):
+    for (changes, params), folder in zip(points, folders, strict=True):
         result = run_experiment(params, runs=runs, rng=rng, backend=backend, workers=workers,
-                                client=client, out=out / _folder_name(index, changes),
-                                progress=progress, figures=figures)
+                                client=client, out=out / folder, progress=progress,
+                                figures=figures, force=force)
         frame = result.summary.copy()
         for pos, (key, value) in enumerate(changes.items()):
             frame.insert(pos, key, getattr(params, key))
             frame.insert(pos + 1, f"{key}_given", str(value))
-        frame.insert(0, "point", index)
+        frame.insert(0, "point", len(frames))
         frames.append(frame)
     table = pd.concat(frames, ignore_index=True)
     with atomic_path(out / "sweep.csv") as tmp:
