@@ -283,6 +283,8 @@ def run_experiment(
     # need not share a file system)
     ckpt = ({k: str(store.etch_checkpoint_path(k)) for k in todo}
             if store and client is None else {})
+    if ckpt:
+        store.discard_bad_etch_checkpoints(todo, params)
     for rec in _scheduler.execute(params, seeds, times, todo, backend=backend,
                                   workers=workers, client=client, progress=progress,
                                   total=int(runs), initial=len(done), checkpoints=ckpt):

@@ -15,13 +15,16 @@ Layout of ``DIR``::
 Every file is written to a temporary name in the same folder and renamed
 into place, so an interrupted experiment never leaves a partial file that a
 later run would take as complete.  Run K counts as finished when
-``runs/run-K.npz`` exists; running the same experiment again resumes.
+``runs/run-K.npz`` exists and verifies (checksum, run index, seed, and the
+hash of ``contacts/run-K.npz``; see :mod:`._checkpoints`); running the same
+experiment again resumes, and computes again any run whose files fail.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 from pathlib import Path
 
@@ -38,7 +41,17 @@ from .._io import (
 )
 from .._params import Params, save_params
 from .._version import __version__
+from ._checkpoints import (
+    checkpoint_arrays,
+    contacts_hash,
+    etch_checkpoint_problem,
+    file_sha256,
+    read_checkpoint,
+    run_seed_text,
+)
 from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
+
+_LOG = logging.getLogger("condperc")
 
 __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_interval"]
 
@@ -56,10 +69,13 @@ def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> d
 class RunStore:
     """Checkpoints of one experiment in its output folder."""
 
-    def __init__(self, path: Path, identity: dict, runs: int):
+    def __init__(self, path: Path, identity: dict, runs: int, root=None,
+                 shapes: dict | None = None):
         self.path = path
         self.identity = identity
         self.runs = runs
+        self.root = root
+        self.shapes = shapes or {}
 
     @classmethod
     def open(cls, out, params, root, times, runs, backend, *, force: bool = False) -> RunStore:
@@ -97,7 +113,10 @@ class RunStore:
             make_folder(path / sub)
         if not os.access(path, os.W_OK):
             raise InputFileError(f"{path}: cannot write the output folder (not writable)")
-        store = cls(path, identity, runs)
+        bins = size_bins(params.n_wires)
+        shapes = {**{name: (len(times),) for name in VARIABLES},
+                  **{name: (len(times), bins) for name in SIZE_VARIABLES}}
+        store = cls(path, identity, runs, root, shapes)
         store._clean_temporaries()
         atomic_write_text(path / MANIFEST, json.dumps(
             dict(condperc=__version__, identity=identity, runs=runs), indent=1))
@@ -138,24 +157,51 @@ class RunStore:
     def contacts_path(self, k: int) -> Path:
         return self.path / "contacts" / f"run-{k:05d}.npz"
 
+    def _seed_text(self, k: int) -> str:
+        root = self.root
+        return run_seed_text(np.random.SeedSequence(root.entropy,
+                                                    spawn_key=(*root.spawn_key, k)))
+
     def finished(self) -> dict[int, dict[str, np.ndarray]]:
-        """Per-time values of every finished run (index < runs)."""
+        """Per-time values of every finished run (index < runs) whose checkpoint verifies.
+
+        A checkpoint that fails (see :mod:`._checkpoints`) is reported in one
+        line on the ``condperc`` logger and its run is left to be computed
+        again; it is never used.
+        """
         done = {}
         for k in range(self.runs):
             p = self._stats_path(k)
-            if p.exists() and self.contacts_path(k).exists():
-                try:
-                    with np.load(p, allow_pickle=False) as data:
-                        done[k] = {name: data[name] for name in (*VARIABLES, *SIZE_VARIABLES)}
-                except (OSError, ValueError, KeyError) as exc:
-                    raise InputFileError(f"{p}: damaged checkpoint ({exc}); delete it to "
-                                         "re-run that run") from None
+            if not (p.exists() or p.is_symlink()):
+                continue
+            values, reason = read_checkpoint(p, self.contacts_path(k), k, self._seed_text(k),
+                                             self.shapes)
+            if values is None:
+                _LOG.warning("%s: damaged checkpoint (%s); run %d is computed again",
+                             p, reason, k)
+                continue
+            done[k] = values
         return done
 
+    def discard_bad_etch_checkpoints(self, ks, params: Params) -> None:
+        """Remove, with a one-line report, unfinished-etch states that cannot be resumed from."""
+        for k in ks:
+            p = self.etch_checkpoint_path(k)
+            if not (p.exists() or p.is_symlink()):
+                continue
+            reason = etch_checkpoint_problem(p, params.to_dict())
+            if reason is not None:
+                _LOG.warning("%s: damaged etch checkpoint (%s); run %d starts its etch again",
+                             p, reason, k)
+                with contextlib.suppress(FileNotFoundError):
+                    p.unlink()
+
     def save_run(self, rec: RunRecord) -> None:
-        # contacts first: a stats file is the mark of a finished run
-        rec.run.save(self.contacts_path(rec.k))
-        atomic_write_npz(self._stats_path(rec.k), rec.values)
+        # contacts first: a stats file is the mark of a finished run, and holds their hash
+        contacts = self.contacts_path(rec.k)
+        rec.run.save(contacts)
+        atomic_write_npz(self._stats_path(rec.k), checkpoint_arrays(
+            rec.values, rec.k, self._seed_text(rec.k), file_sha256(contacts)))
 
     def load_run(self, k: int):
         from ..mechanics import load_run
@@ -273,6 +319,12 @@ def open_result_run(folder, k: int):
     path = folder / "contacts" / f"run-{k:05d}.npz"
     if not path.exists():
         raise InputFileError(f"{folder}: has no run {k} (no {path.name})")
+    stats = folder / "runs" / path.name
+    recorded = contacts_hash(stats) if stats.is_file() else None
+    if recorded is None or path.is_symlink() or recorded != file_sha256(path):
+        raise InputFileError(f"{path}: not verified by {stats.name} (damaged, changed or "
+                             "unfinished); run the experiment on the folder again to "
+                             "compute it again")
     from .._params import params_from_dict
 
     params = params_from_dict(info["params"])

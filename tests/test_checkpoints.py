@@ -1,0 +1,149 @@
+"""Verified checkpoints (issue 20, item 4): a damaged or foreign one is reported and recomputed.
+
+The reference is the same experiment run cleanly: after any damage, the
+resumed folder must hold byte-identical summary.csv and the same runs.nc
+values (runs are seeded per index, so a recomputed run is the same run).
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from condperc.cli.main import main
+from condperc.experiment._checkpoints import checkpoint_arrays
+
+# 5 x 5 free arrays to t = 20: every run conducts by the end (mean G 10.8 mS)
+ARGS = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
+        "--quiet", "--no-figures", "--runs", "6", "--rng", "11"]
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    out = tmp_path_factory.mktemp("clean") / "out"
+    assert main(["run", *ARGS, "--out", str(out)]) == 0
+    return out
+
+
+def _values(folder):
+    with xr.open_dataset(folder / "runs.nc") as ds:
+        return {name: ds[name].values.copy() for name in ds.data_vars}
+
+
+def _truncate(p, folder):
+    p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
+
+
+def _flip(p, folder):
+    data = bytearray(p.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    p.write_bytes(bytes(data))
+
+
+def _empty(p, folder):
+    p.write_bytes(b"")
+
+
+def _swap(p, folder):  # the issue: run-00004's stats copied over run-00003's
+    shutil.copyfile(folder / "runs" / "run-00004.npz", p)
+
+
+def _wrong_shape(p, folder):
+    # a well-formed checkpoint of run 3 with the right index, seed, hashes and a
+    # valid checksum, but conductance over 2 times instead of 20
+    with np.load(p, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files if not k.startswith("_")}
+        seed, sha = str(data["_seed"]), str(data["_contacts_sha256"])
+    arrays["conductance_S"] = arrays["conductance_S"][:2]
+    with open(p, "wb") as fh:
+        np.savez(fh, **checkpoint_arrays(arrays, 3, seed, sha))
+
+
+def _foreign_zip(p, folder):
+    with zipfile.ZipFile(p, "w") as zf:
+        zf.writestr("readme.txt", "not a checkpoint")
+
+
+DAMAGE = {"truncate": (_truncate, "unreadable"), "flip": (_flip, ""),
+          "empty": (_empty, "an empty file"),
+          "swap": (_swap, "it belongs to run 4, not run 3"),
+          "wrong_shape": (_wrong_shape, "conductance_S has shape (2,), expected (20,)"),
+          "foreign_zip": (_foreign_zip, "not a condperc checkpoint")}
+
+
+CASES = [(how, "runs") for how in DAMAGE] + [
+    (how, "contacts") for how in DAMAGE if how != "wrong_shape"]  # contacts: the etch's format
+
+
+@pytest.mark.parametrize("how, where", CASES)
+def test_damaged_checkpoint_is_reported_and_recomputed(clean, tmp_path, caplog, how, where):
+    folder = tmp_path / "out"
+    shutil.copytree(clean, folder)
+    damage, reason = DAMAGE[how]
+    if where == "contacts" and how == "swap":
+        shutil.copyfile(folder / "contacts" / "run-00004.npz",
+                        folder / "contacts" / "run-00003.npz")
+        reason = "contacts/run-00003.npz does not match it"
+    elif where == "contacts":
+        damage(folder / "contacts" / "run-00003.npz", folder)
+        reason = "contacts/run-00003.npz does not match it"
+    else:
+        damage(folder / "runs" / "run-00003.npz", folder)
+    with caplog.at_level(logging.WARNING, logger="condperc"):
+        assert main(["run", *ARGS, "--out", str(folder)]) == 0
+    (record,) = caplog.records
+    message = record.getMessage()
+    assert "run-00003.npz: damaged checkpoint" in message and reason in message
+    assert "run 3 is computed again" in message and "\n" not in message
+    assert (folder / "summary.csv").read_bytes() == (clean / "summary.csv").read_bytes()
+    got, want = _values(folder), _values(clean)
+    assert got.keys() == want.keys() and want["conductance_S"][:, -1].min() > 0
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name])
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="condperc"):  # repaired: nothing to report
+        assert main(["run", *ARGS, "--out", str(folder)]) == 0
+    assert not caplog.records
+
+
+def test_damaged_etch_state_is_reported_and_the_etch_restarts(clean, tmp_path, caplog):
+    folder = tmp_path / "out"
+    shutil.copytree(clean, folder)
+    (folder / "runs" / "run-00003.npz").unlink()
+    (folder / "runs" / "run-00003.etch.npz").write_bytes(b"PK\x03\x04 truncated")
+    with caplog.at_level(logging.WARNING, logger="condperc"):
+        assert main(["run", *ARGS, "--out", str(folder)]) == 0
+    (record,) = caplog.records
+    assert "run-00003.etch.npz: damaged etch checkpoint (unreadable" in record.getMessage()
+    assert not (folder / "runs" / "run-00003.etch.npz").exists()
+    assert (folder / "summary.csv").read_bytes() == (clean / "summary.csv").read_bytes()
+
+
+def test_netlist_of_a_damaged_run_is_one_line(clean, tmp_path, capsys):
+    # before: a truncated contacts file was accepted on resume and broke netlist later
+    folder = tmp_path / "out"
+    shutil.copytree(clean, folder)
+    _truncate(folder / "contacts" / "run-00003.npz", folder)
+    deck = tmp_path / "run3.cir"
+    assert main(["netlist", str(folder), "--run", "3", "--t", "3", "-o", str(deck)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "run-00003.npz: not verified" in err
+    assert not deck.exists()
+
+
+def test_report_is_one_line_on_stderr(clean, tmp_path):
+    folder = tmp_path / "out"
+    shutil.copytree(clean, folder)
+    _flip(folder / "runs" / "run-00002.npz", folder)
+    proc = subprocess.run([sys.executable, "-m", "condperc", "run", *ARGS, "--out", str(folder)],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(str(folder / "runs" / "run-00002.npz"))
