@@ -13,6 +13,7 @@ by it.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import secrets
 from collections.abc import Iterator
@@ -33,19 +34,40 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
     The file is flushed to disk before the rename, so what a reader finds under
     ``path`` is complete even after a power cut, whoever wrote it (numpy,
-    pandas, netCDF, matplotlib).
+    pandas, netCDF, matplotlib).  Any OSError (a missing or read-only folder,
+    a folder in the way, a full disk, a name too long) becomes a one-line
+    :class:`~condperc.InputFileError` naming ``path``, with the temporary
+    file removed.
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
-    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+    # the name is cut so that a long (but valid) file name still leaves room for the rest
+    tmp = path.with_name(f".{path.name[:150]}.{os.getpid()}.{secrets.token_hex(4)}"
+                         f".tmp{path.suffix[:20]}")
+    try:
+        if path.is_dir():
+            raise IsADirectoryError(errno.EISDIR, "it is a folder; give a file name")
+        os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+    except OSError as exc:
+        raise _cannot_write(path, exc) from None
     try:
         yield tmp
         _sync(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(exc, OSError):  # a missing or read-only folder, a full disk, ...
+            raise _cannot_write(path, exc) from None
         raise
+
+
+def _cannot_write(path: Path, why) -> Exception:
+    """The one-line InputFileError for a file that cannot be written (nothing is left)."""
+    from ._errors import InputFileError
+
+    if isinstance(why, OSError):
+        why = why.strerror or " ".join(str(why).split())
+    return InputFileError(f"{path}: cannot write ({why})")
 
 
 def _sync(path: Path) -> None:

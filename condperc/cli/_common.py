@@ -75,5 +75,16 @@ def _int_at_least(minimum: int, name: str):
     return convert
 
 
+def non_empty_path(text: str) -> str:
+    """An argparse type: a non-empty path (``--out ""`` is refused before any work)."""
+    import argparse
+
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a path, got {text!r}")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError("expected a path, got one with a NUL byte")
+    return text
+
+
 positive_int = _int_at_least(1, "positive")
 non_negative_int = _int_at_least(0, "non-negative")

@@ -72,7 +72,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        sys.stdout.flush()  # here, so that a closed pipe is met inside the try
+        return status
+    except BrokenPipeError:
+        return _reader_gone()
     except CondpercError as exc:
         if args.traceback:
             raise
@@ -81,6 +85,22 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"condperc {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _reader_gone() -> int:
+    """The reader of stdout went away (``condperc audit | head``): stop quietly.
+
+    stdout is pointed at /dev/null so that the interpreter's last flush at
+    exit does not raise again; the status is the shell's for SIGPIPE.
+    """
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a file descriptor (captured)
+        pass
+    return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,6 +9,8 @@ draws are used, so solving the deck gives the conductance stored in
 
 from __future__ import annotations
 
+from ._common import non_empty_path
+
 HELP = "write the SPICE deck of a saved etch run or of run K of an experiment folder"
 
 
@@ -18,7 +20,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--run", type=int, default=None, metavar="K",
                         help="run index within an experiment folder")
     parser.add_argument("--t", type=float, default=None, help="etch time of the .op deck")
-    parser.add_argument("-o", "--output", required=True, help="deck to write")
+    parser.add_argument("-o", "--output", type=non_empty_path, required=True, help="deck to write")
     parser.add_argument("--transient", action="store_true",
                         help="one .tran deck of the whole etch, contacts as switches")
     parser.add_argument("--bias", type=float, default=None,

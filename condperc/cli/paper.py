@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import non_negative_int, positive_int
+from ._common import non_empty_path, non_negative_int, positive_int
 
 HELP = "reproduce the paper's study (Figs. 4-8, exponents) and write a report"
 
@@ -30,7 +30,7 @@ def add_arguments(parser):
                         help="boundary of the finite-size-scaling ensembles (free)")
     parser.add_argument("--fss-t-max", type=float, default=30.0,
                         help="last etch time of the finite-size-scaling ensembles (30)")
-    parser.add_argument("--out", default="paper", help="report folder (paper)")
+    parser.add_argument("--out", type=non_empty_path, default="paper", help="report folder (paper)")
     parser.add_argument("--rng", type=non_negative_int, default=1)
     parser.add_argument("--workers", type=positive_int, default=None)
     parser.add_argument("--quiet", action="store_true")

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import sys
 
-from ._common import add_param_arguments, non_negative_int, params_from_args, positive_int
+from ._common import (
+    add_param_arguments,
+    non_empty_path,
+    non_negative_int,
+    params_from_args,
+    positive_int,
+)
 
 HELP = "run the virtual etch experiment: an ensemble of etch runs, P_span(t), G(t), I(t)"
 
@@ -13,7 +19,7 @@ def add_arguments(parser):
     add_param_arguments(parser)
     parser.add_argument("--runs", type=positive_int, default=100, help="ensemble size (100)")
     parser.add_argument("--rng", type=non_negative_int, default=1, help="root seed (1)")
-    parser.add_argument("--out", default="out", help="output folder (out)")
+    parser.add_argument("--out", type=non_empty_path, default="out", help="output folder (out)")
     parser.add_argument("--workers", type=positive_int, default=None,
                         help="local worker processes (default: serial)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
@@ -52,7 +58,7 @@ def _client(address):
             "--scheduler needs dask.distributed: pip install 'condperc[distributed]'") from None
     try:
         return Client(address, timeout="10s")
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:  # ValueError: a bad address
         from .._errors import CondpercError
 
         raise CondpercError(f"--scheduler: cannot reach {address} ({exc})") from None

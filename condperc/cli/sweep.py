@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import non_negative_int, positive_int
+from ._common import non_empty_path, non_negative_int, positive_int
 
 HELP = "run the experiment for every combination of --set key=v1,v2,... values"
 
@@ -14,7 +14,7 @@ def add_arguments(parser):
                         default=[], required=True, help="values of one swept parameter")
     parser.add_argument("--runs", type=positive_int, default=100)
     parser.add_argument("--rng", type=non_negative_int, default=1)
-    parser.add_argument("--out", default="sweep")
+    parser.add_argument("--out", type=non_empty_path, default="sweep")
     parser.add_argument("--workers", type=positive_int, default=None)
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None)
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")

@@ -263,6 +263,8 @@ def run_experiment(
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ParameterError(f"workers: must be a positive integer, got {workers!r}")
+    if out is not None and not str(out).strip():
+        raise ParameterError("out: an empty folder name; give a folder (or None for no files)")
     if params.boundary == "periodic":
         raise ParameterError("boundary: a periodic array has no electrodes; the experiment "
                              "needs 'rigid' or 'free'")

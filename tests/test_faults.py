@@ -1,0 +1,144 @@
+"""Faults end in one line and exit status 2, with nothing half-written (issue 20, item 7).
+
+Covered here: a closed stdout pipe, an empty --out, netlist -o to paths
+that cannot be written (missing folder, a file as folder, a folder as the
+file, a name too long, a read-only folder), a malformed --scheduler
+address and a full disk.  The read-only folder and the full disk are a
+small tmpfs mounted for the test when running as root (as CI does);
+elsewhere the read-only folder is a chmod and the full disk is skipped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import condperc
+from condperc.cli.main import main
+
+ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+
+
+def _one_line(capsys):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def _status(argv):
+    try:
+        return main(argv)
+    except SystemExit as exc:  # argparse refusals
+        return exc.code
+
+
+@contextlib.contextmanager
+def _tmpfs(path: Path, options: str):
+    """A tmpfs at ``path`` for the duration (root only); skip where it cannot be mounted."""
+    if not ROOT or shutil.which("mount") is None:
+        pytest.skip("mounting a small tmpfs needs root")
+    path.mkdir()
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)],
+                          capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here ({proc.stderr.strip()})")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", str(path)], check=False)
+
+
+def test_closed_stdout_pipe_is_not_a_traceback():
+    # `condperc audit | head -1`: the reader is gone before condperc writes
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
+    proc = subprocess.Popen([sys.executable, "-m", "condperc", "audit"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 141  # the shell's status for SIGPIPE
+    assert err == ""
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "--set", "rows=4"], ["sweep", "--set", "rows=4,5"], ["paper"],
+])
+def test_empty_out_is_refused_before_any_work(tmp_path, monkeypatch, capsys, command):
+    # before: run computed the whole ensemble, then failed on Path(None) / "summary.csv"
+    monkeypatch.chdir(tmp_path)
+    assert _status([*command, "--out", ""]) == 2
+    assert "--out: expected a path, got ''" in _one_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_run_experiment_refuses_an_empty_out():
+    with pytest.raises(condperc.CondpercError, match="out: an empty folder name"):
+        condperc.run_experiment(condperc.preset("paper", rows=4, cols=4), runs=1, out="")
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("run") / "run.npz"
+    params = condperc.preset("paper", rows=4, cols=4, boundary="free", t_max=20)
+    condperc.simulate_etch(params, rng=3).save(path)
+    return path
+
+
+def _netlist(saved_run, target):
+    return _status(["netlist", str(saved_run), "--t", "20", "-o", str(target)])
+
+
+@pytest.mark.parametrize("where, reason", [
+    ("missing/deck.cir", "No such file or directory"),
+    ("a_file/deck.cir", "Not a directory"),
+    ("a_folder", "it is a folder; give a file name"),
+    ("d" * 300 + ".cir", "File name too long"),
+])
+def test_netlist_to_a_path_that_cannot_be_written(tmp_path, capsys, saved_run, where, reason):
+    (tmp_path / "a_file").write_text("mine\n")
+    (tmp_path / "a_folder").mkdir()
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert _netlist(saved_run, tmp_path / where) == 2
+    err = _one_line(capsys)
+    assert f"cannot write ({reason})" in err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before  # no temporary file left
+    assert (tmp_path / "a_file").read_text() == "mine\n"
+
+
+def test_netlist_into_a_read_only_folder(tmp_path, capsys, saved_run):
+    if ROOT:  # root writes through permissions: a read-only mount
+        ctx, reason = _tmpfs(tmp_path / "ro", "ro,size=64k"), "Read-only file system"
+    else:
+        ctx, reason = contextlib.nullcontext(tmp_path / "ro"), "Permission denied"
+        (tmp_path / "ro").mkdir()
+        (tmp_path / "ro").chmod(0o555)
+    with ctx as folder:
+        assert _netlist(saved_run, folder / "deck.cir") == 2
+        assert f"cannot write ({reason})" in _one_line(capsys)
+        assert list(folder.iterdir()) == []
+
+
+def test_bad_scheduler_address_is_one_line(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert _status(["run", "--set", "rows=4", "--set", "cols=4", "--runs", "1", "--quiet",
+                    "--out", str(out), "--scheduler", "nonsense"]) == 2
+    err = _one_line(capsys)
+    assert "--scheduler: cannot reach nonsense (missing port number" in err
+    assert not out.exists()
+
+
+def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
+    # a 64 KiB tmpfs fills up during the run (measured: at run 3's contacts file)
+    with _tmpfs(tmp_path / "small", "size=64k") as disk:
+        out = disk / "out"
+        assert _status(["run", "--set", "rows=5", "--set", "cols=5", "--set", "boundary=free",
+                        "--set", "t_max=20", "--runs", "6", "--quiet", "--out", str(out)]) == 2
+        err = _one_line(capsys)
+        assert "cannot write (No space left on device)" in err
+        assert [p for p in disk.rglob(".*")] == []  # no temporary file survives
