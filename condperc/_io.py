@@ -21,11 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["TEMPORARY_GLOB", "atomic_path", "atomic_write_npz", "atomic_write_text", "make_folder",
-           "refuse_links"]
+__all__ = ["LOCK_NAME", "TEMPORARY_GLOB", "FolderLock", "atomic_path", "atomic_write_npz",
+           "atomic_write_text", "make_folder", "refuse_links"]
 
 #: Glob of the temporary files :func:`atomic_path` creates.
 TEMPORARY_GLOB = ".*.tmp*"
+#: The lock file of an output folder (see :class:`FolderLock`).
+LOCK_NAME = ".lock"
 
 
 @contextlib.contextmanager
@@ -117,3 +119,71 @@ def refuse_links(folder: str | os.PathLike, names) -> None:
         if path.is_symlink():
             raise InputFileError(f"{path}: is a symbolic link; condperc follows no link "
                                  "inside an output folder (replace it by a real folder or file)")
+
+
+class FolderLock:
+    """An advisory lock on an output folder: ``flock`` on ``FOLDER/.lock``.
+
+    One condperc process at a time writes a folder.  The holder writes its
+    pid into the file; a second process is refused in one line naming that
+    pid, before it touches anything (in particular before the start-up
+    removal of temporary files, which are then known to belong to a process
+    that has ended).  The kernel drops the lock when the holder exits,
+    however it exits, so a kill -9 leaves no stale lock.  The file itself
+    stays (removing it would let two processes lock two different files).
+    Without ``fcntl`` (Windows) the lock is a no-op.
+    """
+
+    def __init__(self, folder: str | os.PathLike):
+        self.folder = Path(folder)
+        self._fd: int | None = None
+
+    def acquire(self) -> FolderLock:
+        """Take the lock (creating the lock file), or raise naming the holder's pid."""
+        fd = self._open(create=True)
+        if fd is not None:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            self._fd = fd
+        return self
+
+    def probe(self) -> None:
+        """Raise, naming the holder, if another process holds the lock; create nothing."""
+        fd = self._open(create=False)
+        if fd is not None:
+            os.close(fd)
+
+    def _open(self, *, create: bool) -> int | None:
+        from ._errors import CondpercError
+
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover (not POSIX)
+            return None
+        path = self.folder / LOCK_NAME
+        if not create and not (path.exists() or path.is_symlink()):
+            return None
+        try:
+            fd = os.open(path, os.O_RDWR | (os.O_CREAT if create else 0) | os.O_NOFOLLOW, 0o666)
+        except OSError as exc:
+            raise _cannot_write(path, exc) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            raise CondpercError(f"{self.folder}: in use by another condperc process (pid "
+                                f"{holder[:20]}); wait for it to end or choose another "
+                                "--out folder") from None
+        return fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None
+
+    def __enter__(self) -> FolderLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()

@@ -141,4 +141,4 @@ def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
                         "--set", "t_max=20", "--runs", "6", "--quiet", "--out", str(out)]) == 2
         err = _one_line(capsys)
         assert "cannot write (No space left on device)" in err
-        assert [p for p in disk.rglob(".*")] == []  # no temporary file survives
+        assert list(disk.rglob(".*.tmp*")) == []  # no temporary file survives

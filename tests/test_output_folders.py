@@ -100,3 +100,79 @@ def test_sweep_point_folder_link_is_refused(tmp_path, capsys):
     assert _sweep(out, "--runs", "2") == 2
     assert "is a symbolic link" in _one_line(capsys)
     assert _snapshot(tmp_path / "moved") == before
+
+
+HOLDER = """
+import fcntl, os, sys
+fd = os.open(sys.argv[1], os.O_RDWR | os.O_CREAT, 0o666)
+fcntl.flock(fd, fcntl.LOCK_EX)
+os.ftruncate(fd, 0)
+os.write(fd, f"{os.getpid()}\\n".encode())
+print("locked", flush=True)
+sys.stdin.read()
+"""
+
+
+@pytest.fixture
+def holder(tmp_path):
+    """A process holding the lock of tmp_path / "out" until the test ends."""
+    import subprocess
+    import sys
+
+    folder = tmp_path / "out"
+    folder.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", HOLDER, str(folder / ".lock")],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "locked"
+    yield folder, proc
+    if not proc.stdin.closed:
+        proc.stdin.close()
+    proc.wait(timeout=30)
+    proc.stdout.close()
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_a_locked_folder_is_refused_naming_the_holder(holder, capsys, command):
+    folder, proc = holder
+    live = folder / ".summary.csv.99999.0badcafe.tmp.csv"  # the holder's file being written
+    live.write_text("half")
+    argv = (["run", *SMALL, "--no-figures", "--runs", "1"] if command == "run" else
+            ["sweep", "--set", "rows=4", "--set", "cols=4", "--set", "t_max=2", "--runs", "1",
+             "--quiet"])
+    assert main([*argv, "--out", str(folder)]) == 2
+    err = _one_line(capsys)
+    assert f"in use by another condperc process (pid {proc.pid})" in err
+    assert live.read_text() == "half"  # not cleaned away under a live holder
+    assert sorted(p.name for p in folder.iterdir()) == [".lock", live.name]
+    proc.stdin.close()
+    proc.wait(timeout=30)
+    assert main([*argv, "--out", str(folder)]) == 0  # the holder ended: its file is stale
+    assert not live.exists()
+
+
+def test_two_processes_on_one_folder(tmp_path, capsys):
+    # the issue: a second process started 7 s later deleted the first's temporary file
+    # (the first crashed), and --runs 20 beside --runs 10 left a manifest of 10 beside
+    # a summary of 20
+    import subprocess
+    import sys
+    import time
+
+    folder = tmp_path / "out"
+    args = ["run", "--set", "rows=5", "--set", "cols=5", "--set", "boundary=free",
+            "--set", "t_max=20", "--quiet", "--no-figures"]
+    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "40",
+                              "--out", str(folder)], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE, text=True)
+    lock = folder / ".lock"
+    deadline = time.monotonic() + 120
+    while not (lock.exists() and lock.read_text().strip()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert lock.read_text().strip() == str(first.pid)
+    assert main([*args, "--runs", "10", "--out", str(folder)]) == 2
+    assert f"(pid {first.pid})" in _one_line(capsys)
+    assert first.wait(timeout=600) == 0
+    with first.stderr:
+        assert first.stderr.read() == ""
+    assert json.loads((folder / "manifest.json").read_text())["runs"] == 40
+    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {40}

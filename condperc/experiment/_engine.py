@@ -272,10 +272,23 @@ def run_experiment(
     root = root_seed_sequence(rng)
     seeds = run_seeds(root, int(runs))
 
-    from . import _output, _scheduler
+    from . import _output
 
     store = (_output.RunStore.open(out, params, root, times, int(runs), backend, force=force)
              if out else None)
+    try:
+        return _ensemble(params, seeds, times, int(runs), root, store, backend=backend,
+                         workers=workers, client=client, progress=progress, figures=figures)
+    finally:
+        if store:
+            store.close()  # the folder's lock
+
+
+def _ensemble(params, seeds, times, runs, root, store, *, backend, workers, client, progress,
+              figures) -> ExperimentResult:
+    """Run the runs not yet in ``store`` (None: no folder) and assemble the result."""
+    from . import _output, _scheduler
+
     done = store.finished() if store else {}
     todo = [k for k in range(runs) if k not in done]
     records: dict[int, dict[str, np.ndarray]] = dict(done)
@@ -304,7 +317,7 @@ def run_experiment(
     mean_timings = ({key: float(np.mean([t[key] for t in timings])) for key in timings[0]}
                     if timings else {})
     result = ExperimentResult(params, int(root.entropy), times, dataset, summary,
-                              mean_timings, Path(out) if out else None, example)
+                              mean_timings, store.path if store else None, example)
     if store:
         store.finalize(result, figures=figures)
     return result

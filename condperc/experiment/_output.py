@@ -23,6 +23,7 @@ experiment again resumes, and computes again any run whose files fail.
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import json
 import logging
 import os
@@ -32,7 +33,9 @@ import numpy as np
 
 from .._errors import CondpercError, InputFileError
 from .._io import (
+    LOCK_NAME,
     TEMPORARY_GLOB,
+    FolderLock,
     atomic_path,
     atomic_write_npz,
     atomic_write_text,
@@ -81,15 +84,50 @@ class RunStore:
     def open(cls, out, params, root, times, runs, backend, *, force: bool = False) -> RunStore:
         """Create ``out`` or reopen it to resume; refuse a folder of another experiment.
 
-        Also refused: symbolic links among condperc's files and subfolders,
-        and (unless ``force``) fewer runs than the folder's experiment has,
-        which would replace its summary, runs.nc and figures by those of
-        fewer runs.
+        Also refused: a folder another condperc process is writing (see
+        :class:`condperc._io.FolderLock`; the lock is held until
+        :meth:`close`), symbolic links among condperc's files and
+        subfolders, and (unless ``force``) fewer runs than the folder's
+        experiment has, which would replace its summary, runs.nc and
+        figures by those of fewer runs.
         """
         path = Path(out)
         identity = _identity(params, root, times, backend)
+        cls._check(path, identity, runs, force)  # refuse before creating anything
+        for sub in ("", "contacts", "runs", "figures"):
+            make_folder(path / sub)
+        if not os.access(path, os.W_OK):
+            raise InputFileError(f"{path}: cannot write the output folder (not writable)")
+        lock = FolderLock(path).acquire()
         try:
-            if path.is_dir():
+            # again: another process may have written before the lock was ours
+            cls._check(path, identity, runs, force, locked=True)
+            bins = size_bins(params.n_wires)
+            shapes = {**{name: (len(times),) for name in VARIABLES},
+                      **{name: (len(times), bins) for name in SIZE_VARIABLES}}
+            store = cls(path, identity, runs, root, shapes)
+            store._lock = lock
+            # under the lock, every temporary file is one of a process that has ended
+            store._clean_temporaries()
+            atomic_write_text(path / MANIFEST, json.dumps(
+                dict(condperc=__version__, identity=identity, runs=runs), indent=1))
+        except BaseException:
+            lock.release()
+            raise
+        return store
+
+    def close(self) -> None:
+        """Release the folder's lock (the experiment is written)."""
+        lock = getattr(self, "_lock", None)
+        if lock is not None:
+            lock.release()
+
+    @classmethod
+    def _check(cls, path: Path, identity: dict, runs: int, force: bool, *,
+               locked: bool = False) -> None:
+        try:
+            if path.is_dir() and not locked:
+                FolderLock(path).probe()  # a folder in use: say so, whatever it holds
                 refuse_links(path, OWN_NAMES)
             old = cls._inspect(path)
         except OSError as exc:  # e.g. a folder that may not be listed
@@ -109,18 +147,6 @@ class RunStore:
                 f"{path}: holds an experiment of {stored} runs ({finished} finished); "
                 f"--runs {runs} would replace its summary, runs.nc and figures by those of "
                 f"{runs} (give --force to do that, or choose another --out folder)")
-        for sub in ("", "contacts", "runs", "figures"):
-            make_folder(path / sub)
-        if not os.access(path, os.W_OK):
-            raise InputFileError(f"{path}: cannot write the output folder (not writable)")
-        bins = size_bins(params.n_wires)
-        shapes = {**{name: (len(times),) for name in VARIABLES},
-                  **{name: (len(times), bins) for name in SIZE_VARIABLES}}
-        store = cls(path, identity, runs, root, shapes)
-        store._clean_temporaries()
-        atomic_write_text(path / MANIFEST, json.dumps(
-            dict(condperc=__version__, identity=identity, runs=runs), indent=1))
-        return store
 
     @staticmethod
     def _inspect(path: Path) -> dict | None:
@@ -138,8 +164,15 @@ class RunStore:
             if not isinstance(old, dict):
                 raise InputFileError(f"{manifest}: unreadable manifest (not a JSON object)")
             return old
-        if any(path.iterdir()):
-            raise CondpercError(f"{path}: is not empty and is not a condperc output folder")
+        # a folder condperc created and was stopped in before its manifest: the lock,
+        # temporary files and empty subfolders
+        leftover = {LOCK_NAME, "contacts", "runs", "figures"}
+        for entry in path.iterdir():
+            if fnmatch.fnmatch(entry.name, TEMPORARY_GLOB) and entry.is_file():
+                continue
+            if entry.name not in leftover or (entry.is_dir() and not entry.is_symlink()
+                                              and any(entry.iterdir())):
+                raise CondpercError(f"{path}: is not empty and is not a condperc output folder")
         return None
 
     def _clean_temporaries(self):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import fnmatch
 import itertools
 import json
 import os
@@ -72,8 +74,9 @@ def _folder_name(index: int, changes: dict) -> str:
 SWEEP_MANIFEST = "sweep.json"
 
 
-def _open_sweep_folder(out: Path, identity: dict, folders: list[str]) -> None:
-    """Create ``out`` or reopen a sweep folder of the same sweep; refuse anything else.
+def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
+                        locked: bool = False) -> bool:
+    """Whether ``out`` holds this sweep already; refuse anything but it or a new folder.
 
     A non-empty folder without :data:`SWEEP_MANIFEST` holds someone else's
     files (its ``sweep.csv`` would be replaced); one with a manifest of
@@ -81,32 +84,35 @@ def _open_sweep_folder(out: Path, identity: dict, folders: list[str]) -> None:
     followed (see :func:`condperc._io.refuse_links`).
     """
     from .._errors import CondpercError, InputFileError
-    from .._io import atomic_write_text, make_folder, refuse_links
+    from .._io import LOCK_NAME, TEMPORARY_GLOB, FolderLock, refuse_links
 
     try:
         if out.exists() and not out.is_dir():
             raise InputFileError(f"{out}: exists and is not a folder")
-        if out.is_dir():
-            refuse_links(out, [SWEEP_MANIFEST, "sweep.csv", *folders])
-            manifest = out / SWEEP_MANIFEST
-            if manifest.exists():
-                try:
-                    old = json.loads(manifest.read_text(encoding="utf-8"))
-                except (OSError, ValueError) as exc:
-                    raise InputFileError(f"{manifest}: unreadable sweep manifest "
-                                         f"({' '.join(str(exc).split())})") from None
-                if not isinstance(old, dict) or old.get("identity") != identity:
-                    raise CondpercError(f"{out}: holds a sweep with other settings; "
-                                        "choose another --out folder")
-                return
-            if any(out.iterdir()):
-                raise CondpercError(f"{out}: is not empty and is not a condperc sweep folder "
-                                    f"(no {SWEEP_MANIFEST}); choose another --out folder")
+        if not out.is_dir():
+            return False
+        if not locked:
+            FolderLock(out).probe()  # a folder in use: say so, whatever it holds
+        refuse_links(out, [SWEEP_MANIFEST, "sweep.csv", *folders])
+        manifest = out / SWEEP_MANIFEST
+        if manifest.exists():
+            try:
+                old = json.loads(manifest.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise InputFileError(f"{manifest}: unreadable sweep manifest "
+                                     f"({' '.join(str(exc).split())})") from None
+            if not isinstance(old, dict) or old.get("identity") != identity:
+                raise CondpercError(f"{out}: holds a sweep with other settings; "
+                                    "choose another --out folder")
+            return True
+        if any(p.name != LOCK_NAME and not fnmatch.fnmatch(p.name, TEMPORARY_GLOB)
+               for p in out.iterdir()):
+            raise CondpercError(f"{out}: is not empty and is not a condperc sweep folder "
+                                f"(no {SWEEP_MANIFEST}); choose another --out folder")
     except OSError as exc:
         raise InputFileError(f"{out}: cannot read the output folder "
                              f"({exc.strerror or exc})") from None
-    make_folder(out)
-    atomic_write_text(out / SWEEP_MANIFEST, json.dumps(dict(identity=identity), indent=1))
+    return False
 
 
 def _sweep_identity(base, grid, rng, backend) -> dict:
@@ -134,26 +140,38 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     folder as this sweep's (a folder with other files, or of another
     sweep, is refused).  ``force``: as for :func:`run_experiment`.
     """
-    import pandas as pd
-
-    from .._io import atomic_path
+    from .._io import TEMPORARY_GLOB, FolderLock, atomic_path, atomic_write_text, make_folder
 
     points = sweep_points(base, grid)
     out = Path(out)
     folders = [_folder_name(index, changes) for index, (changes, _) in enumerate(points)]
-    _open_sweep_folder(out, _sweep_identity(base, grid, rng, backend), folders)
+    identity = _sweep_identity(base, grid, rng, backend)
+    _check_sweep_folder(out, identity, folders)  # refuse before creating anything
+    make_folder(out)
+    with FolderLock(out):  # one process per sweep folder, for the whole sweep
+        if not _check_sweep_folder(out, identity, folders, locked=True):
+            atomic_write_text(out / SWEEP_MANIFEST, json.dumps(dict(identity=identity), indent=1))
+        for tmp in out.glob(TEMPORARY_GLOB):  # under the lock: left by a process that ended
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        table = _run_points(points, folders, out, runs=runs, rng=rng, backend=backend,
+                            workers=workers, client=client, progress=progress,
+                            figures=figures, force=force)
+        with atomic_path(out / "sweep.csv") as tmp:
+            table.to_csv(tmp, index=False, float_format="%.10g")
+    return table
+
+
+def _run_points(points, folders, out, **kw):
+    import pandas as pd
+
     frames = []
     for (changes, params), folder in zip(points, folders, strict=True):
-        result = run_experiment(params, runs=runs, rng=rng, backend=backend, workers=workers,
-                                client=client, out=out / folder, progress=progress,
-                                figures=figures, force=force)
+        result = run_experiment(params, out=out / folder, **kw)
         frame = result.summary.copy()
         for pos, (key, value) in enumerate(changes.items()):
             frame.insert(pos, key, getattr(params, key))
             frame.insert(pos + 1, f"{key}_given", str(value))
         frame.insert(0, "point", len(frames))
         frames.append(frame)
-    table = pd.concat(frames, ignore_index=True)
-    with atomic_path(out / "sweep.csv") as tmp:
-        table.to_csv(tmp, index=False, float_format="%.10g")
-    return table
+    return pd.concat(frames, ignore_index=True)
