@@ -56,15 +56,15 @@ class Params:
                    doc="rows of the square array (the paper does not give its size)")
     cols: int = _p(20, lo=1, hi=100_000, lo_open=False, kind=int,
                    doc="columns; the electrodes touch the first and the last column")
-    radius: float = _p(20e-9, "m", lo=0, hi=1e-5, doc="wire radius R")
-    wall_gap: float = _p(10e-9, "m", lo=0, hi=1e-5,
+    radius: float = _p(20e-9, "m", lo=1e-10, hi=1e-5, lo_open=False, doc="wire radius R")
+    wall_gap: float = _p(10e-9, "m", lo=1e-10, hi=1e-5, lo_open=False,
                          doc="gap between neighbouring wires (paper's interpore separation d)")
     # materials and forces
-    youngs_modulus: float = _p(7.8e7, "Pa", lo=0, hi=1e13, doc="Young's modulus E")
-    hamaker: float = _p(1e-20, "J", lo=0, hi=1e-17, doc="Hamaker constant A")
-    contact_distance: float = _p(0.165e-9, "m", lo=0, hi=1e-6,
+    youngs_modulus: float = _p(7.8e7, "Pa", lo=1e3, hi=1e13, lo_open=False, doc="Young's modulus E")
+    hamaker: float = _p(1e-20, "J", lo=1e-25, hi=1e-17, lo_open=False, doc="Hamaker constant A")
+    contact_distance: float = _p(0.165e-9, "m", lo=1e-12, hi=1e-6, lo_open=False,
                                  doc="gap at which two tips adhere (Hamaker cut-off D0)")
-    interaction_cutoff: float = _p(25e-9, "m", lo=0, hi=1e-5,
+    interaction_cutoff: float = _p(25e-9, "m", lo=1e-12, hi=1e-5, lo_open=False,
                                    doc="tips further apart than this gap do not attract")
     bending: str = _p("linear", choices=("linear", "elastica"), kind=str,
                       doc="cantilever compliance: small deflection or the elastica")
@@ -72,7 +72,7 @@ class Params:
                        doc="close pairs inside a new bundle that cannot stay open "
                            "(e.g. the fourth side of a 2x2 bundle); false: rigid bundles")
     # etch
-    v0: float = _p(50e-9, "m", lo=0, hi=1e-3,
+    v0: float = _p(50e-9, "m", lo=1e-12, hi=1e-3, lo_open=False,
                    doc="exposed length per unit of etch time (not in the paper; see preset)")
     length_spread: float = _p(0.15, lo=0, hi=1, lo_open=False, hi_open=True,
                               doc="wire k is exposed by v0 t s_k, s_k ~ U[1 - spread, 1]")

@@ -90,7 +90,7 @@ def test_replace_validates():
         ({"hamaker": math.inf}, r"hamaker: must be finite"),
         ({"length_spread": 1.0}, r"length_spread: must lie in \[0, 1\)"),
         ({"length_spread": -0.1}, r"length_spread: must lie in"),
-        ({"wall_gap": 0}, r"wall_gap: must lie in \(0, "),
+        ({"wall_gap": 0}, r"wall_gap: must lie in \[1e-10, "),
         ({"boundary": "sticky"}, r"boundary: must be one of rigid, free, periodic"),
         ({"bending": 3}, r"bending: expected text"),
         ({"contact_distance": "20 nm"}, r"contact_distance: must be smaller than wall_gap"),

@@ -53,8 +53,33 @@ def base_from_args(args):
         if args.preset:
             raise ParameterError("--preset: give either --preset or --config, not both "
                                  "(a config file may name its preset)")
+        _check_config_file(args.config)
         return load_params(args.config)
     return args.preset or "paper"
+
+
+#: Largest parameter file read (a complete one is about 2 kB).
+MAX_CONFIG_BYTES = 1 << 20
+
+
+def _check_config_file(path: str) -> None:
+    """Refuse a --config that is not a regular file of reasonable size (``/dev/zero``)."""
+    import os
+    import stat
+
+    from .._errors import InputFileError
+
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        return  # load_params says "no such parameter file"
+    except OSError as exc:
+        raise InputFileError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise InputFileError(f"{path}: not a regular file (a parameter file is TOML text)")
+    if info.st_size > MAX_CONFIG_BYTES:
+        raise InputFileError(f"{path}: {info.st_size} bytes; a parameter file is a few kB "
+                             f"(limit {MAX_CONFIG_BYTES} bytes)")
 
 
 def _int_at_least(minimum: int, name: str):
@@ -84,6 +109,18 @@ def non_empty_path(text: str) -> str:
     if "\0" in text:
         raise argparse.ArgumentTypeError("expected a path, got one with a NUL byte")
     return text
+
+
+def memory_size(text: str) -> float:
+    """An argparse type: a memory size such as ``16GiB`` or ``500MB``, in bytes."""
+    import argparse
+
+    from ..experiment._budget import parse_bytes
+
+    try:
+        return parse_bytes(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc).partition(": ")[2]) from None
 
 
 positive_int = _int_at_least(1, "positive")

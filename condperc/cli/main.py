@@ -80,11 +80,28 @@ def main(argv: list[str] | None = None) -> int:
     except CondpercError as exc:
         if args.traceback:
             raise
-        print(f"condperc {args.command}: error: {exc}", file=sys.stderr)
+        print(f"condperc {args.command}: error: {_printable(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"condperc {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+#: Longest error message printed whole; a longer one (a 50 MB "number") is cut in the middle.
+MESSAGE_LIMIT = 500
+
+
+def _printable(message: str) -> str:
+    """One line of plain text: control characters escaped, the middle of a long one cut.
+
+    Errors echo what the user gave; a terminal escape sequence in it must not
+    reach the terminal, and a huge value must not fill it.
+    """
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+    if len(text) > MESSAGE_LIMIT:
+        keep = MESSAGE_LIMIT // 2 - 20
+        text = f"{text[:keep]} ...[{len(text) - 2 * keep} characters]... {text[-keep:]}"
+    return text
 
 
 def _reader_gone() -> int:

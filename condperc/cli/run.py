@@ -6,6 +6,7 @@ import sys
 
 from ._common import (
     add_param_arguments,
+    memory_size,
     non_empty_path,
     non_negative_int,
     params_from_args,
@@ -26,6 +27,8 @@ def add_arguments(parser):
                         help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    parser.add_argument("--max-memory", type=memory_size, default=None, metavar="SIZE",
+                        help="memory limit of the estimate checked before the runs (16GiB)")
     parser.add_argument("--force", action="store_true",
                         help="accept fewer --runs than the --out folder holds")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -73,7 +76,7 @@ def run(args) -> int:
         result = run_experiment(params, runs=args.runs, rng=args.rng, backend=args.backend,
                                 workers=args.workers, client=client, out=args.out,
                                 progress=not args.quiet, figures=not args.no_figures,
-                                force=args.force)
+                                force=args.force, max_memory=args.max_memory)
     finally:
         if client is not None:
             client.close()

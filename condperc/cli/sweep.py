@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import non_empty_path, non_negative_int, positive_int
+from ._common import memory_size, non_empty_path, non_negative_int, positive_int
 
 HELP = "run the experiment for every combination of --set key=v1,v2,... values"
 
@@ -19,6 +19,8 @@ def add_arguments(parser):
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None)
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
     parser.add_argument("--figures", action="store_true", help="draw each point's figures")
+    parser.add_argument("--max-memory", type=memory_size, default=None, metavar="SIZE",
+                        help="memory limit of the estimate checked before the runs (16GiB)")
     parser.add_argument("--force", action="store_true",
                         help="accept fewer --runs than the point folders hold")
     parser.add_argument("--quiet", action="store_true")
@@ -51,7 +53,8 @@ def run(args) -> int:
     try:
         table = run_sweep(base, grid, runs=args.runs, rng=args.rng, out=args.out,
                           workers=args.workers, client=client, backend=args.backend,
-                          progress=not args.quiet, figures=args.figures, force=args.force)
+                          progress=not args.quiet, figures=args.figures, force=args.force,
+                          max_memory=args.max_memory)
     finally:
         if client is not None:
             client.close()

@@ -10,6 +10,7 @@ cluster, and whether or not it was interrupted and resumed.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from collections.abc import Sequence
@@ -212,6 +213,7 @@ def run_experiment(
     progress: bool = True,
     figures: bool = True,
     force: bool = False,
+    max_memory: float | None = None,
 ) -> ExperimentResult:
     """Run the virtual etch-conductance experiment on an ensemble of arrays.
 
@@ -244,6 +246,15 @@ def run_experiment(
         With ``out``, accept fewer ``runs`` than the folder's experiment
         has (its summary, runs.nc and figures are then rewritten from the
         first ``runs`` runs; the other runs' files stay for a later resume).
+    max_memory : float, optional
+        Memory limit in bytes (default
+        :data:`condperc.experiment._budget.MAX_MEMORY`, 16 GiB).  The
+        experiment's needs are estimated before anything runs (see
+        :mod:`condperc.experiment._budget`) and refused above it, above
+        :data:`~condperc.experiment._budget.MAX_STEPS` etch steps per run
+        or above :data:`~condperc.experiment._budget.MAX_WIRE_STEPS` in all.
+        ``workers`` above the machine's cores is lowered to their number
+        (with a note on the ``condperc`` logger).
 
     Returns
     -------
@@ -269,6 +280,15 @@ def run_experiment(
         raise ParameterError("boundary: a periodic array has no electrodes; the experiment "
                              "needs 'rigid' or 'free'")
     times = check_times(times, params)
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > cores and client is None:
+        logging.getLogger("condperc").warning(
+            "workers: %d is more than the %d cores of this machine; using %d",
+            workers, cores, cores)
+        workers = cores
+    from ._budget import check_budget
+
+    check_budget(params, int(runs), len(times), workers, max_memory=max_memory)
     root = root_seed_sequence(rng)
     seeds = run_seeds(root, int(runs))
 

@@ -126,7 +126,8 @@ def _sweep_identity(base, grid, rng, backend) -> dict:
 
 def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
               out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
-              progress: bool = True, figures: bool = False, force: bool = False):
+              progress: bool = True, figures: bool = False, force: bool = False,
+              max_memory: float | None = None):
     """Run one experiment per grid point; return the combined summary table.
 
     ``base`` is a preset name or a :class:`Params`; each point is built by
@@ -138,7 +139,7 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     one); ``out/sweep.csv`` holds all their summaries, one row per point and
     etch time, with a column per swept key; ``out/sweep.json`` marks the
     folder as this sweep's (a folder with other files, or of another
-    sweep, is refused).  ``force``: as for :func:`run_experiment`.
+    sweep, is refused).  ``force``, ``max_memory``: as for :func:`run_experiment`.
     """
     from .._io import TEMPORARY_GLOB, FolderLock, atomic_path, atomic_write_text, make_folder
 
@@ -146,6 +147,12 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     out = Path(out)
     folders = [_folder_name(index, changes) for index, (changes, _) in enumerate(points)]
     identity = _sweep_identity(base, grid, rng, backend)
+    from ._budget import check_budget
+    from ._engine import check_times
+
+    for _, params in points:  # every point within the limits, before anything is written
+        check_budget(params, int(runs), len(check_times(None, params)), workers,
+                     max_memory=max_memory)
     _check_sweep_folder(out, identity, folders)  # refuse before creating anything
     make_folder(out)
     with FolderLock(out):  # one process per sweep folder, for the whole sweep
@@ -156,7 +163,7 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
                 tmp.unlink()
         table = _run_points(points, folders, out, runs=runs, rng=rng, backend=backend,
                             workers=workers, client=client, progress=progress,
-                            figures=figures, force=force)
+                            figures=figures, force=force, max_memory=max_memory)
         with atomic_path(out / "sweep.csv") as tmp:
             table.to_csv(tmp, index=False, float_format="%.10g")
     return table
