@@ -8,15 +8,18 @@ values (runs are seeded per index, so a recomputed run is the same run).
 from __future__ import annotations
 
 import logging
+import os
 import shutil
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
 
+import condperc
 from condperc.cli.main import main
 from condperc.experiment._checkpoints import checkpoint_arrays
 
@@ -142,8 +145,9 @@ def test_report_is_one_line_on_stderr(clean, tmp_path):
     folder = tmp_path / "out"
     shutil.copytree(clean, folder)
     _flip(folder / "runs" / "run-00002.npz", folder)
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
     proc = subprocess.run([sys.executable, "-m", "condperc", "run", *ARGS, "--out", str(folder)],
-                          capture_output=True, text=True, check=False)
+                          capture_output=True, text=True, check=False, env=env)
     assert proc.returncode == 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(str(folder / "runs" / "run-00002.npz"))

@@ -161,9 +161,15 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     folder = tmp_path / "out"
     args = ["run", "--set", "rows=5", "--set", "cols=5", "--set", "boundary=free",
             "--set", "t_max=20", "--quiet", "--no-figures"]
+    import os
+    from pathlib import Path
+
+    import condperc
+
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
     first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "40",
                               "--out", str(folder)], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE, text=True)
+                             stderr=subprocess.PIPE, text=True, env=env)
     lock = folder / ".lock"
     deadline = time.monotonic() + 120
     while not (lock.exists() and lock.read_text().strip()) and time.monotonic() < deadline:
