@@ -142,3 +142,50 @@ def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
         err = _one_line(capsys)
         assert "cannot write (No space left on device)" in err
         assert list(disk.rglob(".*.tmp*")) == []  # no temporary file survives
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--t", "50"], "--t: must lie in [0, t_max = 20] of the run, got 50.0"),
+    (["--transient", "--bias", "nan"], "--bias: must be finite and non-zero, got nan"),
+    (["--t", "5", "--bias", "0"], "--bias: must be finite and non-zero, got 0.0"),
+])
+def test_netlist_refuses_times_and_biases_the_run_cannot_have(tmp_path, capsys, saved_run,
+                                                              extra, message):
+    # before: --t 50 on a t_max = 20 run wrote the t = 20 network labelled t = 50, and
+    # --bias nan wrote "DC nan"
+    deck = tmp_path / "deck.cir"
+    assert _status(["netlist", str(saved_run), *extra, "-o", str(deck)]) == 2
+    assert message in _one_line(capsys)
+    assert not deck.exists()
+
+
+def _lattice_laplacian(n=30):
+    import numpy as np
+    import scipy.sparse as sp
+
+    a = sp.diags([np.full(n - 1, -1.0), np.full(n, 2.0), np.full(n - 1, -1.0)],
+                 [-1, 0, 1]).tocsc()
+    b = np.zeros(n)
+    b[0] = 1.0  # a chain of n + 1 unit resistors at 1 V: phi_k = 1 - k / (n + 1)
+    return a, b
+
+
+def test_cholmod_refusing_a_large_problem_falls_back_to_amg(monkeypatch):
+    import numpy as np
+
+    cholmod = pytest.importorskip("sksparse.cholmod", reason="scikit-sparse not installed")
+    pytest.importorskip("pyamg")
+    from condperc.circuit import _linalg
+
+    def too_large(*args, **kwargs):
+        raise cholmod.CholmodTooLargeError("problem too large")
+
+    monkeypatch.setattr(cholmod, "analyze", too_large)
+    a, b = _lattice_laplacian()
+    x, used = _linalg.spd_solve(a, b, method="cholmod")
+    assert used == "amg-cg"
+    np.testing.assert_allclose(x, 1 - np.arange(1, 31) / 31, rtol=1e-10)
+    monkeypatch.setattr(_linalg, "_have", lambda module: module != "pyamg")
+    with pytest.raises(condperc.ConvergenceError, match="CHOLMOD cannot factorise the 30-unknown"
+                                                        r" system \(problem too large\)"):
+        _linalg.spd_solve(a, b, method="cholmod")

@@ -175,6 +175,31 @@ def _spectral_pcg(a, b, coords, box, tol: float, maxiter: int):
     return x, False
 
 
+class _NoFactor(Exception):
+    """CHOLMOD could not factorise (problem too large, out of memory, ...)."""
+
+
+def _cholmod(a, b, coords):
+    """CHOLMOD with nested dissection (large lattices) or AMD; its errors as _NoFactor."""
+    from sksparse.cholmod import CholmodError, analyze
+
+    n = a.shape[0]
+    try:
+        if coords is not None and n >= _ND_MIN:
+            perm = nested_dissection(coords)
+            ap = a[perm][:, perm].tocsc()
+            factor = analyze(ap, ordering_method="natural")
+            factor.cholesky_inplace(ap)
+            x = np.empty(n)
+            x[perm] = factor(b[perm])
+            return x, "cholmod+nd"
+        factor = analyze(a, ordering_method="amd")
+        factor.cholesky_inplace(a)
+        return factor(b), "cholmod+amd"
+    except CholmodError as exc:  # "problem too large", out of memory, not positive definite
+        raise _NoFactor(str(exc)) from None
+
+
 def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
               coords: np.ndarray | None = None, tol: float = 1e-13) -> tuple[np.ndarray, str]:
     """Solve ``a x = b`` for a symmetric positive-definite sparse ``a``.
@@ -220,20 +245,14 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
                 "method 'cholmod' needs scikit-sparse: apt-get install libsuitesparse-dev; "
                 "pip install 'condperc[cholmod]'"
             )
-        from sksparse.cholmod import analyze
-
-        a = sp.csc_matrix(a)
-        if coords is not None and n >= _ND_MIN:
-            perm = nested_dissection(coords)
-            ap = a[perm][:, perm].tocsc()
-            factor = analyze(ap, ordering_method="natural")
-            factor.cholesky_inplace(ap)
-            x = np.empty(n)
-            x[perm] = factor(b[perm])
-            return x, "cholmod+nd"
-        factor = analyze(a, ordering_method="amd")
-        factor.cholesky_inplace(a)
-        return factor(b), "cholmod+amd"
+        try:
+            return _cholmod(sp.csc_matrix(a), b, coords)
+        except (_NoFactor, MemoryError) as exc:
+            if _have("pyamg"):  # no factorisation: the iterative method needs O(n) memory
+                return spd_solve(a, b, method="amg", tol=tol)
+            raise ConvergenceError(
+                f"CHOLMOD cannot factorise the {n}-unknown system ({' '.join(str(exc).split())});"
+                " install pyamg for AMG-CG (pip install pyamg)") from None
     if method == "splu":
         a = sp.csc_matrix(a)
         lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,

@@ -38,6 +38,8 @@ def run(args) -> int:
         raise CondpercError("--t: an etch time is needed (or give --transient)")
     if args.t is not None and not math.isfinite(args.t):
         raise CondpercError(f"--t: must be finite, got {args.t}")
+    if args.bias is not None and (not math.isfinite(args.bias) or args.bias == 0):
+        raise CondpercError(f"--bias: must be finite and non-zero, got {args.bias}")
     rng = None
     if Path(args.run_file).is_dir():
         from ..experiment._output import open_result_run
@@ -56,6 +58,9 @@ def run(args) -> int:
         from .._params import preset
 
         params = preset("paper")
+    if args.t is not None and not 0 <= args.t <= params.t_max:
+        raise CondpercError(f"--t: must lie in [0, t_max = {params.t_max:g}] of the run, "
+                            f"got {args.t!r}")
     bias = args.bias if args.bias is not None else params.bias_voltage
     if args.transient:
         path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)
