@@ -189,3 +189,63 @@ def test_cholmod_refusing_a_large_problem_falls_back_to_amg(monkeypatch):
     with pytest.raises(condperc.ConvergenceError, match="CHOLMOD cannot factorise the 30-unknown"
                                                         r" system \(problem too large\)"):
         _linalg.spd_solve(a, b, method="cholmod")
+
+
+KILLED_PARENT = """
+import condperc as cp
+
+if __name__ == "__main__":
+    p = cp.preset("paper", rows=8, cols=8, boundary="free", t_max=26)
+    cp.run_experiment(p, runs=40, rng=1, workers=2, progress=False)
+"""
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_pool_workers_end_with_a_killed_parent(tmp_path):
+    # before: after kill -9 of the parent both workers ran on (measured: still running
+    # 7.5 s later, each inside an 8 x 8 etch)
+    import signal
+    import time
+
+    script = tmp_path / "ensemble.py"
+    script.write_text(KILLED_PARENT)
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
+    parent = subprocess.Popen([sys.executable, str(script)], env=env, stderr=subprocess.DEVNULL)
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 120
+        while len(workers) < 3 and time.monotonic() < deadline:  # 2 workers + resource tracker
+            time.sleep(0.2)
+            workers = _children(parent.pid)
+        assert len(workers) >= 3
+        time.sleep(3)  # inside their etches
+        assert all(_running(w) for w in workers)
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=30)
+    deadline = time.monotonic() + 5
+    while any(_running(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = [w for w in workers if _running(w)]
+    for w in alive:  # do not leave them behind if the test fails
+        os.kill(w, signal.SIGKILL)
+    assert alive == []

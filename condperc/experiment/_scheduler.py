@@ -55,13 +55,48 @@ def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
         bar.close()
 
 
+def _exit_with_parent(parent: int) -> None:
+    """Pool-worker initializer: end this worker when its parent dies, kill -9 included.
+
+    On Linux the kernel sends SIGKILL to the worker when the parent exits
+    (``prctl(PR_SET_PDEATHSIG)``), at once even inside a compiled kernel;
+    elsewhere, and as a second line, a daemon thread checks the parent pid
+    every second.  Without this a worker deep in an etch of hours would run
+    on after its parent was killed, with no one to take its result.
+    """
+    import os
+    import signal
+    import threading
+    import time
+
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover (not Linux)
+        pass
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="condperc-parent-watch", daemon=True).start()
+
+
 def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
     import multiprocessing as mp
+    import os
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
     ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent,
+                             initargs=(os.getpid(),)) as pool:
         pending = {pool.submit(run_one, params, seeds[k], times, k, backend, False,
                                checkpoints.get(k)) for k in todo}
         try:
