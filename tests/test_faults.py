@@ -249,3 +249,28 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
     for w in alive:  # do not leave them behind if the test fails
         os.kill(w, signal.SIGKILL)
     assert alive == []
+
+
+@pytest.mark.ngspice
+def test_ctrl_c_during_a_long_shared_ngspice_run_is_honoured_at_once():
+    # before: SIGINT waited for ngspice's run to return (10 minutes on a large transient
+    # deck); this deck takes about 3.5 s (1e6 forced time steps, measured)
+    import signal
+    import threading
+    import time
+
+    from condperc.circuit import _spice
+
+    deck = "long\nV1 a 0 DC 1\nR1 a b 1k\nR2 b 0 1k\n.tran 1e-9 1e-3 0 1e-9\n.end\n"
+    _spice.run_deck("warm\nV1 a 0 DC 1\nR1 a 0 1k\n.op\n.end\n")  # load the library first
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        _spice.run_deck(deck)
+    assert time.monotonic() - start < 1.5
+    # the helper thread finishes ngspice's run, cleans the library and frees it
+    assert _spice._LOCK.acquire(timeout=60)
+    _spice._LOCK.release()
+    vec = _spice.run_deck("after\nV1 a 0 DC 2\nR1 a 0 1k\n.op\n.end\n")
+    assert vec["i(v1)"][-1] == pytest.approx(-2e-3, rel=1e-12)  # 2 V across 1 kOhm

@@ -101,7 +101,33 @@ def _shared_ngspice():
 
 
 def _run_shared(text: str) -> dict[str, np.ndarray]:
+    """Run ``text`` in the shared library, in a helper thread, waited for here.
+
+    The library's ``run`` blocks in C, where Python cannot act on Ctrl-C
+    until ngspice returns (10 minutes on a large transient deck).  Waiting
+    for the helper thread is a Python loop, so KeyboardInterrupt comes at
+    once; the helper finishes ngspice's run on its own, cleans the library
+    and releases the lock, and its result is dropped.
+    """
     ng = _shared_ngspice()
+    box: dict = {}
+
+    def work():
+        try:
+            box["vectors"] = _run_shared_locked(ng, text)
+        except BaseException as exc:  # handed to the waiting thread
+            box["error"] = exc
+
+    helper = threading.Thread(target=work, name="condperc-ngspice", daemon=True)
+    helper.start()
+    while helper.is_alive():
+        helper.join(0.1)
+    if "error" in box:
+        raise box["error"]
+    return box["vectors"]
+
+
+def _run_shared_locked(ng, text: str) -> dict[str, np.ndarray]:
     from PySpice.Spice.NgSpice.Shared import NgSpiceCircuitError
 
     with _LOCK:
