@@ -274,3 +274,16 @@ def test_ctrl_c_during_a_long_shared_ngspice_run_is_honoured_at_once():
     _spice._LOCK.release()
     vec = _spice.run_deck("after\nV1 a 0 DC 2\nR1 a 0 1k\n.op\n.end\n")
     assert vec["i(v1)"][-1] == pytest.approx(-2e-3, rel=1e-12)  # 2 V across 1 kOhm
+
+
+def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkeypatch):
+    from condperc.circuit import _netlist
+
+    for path in ("/dev/zero", str(tmp_path)):  # /dev/zero was read without end
+        assert _status(["solve", path]) == 2
+        assert "not a regular file (a deck is a text file)" in _one_line(capsys)
+    deck = tmp_path / "deck.cir"
+    deck.write_text("c\nV1 a 0 DC 1\nR1 a 0 1k\n")  # 24 bytes
+    monkeypatch.setattr(_netlist, "MAX_DECK_BYTES", 20)
+    assert _status(["solve", str(deck)]) == 2
+    assert "deck.cir: 24 bytes; the limit is 20" in _one_line(capsys)

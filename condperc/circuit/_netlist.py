@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,6 +36,9 @@ __all__ = [
     "write_netlist",
     "write_transient_netlist",
 ]
+
+#: Largest deck :func:`read_netlist` reads (bytes); a deck of 10^6 resistors is about 30 MB.
+MAX_DECK_BYTES = 1 << 30
 
 #: Resistance of an open switch in transient decks (ohm).
 SWITCH_OFF_RESISTANCE = 1e15
@@ -557,6 +561,12 @@ def read_netlist(path: str | os.PathLike) -> Netlist:
     """
     path = Path(path)
     try:
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise NetlistError(f"{path}: not a regular file (a deck is a text file)")
+        if info.st_size > MAX_DECK_BYTES:
+            raise NetlistError(f"{path}: {info.st_size} bytes; the limit is {MAX_DECK_BYTES} "
+                               "(about 30 million resistors)")
         data = path.read_bytes()
     except FileNotFoundError:
         raise NetlistError(f"{path}: no such file") from None
