@@ -287,3 +287,26 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
     monkeypatch.setattr(_netlist, "MAX_DECK_BYTES", 20)
     assert _status(["solve", str(deck)]) == 2
     assert "deck.cir: 24 bytes; the limit is 20" in _one_line(capsys)
+
+
+def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
+    # before: a kill during the figures left figures/.fss.png.*.tmp.png forever
+    import fcntl
+
+    out = tmp_path / "report"
+    (out / "figures").mkdir(parents=True)
+    stale = out / "figures" / ".fss.png.4242.0badcafe.tmp.png"
+    stale.write_bytes(b"half a png")
+    small = ["paper", "--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
+             "--out", str(out), "--quiet"]
+    fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
+    try:  # another process (here: another open file) is writing the report
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        os.write(fd, b"4242\n")
+        assert _status(small) == 2
+        assert "in use by another condperc process (pid 4242)" in _one_line(capsys)
+        assert stale.exists()
+    finally:
+        os.close(fd)
+    assert _status(small) == 0
+    assert not stale.exists() and (out / "figures" / "fss.png").exists()

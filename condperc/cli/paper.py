@@ -36,14 +36,41 @@ def add_arguments(parser):
     parser.add_argument("--quiet", action="store_true")
 
 
+def _clean_temporaries(out) -> None:
+    """Remove the report's and figures' temporary files of a process that has ended.
+
+    Called under the folder's lock, so no live process is writing them (the
+    experiments' own subfolders clean themselves).
+    """
+    import contextlib
+
+    from .._io import TEMPORARY_GLOB
+
+    for folder in (out, out / "figures"):
+        for tmp in folder.glob(TEMPORARY_GLOB):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
 def run(args) -> int:
+    import contextlib
+    from pathlib import Path
+
+    from .._io import FolderLock
     from ..study import run_paper_study
 
-    study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
-                            fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
-                            fss_t_max=args.fss_t_max,
-                            out=args.out, rng=args.rng, workers=args.workers,
-                            progress=not args.quiet)
+    out = Path(args.out)
+    # an existing report folder: one process at a time, and its stale temporaries go;
+    # a new one is created by the study once its settings are validated
+    lock = FolderLock(out) if out.is_dir() else contextlib.nullcontext()
+    with lock:
+        if out.is_dir():
+            _clean_temporaries(out)
+        study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
+                                fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
+                                fss_t_max=args.fss_t_max,
+                                out=out, rng=args.rng, workers=args.workers,
+                                progress=not args.quiet)
     n = study.numbers
     for name in study.analyses:
         print(f"{name:6s} t_c = {n[name]['t_c']}, x = {n[name]['onset_exponent']}, "
