@@ -310,3 +310,18 @@ def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
         os.close(fd)
     assert _status(small) == 0
     assert not stale.exists() and (out / "figures" / "fss.png").exists()
+
+
+def test_script_without_main_guard_is_told_why_the_pool_broke(tmp_path):
+    # before: BrokenProcessPool, "terminated abruptly", with no word of the cause
+    script = tmp_path / "noguard.py"
+    script.write_text("import condperc as cp\n"
+                      "p = cp.preset('paper', rows=4, cols=4, t_max=2)\n"
+                      "cp.run_experiment(p, runs=4, rng=1, workers=2, progress=False)\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
+    proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
+                          text=True, timeout=300, check=False)
+    assert proc.returncode == 1
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("condperc._errors.CondpercError: workers: a worker process ended")
+    assert "if __name__ == \"__main__\":" in last

@@ -11,7 +11,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
-from .._errors import BackendUnavailableError
+from .._errors import BackendUnavailableError, CondpercError
 from ._engine import RunRecord, run_one
 
 __all__ = ["execute"]
@@ -92,6 +92,7 @@ def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
     import multiprocessing as mp
     import os
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
     ctx = mp.get_context("spawn")
@@ -105,6 +106,13 @@ def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
                 for fut in finished:
                     bar.update(1)
                     yield fut.result()
+        except BrokenProcessPool:
+            for fut in pending:
+                fut.cancel()
+            raise CondpercError(
+                "workers: a worker process ended abruptly (killed, out of memory, or a script "
+                "that starts the ensemble outside 'if __name__ == \"__main__\":', which each "
+                "worker re-imports); finished runs are kept, run again to resume") from None
         except BaseException:
             for fut in pending:
                 fut.cancel()
