@@ -60,11 +60,12 @@ def run(args) -> int:
     from ..study import run_paper_study
 
     out = Path(args.out)
-    # an existing report folder: one process at a time, and its stale temporaries go;
-    # a new one is created by the study once its settings are validated
-    lock = FolderLock(out) if out.is_dir() else contextlib.nullcontext()
-    with lock:
-        if out.is_dir():
+    # a report folder the study wrote before (it has figures/): one process at a time,
+    # and its stale temporaries go; anything else is left to the study, which creates
+    # and checks its folder once its settings are validated
+    ours = (out / "figures").is_dir() and not (out / "figures").is_symlink()
+    with FolderLock(out) if ours else contextlib.nullcontext():
+        if ours:
             _clean_temporaries(out)
         study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
                                 fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
