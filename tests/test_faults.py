@@ -325,3 +325,11 @@ def test_script_without_main_guard_is_told_why_the_pool_broke(tmp_path):
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("condperc._errors.CondpercError: workers: a worker process ended")
     assert "if __name__ == \"__main__\":" in last
+
+
+def test_terminal_escapes_in_a_deck_are_not_printed_raw(tmp_path, capsys):
+    deck = tmp_path / "esc.cir"
+    deck.write_text("c\nV1 a 0 DC 1\nR1 a 0 1k\nQ\x1b[2Jbad a 0 1\n")
+    assert _status(["solve", str(deck)]) == 2
+    err = _one_line(capsys)
+    assert "\x1b" not in err and "element Q\\x1b[2Jbad is refused" in err
