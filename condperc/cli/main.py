@@ -74,15 +74,52 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        sys.stdout.flush()  # here, so that a closed pipe is met inside the try
+        return status
+    except BrokenPipeError:
+        return _reader_gone()
     except CondpercError as exc:
         if args.traceback:
             raise
-        print(f"condperc {args.command}: error: {exc}", file=sys.stderr)
+        print(f"condperc {args.command}: error: {_printable(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"condperc {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+#: Longest error message printed whole; a longer one (a 50 MB "number") is cut in the middle.
+MESSAGE_LIMIT = 500
+
+
+def _printable(message: str) -> str:
+    """One line of plain text: control characters escaped, the middle of a long one cut.
+
+    Errors echo what the user gave; a terminal escape sequence in it must not
+    reach the terminal, and a huge value must not fill it.
+    """
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+    if len(text) > MESSAGE_LIMIT:
+        keep = MESSAGE_LIMIT // 2 - 20
+        text = f"{text[:keep]} ...[{len(text) - 2 * keep} characters]... {text[-keep:]}"
+    return text
+
+
+def _reader_gone() -> int:
+    """The reader of stdout went away (``condperc audit | head``): stop quietly.
+
+    stdout is pointed at /dev/null so that the interpreter's last flush at
+    exit does not raise again; the status is the shell's for SIGPIPE.
+    """
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a file descriptor (captured)
+        pass
+    return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

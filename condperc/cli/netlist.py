@@ -9,6 +9,8 @@ draws are used, so solving the deck gives the conductance stored in
 
 from __future__ import annotations
 
+from ._common import non_empty_path
+
 HELP = "write the SPICE deck of a saved etch run or of run K of an experiment folder"
 
 
@@ -18,7 +20,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--run", type=int, default=None, metavar="K",
                         help="run index within an experiment folder")
     parser.add_argument("--t", type=float, default=None, help="etch time of the .op deck")
-    parser.add_argument("-o", "--output", required=True, help="deck to write")
+    parser.add_argument("-o", "--output", type=non_empty_path, required=True, help="deck to write")
     parser.add_argument("--transient", action="store_true",
                         help="one .tran deck of the whole etch, contacts as switches")
     parser.add_argument("--bias", type=float, default=None,
@@ -36,6 +38,8 @@ def run(args) -> int:
         raise CondpercError("--t: an etch time is needed (or give --transient)")
     if args.t is not None and not math.isfinite(args.t):
         raise CondpercError(f"--t: must be finite, got {args.t}")
+    if args.bias is not None and (not math.isfinite(args.bias) or args.bias == 0):
+        raise CondpercError(f"--bias: must be finite and non-zero, got {args.bias}")
     rng = None
     if Path(args.run_file).is_dir():
         from ..experiment._output import open_result_run
@@ -54,6 +58,9 @@ def run(args) -> int:
         from .._params import preset
 
         params = preset("paper")
+    if args.t is not None and not 0 <= args.t <= params.t_max:
+        raise CondpercError(f"--t: must lie in [0, t_max = {params.t_max:g}] of the run, "
+                            f"got {args.t!r}")
     bias = args.bias if args.bias is not None else params.bias_voltage
     if args.transient:
         path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import non_negative_int, positive_int
+from ._common import non_empty_path, non_negative_int, positive_int
 
 HELP = "reproduce the paper's study (Figs. 4-8, exponents) and write a report"
 
@@ -30,20 +30,48 @@ def add_arguments(parser):
                         help="boundary of the finite-size-scaling ensembles (free)")
     parser.add_argument("--fss-t-max", type=float, default=30.0,
                         help="last etch time of the finite-size-scaling ensembles (30)")
-    parser.add_argument("--out", default="paper", help="report folder (paper)")
+    parser.add_argument("--out", type=non_empty_path, default="paper", help="report folder (paper)")
     parser.add_argument("--rng", type=non_negative_int, default=1)
     parser.add_argument("--workers", type=positive_int, default=None)
     parser.add_argument("--quiet", action="store_true")
 
 
+def _clean_temporaries(out) -> None:
+    """Remove the report's and figures' temporary files of a process that has ended.
+
+    Called under the folder's lock, so no live process is writing them (the
+    experiments' own subfolders clean themselves).
+    """
+    import contextlib
+
+    from .._io import TEMPORARY_GLOB
+
+    for folder in (out, out / "figures"):
+        for tmp in folder.glob(TEMPORARY_GLOB):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
 def run(args) -> int:
+    import contextlib
+    from pathlib import Path
+
+    from .._io import FolderLock
     from ..study import run_paper_study
 
-    study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
-                            fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
-                            fss_t_max=args.fss_t_max,
-                            out=args.out, rng=args.rng, workers=args.workers,
-                            progress=not args.quiet)
+    out = Path(args.out)
+    # a report folder the study wrote before (it has figures/): one process at a time,
+    # and its stale temporaries go; anything else is left to the study, which creates
+    # and checks its folder once its settings are validated
+    ours = (out / "figures").is_dir() and not (out / "figures").is_symlink()
+    with FolderLock(out) if ours else contextlib.nullcontext():
+        if ours:
+            _clean_temporaries(out)
+        study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
+                                fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
+                                fss_t_max=args.fss_t_max,
+                                out=out, rng=args.rng, workers=args.workers,
+                                progress=not args.quiet)
     n = study.numbers
     for name in study.analyses:
         print(f"{name:6s} t_c = {n[name]['t_c']}, x = {n[name]['onset_exponent']}, "

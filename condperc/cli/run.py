@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import sys
 
-from ._common import add_param_arguments, non_negative_int, params_from_args, positive_int
+from ._common import (
+    add_param_arguments,
+    memory_size,
+    non_empty_path,
+    non_negative_int,
+    params_from_args,
+    positive_int,
+)
 
 HELP = "run the virtual etch experiment: an ensemble of etch runs, P_span(t), G(t), I(t)"
 
@@ -13,13 +20,17 @@ def add_arguments(parser):
     add_param_arguments(parser)
     parser.add_argument("--runs", type=positive_int, default=100, help="ensemble size (100)")
     parser.add_argument("--rng", type=non_negative_int, default=1, help="root seed (1)")
-    parser.add_argument("--out", default="out", help="output folder (out)")
+    parser.add_argument("--out", type=non_empty_path, default="out", help="output folder (out)")
     parser.add_argument("--workers", type=positive_int, default=None,
                         help="local worker processes (default: serial)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
                         help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    parser.add_argument("--max-memory", type=memory_size, default=None, metavar="SIZE",
+                        help="memory limit of the estimate checked before the runs (16GiB)")
+    parser.add_argument("--force", action="store_true",
+                        help="accept fewer --runs than the --out folder holds")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -50,7 +61,7 @@ def _client(address):
             "--scheduler needs dask.distributed: pip install 'condperc[distributed]'") from None
     try:
         return Client(address, timeout="10s")
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:  # ValueError: a bad address
         from .._errors import CondpercError
 
         raise CondpercError(f"--scheduler: cannot reach {address} ({exc})") from None
@@ -64,7 +75,8 @@ def run(args) -> int:
     try:
         result = run_experiment(params, runs=args.runs, rng=args.rng, backend=args.backend,
                                 workers=args.workers, client=client, out=args.out,
-                                progress=not args.quiet, figures=not args.no_figures)
+                                progress=not args.quiet, figures=not args.no_figures,
+                                force=args.force, max_memory=args.max_memory)
     finally:
         if client is not None:
             client.close()

@@ -2,23 +2,27 @@
 
 from __future__ import annotations
 
-from ._common import non_negative_int, positive_int
+from ._common import memory_size, non_empty_path, non_negative_int, positive_int
 
 HELP = "run the experiment for every combination of --set key=v1,v2,... values"
 
 
 def add_arguments(parser):
-    parser.add_argument("--preset", default="paper", help="base preset (paper)")
+    parser.add_argument("--preset", default=None, help="base preset: paper (default) or gold")
     parser.add_argument("--config", metavar="FILE.toml", default=None, help="base parameters")
     parser.add_argument("--set", dest="grid", metavar="KEY=V1,V2,...", action="append",
                         default=[], required=True, help="values of one swept parameter")
     parser.add_argument("--runs", type=positive_int, default=100)
     parser.add_argument("--rng", type=non_negative_int, default=1)
-    parser.add_argument("--out", default="sweep")
+    parser.add_argument("--out", type=non_empty_path, default="sweep")
     parser.add_argument("--workers", type=positive_int, default=None)
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None)
     parser.add_argument("--backend", choices=("kirchhoff", "ngspice"), default="kirchhoff")
     parser.add_argument("--figures", action="store_true", help="draw each point's figures")
+    parser.add_argument("--max-memory", type=memory_size, default=None, metavar="SIZE",
+                        help="memory limit of the estimate checked before the runs (16GiB)")
+    parser.add_argument("--force", action="store_true",
+                        help="accept fewer --runs than the point folders hold")
     parser.add_argument("--quiet", action="store_true")
 
 
@@ -36,11 +40,11 @@ def parse_grid(items):
 
 
 def run(args) -> int:
-    from .._params import load_params, preset
     from ..experiment import run_sweep
+    from ._common import base_from_args
     from .run import _client
 
-    base = load_params(args.config) if args.config else preset(args.preset)
+    base = base_from_args(args)
     grid = parse_grid(args.grid)
     from ..experiment._sweep import sweep_points
 
@@ -49,7 +53,8 @@ def run(args) -> int:
     try:
         table = run_sweep(base, grid, runs=args.runs, rng=args.rng, out=args.out,
                           workers=args.workers, client=client, backend=args.backend,
-                          progress=not args.quiet, figures=args.figures)
+                          progress=not args.quiet, figures=args.figures, force=args.force,
+                          max_memory=args.max_memory)
     finally:
         if client is not None:
             client.close()

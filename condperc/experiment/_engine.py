@@ -10,6 +10,7 @@ cluster, and whether or not it was interrupted and resumed.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from collections.abc import Sequence
@@ -233,6 +234,8 @@ def run_experiment(
     out: str | os.PathLike | None = None,
     progress: bool = True,
     figures: bool = True,
+    force: bool = False,
+    max_memory: float | None = None,
 ) -> ExperimentResult:
     """Run the virtual etch-conductance experiment on an ensemble of arrays.
 
@@ -261,6 +264,19 @@ def run_experiment(
         Show a progress bar on stderr.
     figures : bool
         With ``out``, also draw the figures.
+    force : bool
+        With ``out``, accept fewer ``runs`` than the folder's experiment
+        has (its summary, runs.nc and figures are then rewritten from the
+        first ``runs`` runs; the other runs' files stay for a later resume).
+    max_memory : float, optional
+        Memory limit in bytes (default
+        :data:`condperc.experiment._budget.MAX_MEMORY`, 16 GiB).  The
+        experiment's needs are estimated before anything runs (see
+        :mod:`condperc.experiment._budget`) and refused above it, above
+        :data:`~condperc.experiment._budget.MAX_STEPS` etch steps per run
+        or above :data:`~condperc.experiment._budget.MAX_WIRE_STEPS` in all.
+        ``workers`` above the machine's cores is lowered to their number
+        (with a note on the ``condperc`` logger).
 
     Returns
     -------
@@ -280,16 +296,41 @@ def run_experiment(
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ParameterError(f"workers: must be a positive integer, got {workers!r}")
+    if out is not None and not str(out).strip():
+        raise ParameterError("out: an empty folder name; give a folder (or None for no files)")
     if params.boundary == "periodic":
         raise ParameterError("boundary: a periodic array has no electrodes; the experiment "
                              "needs 'rigid' or 'free'")
     times = check_times(times, params)
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > cores and client is None:
+        logging.getLogger("condperc").warning(
+            "workers: %d is more than the %d cores of this machine; using %d",
+            workers, cores, cores)
+        workers = cores
+    from ._budget import check_budget
+
+    check_budget(params, int(runs), len(times), workers, max_memory=max_memory)
     root = root_seed_sequence(rng)
     seeds = run_seeds(root, int(runs))
 
+    from . import _output
+
+    store = (_output.RunStore.open(out, params, root, times, int(runs), backend, force=force)
+             if out else None)
+    try:
+        return _ensemble(params, seeds, times, int(runs), root, store, backend=backend,
+                         workers=workers, client=client, progress=progress, figures=figures)
+    finally:
+        if store:
+            store.close()  # the folder's lock
+
+
+def _ensemble(params, seeds, times, runs, root, store, *, backend, workers, client, progress,
+              figures) -> ExperimentResult:
+    """Run the runs not yet in ``store`` (None: no folder) and assemble the result."""
     from . import _output, _scheduler
 
-    store = _output.RunStore.open(out, params, root, times, int(runs), backend) if out else None
     done = store.finished() if store else {}
     todo = [k for k in range(runs) if k not in done]
     records: dict[int, dict[str, np.ndarray]] = dict(done)
@@ -299,6 +340,8 @@ def run_experiment(
     # need not share a file system)
     ckpt = ({k: str(store.etch_checkpoint_path(k)) for k in todo}
             if store and client is None else {})
+    if ckpt:
+        store.discard_bad_etch_checkpoints(todo, params)
     for rec in _scheduler.execute(params, seeds, times, todo, backend=backend,
                                   workers=workers, client=client, progress=progress,
                                   total=int(runs), initial=len(done), checkpoints=ckpt):
@@ -316,7 +359,7 @@ def run_experiment(
     mean_timings = ({key: float(np.mean([t[key] for t in timings])) for key in timings[0]}
                     if timings else {})
     result = ExperimentResult(params, int(root.entropy), times, dataset, summary,
-                              mean_timings, Path(out) if out else None, example)
+                              mean_timings, store.path if store else None, example)
     if store:
         store.finalize(result, figures=figures)
     return result

@@ -1,0 +1,335 @@
+"""Faults end in one line and exit status 2, with nothing half-written (issue 20, item 7).
+
+Covered here: a closed stdout pipe, an empty --out, netlist -o to paths
+that cannot be written (missing folder, a file as folder, a folder as the
+file, a name too long, a read-only folder), a malformed --scheduler
+address and a full disk.  The read-only folder and the full disk are a
+small tmpfs mounted for the test when running as root (as CI does);
+elsewhere the read-only folder is a chmod and the full disk is skipped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import condperc
+from condperc.cli.main import main
+
+ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+
+
+def _one_line(capsys):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def _status(argv):
+    try:
+        return main(argv)
+    except SystemExit as exc:  # argparse refusals
+        return exc.code
+
+
+@contextlib.contextmanager
+def _tmpfs(path: Path, options: str):
+    """A tmpfs at ``path`` for the duration (root only); skip where it cannot be mounted."""
+    if not ROOT or shutil.which("mount") is None:
+        pytest.skip("mounting a small tmpfs needs root")
+    path.mkdir()
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)],
+                          capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here ({proc.stderr.strip()})")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", str(path)], check=False)
+
+
+def test_closed_stdout_pipe_is_not_a_traceback():
+    # `condperc audit | head -1`: the reader is gone before condperc writes
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
+    proc = subprocess.Popen([sys.executable, "-m", "condperc", "audit"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 141  # the shell's status for SIGPIPE
+    assert err == ""
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "--set", "rows=4"], ["sweep", "--set", "rows=4,5"], ["paper"],
+])
+def test_empty_out_is_refused_before_any_work(tmp_path, monkeypatch, capsys, command):
+    # before: run computed the whole ensemble, then failed on Path(None) / "summary.csv"
+    monkeypatch.chdir(tmp_path)
+    assert _status([*command, "--out", ""]) == 2
+    assert "--out: expected a path, got ''" in _one_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_run_experiment_refuses_an_empty_out():
+    with pytest.raises(condperc.CondpercError, match="out: an empty folder name"):
+        condperc.run_experiment(condperc.preset("paper", rows=4, cols=4), runs=1, out="")
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("run") / "run.npz"
+    params = condperc.preset("paper", rows=4, cols=4, boundary="free", t_max=20)
+    condperc.simulate_etch(params, rng=3).save(path)
+    return path
+
+
+def _netlist(saved_run, target):
+    return _status(["netlist", str(saved_run), "--t", "20", "-o", str(target)])
+
+
+@pytest.mark.parametrize("where, reason", [
+    ("missing/deck.cir", "No such file or directory"),
+    ("a_file/deck.cir", "Not a directory"),
+    ("a_folder", "it is a folder; give a file name"),
+    ("d" * 300 + ".cir", "File name too long"),
+])
+def test_netlist_to_a_path_that_cannot_be_written(tmp_path, capsys, saved_run, where, reason):
+    (tmp_path / "a_file").write_text("mine\n")
+    (tmp_path / "a_folder").mkdir()
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert _netlist(saved_run, tmp_path / where) == 2
+    err = _one_line(capsys)
+    assert f"cannot write ({reason})" in err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before  # no temporary file left
+    assert (tmp_path / "a_file").read_text() == "mine\n"
+
+
+def test_netlist_into_a_read_only_folder(tmp_path, capsys, saved_run):
+    if ROOT:  # root writes through permissions: a read-only mount
+        ctx, reason = _tmpfs(tmp_path / "ro", "ro,size=64k"), "Read-only file system"
+    else:
+        ctx, reason = contextlib.nullcontext(tmp_path / "ro"), "Permission denied"
+        (tmp_path / "ro").mkdir()
+        (tmp_path / "ro").chmod(0o555)
+    with ctx as folder:
+        assert _netlist(saved_run, folder / "deck.cir") == 2
+        assert f"cannot write ({reason})" in _one_line(capsys)
+        assert list(folder.iterdir()) == []
+
+
+def test_bad_scheduler_address_is_one_line(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert _status(["run", "--set", "rows=4", "--set", "cols=4", "--runs", "1", "--quiet",
+                    "--out", str(out), "--scheduler", "nonsense"]) == 2
+    err = _one_line(capsys)
+    assert "--scheduler: cannot reach nonsense (missing port number" in err
+    assert not out.exists()
+
+
+def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
+    # a 64 KiB tmpfs fills up during the run (measured: at run 3's contacts file)
+    with _tmpfs(tmp_path / "small", "size=64k") as disk:
+        out = disk / "out"
+        assert _status(["run", "--set", "rows=5", "--set", "cols=5", "--set", "boundary=free",
+                        "--set", "t_max=20", "--runs", "6", "--quiet", "--out", str(out)]) == 2
+        err = _one_line(capsys)
+        assert "cannot write (No space left on device)" in err
+        assert list(disk.rglob(".*.tmp*")) == []  # no temporary file survives
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--t", "50"], "--t: must lie in [0, t_max = 20] of the run, got 50.0"),
+    (["--transient", "--bias", "nan"], "--bias: must be finite and non-zero, got nan"),
+    (["--t", "5", "--bias", "0"], "--bias: must be finite and non-zero, got 0.0"),
+])
+def test_netlist_refuses_times_and_biases_the_run_cannot_have(tmp_path, capsys, saved_run,
+                                                              extra, message):
+    # before: --t 50 on a t_max = 20 run wrote the t = 20 network labelled t = 50, and
+    # --bias nan wrote "DC nan"
+    deck = tmp_path / "deck.cir"
+    assert _status(["netlist", str(saved_run), *extra, "-o", str(deck)]) == 2
+    assert message in _one_line(capsys)
+    assert not deck.exists()
+
+
+def _lattice_laplacian(n=30):
+    import numpy as np
+    import scipy.sparse as sp
+
+    a = sp.diags([np.full(n - 1, -1.0), np.full(n, 2.0), np.full(n - 1, -1.0)],
+                 [-1, 0, 1]).tocsc()
+    b = np.zeros(n)
+    b[0] = 1.0  # a chain of n + 1 unit resistors at 1 V: phi_k = 1 - k / (n + 1)
+    return a, b
+
+
+def test_cholmod_refusing_a_large_problem_falls_back_to_amg(monkeypatch):
+    import numpy as np
+
+    cholmod = pytest.importorskip("sksparse.cholmod", reason="scikit-sparse not installed")
+    pytest.importorskip("pyamg")
+    from condperc.circuit import _linalg
+
+    def too_large(*args, **kwargs):
+        raise cholmod.CholmodTooLargeError("problem too large")
+
+    monkeypatch.setattr(cholmod, "analyze", too_large)
+    a, b = _lattice_laplacian()
+    x, used = _linalg.spd_solve(a, b, method="cholmod")
+    assert used == "amg-cg"
+    np.testing.assert_allclose(x, 1 - np.arange(1, 31) / 31, rtol=1e-10)
+    monkeypatch.setattr(_linalg, "_have", lambda module: module != "pyamg")
+    with pytest.raises(condperc.ConvergenceError, match="CHOLMOD cannot factorise the 30-unknown"
+                                                        r" system \(problem too large\)"):
+        _linalg.spd_solve(a, b, method="cholmod")
+
+
+KILLED_PARENT = """
+import condperc as cp
+
+if __name__ == "__main__":
+    p = cp.preset("paper", rows=8, cols=8, boundary="free", t_max=26)
+    cp.run_experiment(p, runs=40, rng=1, workers=2, progress=False)
+"""
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_pool_workers_end_with_a_killed_parent(tmp_path):
+    # before: after kill -9 of the parent both workers ran on (measured: still running
+    # 7.5 s later, each inside an 8 x 8 etch)
+    import signal
+    import time
+
+    script = tmp_path / "ensemble.py"
+    script.write_text(KILLED_PARENT)
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
+    parent = subprocess.Popen([sys.executable, str(script)], env=env, stderr=subprocess.DEVNULL)
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 120
+        while len(workers) < 3 and time.monotonic() < deadline:  # 2 workers + resource tracker
+            time.sleep(0.2)
+            workers = _children(parent.pid)
+        assert len(workers) >= 3
+        time.sleep(3)  # inside their etches
+        assert all(_running(w) for w in workers)
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=30)
+    deadline = time.monotonic() + 5
+    while any(_running(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = [w for w in workers if _running(w)]
+    for w in alive:  # do not leave them behind if the test fails
+        os.kill(w, signal.SIGKILL)
+    assert alive == []
+
+
+@pytest.mark.ngspice
+def test_ctrl_c_during_a_long_shared_ngspice_run_is_honoured_at_once():
+    # before: SIGINT waited for ngspice's run to return (10 minutes on a large transient
+    # deck); this deck takes about 3.5 s (1e6 forced time steps, measured)
+    import signal
+    import threading
+    import time
+
+    from condperc.circuit import _spice
+
+    deck = "long\nV1 a 0 DC 1\nR1 a b 1k\nR2 b 0 1k\n.tran 1e-9 1e-3 0 1e-9\n.end\n"
+    _spice.run_deck("warm\nV1 a 0 DC 1\nR1 a 0 1k\n.op\n.end\n")  # load the library first
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        _spice.run_deck(deck)
+    assert time.monotonic() - start < 1.5
+    # the helper thread finishes ngspice's run, cleans the library and frees it
+    assert _spice._LOCK.acquire(timeout=60)
+    _spice._LOCK.release()
+    vec = _spice.run_deck("after\nV1 a 0 DC 2\nR1 a 0 1k\n.op\n.end\n")
+    assert vec["i(v1)"][-1] == pytest.approx(-2e-3, rel=1e-12)  # 2 V across 1 kOhm
+
+
+def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkeypatch):
+    from condperc.circuit import _netlist
+
+    for path in ("/dev/zero", str(tmp_path)):  # /dev/zero was read without end
+        assert _status(["solve", path]) == 2
+        assert "not a regular file (a deck is a text file)" in _one_line(capsys)
+    deck = tmp_path / "deck.cir"
+    deck.write_text("c\nV1 a 0 DC 1\nR1 a 0 1k\n")  # 24 bytes
+    monkeypatch.setattr(_netlist, "MAX_DECK_BYTES", 20)
+    assert _status(["solve", str(deck)]) == 2
+    assert "deck.cir: 24 bytes; the limit is 20" in _one_line(capsys)
+
+
+def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
+    # before: a kill during the figures left figures/.fss.png.*.tmp.png forever
+    import fcntl
+
+    out = tmp_path / "report"
+    (out / "figures").mkdir(parents=True)
+    stale = out / "figures" / ".fss.png.4242.0badcafe.tmp.png"
+    stale.write_bytes(b"half a png")
+    small = ["paper", "--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
+             "--out", str(out), "--quiet"]
+    fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
+    try:  # another process (here: another open file) is writing the report
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        os.write(fd, b"4242\n")
+        assert _status(small) == 2
+        assert "in use by another condperc process (pid 4242)" in _one_line(capsys)
+        assert stale.exists()
+    finally:
+        os.close(fd)
+    assert _status(small) == 0
+    assert not stale.exists() and (out / "figures" / "fss.png").exists()
+
+
+def test_script_without_main_guard_is_told_why_the_pool_broke(tmp_path):
+    # before: BrokenProcessPool, "terminated abruptly", with no word of the cause
+    script = tmp_path / "noguard.py"
+    script.write_text("import condperc as cp\n"
+                      "p = cp.preset('paper', rows=4, cols=4, t_max=2)\n"
+                      "cp.run_experiment(p, runs=4, rng=1, workers=2, progress=False)\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
+    proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
+                          text=True, timeout=300, check=False)
+    assert proc.returncode == 1
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("condperc._errors.CondpercError: workers: a worker process ended")
+    assert "if __name__ == \"__main__\":" in last
+
+
+def test_terminal_escapes_in_a_deck_are_not_printed_raw(tmp_path, capsys):
+    deck = tmp_path / "esc.cir"
+    deck.write_text("c\nV1 a 0 DC 1\nR1 a 0 1k\nQ\x1b[2Jbad a 0 1\n")
+    assert _status(["solve", str(deck)]) == 2
+    err = _one_line(capsys)
+    assert "\x1b" not in err and "element Q\\x1b[2Jbad is refused" in err
