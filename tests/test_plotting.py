@@ -318,7 +318,7 @@ def test_a_failed_save_leaves_the_old_file(tmp_path, experiment, monkeypatch):
 
     monkeypatch.setattr(fig, "savefig", broken)
     # the write failure is one line naming the file (condperc._io)
-    with pytest.raises(cp.CondpercError, match="p.png: cannot write"):
+    with pytest.raises(cp.CondpercError, match=r"p\.png: cannot write"):
         plotting.save_figure(fig, path, caption="second", vector=None)
     assert path.read_bytes() == before
     assert not list(tmp_path.glob(".*.tmp*"))
