@@ -12,6 +12,7 @@ __all__ = [
     "IllPosedFitError",
     "InputFileError",
     "NetlistError",
+    "OutputFileError",
     "ParameterError",
 ]
 
@@ -26,6 +27,21 @@ class ParameterError(CondpercError):
 
 class InputFileError(CondpercError):
     """A file that condperc reads is missing, unreadable or malformed."""
+
+
+class OutputFileError(InputFileError, OSError):
+    """A file condperc writes cannot be written: a missing or read-only folder, a full disk.
+
+    Also an :class:`OSError` (``strerror`` is the reason, ``filename`` the
+    path), so that code which catches OSError around a write still does.
+    """
+
+    def __init__(self, path, reason: str, errno: int | None = None):
+        OSError.__init__(self, errno, reason, str(path))
+        self.message = f"{path}: cannot write ({reason})"
+
+    def __str__(self) -> str:
+        return self.message
 
 
 class NetlistError(InputFileError):

@@ -38,8 +38,8 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     ``path`` is complete even after a power cut, whoever wrote it (numpy,
     pandas, netCDF, matplotlib).  Any OSError (a missing or read-only folder,
     a folder in the way, a full disk, a name too long) becomes a one-line
-    :class:`~condperc.InputFileError` naming ``path``, with the temporary
-    file removed.
+    :class:`~condperc._errors.OutputFileError` (an InputFileError and an
+    OSError) naming ``path``, with the temporary file removed.
     """
     path = Path(path)
     # the name is cut so that a long (but valid) file name still leaves room for the rest
@@ -64,12 +64,15 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 
 def _cannot_write(path: Path, why) -> Exception:
-    """The one-line InputFileError for a file that cannot be written (nothing is left)."""
-    from ._errors import InputFileError
+    """The one-line error (an OSError too) for a file that cannot be written."""
+    from ._errors import OutputFileError
 
+    if isinstance(why, OutputFileError):
+        return why
+    errno_ = None
     if isinstance(why, OSError):
-        why = why.strerror or " ".join(str(why).split())
-    return InputFileError(f"{path}: cannot write ({why})")
+        errno_, why = why.errno, why.strerror or " ".join(str(why).split())
+    return OutputFileError(path, why, errno_)
 
 
 def _sync(path: Path) -> None:

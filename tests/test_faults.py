@@ -333,3 +333,19 @@ def test_terminal_escapes_in_a_deck_are_not_printed_raw(tmp_path, capsys):
     assert _status(["solve", str(deck)]) == 2
     err = _one_line(capsys)
     assert "\x1b" not in err and "element Q\\x1b[2Jbad is refused" in err
+
+
+def test_a_write_error_is_one_line_and_still_an_oserror(tmp_path):
+    # callers that catch OSError around a write (figures, lab files) keep working, and
+    # their own "cannot write (reason)" gets the reason, not a second prefix
+    from condperc._errors import OutputFileError
+    from condperc._io import atomic_write_text
+
+    target = tmp_path / "missing" / "x.txt"
+    with pytest.raises(OSError) as info:
+        atomic_write_text(target, "x")
+    exc = info.value
+    assert isinstance(exc, OutputFileError) and isinstance(exc, condperc.CondpercError)
+    assert str(exc) == f"{target}: cannot write (No such file or directory)"
+    assert exc.strerror == "No such file or directory" and exc.errno == 2
+    assert exc.filename == str(target)

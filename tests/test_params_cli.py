@@ -39,7 +39,7 @@ def test_every_parameter_is_listed_with_unit_range_and_meaning(capsys):
         assert f.name in lines, f.name
         assert f.metadata["doc"][:40] in lines[f.name]
     # values in SI with a prefix, in the paper preset (design.md's parameter table)
-    assert re.search(r"^radius\s+20 nm\s+m\s+\(0, 1e-05\] m\s+wire radius R", out, re.M)
+    assert re.search(r"^radius\s+20 nm\s+m\s+\[1e-10, 1e-05\] m\s+wire radius R", out, re.M)
     assert re.search(r"^youngs_modulus\s+78 MPa\s+Pa", out, re.M)
     assert re.search(r"^hamaker\s+1e-20 J\s+J", out, re.M)
     # etch times carry their unit: 13 t x 50 nm per t = 650 nm
