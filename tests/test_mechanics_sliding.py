@@ -178,3 +178,21 @@ def test_sliding_clusters_merge_where_welded_bundles_do_not():
             sizes.append(cp.cluster_stats(run.edges(16.0), 10, 10, boundary="free").largest)
         largest[model] = np.mean(sizes)
     assert largest["sliding"] > 1.3 * largest["welded"]
+
+
+def test_contacts_of_close_packed_clusters_stay_at_the_contact_distance():
+    # run 19 of `condperc run --preset paper --rng 1`: with every relaxation
+    # starting from zero contact forces, the contacts were first compressed by
+    # load / k_c, contacts that closed meanwhile froze an over-constrained
+    # cluster 0.1 nm off D0 from t = 11 on (measured: smallest gap 0.061 nm).
+    # With the least-squares contact forces at the start of each relaxation and
+    # after each new contact, every contact sits at D0.
+    seed = np.random.SeedSequence(np.random.SeedSequence(1).entropy, spawn_key=(19,))
+    params = cp.preset("paper", t_max=12.0)
+    run = cp.simulate_etch(params, rng=np.random.default_rng(seed), times=[11.0, 12.0])
+    for t in run.times:
+        gaps = _gaps(run, t)
+        e = run.edges(t)
+        assert len(e) > 400
+        assert np.abs(gaps[e[:, 0], e[:, 1]] - params.contact_distance).max() <= 1e-12
+        assert gaps.min() >= params.contact_distance - 1e-12

@@ -47,6 +47,7 @@ import functools
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 from scipy.linalg import cho_factor, cho_solve
 
 from .._errors import ConvergenceError
@@ -264,6 +265,53 @@ def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundle
     return formed
 
 
+def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System) -> None:
+    """First-order multiplier estimate: the contact forces that best balance the rest.
+
+    The contacts' tensions become the least-squares solution of
+    ``grad E_open + J^T tension = min`` at ``u`` (``J``: the gradients of the
+    contacts' centre distances), so the contacts carry their load from the
+    start of a relaxation instead of first being compressed by it to
+    ``load / k_c``.  A contact that closes in a close-packed cluster then meets
+    the others at D0, so the set of contacts stays consistent.  Redundant
+    contacts (more than the cluster's degrees of freedom) share their load by
+    the minimum-norm rule.  Deterministic in ``(u, contacts)``: nothing to
+    carry between relaxations.
+    """
+    idx = np.flatnonzero(system.contact)
+    if idx.size == 0:
+        return
+    _, grad, _, _, _ = system.evaluate(model, u, want_hessian=False)
+    ci, cj = system.pi[idx], system.pj[idx]
+    sep = (model.sites[ci] - model.sites[cj]) + (u[ci] - u[cj])
+    if model.box[0] > 0:
+        box = np.array(model.box)
+        sep -= box * np.rint(sep / box)
+    r = np.hypot(sep[:, 0], sep[:, 1])
+    n = sep / r[:, None]
+    ri, rj = system.row[ci], system.row[cj]
+    m = idx.size
+    rows, cols, vals = [], [], []
+    for rr, sign in ((ri, 1.0), (rj, -1.0)):
+        ok = np.flatnonzero(rr >= 0)
+        for c in range(2):
+            rows.append(ok)
+            cols.append(2 * rr[ok] + c)
+            vals.append(sign * n[ok, c])
+    jac = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                        shape=(m, 2 * system.active.size))
+    ext = r - system.rest
+    g_total = grad.ravel()
+    normal = (jac @ jac.T).tocsc()
+    normal = normal + sp.identity(m, format="csc") * (1e-12 * float(normal.diagonal().max()))
+    delta = -sp.linalg.spsolve(normal, jac @ g_total)
+    current = system.tension[idx]
+    new = current + system.k_c * ext + delta
+    for k, value in zip(system.key[idx].tolist(), new.tolist(), strict=True):
+        system.tensions[k] = value
+    system.set_tensions()
+
+
 class _Multipliers:
     """Augmented-Lagrangian updates of the contacts' multipliers at equilibria.
 
@@ -376,6 +424,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     multipliers = _Multipliers()
     system = _System(model, contacts, free, False, tension)
     info.contacts += _register(model, u, system, bundles, contacts, t)
+    _estimate_tensions(model, u, system)
     sigma = sigma_mem = 0.0
     while info.iterations < budget:
         if stop_at_contact and info.contacts:
@@ -486,6 +535,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             n_new = _register(model, u, system, bundles, contacts, t, touching)
             if n_new:
                 info.contacts += n_new
+                _estimate_tensions(model, u, system)
                 sigma = 0.0
     raise ConvergenceError(
         f"relaxation: no equilibrium at etch time {t:g} after {budget} iterations "
