@@ -65,7 +65,6 @@ from ._relax import (
     KICK,
     MAX_ITERATIONS,
     NOISE_STEP,
-    TRUST,
     Bundles,
     ContactLog,
     RelaxInfo,
@@ -74,6 +73,15 @@ from ._relax import (
 
 __all__ = ["relax_sliding"]
 
+#: Largest move of a tip in one damped step (wall gaps).  With SIGMA_DECREASE
+#: it sets the cost of a snap: (0.5, 0.05) takes 11.8k iterations for two
+#: 20 x 20 etches to t = 13 where (0.2, 0.25) takes 17.7k (23.7 s against
+#: 46.3 s), and leaves the statistics unchanged (12 x 12, 8 seeds, t = 16:
+#: p 0.567 +- 0.003 against 0.568 +- 0.004, S 18.4 +- 2.7 against 18.3 +- 1.1).
+TRUST = 0.5
+#: After a damped step the damping is multiplied by this: Newton is tried
+#: again soon, and a snap still under way costs one failed factorisation.
+SIGMA_DECREASE = 0.05
 #: Radial stiffness of a contact over the largest of 1 (the stiffest
 #: cantilever) and the van der Waals coefficient ``lambda_ref / 3``.  With
 #: 3e5 a load of 10 k_ref g0 (a strongly bent wire) compresses a contact by
@@ -351,15 +359,31 @@ class _Path:
         self.model, self.u, self.system, self.active = model, u, system, active
         self.u0, self.d, self.ci, self.cj, self.r0, self.dr = u0, d, ci, cj, r0, dr
 
-    def at(self, a: float) -> np.ndarray:
-        """Move to ``a`` (in place); the gaps of the system's pairs there."""
-        model, u = self.model, self.u
-        u[self.active] = self.u0 + a * self.d
+    def at(self, steps) -> np.ndarray:
+        """Move each active wire by its step (a number or one per wire), in place;
+        the gaps of the system's pairs there."""
+        model, u, row = self.model, self.u, self.system.row
+        steps = np.broadcast_to(np.asarray(steps, dtype=float), (self.active.size,))
+        u[self.active] = self.u0 + steps[:, None] * self.d
         # a straight step along a contact's tangent stretches it at second
-        # order: slide the tips back to the lengths the step predicts
-        project_contacts(self.ci, self.cj, self.system.row, model.sites, u, model.box[0],
-                         model.box[1], self.r0 + a * self.dr, PROJECT_TOL, PROJECT_SWEEPS)
+        # order: slide the tips back to the lengths the step predicts (both
+        # tips of a contact are in one cluster, so they share their step)
+        end = np.where(row[self.ci] >= 0, row[self.ci], row[self.cj])
+        project_contacts(self.ci, self.cj, row, model.sites, u, model.box[0], model.box[1],
+                         self.r0 + steps[end] * self.dr, PROJECT_TOL, PROJECT_SWEEPS)
         return self.system.evaluate(model, u, want_hessian=False)[4]
+
+
+def _cluster_stops(model: ArrayModel, system: _System, label: np.ndarray,
+                   active_label: np.ndarray, frac: np.ndarray, alpha: float) -> np.ndarray:
+    """Step of each active wire: ``alpha``, or less where its cluster's first contact forms."""
+    hits = np.flatnonzero(frac <= alpha)
+    if hits.size == 0:
+        return np.full(active_label.size, alpha)
+    stop = np.full(model.n, alpha)
+    np.minimum.at(stop, label[system.pi[hits]], frac[hits])
+    np.minimum.at(stop, label[system.pj[hits]], frac[hits])
+    return stop[active_label]
 
 
 def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
@@ -489,7 +513,6 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         frac = sliding_fractions(system.pi, system.pj, system.contact, model.sites, u, d,
                                  system.row, model.box[0], model.box[1],
                                  model.two_r + model.d0, alpha)
-        slope = float(np.sum(grad * d))
         # the contact lengths the linearised step predicts: the projection
         # removes only the second-order stretch of a straight step
         ci, cj = system.pi[system.contact], system.pj[system.contact]
@@ -498,41 +521,48 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         crossing = model.d0 * (1.0 - 1e-9)
 
         path = _Path(model, u, system, active, u0, d, ci, cj, r0, dr)
+        label = bundles.label[active]
+        gd = np.einsum("ij,ij->i", grad, d)  # slope of each wire's share of the energy
 
         for _ in range(40):  # backtracking line search with contact events
-            first = float(frac.min()) if frac.size else np.inf
-            hit = first <= alpha
-            step = first if hit else alpha
-            gap_t = path.at(step)
+            # each cluster of touching tips stops where its first new contact forms,
+            # so separate snaps in different places go on at their own pace
+            steps = _cluster_stops(model, system, bundles.label, label, frac, alpha)
+            hit = bool(steps.min() < alpha)
+            gap_t = path.at(steps)
             if np.any(is_open & (gap_t < crossing)):
-                # the projection closed an open pair: bisect to where it touches
-                lo, hi = 0.0, step
-                while hi - lo > 1e-13 * step:
-                    mid = 0.5 * (lo + hi)
-                    if np.any(is_open & (path.at(mid) < crossing)):
-                        hi = mid
-                    else:
-                        lo = mid
-                step = lo
-                gap_t = path.at(step)
+                # the separate stops (or the projection) closed another pair:
+                # everything stops together, bisected to where it first touches
+                first = float(min(alpha, frac.min()))
+                steps = np.full(active.size, first)
+                lo, hi = 0.0, 1.0
+                if np.any(is_open & (path.at(steps) < crossing)):
+                    while hi - lo > 1e-13:
+                        mid = 0.5 * (lo + hi)
+                        if np.any(is_open & (path.at(mid * steps) < crossing)):
+                            hi = mid
+                        else:
+                            lo = mid
+                    steps = lo * steps
+                hit = True
+                gap_t = path.at(steps)
             e_t = system.energy(model, u)
             closed = is_open & (gap_t < model.d0 + CONTACT_EPS)
             hit = hit or bool(closed.any())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
-            if (e_t <= energy + 1e-4 * step * slope or tiny or (hit and e_t <= energy)
-                    or (newton and step * dmax < NOISE_STEP)):
+            largest = float(steps.max())
+            if (e_t <= energy + 1e-4 * float(gd @ steps) or tiny or (hit and e_t <= energy)
+                    or (newton and largest * dmax < NOISE_STEP)):
                 break
-            alpha = 0.5 * step
+            alpha = 0.5 * largest
         else:
             u[active] = u0
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
         if not newton:
-            sigma *= 0.25
+            sigma *= SIGMA_DECREASE
         if hit:
-            at_first = (frac <= first * (1.0 + 1e-12) + 1e-15) & (frac <= step)
-            touching = np.flatnonzero(at_first | closed)
-            n_new = _register(model, u, system, bundles, contacts, t, touching)
+            n_new = _register(model, u, system, bundles, contacts, t, np.flatnonzero(closed))
             if n_new:
                 info.contacts += n_new
                 _estimate_tensions(model, u, system)
