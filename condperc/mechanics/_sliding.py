@@ -99,7 +99,7 @@ PROJECT_TOL = 1e-11
 PROJECT_SWEEPS = 30
 #: A Newton step (positive-definite Hessian) that moves no tip by more than
 #: this (wall gaps) means equilibrium to rounding, whatever the residual.
-ROUNDING_STEP = 1e-11
+ROUNDING_STEP = 1e-9
 #: At equilibrium every contact sits at the contact distance within this
 #: (wall gaps; 1e-7 g0 = 1e-6 nm at the paper's wall gap).
 CONTACT_TOL = 1e-7
