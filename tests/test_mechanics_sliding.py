@@ -146,10 +146,11 @@ def test_snapshot_invariants(sliding_run):
         assert run.converged[k]
         lmax = p.v0 * t * run.length_factors.max()
         unit = physics.cantilever_stiffness(lmax, p.radius, p.youngs_modulus) * p.wall_gap
-        # at tolerance, or at the rounding floor of the contacts' stiff springs
-        # (k_c up to 1e7 k_ref times a length known to 1e-13 g0: a Newton step of
-        # < 1e-11 g0 on a positive-definite Hessian, _sliding.ROUNDING_STEP)
-        assert run.residual[k] <= 1e-5 * unit
+        # the residual is the force left on a tip with the least-squares contact
+        # forces (the constrained equilibrium): at the tolerance, or at the
+        # rounding floor where a Newton step moves no tip by 1e-9 g0 (measured:
+        # 1e-16 to 6e-10 k_ref g0 on these arrays, tolerance 1e-9)
+        assert run.residual[k] <= p.relax_tolerance * unit
         gaps = _gaps(run, t)
         # the model's bound: no gap below D0 by more than 1e-3 nm, every contact
         # at D0 within 1e-3 nm (1e-4 g0: contacts close at D0 + CONTACT_EPS, and

@@ -273,7 +273,8 @@ def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundle
     return formed
 
 
-def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System) -> None:
+def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
+                       update: bool = True) -> float:
     """First-order multiplier estimate: the contact forces that best balance the rest.
 
     The contacts' tensions become the least-squares solution of
@@ -285,11 +286,14 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System) -> Non
     contacts (more than the cluster's degrees of freedom) share their load by
     the minimum-norm rule.  Deterministic in ``(u, contacts)``: nothing to
     carry between relaxations.
+
+    Returns the largest force left on a tip with those contact forces: the
+    residual of the constrained equilibrium (``update=False``: only that).
     """
+    _, grad, _, _, _ = system.evaluate(model, u, want_hessian=False)
     idx = np.flatnonzero(system.contact)
     if idx.size == 0:
-        return
-    _, grad, _, _, _ = system.evaluate(model, u, want_hessian=False)
+        return float(np.max(np.abs(grad))) if grad.size else 0.0
     ci, cj = system.pi[idx], system.pj[idx]
     sep = (model.sites[ci] - model.sites[cj]) + (u[ci] - u[cj])
     if model.box[0] > 0:
@@ -313,11 +317,15 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System) -> Non
     normal = (jac @ jac.T).tocsc()
     normal = normal + sp.identity(m, format="csc") * (1e-12 * float(normal.diagonal().max()))
     delta = -sp.linalg.spsolve(normal, jac @ g_total)
+    left = float(np.max(np.abs(g_total + jac.T @ delta)))
+    if not update:
+        return left
     current = system.tension[idx]
     new = current + system.k_c * ext + delta
     for k, value in zip(system.key[idx].tolist(), new.tolist(), strict=True):
         system.tensions[k] = value
     system.set_tensions()
+    return left
 
 
 class _Multipliers:
@@ -468,6 +476,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             if hess.solve(np.zeros_like(grad), 0.0) is not None:
                 if multipliers.update(model, u, system):
                     continue
+                info.residual = _estimate_tensions(model, u, system, update=False)
                 info.converged = True
                 return info
             u[free] += KICK * rng.standard_normal((free.size, 2))  # off a saddle
@@ -499,6 +508,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 continue
             if multipliers.update(model, u, system):
                 continue
+            info.residual = _estimate_tensions(model, u, system, update=False)
             info.converged = True
             return info
         if not newton and not system.local and free.size >= LOCAL_MIN:
