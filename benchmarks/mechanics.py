@@ -10,6 +10,9 @@ of the whole array with O(N) bookkeeping (label scans, one pass over every
 pair), the method of small arrays, instead of a model cut out of the region.
 With ``--timed R``, also the cost of timing each snap within its etch step
 (``contact_time_resolution = R``) against contacts timed at the steps.
+These columns time the welded model (rigid bundles), whose solver options
+they compare; the last two columns time the default sliding model on the
+same lengths (arrays up to ``--sliding-up-to``), as a ratio to welded.
 
 Usage::
 
@@ -40,7 +43,7 @@ _BINS = ((1, 1), (2, 2), (3, 3), (4, 4), (5, 8), (9, 16), (17, 64), (65, 10**9))
 
 
 def _report(preset: str, size: int, seed: int, zipping: bool = True) -> None:
-    params = cp.preset(preset, rows=size, cols=size, zipping=zipping)
+    params = cp.preset(preset, rows=size, cols=size, zipping=zipping, contact_model="welded")
     t0 = time.perf_counter()
     run = cp.simulate_etch(params, rng=seed)
     wall = time.perf_counter() - t0
@@ -72,14 +75,17 @@ _MODES = {
 }
 
 
-def _one(size: int, seed: int, mode: str = "default", resolution: float = 0.0):
+def _one(size: int, seed: int, mode: str = "default", resolution: float = 0.0,
+         model: str = "welded"):
     """Wall time, steps, iterations and contacts of one etch.
 
     ``mode``: "lu" solves everything by SuperLU; "views" relaxes every snap
     region as a view of the whole array with O(N) bookkeeping.
     ``resolution``: contact_time_resolution (each snap timed within its step).
+    ``model``: the contact model.
     """
-    params = cp.preset("paper", rows=size, cols=size, contact_time_resolution=resolution)
+    params = cp.preset("paper", rows=size, cols=size, contact_time_resolution=resolution,
+                       contact_model=model)
     knobs = _MODES[mode]
     saved = {key: getattr(*key) for key in knobs}
     for (mod, name), value in knobs.items():
@@ -106,6 +112,8 @@ def main(argv=None) -> int:
                     help="largest size also run with whole-array views for the ratio")
     ap.add_argument("--timed", type=float, default=0.0, metavar="R",
                     help="also run each size with contact_time_resolution = R (ratio to dt)")
+    ap.add_argument("--sliding-up-to", type=int, default=20,
+                    help="largest size also run with sliding contacts for the ratio")
     ap.add_argument("--report", choices=sorted(cp.PRESETS), help="clumping report instead")
     ap.add_argument("--no-zipping", action="store_true", help="rigid bundles (report only)")
     args = ap.parse_args(argv)
@@ -118,7 +126,8 @@ def main(argv=None) -> int:
     cp.simulate_etch(cp.preset("paper", rows=4, cols=4, t_max=6), rng=0)  # numba warm-up
     print(f"{'size':>8} {'seed':>4} {'wall s':>8} {'iter/step':>9} {'us/wire/step':>12} "
           f"{'contacts':>8} {'LU wall s':>9} {'LU/CG':>6} {'views s':>8} {'views/parts':>11}"
-          + (f" {'timed s':>8} {'timed/dt':>8}" if args.timed else ""))
+          + (f" {'timed s':>8} {'timed/dt':>8}" if args.timed else "")
+          + f" {'sliding s':>9} {'sliding/welded':>14}")
     for size in sizes:
         for seed in range(args.seeds):
             wall, steps, iters, ncont = _one(size, seed)
@@ -136,8 +145,12 @@ def main(argv=None) -> int:
                     views = f" {'':>8} {'':>11}"
                 timed_wall = _one(size, seed, resolution=args.timed)[0]
                 views += f" {timed_wall:8.2f} {timed_wall / wall:8.2f}"
+            sliding = ""
+            if size <= args.sliding_up_to:
+                sliding_wall = _one(size, seed, model="sliding")[0]
+                sliding = f" {sliding_wall:9.2f} {sliding_wall / wall:14.2f}"
             print(f"{size:>4}x{size:<3} {seed:>4} {wall:8.2f} {iters / steps:9.1f} "
-                  f"{per:12.2f} {ncont:8d} {lu}{views}", flush=True)
+                  f"{per:12.2f} {ncont:8d} {lu}{views}{sliding}", flush=True)
     return 0
 
 

@@ -57,10 +57,11 @@ def test_mechanics_benchmark(tmp_path):
     out = run_script("benchmarks/mechanics.py", "--sizes", "6", "--compare-up-to", "6",
                      "--timed", "1e-3", cwd=tmp_path)
     header, row = out.strip().splitlines()[-2:]
-    assert "LU/CG" in header and "timed/dt" in header
+    assert "LU/CG" in header and "timed/dt" in header and "sliding/welded" in header
     fields = row.split()
-    # size, seed, wall, iter/step, us/wire/step, contacts, LU wall, LU/CG, timed, timed/dt
-    assert fields[0] == "6x6" and len(fields) == 10
+    # size, seed, wall, iter/step, us/wire/step, contacts, LU wall, LU/CG, timed, timed/dt,
+    # sliding, sliding/welded
+    assert fields[0] == "6x6" and len(fields) == 12
     assert all(float(x) > 0 for x in fields[2:5] + fields[6:])
 
 
