@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from scipy.spatial.distance import pdist, squareform
+from _geometry import all_gaps
 
 import condperc as cp
 from condperc import physics
@@ -29,22 +29,6 @@ def _pair(params: cp.Params, dt: float = 0.001) -> cp.Params:
     """Two free wires of equal length, v0 chosen so the analytic snap-in is at t = 1."""
     return params.replace(rows=1, cols=2, boundary="free", length_spread=0.0,
                           v0=params.pair_snap_in_length, t_max=1.05, dt=dt)
-
-
-def _all_gaps(run: cp.EtchRun, t: float) -> np.ndarray:
-    """Brute-force square matrix of tip-tip gaps (m), minimum image if periodic."""
-    x = run.tip_positions(t)
-    p = run.params
-    if run.boundary == "periodic":
-        box = np.array([p.cols, p.rows]) * p.pitch
-        d = x[:, None, :] - x[None, :, :]
-        d -= box * np.rint(d / box)
-        dist = np.sqrt((d**2).sum(-1))
-    else:
-        dist = squareform(pdist(x))
-    gaps = dist - 2 * p.radius
-    np.fill_diagonal(gaps, np.inf)
-    return gaps
 
 
 # -- analytic instabilities -------------------------------------------------
@@ -92,7 +76,7 @@ def test_snap_timing_falls_back_to_the_step_when_probes_do_not_converge(monkeypa
     run = cp.simulate_etch(params, rng=0, times=[1.05])
     assert len(run.contacts) == 1 and run.converged.all()
     assert run.contacts.t_on[0] == pytest.approx(1.05, abs=1e-12)
-    gap = _all_gaps(run, 1.05)[0, 1]
+    gap = all_gaps(run, 1.05)[0, 1]
     assert abs(gap - params.contact_distance) <= GAP_TOL
 
 
@@ -213,7 +197,7 @@ def test_snapshot_invariants(array_run):
         lmax = p.v0 * t * run.length_factors.max()
         unit = physics.cantilever_stiffness(lmax, p.radius, p.youngs_modulus) * p.wall_gap
         assert run.residual[k] <= p.relax_tolerance * unit
-        gaps = _all_gaps(run, t)
+        gaps = all_gaps(run, t)
         # no two tips closer than the contact distance (minus the stated tolerance)
         assert gaps.min() >= p.contact_distance - GAP_TOL
         assert run.min_gap[k] == pytest.approx(gaps.min(), abs=1e-15)
@@ -361,7 +345,7 @@ def test_zipping_closes_a_two_by_two_bundle():
         zipped = cp.simulate_etch(params, rng=seed)
         rigid = cp.simulate_etch(params.replace(zipping=False), rng=seed)
         assert len(zipped.contacts) == 4 and len(rigid.contacts) == 3
-        gaps = _all_gaps(zipped, 8.0)
+        gaps = all_gaps(zipped, 8.0)
         sides = gaps[[0, 0, 1, 2], [1, 2, 3, 3]]
         np.testing.assert_allclose(sides, PAPER.contact_distance, atol=1e-15)
         # a rhombus of side s = 2R + D0: its diagonals obey d1^2 + d2^2 = 4 s^2

@@ -1,7 +1,7 @@
 """Tests of the sliding contact model (every wire its own cantilever).
 
 Reference values: the analytic pair snap-in length L* and the lattice
-instability length L_lat (docs/physics.md; condperc.physics), the
+instability length L_lat (condperc.physics), the
 lambda = C L^4 / (E I g0^3.5) invariance, the geometry of touching equal
 cylinders (a 2 x 2 bundle closes into two equilateral triangles), and
 brute-force gaps (scipy.spatial.distance) as the check of every snapshot.
@@ -11,30 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.distance import pdist, squareform
+from _geometry import all_gaps
 
 import condperc as cp
 from condperc import physics
 
 PAPER = cp.preset("paper", contact_model="sliding")
-#: The promise of the model: every contact at D0 and no gap below it, within
-#: 1e-3 nm (the issue's bound); the relaxation holds contacts to 1e-7 g0.
+#: Contacts of these small arrays sit at D0 to the rounding of the positions
+#: (metres); the model's promise is 1e-3 nm.
 GAP_TOL = 1e-12
-
-
-def _gaps(run: cp.EtchRun, t: float) -> np.ndarray:
-    x = run.tip_positions(t)
-    p = run.params
-    if run.boundary == "periodic":
-        box = np.array([p.cols, p.rows]) * p.pitch
-        d = x[:, None, :] - x[None, :, :]
-        d -= box * np.rint(d / box)
-        dist = np.sqrt((d**2).sum(-1))
-    else:
-        dist = squareform(pdist(x))
-    gaps = dist - 2 * p.radius
-    np.fill_diagonal(gaps, np.inf)
-    return gaps
 
 
 @pytest.mark.parametrize("material", [
@@ -52,7 +37,7 @@ def test_pair_snaps_at_analytic_length(material):
     # L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7 (condperc.physics); v0 = L*, so
     # the snap is at t = 1, caught at the next etch step (0.001)
     assert 1.0 - 1e-12 <= run.contacts.t_on[0] <= 1.0 + 1.5e-3
-    assert _gaps(run, 1.05)[0, 1] == pytest.approx(params.contact_distance, abs=GAP_TOL)
+    assert all_gaps(run, 1.05)[0, 1] == pytest.approx(params.contact_distance, abs=GAP_TOL)
 
 
 def test_uniform_periodic_lattice_first_contacts_just_after_instability():
@@ -80,7 +65,7 @@ def test_two_by_two_bundle_shears_into_a_rhombus_of_two_equilateral_triangles():
         run = cp.simulate_etch(params, rng=seed, times=[10.0, 12.0, 14.0])
         assert len(run.contacts) == 5
         for t in run.times:
-            gaps = _gaps(run, t)
+            gaps = all_gaps(run, t)
             e = run.edges(t)
             assert len(e) == 5
             np.testing.assert_allclose(gaps[e[:, 0], e[:, 1]], params.contact_distance,
@@ -151,7 +136,7 @@ def test_snapshot_invariants(sliding_run):
         # rounding floor where a Newton step moves no tip by 1e-9 g0 (measured:
         # 1e-16 to 6e-10 k_ref g0 on these arrays, tolerance 1e-9)
         assert run.residual[k] <= p.relax_tolerance * unit
-        gaps = _gaps(run, t)
+        gaps = all_gaps(run, t)
         # the model's bound: no gap below D0 by more than 1e-3 nm, every contact
         # at D0 within 1e-3 nm (1e-4 g0: contacts close at D0 + CONTACT_EPS, and
         # an over-constrained close-packed cluster keeps that mismatch)
@@ -182,17 +167,16 @@ def test_sliding_clusters_merge_where_welded_bundles_do_not():
 
 
 def test_contacts_of_close_packed_clusters_stay_at_the_contact_distance():
-    # run 19 of `condperc run --preset paper --rng 1`: with every relaxation
-    # starting from zero contact forces, the contacts were first compressed by
-    # load / k_c, contacts that closed meanwhile froze an over-constrained
-    # cluster 0.1 nm off D0 from t = 11 on (measured: smallest gap 0.061 nm).
-    # With the least-squares contact forces at the start of each relaxation and
-    # after each new contact, every contact sits at D0.
+    # run 19 of `condperc run --preset paper --rng 1`: a cascade that closes
+    # contacts in an over-constrained, close-packed cluster while the others
+    # carry large loads; without the least-squares contact forces at the start
+    # of each relaxation and after each new contact, a contact of this run
+    # sits 0.1 nm off D0 from t = 11 on (smallest gap 0.061 nm, measured)
     seed = np.random.SeedSequence(np.random.SeedSequence(1).entropy, spawn_key=(19,))
     params = cp.preset("paper", t_max=12.0)
     run = cp.simulate_etch(params, rng=np.random.default_rng(seed), times=[11.0, 12.0])
     for t in run.times:
-        gaps = _gaps(run, t)
+        gaps = all_gaps(run, t)
         e = run.edges(t)
         assert len(e) > 400
         assert np.abs(gaps[e[:, 0], e[:, 1]] - params.contact_distance).max() <= 1e-12

@@ -196,6 +196,23 @@ def assemble_hessian(dspring, qi, qj, qh):
     return rows[:m], cols[:m], vals[:m]
 
 
+@njit(cache=True, inline="always")
+def _touch_fraction(rx, ry, dx, dy, c2, amax):
+    """First ``a`` in ``[0, amax]`` at which ``|r + a d|^2 = c2`` (approaching), else inf."""
+    a2 = dx * dx + dy * dy
+    b = rx * dx + ry * dy
+    if a2 == 0.0 or b >= 0.0:
+        return np.inf
+    c = rx * rx + ry * ry - c2
+    disc = b * b - a2 * c
+    if disc < 0.0:
+        return np.inf
+    a = c / (-b + np.sqrt(disc))  # the smaller root, computed stably
+    if a < 0.0:
+        a = 0.0
+    return a if a <= amax else np.inf
+
+
 @njit(cache=True)
 def contact_fractions(pi, pj, sites, u, step, dof, box_x, box_y, bundle, contact_r, amax):
     """Fraction ``a`` of the step ``dw`` at which each pair first touches.
@@ -223,19 +240,7 @@ def contact_fractions(pi, pj, sites, u, step, dof, box_x, box_y, bundle, contact
         if dof[j] >= 0:
             dx -= step[dof[j], 0]
             dy -= step[dof[j], 1]
-        a2 = dx * dx + dy * dy
-        b = rx * dx + ry * dy
-        if a2 == 0.0 or b >= 0.0:
-            continue
-        c = rx * rx + ry * ry - c2
-        disc = b * b - a2 * c
-        if disc < 0.0:
-            continue
-        a = c / (-b + np.sqrt(disc))  # the smaller root, computed stably
-        if a < 0.0:
-            a = 0.0
-        if a <= amax:
-            out[k] = a
+        out[k] = _touch_fraction(rx, ry, dx, dy, c2, amax)
     return out
 
 
@@ -976,19 +981,7 @@ def sliding_fractions(pi, pj, contact, sites, u, d, row, box_x, box_y, contact_r
         if rj >= 0:
             dx -= d[rj, 0]
             dy -= d[rj, 1]
-        a2 = dx * dx + dy * dy
-        b = rx * dx + ry * dy
-        if a2 == 0.0 or b >= 0.0:
-            continue
-        c = rx * rx + ry * ry - c2
-        disc = b * b - a2 * c
-        if disc < 0.0:
-            continue
-        a = c / (-b + np.sqrt(disc))  # the smaller root, computed stably
-        if a < 0.0:
-            a = 0.0
-        if a <= amax:
-            out[k] = a
+        out[k] = _touch_fraction(rx, ry, dx, dy, c2, amax)
     return out
 
 

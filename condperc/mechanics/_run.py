@@ -18,7 +18,7 @@ from .._io import atomic_write_npz
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
 from ._relax import ITERATIONS_PER_WIRE, Bundles, ContactLog, RelaxInfo, relax
-from ._sliding import relax_sliding
+from ._sliding import contact_keys, relax_sliding
 
 #: The relaxation of each contact model (``Params.contact_model``).
 _RELAX = {"welded": relax, "sliding": relax_sliding}
@@ -594,10 +594,7 @@ def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
         lab = bundles.label
         open_ = lab[model.pi] != lab[model.pj]
     else:
-        n = model.n
-        keys = np.fromiter((i * n + j for i, j in contacts.pairs), np.int64,
-                           count=len(contacts.pairs))
-        open_ = ~np.isin(model.pi * n + model.pj, keys)
+        open_ = ~np.isin(model.pi * model.n + model.pj, contact_keys(contacts, model.n))
     return not np.any(open_ & (gap < 2.0 * model.d0))
 
 

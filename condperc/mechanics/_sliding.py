@@ -11,7 +11,8 @@ rotate, deform, and one of its wires can bridge to the next bundle.
 The method, and why:
 
 * **Contacts as stiff central springs.**  A contact is a spring
-  ``k_c (r - 2R - D0)^2 / 2`` on the centre distance of its two tips
+  ``k_c (r - 2R - D0)^2 / 2`` plus a multiplier term (augmented
+  Lagrangian) on the centre distance of its two tips
   (:func:`condperc.mechanics._kernels.sliding_terms`).  A central spring
   at its rest length has no tangential stiffness, so the tips slide freely;
   its radial stiffness ``k_c`` (:data:`CONTACT_STIFFNESS` times the
@@ -32,8 +33,9 @@ The method, and why:
   contact directions are solved exactly in every step.
 * **Contact events.**  Tips move on straight lines during a step, so the
   fraction of the step at which each open pair would touch is a quadratic
-  root; the step stops at the first one and the pair becomes a contact at
-  exactly D0.  No open gap ever falls below D0.
+  root; each cluster of touching tips stops at its first one and the pair
+  becomes a contact at D0 (all stop together if the separate stops would
+  close another pair).  No open gap ever falls below D0.
 * **Localisation.**  A damped step in an array of :data:`LOCAL_MIN` wires
   or more relaxes only the wires that move appreciably, and their
   neighbours, until they settle; then the whole array is checked again.
@@ -83,11 +85,10 @@ TRUST = 0.5
 #: again soon, and a snap still under way costs one failed factorisation.
 SIGMA_DECREASE = 0.05
 #: Radial stiffness of a contact over the largest of 1 (the stiffest
-#: cantilever) and the van der Waals coefficient ``lambda_ref / 3``.  With
-#: 3e5 a load of 10 k_ref g0 (a strongly bent wire) compresses a contact by
-#: 3e-5 g0 (3e-4 nm at the paper's 10 nm wall gap), while the rounding of a
-#: centre distance (1e-15 g0) makes a force noise of 3e-10, below the
-#: default tolerance 1e-9.
+#: cantilever) and the van der Waals coefficient ``lambda_ref / 3``.  The
+#: multipliers carry the contact forces, so the spring only has to hold
+#: what changes within one relaxation; the rounding of a centre distance
+#: (1e-15 g0) times it is the force noise that ROUNDING_STEP accepts.
 CONTACT_STIFFNESS = 1e6
 #: The curvature of an open pair's attraction is capped at this fraction of
 #: the contact stiffness (below a gap of 0.48 nm at the paper's scale; the
@@ -116,6 +117,12 @@ LOCAL_FRACTION = 1e-2
 LOCAL_HOPS = 2
 #: ...if that region holds at most this fraction of the free wires.
 LOCAL_MAX = 0.5
+
+
+def contact_keys(contacts: ContactLog, n: int) -> np.ndarray:
+    """``i * n + j`` of every contact (i < j), to compare with listed pairs."""
+    return np.fromiter((i * n + j for i, j in contacts.pairs), np.int64,
+                       count=len(contacts.pairs))
 
 
 def contact_stiffness(model: ArrayModel) -> float:
@@ -157,11 +164,8 @@ class _System:
             self.pj = model.pj[self.sel]
             self.coef = model.coef()[self.sel]
             self.list_id = model.list_id
-        n = model.n
-        keys = np.fromiter((i * n + j for i, j in contacts.pairs), np.int64,
-                           count=len(contacts.pairs))
-        key = self.pi * n + self.pj
-        self.contact = np.isin(key, keys)
+        key = self.pi * model.n + self.pj
+        self.contact = np.isin(key, contact_keys(contacts, model.n))
         self.key = key
         self.n_contacts = len(contacts)
         self.set_tensions()
@@ -257,11 +261,10 @@ def _cholmod():
 
 
 def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundles,
-              contacts: ContactLog, t: float, forced=()) -> int:
-    """Make the open pairs of ``system`` within CONTACT_EPS of contact (and ``forced``) contacts."""
+              contacts: ContactLog, t: float) -> int:
+    """Make the open pairs of ``system`` within CONTACT_EPS of contact contacts."""
     gap = system.evaluate(model, u, want_hessian=False)[4]
     near = (~system.contact) & (gap < model.d0 + CONTACT_EPS)
-    near[list(forced)] = True
     formed = 0
     for k in np.flatnonzero(near):
         i, j = int(system.pi[k]), int(system.pj[k])
@@ -295,11 +298,7 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     if idx.size == 0:
         return float(np.max(np.abs(grad))) if grad.size else 0.0
     ci, cj = system.pi[idx], system.pj[idx]
-    sep = (model.sites[ci] - model.sites[cj]) + (u[ci] - u[cj])
-    if model.box[0] > 0:
-        box = np.array(model.box)
-        sep -= box * np.rint(sep / box)
-    r = np.hypot(sep[:, 0], sep[:, 1])
+    sep, r = _contact_vectors(model, u, ci, cj)
     n = sep / r[:, None]
     ri, rj = system.row[ci], system.row[cj]
     m = idx.size
@@ -394,14 +393,19 @@ def _cluster_stops(model: ArrayModel, system: _System, label: np.ndarray,
     return stop[active_label]
 
 
-def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
-                   cj: np.ndarray, d: np.ndarray):
-    """Centre distance of each contact and its rate of change along the step ``d``."""
+def _contact_vectors(model: ArrayModel, u: np.ndarray, ci: np.ndarray, cj: np.ndarray):
+    """Vectors from tip ``cj`` to tip ``ci`` (minimum image) and their lengths."""
     sep = (model.sites[ci] - model.sites[cj]) + (u[ci] - u[cj])
     if model.box[0] > 0:
         box = np.array(model.box)
         sep -= box * np.rint(sep / box)
-    r0 = np.hypot(sep[:, 0], sep[:, 1])
+    return sep, np.hypot(sep[:, 0], sep[:, 1])
+
+
+def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
+                   cj: np.ndarray, d: np.ndarray):
+    """Centre distance of each contact and its rate of change along the step ``d``."""
+    sep, r0 = _contact_vectors(model, u, ci, cj)
     di, dj = system.row[ci], system.row[cj]
     rel = np.where(di[:, None] >= 0, d[np.maximum(di, 0)], 0.0) - np.where(
         dj[:, None] >= 0, d[np.maximum(dj, 0)], 0.0)
@@ -461,8 +465,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     while info.iterations < budget:
         if stop_at_contact and info.contacts:
             return info
-        if model.update_list(u, wires=system.active):
-            pass
+        model.update_list(u, wires=system.active)
         system.update(model, contacts)
         energy, grad, h_s, h_p, _ = system.evaluate(model, u)
         res = float(np.max(np.abs(grad)))
@@ -572,7 +575,8 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if not newton:
             sigma *= SIGMA_DECREASE
         if hit:
-            n_new = _register(model, u, system, bundles, contacts, t, np.flatnonzero(closed))
+            # the pairs ``closed`` found touch at this very point
+            n_new = _register(model, u, system, bundles, contacts, t)
             if n_new:
                 info.contacts += n_new
                 _estimate_tensions(model, u, system)
