@@ -55,24 +55,65 @@ def _pair_snap(params, dt: float = 0.001, resolution: float = 0.0) -> float:
     return float(run.contacts.t_on[0]) if len(run.contacts) else float("nan")
 
 
-def validate_mechanics() -> list[Check]:
-    """Pair snap-in, uniform-lattice instability and the lambda invariance.
+def _rhombus(params) -> tuple[float, float, float]:
+    """A 2 x 2 bundle of equal free wires that shears: contacts, worst angle, rigidity.
+
+    Returns the number of contacts at t = 14, the largest deviation from
+    60 degrees of an angle of the two triangles of touching tips at t = 10,
+    12 and 14, and the largest relative change of the open diagonal (the
+    distance of the two tips that do not touch) from t = 10 to 14.
+    """
+    from .mechanics import simulate_etch
+
+    square = params.replace(rows=2, cols=2, boundary="free", length_spread=0.0, t_max=14.0)
+    run = simulate_etch(square, rng=0, times=[10.0, 12.0, 14.0])
+    edges = {tuple(sorted(e)) for e in run.edges(14.0).tolist()}
+    triangles = [(a, b, c) for a in range(4) for b in range(a + 1, 4) for c in range(b + 1, 4)
+                 if {(a, b), (a, c), (b, c)} <= edges]
+    open_pair = [(a, b) for a in range(4) for b in range(a + 1, 4) if (a, b) not in edges]
+    if len(edges) != 5 or len(triangles) != 2 or len(open_pair) != 1:
+        return float(len(edges)), float("nan"), float("nan")
+    worst = 0.0
+    diagonal = []
+    for t in run.times:
+        x = run.tip_positions(t)
+        for tri in triangles:
+            for p, q, r in (tri, tri[1:] + tri[:1], tri[2:] + tri[:2]):
+                v1, v2 = x[q] - x[p], x[r] - x[p]
+                cos = v1 @ v2 / np.linalg.norm(v1) / np.linalg.norm(v2)
+                worst = max(worst, abs(float(np.degrees(np.arccos(np.clip(cos, -1, 1)))) - 60))
+        a, b = open_pair[0]
+        diagonal.append(float(np.linalg.norm(x[a] - x[b])))
+    return float(len(edges)), worst, abs(diagonal[-1] / diagonal[0] - 1.0)
+
+
+def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
+    """Pair snap-in, uniform-lattice instability, the lambda invariance, and shear.
 
     Every simulation starts from straight wires and grows the length step by
     step (dt = 0.001 for the pair, 0.005 for the lattice), so the measured
     lengths are resolved to that step; one pair check takes dt = 0.05 and
-    times the snap within the step by bisection to 1e-6.
+    times the snap within the step by bisection to 1e-6.  The sliding model
+    adds a 2 x 2 bundle of equal wires that shears from a square into two
+    equilateral triangles of touching tips, which then hold their shape.
+
+    Parameters
+    ----------
+    contact_model : {"sliding", "welded"}
+        The contact model under test (:attr:`condperc.Params.contact_model`).
     """
     from .mechanics import simulate_etch
 
     checks = []
+    label = f"[{contact_model}] "
     for name in ("paper", "gold"):
-        p = preset(name)
-        checks.append(Check(f"pair snap-in length / L*, {name} preset "
+        p = preset(name, contact_model=contact_model)
+        checks.append(Check(f"{label}pair snap-in length / L*, {name} preset "
                             f"(L* = {p.pair_snap_in_length * 1e9:.0f} nm)", _pair_snap(p), 1.0,
                             0.01, "L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7"))
-    p = preset("paper")
-    checks.append(Check("pair snap-in length / L*, paper preset, dt = 0.05 bisected to 1e-6",
+    p = preset("paper", contact_model=contact_model)
+    checks.append(Check(f"{label}pair snap-in length / L*, paper preset, dt = 0.05 "
+                        "bisected to 1e-6",
                         _pair_snap(p, dt=0.05, resolution=1e-6), 1.0, 2e-6,
                         "the same L*; the snap timed within the etch step "
                         "(contact_time_resolution)"))
@@ -80,9 +121,9 @@ def validate_mechanics() -> list[Check]:
                         v0=p.lattice_instability_length, t_max=1.1, dt=0.005)
     run = simulate_etch(lattice, rng=5, times=[1.1])
     first = float(run.contacts.t_on[0]) if len(run.contacts) else float("nan")
-    checks.append(Check("first contact of a uniform periodic 6x6 lattice / L_lat", first, 1.0,
-                        0.02, "L_lat^4 = 3 E I g0^3.5 / (10 C) = (1.13 L*)^4"))
-    base = preset("paper", rows=6, cols=6, t_max=13.0)
+    checks.append(Check(f"{label}first contact of a uniform periodic 6x6 lattice / L_lat",
+                        first, 1.0, 0.02, "L_lat^4 = 3 E I g0^3.5 / (10 C) = (1.13 L*)^4"))
+    base = p.replace(rows=6, cols=6, t_max=13.0)
     slow = simulate_etch(base, rng=3)
     # same lambda at twice the etch time: the etch step doubles with it
     stiff = simulate_etch(base.replace(youngs_modulus=16 * base.youngs_modulus, t_max=26.0,
@@ -91,9 +132,20 @@ def validate_mechanics() -> list[Check]:
             and np.array_equal(slow.contacts.j, stiff.contacts.j))
     r = stiff.contacts.t_on / slow.contacts.t_on if same else np.array([np.nan])
     ratio = float(r[np.argmax(np.abs(r - 2.0))])  # the worst contact
-    checks.append(Check("contact times with E x 16 / without (6x6, seed 3, worst contact)",
-                        ratio, 2.0,
+    checks.append(Check(f"{label}contact times with E x 16 / without (6x6, seed 3, "
+                        "worst contact)", ratio, 2.0,
                         1e-9, "lambda = C L^4 / (E I g0^3.5): L and so t scale as E^(1/4)"))
+    if contact_model == "sliding":
+        n, angle, change = _rhombus(p)
+        checks.append(Check(f"{label}contacts of a sheared 2x2 bundle of equal wires, t = 14",
+                            n, 5.0, 0.0, "a rhombus of touching equal cylinders: 4 sides "
+                            "and one diagonal (two equilateral triangles)"))
+        checks.append(Check(f"{label}worst angle of its two triangles, t = 10, 12, 14 (deg)",
+                            60.0 + angle, 60.0, 0.1 / 60.0,
+                            "three touching equal cylinders: an equilateral triangle"))
+        checks.append(Check(f"{label}its open diagonal at t = 14 / at t = 10", 1.0 + change,
+                            1.0, 1e-9, "triangles of touching tips are rigid: "
+                            "sqrt(3) (2R + D0) while the load grows"))
     return checks
 
 

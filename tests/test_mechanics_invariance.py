@@ -4,7 +4,8 @@ Halving the etch step, halving the trust radius of the relaxation and
 tightening the force tolerance 100-fold, relaxing each snap on a model
 of its region alone (the method of large arrays), or timing each snap
 within the etch step (``contact_time_resolution``), must leave the contact
-fraction p(t) and the mean bundle size unchanged within statistical error.  The
+fraction p(t) and the mean bundle size unchanged within statistical error,
+in both contact models.  The
 comparison is paired (same seeds, so the same wire lengths); the
 tolerance is three standard errors of the paired differences, plus 0.01
 for the few seeds where the cascades at the onset differ at all.
@@ -17,16 +18,19 @@ import numpy as np
 import pytest
 
 import condperc as cp
-from condperc.mechanics import _model, _relax
+from condperc.mechanics import _model, _relax, _sliding
 
 SEEDS = range(6)
 TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
+#: The relaxation of each contact model and its trust radius.
+SOLVER = {"welded": _relax, "sliding": _sliding}
 
 
 def _stats(params, monkeypatch=None, trust=None, parts=False):
     if trust is not None:
-        monkeypatch.setattr(_relax, "TRUST", trust)
+        module = SOLVER[params.contact_model]
+        monkeypatch.setattr(module, "TRUST", trust * module.TRUST)
     if parts:
         monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
         monkeypatch.setattr(_model, "ADJACENCY_MIN", 0)
@@ -42,9 +46,10 @@ def _stats(params, monkeypatch=None, trust=None, parts=False):
     return np.array(out)
 
 
-@pytest.fixture(scope="module")
-def reference():
-    return _stats(BASE)
+@pytest.fixture(scope="module", params=["sliding", "welded"])
+def reference(request):
+    params = BASE.replace(contact_model=request.param)
+    return params, _stats(params)
 
 
 def _assert_same(a, b):
@@ -57,22 +62,28 @@ def _assert_same(a, b):
 
 @pytest.mark.slow
 def test_half_the_etch_step(reference):
-    _assert_same(reference, _stats(BASE.replace(dt=BASE.dt / 2)))
+    params, stats = reference
+    _assert_same(stats, _stats(params.replace(dt=params.dt / 2)))
 
 
 @pytest.mark.slow
 def test_half_the_trust_radius(reference, monkeypatch):
-    _assert_same(reference, _stats(BASE, monkeypatch, trust=_relax.TRUST / 2))
+    params, stats = reference
+    _assert_same(stats, _stats(params, monkeypatch, trust=0.5))
 
 
 def test_tighter_force_tolerance(reference):
-    _assert_same(reference, _stats(BASE.replace(relax_tolerance=BASE.relax_tolerance / 100)))
+    params, stats = reference
+    _assert_same(stats, _stats(params.replace(relax_tolerance=params.relax_tolerance / 100)))
 
 
-def test_snaps_relaxed_on_cut_out_regions(reference, monkeypatch):
-    _assert_same(reference, _stats(BASE, monkeypatch, parts=True))
+def test_snaps_relaxed_on_cut_out_regions(monkeypatch):
+    # the welded model's method for large arrays (the sliding model localises in place)
+    params = BASE.replace(contact_model="welded")
+    _assert_same(_stats(params), _stats(params, monkeypatch, parts=True))
 
 
 def test_snaps_timed_within_the_etch_step(reference):
     # each snap taken at its own time (bisection to 1e-3) instead of the next step
-    _assert_same(reference, _stats(BASE.replace(contact_time_resolution=1e-3)))
+    params, stats = reference
+    _assert_same(stats, _stats(params.replace(contact_time_resolution=1e-3)))

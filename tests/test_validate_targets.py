@@ -8,7 +8,7 @@ from condperc.cli.main import main
 
 
 @pytest.mark.parametrize("target, n_checks", [
-    ("mechanics", 5),
+    ("mechanics", 13),
     pytest.param("circuits", 3, marks=pytest.mark.ngspice),
 ])
 def test_every_check_passes(capsys, target, n_checks):

@@ -30,10 +30,18 @@ def add_arguments(parser) -> None:
         "target",
         choices=sorted(TARGETS),
         help="what to validate: percolation (random bond percolation, exact 2D values), "
-        "mechanics (analytic snap-in and lattice instability, lambda invariance), circuits "
+        "mechanics (analytic snap-in and lattice instability, lambda invariance, shear of "
+        "a sliding bundle), circuits "
         "(hand-solvable networks, the full lattice, Kirchhoff against ngspice)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument(
+        "--contact-model",
+        choices=("sliding", "welded", "both"),
+        default="both",
+        help="mechanics: the contact model(s) to validate (default both; sliding adds the "
+        "shear of a 2 x 2 bundle into two equilateral triangles)",
+    )
     parser.add_argument(
         "--sizes",
         type=int,
@@ -225,9 +233,9 @@ def _checks(name: str, checks, args) -> int:
                           "all_ok": all(r["ok"] for r in rows)}, indent=2, allow_nan=False))
     else:
         print(f"condperc validate {name}: condperc's code on problems with known answers\n")
-        print(f"{'quantity':66s} {'measured':>14s} {'reference':>12s} {'deviation':>10s}  ok")
+        print(f"{'quantity':80s} {'measured':>14s} {'reference':>12s} {'deviation':>10s}  ok")
         for r in rows:
-            print(f"{r['quantity']:66s} {r['measured']:14.10g} {r['reference']:12.6g} "
+            print(f"{r['quantity']:80s} {r['measured']:14.10g} {r['reference']:12.6g} "
                   f"{r['deviation']:10.2e}  {'yes' if r['ok'] else 'NO'}")
             print(f"    reference: {r['source']}; tolerance {r['tolerance']:g}")
     return 0 if all(r["ok"] for r in rows) else 1
@@ -236,7 +244,8 @@ def _checks(name: str, checks, args) -> int:
 def _mechanics(args) -> int:
     from ..validation import validate_mechanics
 
-    return _checks("mechanics", validate_mechanics(), args)
+    models = ("sliding", "welded") if args.contact_model == "both" else (args.contact_model,)
+    return _checks("mechanics", [c for m in models for c in validate_mechanics(m)], args)
 
 
 def _circuits(args) -> int:

@@ -109,6 +109,9 @@ AL_ROUNDS = 8
 #: Systems of at most this many unknowns are factorised densely (LAPACK; above
 #: about 100 unknowns OpenBLAS goes multi-threaded, 100x slower on a busy machine).
 DENSE_MAX = 96
+#: Up to this many unknowns CHOLMOD factorises simplicially (LDL^T, 0.065 ms
+#: against 0.146 ms supernodal for 286 unknowns), above it supernodally.
+SIMPLICIAL_MAX = 4000
 #: Arrays of at least this many wires relax a snap locally first.
 LOCAL_MIN = 256
 #: A damped step localises to the wires moving by more than this fraction
@@ -150,6 +153,7 @@ class _System:
         self.rest = model.two_r + model.d0
         self.tensions = tension  # contact key -> its multiplier
         self._kappa = None
+        self.pattern = None
         self.update(model, contacts)
 
     def update(self, model: ArrayModel, contacts: ContactLog) -> None:
@@ -164,6 +168,7 @@ class _System:
             self.pj = model.pj[self.sel]
             self.coef = model.coef()[self.sel]
             self.list_id = model.list_id
+            self.pattern = None
         key = self.pi * model.n + self.pj
         self.contact = np.isin(key, contact_keys(contacts, model.n))
         self.key = key
@@ -203,24 +208,55 @@ class _System:
         return self.evaluate(model, u, want_hessian=False)[0]
 
 
+class _Pattern:
+    """Sparsity of one system's Hessian, with its symbolic factorisation.
+
+    Every listed pair touching a moving wire keeps its place (a pair beyond
+    the cut-off contributes explicit zeros), so the pattern is fixed until
+    the neighbour list or the contacts change, and CHOLMOD's analysis (fill-
+    reducing ordering, elimination tree) is done once for all the Newton
+    iterations on it.  ``slot[k]`` is where triplet ``k`` lands in the CSC
+    data array.
+    """
+
+    def __init__(self, system: _System, qi: np.ndarray, qj: np.ndarray):
+        m = 2 * system.active.size
+        self.m = m
+        self.keep = np.flatnonzero((qi >= 0) | (qj >= 0))
+        h_s = np.zeros((system.active.size, 3))
+        h_p = np.zeros((self.keep.size, 3))
+        rows, cols, _ = assemble_hessian(h_s, qi[self.keep], qj[self.keep], h_p)
+        lin = cols * m + rows  # CSC order: by column, then by row
+        uniq, self.slot = np.unique(lin, return_inverse=True)
+        self.nnz = uniq.size
+        self.dense = m <= DENSE_MAX
+        if self.dense:
+            self.flat = rows * m + cols
+        self.indices = (uniq % m).astype(np.int32)
+        self.indptr = np.searchsorted(uniq // m, np.arange(m + 1)).astype(np.int32)
+        self.analysis = None
+
+
 class _Hessian:
     """``H + sigma I`` of one evaluation, factorised on demand."""
 
     def __init__(self, system: _System, h_s: np.ndarray, h_p: np.ndarray):
         qi, qj = system.row[system.pi], system.row[system.pj]
-        keep = ((qi >= 0) | (qj >= 0)) & np.any(h_p != 0.0, axis=1)
-        rows, cols, vals = assemble_hessian(np.ascontiguousarray(h_s), qi[keep], qj[keep],
-                                            np.ascontiguousarray(h_p[keep]))
-        m = 2 * system.active.size
+        pattern = system.pattern
+        if pattern is None:
+            pattern = system.pattern = _Pattern(system, qi, qj)
+        keep = pattern.keep
+        _, _, vals = assemble_hessian(np.ascontiguousarray(h_s), qi[keep], qj[keep],
+                                      np.ascontiguousarray(h_p[keep]))
+        m = pattern.m
         self.m = m
-        self.dense = m <= DENSE_MAX
+        self.pattern = pattern
+        self.dense = pattern.dense
         if self.dense:
-            a = np.zeros((m, m))
-            np.add.at(a, (rows, cols), vals)
-            self.a = a
+            self.a = np.bincount(pattern.flat, vals, minlength=m * m).reshape(m, m)
         else:
-            self.a = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
-        self._analysis = None
+            data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
+            self.a = sp.csc_matrix((data, pattern.indices, pattern.indptr), shape=(m, m))
         # the damping is measured against the cantilevers, not the contacts
         self.scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0 if m else 1.0
 
@@ -236,11 +272,16 @@ class _Hessian:
             return cho_solve(factor, rhs.ravel(), check_finite=False).reshape(-1, 2)
         cholmod = _cholmod()
         if cholmod is not None:
-            if self._analysis is None:
-                self._analysis = cholmod.analyze(self.a, mode="supernodal")
-            try:  # supernodal LL^T: fails exactly when not positive definite
-                factor = self._analysis.cholesky(self.a, beta=sigma)
+            pattern = self.pattern
+            simplicial = m <= SIMPLICIAL_MAX
+            if pattern.analysis is None:
+                pattern.analysis = cholmod.analyze(
+                    self.a, mode="simplicial" if simplicial else "supernodal")
+            try:  # supernodal LL^T fails exactly when not positive definite
+                factor = pattern.analysis.cholesky(self.a, beta=sigma)
             except cholmod.CholmodNotPositiveDefiniteError:
+                return None
+            if simplicial and not np.all(factor.D() > 0.0):  # LDL^T does not fail
                 return None
             return factor.solve_A(rhs.ravel()).reshape(-1, 2)
         a = self.a
@@ -505,7 +546,10 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if newton and dmax < ROUNDING_STEP:
             # at the rounding floor of the gradient (the contacts' stiffness
             # times the rounding of their lengths) with a positive-definite
-            # Hessian: an equilibrium to the precision of the arithmetic
+            # Hessian: an equilibrium to the precision of the arithmetic, once
+            # this last step (whose stretch of the contacts is of order dmax^2)
+            # has removed the soft part of the residual
+            u[system.active] += d
             if system.local:
                 system = _System(model, contacts, free, False, tension)
                 continue
@@ -532,6 +576,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         r0, dr = _contact_rates(model, u, system, ci, cj, d)
         is_open = ~system.contact
         crossing = model.d0 * (1.0 - 1e-9)
+        close = model.d0 + 0.5 * CONTACT_EPS
 
         path = _Path(model, u, system, active, u0, d, ci, cj, r0, dr)
         label = bundles.label[active]
@@ -552,10 +597,13 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 if np.any(is_open & (path.at(steps) < crossing)):
                     while hi - lo > 1e-13:
                         mid = 0.5 * (lo + hi)
-                        if np.any(is_open & (path.at(mid * steps) < crossing)):
+                        gap_mid = path.at(mid * steps)
+                        if np.any(is_open & (gap_mid < crossing)):
                             hi = mid
                         else:
                             lo = mid
+                            if np.any(is_open & (gap_mid < close)):
+                                break  # a pair touches here and none overlaps
                     steps = lo * steps
                 hit = True
                 gap_t = path.at(steps)
