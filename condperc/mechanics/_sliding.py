@@ -86,13 +86,17 @@ TRUST = 0.5
 SIGMA_DECREASE = 0.05
 #: Radial stiffness of a contact over the largest of 1 (the stiffest
 #: cantilever) and the van der Waals coefficient ``lambda_ref / 3``.  The
-#: multipliers carry the contact forces, so the spring only has to hold
-#: what changes within one relaxation; the rounding of a centre distance
-#: (1e-15 g0) times it is the force noise that ROUNDING_STEP accepts.
-CONTACT_STIFFNESS = 1e6
+#: multipliers carry the contact forces, but within one relaxation a
+#: contact is compressed or stretched by the change of its load over k_c,
+#: and a pair that closes meanwhile closes against the deformed contacts:
+#: with 1e6 a cluster held by the rigid ring could close a set of contacts
+#: that cannot all sit at D0 (0.028 nm off in 6 of 20 paper-preset runs by
+#: t = 20); with 1e8 every contact of those runs sits at D0 within 1e-6 nm.
+CONTACT_STIFFNESS = 1e8
 #: The curvature of an open pair's attraction is capped at this fraction of
-#: the contact stiffness (below a gap of 0.48 nm at the paper's scale; the
-#: snaps happen at gaps of several nanometres).
+#: the contact stiffness (below a gap of 0.13 nm at the paper's scale, inside
+#: the contact distance: the cap bounds the force of a near contact only
+#: where the contacts are softer than the attraction at D0).
 CURVATURE_CAP = 0.1
 #: The projection back onto the contacts stops at this mismatch (wall gaps)
 #: or after this many sweeps.
