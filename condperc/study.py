@@ -113,9 +113,21 @@ def _check_study_args(runs, sizes, fss_runs):
     return sizes
 
 
+#: The contact models a study compares (:attr:`condperc.Params.contact_model`).
+CONTACT_MODELS = ("sliding", "welded")
+
+
+def _check_models(contact_models) -> tuple[str, ...]:
+    models = (contact_models,) if isinstance(contact_models, str) else tuple(contact_models)
+    if not models or len(set(models)) != len(models) or not set(models) <= set(CONTACT_MODELS):
+        raise ParameterError(f"contact_models: each of {', '.join(CONTACT_MODELS)} at most "
+                             f"once, got {contact_models!r}")
+    return models
+
+
 def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                     fss_runs: int | None = None, fss_boundary: str = "free",
-                    fss_t_max: float = 30.0,
+                    fss_t_max: float = 30.0, contact_models=CONTACT_MODELS,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
                     client=None, progress: bool = True) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
@@ -134,62 +146,82 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         divided by 4 for sizes above 32, at least 20).
     fss_boundary, fss_t_max : str, float
         Boundary and last etch time of the finite-size-scaling ensembles.
-        With the paper's rigid ring and t <= 13 condperc's arrays do not
-        span at all (the ring pins the edge wires and the bundles between
-        them), so no onset can be located; the default goes beyond the
-        paper, with a free boundary etched to t = 30, and the report says so.
+        With the paper's rigid ring and t <= 13 condperc's arrays hardly
+        span (the ring pins the edge wires and the clusters between them),
+        so no onset can be located; the default goes beyond the paper, with
+        a free boundary etched to t = 30, and the report says so.
+    contact_models : sequence of {"sliding", "welded"}
+        The contact models whose studies are set side by side (default both:
+        every ensemble is run once per model, on the same wire lengths).
     out : path
-        Report folder; each ensemble is a resumable experiment folder inside.
+        Report folder; each ensemble is a resumable experiment folder inside,
+        ``out/<model>/<preset>`` and ``out/<model>/size-<L>``.
     rng : int
         Root seed of every ensemble.
     workers, client
         As :func:`condperc.run_experiment`.
     progress : bool
         Progress bars on stderr.
+
+    Returns
+    -------
+    PaperStudy
+        ``analyses[model][preset]``, ``collapse[model]``, ``size_onsets[model]``
+        and ``numbers`` (``report.json``: ``numbers[model][preset]``).
     """
     from .experiment import run_experiment
 
     sizes = _check_study_args(runs, sizes, fss_runs)
+    models = _check_models(contact_models)
     if isinstance(size, bool) or not isinstance(size, int) or size < 3:
         raise ParameterError(f"size: must be an integer >= 3, got {size!r}")
     # every ensemble's parameters are built (and so validated) before anything is written
-    fss_params = {L: preset("paper", rows=L, cols=L, boundary=fss_boundary, t_max=fss_t_max)
-                  for L in sizes}
+    fss_params = {(m, L): preset("paper", rows=L, cols=L, boundary=fss_boundary,
+                                 t_max=fss_t_max, contact_model=m)
+                  for m in models for L in sizes}
     out = make_folder(out)
     figs = make_folder(out / "figures")
 
-    analyses = {}
-    for name in ("paper", "gold"):
-        res = run_experiment(preset(name, rows=size, cols=size), runs=runs, rng=rng,
-                             out=out / name,
-                             workers=workers, client=client, progress=progress)
-        analyses[name] = analyse(name, res)
+    analyses: dict[str, dict] = {}
+    collapse: dict[str, Any] = {}
+    size_onsets: dict[str, dict] = {}
+    numbers: dict[str, Any] = {"contact_models": list(models)}
+    for m in models:
+        model_out = make_folder(out / m)
+        analyses[m] = {}
+        for name in ("paper", "gold"):
+            res = run_experiment(preset(name, rows=size, cols=size, contact_model=m),
+                                 runs=runs, rng=rng, out=model_out / name,
+                                 workers=workers, client=client, progress=progress)
+            analyses[m][name] = analyse(name, res)
 
-    collapse, size_onsets, fss_results = None, {}, {}
-    if len(sizes) >= 2:
-        from . import scaling
+        collapse[m], size_onsets[m], fss_results = None, {}, {}
+        times = None
+        if len(sizes) >= 2:
+            from . import scaling
 
-        crossings, times = [], None
-        for L in sizes:
-            n = fss_runs or max(20, runs if L <= 32 else runs // 4)
-            res = run_experiment(fss_params[L], runs=n, rng=rng,
-                                 out=out / f"size-{L}", workers=workers, client=client,
-                                 progress=progress, figures=False)
-            fss_results[L] = res
-            crossings.append(res.dataset["spans"].values.astype(float))
-            times = res.times
-            size_onsets[L] = _fit({}, "onset", scaling.fit_onset, res.times,
-                                  res.summary["p_span"].to_numpy(),
-                                  sigma=_binomial_sigma(res.summary["p_span"].to_numpy(), n),
-                                  absolute_sigma=True)
-        try:
-            collapse = scaling.fit_collapse(list(sizes), times, crossings, rng=rng)
-        except IllPosedFitError as exc:
-            collapse = str(exc)
-
-    _figures(out, figs, analyses, fss_results, collapse)
-    t_range = ((float(times[0]), float(times[-1])) if fss_results else (-math.inf, math.inf))
-    numbers = _numbers(analyses, collapse, size_onsets, t_range)
+            crossings = []
+            for L in sizes:
+                n = fss_runs or max(20, runs if L <= 32 else runs // 4)
+                res = run_experiment(fss_params[m, L], runs=n, rng=rng,
+                                     out=model_out / f"size-{L}", workers=workers,
+                                     client=client, progress=progress, figures=False)
+                fss_results[L] = res
+                crossings.append(res.dataset["spans"].values.astype(float))
+                times = res.times
+                p_span = res.summary["p_span"].to_numpy()
+                size_onsets[m][L] = _fit({}, "onset", scaling.fit_onset, res.times, p_span,
+                                         sigma=_binomial_sigma(p_span, n),
+                                         absolute_sigma=True)
+            try:
+                collapse[m] = scaling.fit_collapse(list(sizes), times, crossings, rng=rng)
+            except IllPosedFitError as exc:
+                collapse[m] = str(exc)
+        _figures(make_folder(figs / m), m, analyses[m], fss_results, collapse[m])
+        t_range = (float(times[0]), float(times[-1])) if times is not None else (
+            -math.inf, math.inf)
+        numbers[m] = _numbers(analyses[m], collapse[m], size_onsets[m], t_range)
+    _models_figure(figs / "models.png", analyses)
     study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
     _write_report(study, runs, size, sizes, fss_boundary, fss_t_max)
     return study
@@ -232,28 +264,30 @@ def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
             note(ax, f"no run spans by t = {s['t'].iloc[-1]:g}: nothing to fit")
         ax.set_xlabel("contact probability p (fraction of neighbour pairs)")
         ax.set_ylabel(ylabel)
-        ax.set_title(f"{'Fig. 7' if sym == 'β' else 'Fig. 8'}, {name} preset "
+        ax.set_title(f"{'Fig. 7' if sym == 'β' else 'Fig. 8'}, {name} "
                      f"(paper: {sym} = {paper_val})")
         ax.legend(loc="upper left")
     return ax.figure
 
 
-def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
+def _figures(figs: Path, model: str, analyses, fss_results, collapse):
+    """The paper's figures for one contact model, in ``figs``."""
     from .experiment._figures import conductance_figure
     from .mechanics import simulate_etch
     from .plotting import plot_fss, plot_snapshots, plot_spanning
     from .plotting._style import new_figure, style
 
     # Fig. 4: a 5 x 5 array etched to t_max = 3
-    small = preset("paper", rows=5, cols=5, t_max=3.0)
+    small = preset("paper", rows=5, cols=5, t_max=3.0, contact_model=model)
     run5 = simulate_etch(small, rng=4, times=[1.0, 2.0, 3.0])
     _savefig(plot_snapshots(run5, [1.0, 2.0, 3.0])[0].figure, figs / "fig4_5x5.png",
-             "The paper's Fig. 4: a 5 x 5 array, paper preset, at t = 1, 2, 3.")
+             f"The paper's Fig. 4: a 5 x 5 array, paper preset, {model} contacts, "
+             "at t = 1, 2, 3.")
 
     for name, a in analyses.items():
         res = a.result
         d = (f"{res.dataset.sizes['run']} runs of a {res.params.rows} x {res.params.cols} "
-             f"array, {name} preset")
+             f"array, {name} preset, {model} contacts")
         if res.example_run is not None:
             wanted = [t for t in (3.0, 6.0, 8.0, 13.0) if np.any(np.isclose(res.times, t))]
             _savefig(plot_snapshots(res, wanted or None, run=0)[0].figure,
@@ -261,8 +295,8 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
                      f"The paper's Fig. 5: run 0 of {d} at the paper's snapshot times.")
         ax = plot_spanning(res, fit=a.onset)
         with style():
-            ax.set_title(f"Fig. 6, {name} preset (paper: t_c = {PAPER_ONSET['t_c']:g}, "
-                         f"x = {PAPER_ONSET['exponent']:g})")
+            ax.set_title(f"Fig. 6, {name} preset, {model} (paper: t_c = "
+                         f"{PAPER_ONSET['t_c']:g}, x = {PAPER_ONSET['exponent']:g})")
         _savefig(ax.figure, figs / f"fig6_{name}.png",
                  f"The paper's Fig. 6: spanning probability against etch time, {d}, with "
                  "the onset fit P = a (t - t_c)^x where it is well-posed.")
@@ -270,7 +304,7 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
             ("fig7", "p_span", a.beta_paper, "spanning probability P_span", 2.1, "β"),
             ("fig8", "mean_size", a.gamma, "mean cluster size S (wires)", 0.57, "γ"),
         ):
-            _savefig(_fig_p(name, a, col, fit, ylabel, paper_val, sym),
+            _savefig(_fig_p(f"{name} preset, {model}", a, col, fit, ylabel, paper_val, sym),
                      figs / f"{fname}_{name}.png",
                      f"The paper's {'Fig. 7' if sym == 'β' else 'Fig. 8'}: {ylabel} against "
                      f"the contact probability, {d}, with the paper's {sym} fit.")
@@ -297,8 +331,37 @@ def _figures(out: Path, figs: Path, analyses, fss_results, collapse):
             with style():
                 axes[0].set_title(f"{axes[0].get_title()}\n{why}")
         _savefig(fig, figs / "fss.png",
-                 "Spanning probability against etch time for several array sizes"
-                 + (" and their data collapse." if good else " (they do not collapse)."))
+                 f"Spanning probability against etch time for several array sizes, {model} "
+                 "contacts" + (", and their data collapse." if good
+                               else " (they do not collapse)."))
+
+
+def _models_figure(path: Path, analyses) -> None:
+    """P_span, p, the largest cluster and S against t for every model, paper preset."""
+    from .plotting._style import OKABE_ITO, new_figure, style
+
+    colours = {"sliding": OKABE_ITO["blue"], "welded": OKABE_ITO["vermillion"]}
+    panels = (("p_span", "spanning probability P_span"),
+              ("p_contact", "contact probability p"),
+              ("largest_fraction", "largest cluster / wires"),
+              ("mean_size", "mean cluster size S (wires)"))
+    with style():
+        fig = new_figure(2.0, 1.5)
+        axes = fig.subplots(2, 2).ravel()
+        for ax, (col, label) in zip(axes, panels, strict=True):
+            for m, by_preset in analyses.items():
+                s = by_preset["paper"].result.summary
+                ax.plot(s["t"], s[col], "o-", ms=3, color=colours[m], label=m)
+            ax.axvspan(0, 13, color="0.93", zorder=0)
+            ax.set_xlabel("etch time t (exposed length / v0)")
+            ax.set_ylabel(label)
+        axes[0].legend(loc="upper left", title="contacts")
+        res = next(iter(analyses.values()))["paper"].result
+        fig.suptitle(f"{res.dataset.sizes['run']} runs of a {res.params.rows} x "
+                     f"{res.params.cols} array, paper preset, same wire lengths in both "
+                     "models (grey: the paper's window t <= 13)")
+    _savefig(fig, path, "The contact models side by side: P_span(t), p(t), the largest "
+             "cluster and the mean cluster size S(t), paper preset.")
 
 
 # -- numbers and report ----------------------------------------------------------
@@ -355,6 +418,35 @@ def _fmt(pair, digits=2):
     return f"{v:.{digits}f} ± {e:.{digits}f}"
 
 
+def _side_by_side(analyses) -> tuple[list[str], list[list[str]]]:
+    """What the arrays do in each model (paper preset) at t = 13 and at the last time."""
+    models = list(analyses)
+    times = []
+    for m in models:
+        t = analyses[m]["paper"].result.summary["t"].to_numpy()
+        times += [x for x in (13.0, float(t[-1])) if np.any(np.isclose(t, x))]
+    times = sorted(set(times))
+    header = ["quantity (paper preset)", *[f"{m}, t = {t:g}" for t in times for m in models]]
+    rows = []
+    for col, label, fmt in (("p_span", "spanning probability P_span", "{:.2f}"),
+                            ("p_contact", "contact probability p", "{:.3f}"),
+                            ("largest_fraction", "largest cluster / wires", "{:.3f}"),
+                            ("mean_size", "mean cluster size S (wires)", "{:.1f}"),
+                            ("conductance_mean_S", "mean conductance G (µS)", "{:.1f}")):
+        row = [label]
+        for t in times:
+            for m in models:
+                s = analyses[m]["paper"].result.summary
+                hit = np.flatnonzero(np.isclose(s["t"].to_numpy(), t))
+                if hit.size == 0:
+                    row.append("-")
+                    continue
+                v = float(s[col].iloc[hit[0]])
+                row.append(fmt.format(v * 1e6 if col == "conductance_mean_S" else v))
+        rows.append(row)
+    return header, rows
+
+
 def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: str,
                   fss_t_max: float) -> None:
     import json
@@ -362,76 +454,88 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
     from ._report import Report
     from .cli.audit import format_table
 
+    models = list(study.analyses)
     rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
-    rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset, etch times 1..13; "
+    rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset and contact model "
+                  f"({' and '.join(models)}), etch times 1..13; "
                   "the paper preset uses the constants as printed, the gold preset the "
-                  "corrected ones (E = 78 GPa, A = 2.5e-19 J) with v0 matched to the onset.")
+                  "corrected ones (E = 78 GPa, A = 2.5e-19 J) with v0 matched to the onset. "
+                  "Sliding contacts (every wire its own cantilever, contacts that stick but "
+                  "slide) are the paper's model; welded contacts (every bundle one rigid "
+                  "body) are the comparison. Both models run on the same wire lengths.")
     from ._version import __version__
 
-    first = next(iter(study.analyses.values())).result
+    first = next(iter(study.analyses[models[0]].values())).result
     rep.paragraph(f"condperc {__version__}, root seed {first.seed}; each ensemble is a "
                   "resumable experiment folder beside this report (its params.toml holds "
                   "every parameter).")
     rep.heading("The paper's arithmetic")
     rep.code(format_table(paper_audit()))
-    rep.heading("Fig. 4: a 5 x 5 array at t_max = 3")
-    rep.figure("figures/fig4_5x5.png", "5 x 5 array, paper preset, t = 1, 2, 3")
+    rep.heading("The contact models side by side")
+    rep.figure("figures/models.png", "P_span, p, the largest cluster and S against t, "
+               "paper preset, one curve per contact model")
+    rep.table(*_side_by_side(study.analyses))
     n = study.numbers
-    for name in study.analyses:
-        rep.heading(f"Fig. 5: snapshots, {name} preset")
-        rep.figure(f"figures/fig5_{name}.png", f"{name} preset at t = 3, 6, 8, 13; "
-                   "contacts as segments, the largest cluster highlighted")
-        rep.heading(f"Figs. 6-8, {name} preset")
-        rep.figure(f"figures/fig6_{name}.png", "P against t with the fit P ∝ (t - t_c)^x")
-        rep.figure(f"figures/fig7_{name}.png", "P against p with the β fit")
-        rep.figure(f"figures/fig8_{name}.png", "S against p with the γ fit")
-        rep.figure(f"figures/conductance_{name}.png", "G(t) and the I-t curve of the proposed "
-                   "etching experiment")
-        if n[name]["problems"]:
-            rep.bullets([f"{k}: {v}" for k, v in n[name]["problems"].items()])
+    for m in models:
+        rep.heading(f"Fig. 4: a 5 x 5 array at t_max = 3, {m} contacts")
+        rep.figure(f"figures/{m}/fig4_5x5.png", f"5 x 5 array, paper preset, {m}, t = 1, 2, 3")
+        for name in study.analyses[m]:
+            rep.heading(f"Fig. 5: snapshots, {name} preset, {m} contacts")
+            rep.figure(f"figures/{m}/fig5_{name}.png", f"{name} preset, {m}, at t = 3, 6, 8, "
+                       "13; contacts as segments, the largest cluster highlighted")
+            rep.heading(f"Figs. 6-8, {name} preset, {m} contacts")
+            rep.figure(f"figures/{m}/fig6_{name}.png", "P against t with the fit P ∝ (t - t_c)^x")
+            rep.figure(f"figures/{m}/fig7_{name}.png", "P against p with the β fit")
+            rep.figure(f"figures/{m}/fig8_{name}.png", "S against p with the γ fit")
+            rep.figure(f"figures/{m}/conductance_{name}.png", "G(t) and the I-t curve of the "
+                       "proposed etching experiment")
+            if n[m][name]["problems"]:
+                rep.bullets([f"{k}: {v}" for k, v in n[m][name]["problems"].items()])
     rep.heading("Exponents, side by side")
-    header = ["quantity", "paper", *[f"condperc, {k} preset (paper's method)"
-                                     for k in study.analyses], "exact 2D percolation"]
-    rows = [["t_c (onset fit)", "4", *[_fmt(n[k]["t_c"]) for k in study.analyses], "-"],
-            ["x (onset exponent)", "2.8", *[_fmt(n[k]["onset_exponent"]) for k in
-                                            study.analyses], "-"]]
+    cols = [(m, k) for m in models for k in study.analyses[m]]
+    header = ["quantity", "paper", *[f"condperc, {k} preset, {m} (paper's method)"
+                                     for m, k in cols], "exact 2D percolation"]
+    rows = [["t_c (onset fit)", "4", *[_fmt(n[m][k]["t_c"]) for m, k in cols], "-"],
+            ["x (onset exponent)", "2.8", *[_fmt(n[m][k]["onset_exponent"]) for m, k in cols],
+             "-"]]
     exact = EXACT_2D_EXPONENTS
     for sym, key in (("β", "beta"), ("γ", "gamma")):
         src = "beta_paper_method" if key == "beta" else "gamma"
-        rows.append([sym, f"{PAPER_EXPONENTS[key]}", *[_fmt(n[k][src]) for k in study.analyses],
+        rows.append([sym, f"{PAPER_EXPONENTS[key]}", *[_fmt(n[m][k][src]) for m, k in cols],
                      f"{exact[key]:.4f}"])
-    rows.append(["β from the strength P∞", "-", *[_fmt(n[k]["beta_strength"]) for k in
-                                                 study.analyses], f"{exact['beta']:.4f}"])
+    rows.append(["β from the strength P∞", "-", *[_fmt(n[m][k]["beta_strength"])
+                                                 for m, k in cols], f"{exact['beta']:.4f}"])
     for sym, key, rel in (("Δ", "Delta", "Delta"), ("α", "alpha", "alpha"), ("ν", "nu", "nu"),
                           ("δ", "delta", "delta")):
         rows.append([sym, f"{PAPER_EXPONENTS[key]}",
-                     *[_fmt(None if n[k]["relations"] is None else n[k]["relations"][rel])
-                       for k in study.analyses], f"{exact[key]:.4f}"])
+                     *[_fmt(None if n[m][k]["relations"] is None else n[m][k]["relations"][rel])
+                       for m, k in cols], f"{exact[key]:.4f}"])
     rep.table(header, rows)
     rep.heading("Finite-size scaling")
     rep.paragraph(f"Ensembles of L x L arrays, {fss_boundary} boundary, etched to "
                   f"t = {fss_t_max:g}" + ("" if (fss_boundary, fss_t_max) == ("rigid", 13.0)
                                           else " (beyond the paper's rigid ring and t <= 13, "
-                                          "within which condperc's arrays never span)") + ".")
-    fss = n.get("fss")
-    if fss and "t_c" in fss:
-        verdict = ("a good collapse" if collapse_ok(fss) else
-                   "the curves do NOT collapse onto one curve with a finite t_c inside the "
-                   "etch and a plausible nu (chi2/dof, errors or the values themselves are "
-                   "off), so these are not estimates of t_c and nu")
-        rep.paragraph(f"Data collapse of P_span(t) over L = {', '.join(map(str, sizes))}: "
-                      f"t_c = {_fmt(fss['t_c'])}, ν = {_fmt(fss['nu'])}, "
-                      f"χ²/dof = {fss['chi2_per_dof']:.2f}: {verdict}. Exact 2D percolation "
-                      "has ν = 4/3 = 1.333.")
-        rep.figure("figures/fss.png", "P_span(t) for several sizes and their collapse")
-    elif fss:
-        rep.paragraph(f"The collapse is ill-posed: {fss['problem']}")
-    else:
-        rep.paragraph("Skipped (fewer than two sizes).")
-    if n["onset_by_size"]:
-        rep.table(["L", "t_c from the onset fit of P_span(t)"],
-                  [[L, _fmt(v)] for L, v in n["onset_by_size"].items()])
-        rep.paragraph(onset_trend(n["onset_by_size"]))
+                                          "within which condperc's arrays hardly span)") + ".")
+    for m in models:
+        fss = n[m].get("fss")
+        if fss and "t_c" in fss:
+            verdict = ("a good collapse" if collapse_ok(fss) else
+                       "the curves do NOT collapse onto one curve with a finite t_c inside "
+                       "the etch and a plausible nu (chi2/dof, errors or the values "
+                       "themselves are off), so these are not estimates of t_c and nu")
+            rep.paragraph(f"{m} contacts: data collapse of P_span(t) over L = "
+                          f"{', '.join(map(str, sizes))}: t_c = {_fmt(fss['t_c'])}, "
+                          f"ν = {_fmt(fss['nu'])}, χ²/dof = {fss['chi2_per_dof']:.2f}: "
+                          f"{verdict}. Exact 2D percolation has ν = 4/3 = 1.333.")
+            rep.figure(f"figures/{m}/fss.png", f"P_span(t) for several sizes, {m} contacts")
+        elif fss:
+            rep.paragraph(f"{m} contacts: the collapse is ill-posed: {fss['problem']}")
+        else:
+            rep.paragraph(f"{m} contacts: skipped (fewer than two sizes).")
+        if n[m]["onset_by_size"]:
+            rep.table(["L", f"t_c from the onset fit of P_span(t), {m}"],
+                      [[L, _fmt(v)] for L, v in n[m]["onset_by_size"].items()])
+            rep.paragraph(onset_trend(n[m]["onset_by_size"]))
     rep.heading("Where the paper and condperc differ, and why")
     rep.bullets(_differences(n, size))
     atomic_write_text(study.out / "report.md", rep.to_markdown())
@@ -483,6 +587,8 @@ def onset_trend(onsets: dict) -> str:
 
 
 def _differences(n, size: int) -> list[str]:
+    models = n["contact_models"]
+    first = n[models[0]]
     items = [
         "The paper's tip force (44 pN) is ten times what its Eq. 6 gives (4.42 pN); its "
         "deflection (19 nm) used the correct force. Its Young's modulus (7.8e7 Pa) is 1000x "
@@ -490,8 +596,8 @@ def _differences(n, size: int) -> list[str]:
         "gold preset), on a rescaled time axis: the two presets have the same "
         "dimensionless group lambda(t), the same physics. Their runs differ only through "
         "floating-point round-off, which snap cascades amplify: "
-        f"mean p at the last time {n['paper']['p_contact_final']:.4f} (paper) against "
-        f"{n['gold']['p_contact_final']:.4f} (gold).",
+        f"mean p at the last time {first['paper']['p_contact_final']:.4f} (paper) against "
+        f"{first['gold']['p_contact_final']:.4f} (gold), {models[0]} contacts.",
         f"Critical exponents cannot be read from P(t) or P(p) of one {size} x {size} array: "
         "P_span is a finite-size crossing function, and the exponent of its rise is not β. "
         "Reparametrising p(t) cannot change exponents. The paper's β = 2.1 and γ = 0.57 "
@@ -499,23 +605,34 @@ def _differences(n, size: int) -> list[str]:
         "The paper's scaling relations are arithmetically consistent with its β and γ "
         "(Δ = 2.67, α = -2.77, ν = 2.39, δ = 1.27), but inherit their error.",
     ]
-    if all(n[k]["p_span_final"] == 0 for k in ("paper", "gold")):
-        c = n["paper"]["clumping"]
-        items.insert(0, "condperc's arrays do not span at all within the paper's window "
-                     "(rigid ring, t <= 13): P_span = 0 in every run, so the paper's onset fit "
-                     "(t_c = 4, x = 2.8) and its β fit have nothing to fit. Contacts first "
-                     f"appear at t = {c['first_contact_t']:g} (p = {c['first_p']:.3f}); at the "
-                     f"last time p = {c['last_p']:.3f} and the largest cluster holds "
-                     f"{c['last_largest_fraction']:.1%} of the wires on average.")
-    fss = n.get("fss", {})
-    if "nu" in fss and collapse_ok(fss):
-        items.append(f"Finite-size scaling over array sizes gives ν = {_fmt(fss['nu'])}; "
-                     "2D percolation has ν = 4/3. Mechanical clumping is correlated "
-                     "(bundles, not independent bonds), so agreement is not guaranteed.")
-    elif "nu" in fss:
-        items.append("The spanning curves of different sizes do not collapse onto one "
-                     "curve with a fixed t_c: " + onset_trend(n["onset_by_size"]) +
-                     " An ordinary percolation transition at a finite t_c would give a "
-                     "settling t_c and a good collapse; neither is seen at L <= "
-                     f"{max(fss['sizes'])}.")
+    for m in models:
+        nm = n[m]
+        c = nm["paper"]["clumping"]
+        if all(nm[k]["p_span_final"] == 0 for k in ("paper", "gold")):
+            items.append(f"With {m} contacts condperc's arrays do not span at all within the "
+                         "paper's window (rigid ring, t <= 13): P_span = 0 in every run, so "
+                         "the paper's onset fit (t_c = 4, x = 2.8) and its β fit have nothing "
+                         f"to fit. Contacts first appear at t = {c['first_contact_t']:g} "
+                         f"(p = {c['first_p']:.3f}); at the last time p = {c['last_p']:.3f} "
+                         "and the largest cluster holds "
+                         f"{c['last_largest_fraction']:.1%} of the wires on average.")
+        else:
+            items.append(f"With {m} contacts P_span at the last time is "
+                         f"{nm['paper']['p_span_final']:.2f} (paper preset); contacts first "
+                         f"appear at t = {c['first_contact_t']:g} (p = {c['first_p']:.3f}), "
+                         f"and the largest cluster holds {c['last_largest_fraction']:.1%} of "
+                         "the wires at the last time. The paper's onset t_c = 4 is not seen.")
+        fss = nm.get("fss", {})
+        if "nu" in fss and collapse_ok(fss):
+            items.append(f"{m} contacts: finite-size scaling over array sizes gives ν = "
+                         f"{_fmt(fss['nu'])}; 2D percolation has ν = 4/3. Mechanical clumping "
+                         "is correlated (bundles, not independent bonds), so agreement is not "
+                         "guaranteed.")
+        elif "nu" in fss:
+            items.append(f"{m} contacts: the spanning curves of different sizes do not "
+                         "collapse onto one curve with a fixed t_c: "
+                         + onset_trend(nm["onset_by_size"]) +
+                         " An ordinary percolation transition at a finite t_c would give a "
+                         "settling t_c and a good collapse; neither is seen at L <= "
+                         f"{max(fss['sizes'])}.")
     return items

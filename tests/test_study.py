@@ -8,6 +8,8 @@ from _browser import needs_browser, open_in_browser
 import condperc as cp
 from condperc.cli.main import main
 
+MODELS = ("sliding", "welded")
+
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
@@ -21,11 +23,14 @@ def study(tmp_path_factory):
 def test_report_files(study):
     for name in ("report.md", "report.html", "report.json"):
         assert (study / name).stat().st_size > 500
-    figs = {p.name for p in (study / "figures").iterdir()}
-    assert {"fig4_5x5.png", "fig5_paper.png", "fig6_paper.png", "fig7_paper.png",
-            "fig8_paper.png", "conductance_paper.png", "fig6_gold.png"} <= figs
-    # each preset is a complete experiment folder
-    assert (study / "paper" / "runs.nc").exists() and (study / "gold" / "runs.nc").exists()
+    assert (study / "figures" / "models.png").stat().st_size > 10_000
+    for model in MODELS:
+        figs = {p.name for p in (study / "figures" / model).iterdir()}
+        assert {"fig4_5x5.png", "fig5_paper.png", "fig6_paper.png", "fig7_paper.png",
+                "fig8_paper.png", "conductance_paper.png", "fig6_gold.png", "fss.png"} <= figs
+        # each preset of each model is a complete experiment folder
+        for name in ("paper", "gold", "size-5", "size-6"):
+            assert (study / model / name / "runs.nc").exists()
 
 
 def test_report_sets_the_paper_beside_the_exact_values(study):
@@ -44,10 +49,28 @@ def test_report_sets_the_paper_beside_the_exact_values(study):
 
 def test_ill_posed_fits_are_said_not_invented(study):
     data = json.loads((study / "report.json").read_text())
-    for name in ("paper", "gold"):
-        if data[name]["p_span_final"] == 0:
-            assert data[name]["t_c"] is None
-            assert "no onset" in data[name]["problems"]["onset"]
+    assert data["contact_models"] == list(MODELS)
+    for model in MODELS:
+        for name in ("paper", "gold"):
+            if data[model][name]["p_span_final"] == 0:
+                assert data[model][name]["t_c"] is None
+                assert "no onset" in data[model][name]["problems"]["onset"]
+
+
+def test_models_side_by_side_on_the_same_lengths(study):
+    # both models etch the same wire lengths (same root seed); the side-by-side
+    # table reads its numbers off the two summaries
+    import numpy as np
+    import pandas as pd
+
+    runs = [cp.load_run(study / m / "paper" / "contacts" / "run-00000.npz") for m in MODELS]
+    np.testing.assert_array_equal(runs[0].length_factors, runs[1].length_factors)
+    assert [r.params.contact_model for r in runs] == list(MODELS)
+    text = (study / "report.md").read_text()
+    assert "The contact models side by side" in text
+    for model in MODELS:
+        s = pd.read_csv(study / model / "paper" / "summary.csv")
+        assert f"{s['p_contact'].iloc[-1]:.3f}" in text
 
 
 def test_gold_and_paper_presets_clump_identically(study):
@@ -55,9 +78,10 @@ def test_gold_and_paper_presets_clump_identically(study):
     # etch-time axis, so the percolation statistics agree run for run.
     import xarray as xr
 
-    with xr.open_dataset(study / "paper" / "runs.nc") as a, \
-            xr.open_dataset(study / "gold" / "runs.nc") as b:
-        assert (a["largest"].values == b["largest"].values).all()
+    for model in MODELS:
+        with xr.open_dataset(study / model / "paper" / "runs.nc") as a, \
+                xr.open_dataset(study / model / "gold" / "runs.nc") as b:
+            assert (a["largest"].values == b["largest"].values).all()
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -67,6 +91,7 @@ def test_gold_and_paper_presets_clump_identically(study):
     (["--fss-t-max", "-3"], "t_max: must lie in (0, 1e+06]"),
     (["--fss-t-max", "nan"], "t_max: must be finite"),
     (["--fss-boundary", "periodic"], "invalid choice"),
+    (["--contact-model", "glued"], "invalid choice"),
 ])
 def test_bad_input(tmp_path, capsys, argv, message):
     out = tmp_path / "never"
@@ -88,5 +113,5 @@ def test_report_html_stands_alone_in_a_browser(study, tmp_path):
     moved = tmp_path / "report.html"  # away from its figures/ folder
     shutil.copy(study / "report.html", moved)
     images, loaded, console = open_in_browser(moved)
-    assert images == text.count("<img ") >= 10 and loaded == images
+    assert images == text.count("<img ") >= 21 and loaded == images
     assert console == []

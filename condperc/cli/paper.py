@@ -30,6 +30,8 @@ def add_arguments(parser):
                         help="boundary of the finite-size-scaling ensembles (free)")
     parser.add_argument("--fss-t-max", type=float, default=30.0,
                         help="last etch time of the finite-size-scaling ensembles (30)")
+    parser.add_argument("--contact-model", choices=("sliding", "welded", "both"), default="both",
+                        help="contact model(s) whose studies are set side by side (both)")
     parser.add_argument("--out", type=non_empty_path, default="paper", help="report folder (paper)")
     parser.add_argument("--rng", type=non_negative_int, default=1)
     parser.add_argument("--workers", type=positive_int, default=None)
@@ -70,11 +72,16 @@ def run(args) -> int:
         study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
                                 fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
                                 fss_t_max=args.fss_t_max,
+                                contact_models=(("sliding", "welded")
+                                                if args.contact_model == "both"
+                                                else (args.contact_model,)),
                                 out=out, rng=args.rng, workers=args.workers,
                                 progress=not args.quiet)
     n = study.numbers
-    for name in study.analyses:
-        print(f"{name:6s} t_c = {n[name]['t_c']}, x = {n[name]['onset_exponent']}, "
-              f"beta = {n[name]['beta_paper_method']}, gamma = {n[name]['gamma']}")
+    for m, by_preset in study.analyses.items():
+        for name in by_preset:
+            r = n[m][name]
+            print(f"{m:7s} {name:6s} t_c = {r['t_c']}, x = {r['onset_exponent']}, "
+                  f"beta = {r['beta_paper_method']}, gamma = {r['gamma']}")
     print(f"report: {study.out / 'report.md'} and report.html")
     return 0
