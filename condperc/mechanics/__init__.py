@@ -5,8 +5,12 @@ As the template is etched, the exposed length of wire k grows as
 (``k_k = 3 E I / L_k^3``, or the elastica) and pulled by the van der Waals
 attraction of every tip within the interaction cut-off
 (``C min(L_i, L_j) / g^2.5``, ``C = A sqrt(R) / 16``).  A gap that closes to
-the contact distance becomes a permanent contact, and wires in contact move
-together as rigid bundles, which keep attracting each other and merge.
+the contact distance becomes a permanent contact.  With sliding contacts
+(``Params.contact_model = "sliding"``, the default and the paper's model)
+every wire keeps its own two tip unknowns and touching tips stay at the
+contact distance but slide around each other, so bundles shear into close
+packing and bridge to their neighbours; with welded contacts the wires in
+contact move together as one rigid bundle (the comparison model).
 
 Public functions and classes
     :func:`simulate_etch`
@@ -23,7 +27,10 @@ Private modules
     ``_kernels``
         Numba kernels of the pair forces and the Hessian assembly.
     ``_relax``
-        The relaxation: rigid bundles, damped Newton, contact events.
+        The welded relaxation: rigid bundles, damped Newton, contact events.
+    ``_sliding``
+        The sliding relaxation: one unknown per tip, contacts as
+        augmented-Lagrangian constraints, damped Newton, contact events.
     ``_run``
         The etch loop, :class:`EtchRun` and its file format.
 """

@@ -234,8 +234,9 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     snapshot time) the tips are relaxed to mechanical equilibrium under
     their cantilever restoring forces and the tip van der Waals attraction
     of every pair within ``interaction_cutoff``.  A gap that closes to
-    ``contact_distance`` becomes a permanent contact; wires in contact move
-    together as one rigid bundle.  See :mod:`condperc.mechanics` for the
+    ``contact_distance`` becomes a permanent contact; touching tips slide
+    around each other at the contact distance (``contact_model="sliding"``)
+    or move together as one rigid bundle (``"welded"``).  See :mod:`condperc.mechanics` for the
     model and the method.
 
     Parameters
