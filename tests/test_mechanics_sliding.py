@@ -166,35 +166,27 @@ def test_sliding_clusters_merge_where_welded_bundles_do_not():
     assert largest["sliding"] > 1.3 * largest["welded"]
 
 
-def test_contacts_of_close_packed_clusters_stay_at_the_contact_distance():
-    # run 19 of `condperc run --preset paper --rng 1`: a cascade that closes
-    # contacts in an over-constrained, close-packed cluster while the others
-    # carry large loads; without the least-squares contact forces at the start
-    # of each relaxation and after each new contact, a contact of this run
-    # sits 0.1 nm off D0 from t = 11 on (smallest gap 0.061 nm, measured)
-    seed = np.random.SeedSequence(np.random.SeedSequence(1).entropy, spawn_key=(19,))
-    params = cp.preset("paper", t_max=12.0)
-    run = cp.simulate_etch(params, rng=np.random.default_rng(seed), times=[11.0, 12.0])
+@pytest.mark.parametrize("k, times, min_contacts", [
+    # run 19: a cascade that closes contacts in an over-constrained, close-packed
+    # cluster while the others carry large loads; without the least-squares
+    # contact forces at the start of each relaxation and after each new contact,
+    # a contact sits 0.1 nm off D0 from t = 11 on (smallest gap 0.061 nm, measured)
+    (19, (11.0, 12.0), 400),
+    # run 7: with contacts 100x softer (CONTACT_STIFFNESS 1e6) wires of row 1 that
+    # touch two ring wires each close contacts with their neighbours while the
+    # existing ones are deformed by their changing load, at t = 14 a set that
+    # cannot all sit at D0, and one stays 0.028 nm off from t = 15 (measured)
+    (7, (15.0,), 450),
+])
+def test_contacts_of_close_packed_clusters_stay_at_the_contact_distance(k, times,
+                                                                        min_contacts):
+    # runs of `condperc run --preset paper --rng 1`; the model's bound is 1e-3 nm
+    seed = np.random.SeedSequence(np.random.SeedSequence(1).entropy, spawn_key=(k,))
+    params = cp.preset("paper", t_max=times[-1])
+    run = cp.simulate_etch(params, rng=np.random.default_rng(seed), times=times)
     for t in run.times:
         gaps = all_gaps(run, t)
         e = run.edges(t)
-        assert len(e) > 400
-        assert np.abs(gaps[e[:, 0], e[:, 1]] - params.contact_distance).max() <= 1e-12
-        assert gaps.min() >= params.contact_distance - 1e-12
-
-
-def test_clusters_held_by_the_rigid_ring_close_consistent_contacts():
-    # run 7 of `condperc run --preset paper --rng 1`: with contacts 100x softer
-    # (CONTACT_STIFFNESS 1e6) wires of row 1 that touch two ring wires each close
-    # contacts with their neighbours while the existing ones are deformed by
-    # their changing load, at t = 14 a set that cannot all sit at D0, and one
-    # stays 0.028 nm off from t = 15 (measured); the model's bound is 1e-3 nm
-    seed = np.random.SeedSequence(np.random.SeedSequence(1).entropy, spawn_key=(7,))
-    params = cp.preset("paper", t_max=15.0)
-    run = cp.simulate_etch(params, rng=np.random.default_rng(seed), times=[15.0])
-    for t in run.times:
-        gaps = all_gaps(run, t)
-        e = run.edges(t)
-        assert len(e) > 450
+        assert len(e) > min_contacts
         assert np.abs(gaps[e[:, 0], e[:, 1]] - params.contact_distance).max() <= 1e-12
         assert gaps.min() >= params.contact_distance - 1e-12
