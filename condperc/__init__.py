@@ -10,7 +10,8 @@ The concepts, in the order data flows through them:
 
 Parameters
     :class:`Params`, :func:`preset`, :func:`load_params`, :func:`save_params`;
-    the closed-form physics in :mod:`condperc.physics`, units in
+    the closed-form physics in :mod:`condperc.physics` (mechanics) and
+    :mod:`condperc.conduction` (junctions and wires), units in
     :mod:`condperc.units`
 Contact histories (the plain data every analysis consumes)
     :class:`ContactHistory`, :class:`Contacts`
@@ -42,7 +43,17 @@ Errors
     line, exit status 2)
 """
 
-from . import circuit, experiment, labdata, mechanics, percolation, physics, scaling, units
+from . import (
+    circuit,
+    conduction,
+    experiment,
+    labdata,
+    mechanics,
+    percolation,
+    physics,
+    scaling,
+    units,
+)
 from ._errors import (
     BackendUnavailableError,
     CondpercError,
@@ -79,6 +90,7 @@ __all__ = [
     "__version__",
     "circuit",
     "cluster_stats",
+    "conduction",
     "experiment",
     "labdata",
     "load_params",

@@ -113,10 +113,26 @@ class Params:
                                         doc="resistance of a poor junction")
     electrode_resistance: float = _p(10.0, "ohm", lo=0, hi=1e15, lo_open=False,
                                      doc="resistance from an electrode to each wire it touches")
-    wire_resistance: bool = _p(False, kind=bool,
-                               doc="add each wire's own resistance (resistivity x length)")
+    wire_resistance: bool = _p(True, kind=bool,
+                               doc="add the resistance of the exposed length of the edge wires "
+                                   "the current runs along (resistivity x length / area)")
     wire_resistivity: float = _p(2.2e-8, "ohm*m", lo=0, hi=1.0,
-                                 doc="resistivity of the wire metal (bulk Au: 2.2e-8)")
+                                 doc="bulk resistivity of the wire metal (Au: 2.2e-8)")
+    junction: str = _p(
+        "specified", choices=("specified", "physical"), kind=str,
+        doc="specified: contact resistances from contact_resistance_model; physical: from the "
+            "adhesive contact radius (Maugis-Dugdale) and Wexler's resistance")
+    poisson_ratio: float = _p(0.44, lo=0, hi=0.5, lo_open=False, hi_open=True,
+                              doc="Poisson's ratio of the wire metal (Au: 0.44)")
+    electron_mean_free_path: float = _p(37.7e-9, "m", lo=1e-11, hi=1e-5,
+                                        doc="bulk electron mean free path (Au: 37.7 nm)")
+    size_effect: str = _p(
+        "mayadas_shatzkes", choices=("mayadas_shatzkes", "none"), kind=str,
+        doc="wire resistivity raised by grain-boundary scattering (Mayadas-Shatzkes), or bulk")
+    grain_size: float = _p(0.0, "m", lo=0, hi=1e-3, lo_open=False,
+                           doc="grain size for the size effect; 0: the wire diameter")
+    grain_boundary_reflection: float = _p(0.4, lo=0, hi=1, lo_open=False, hi_open=True,
+                                          doc="reflection coefficient of a grain boundary")
     bias_voltage: float = _p(0.1, "V", lo=-1e6, hi=1e6, lo_open=False,
                              doc="bias between the electrodes; I(t) = V G(t)")
     material: str = _p("Au (paper, as printed)", kind=str, doc="label of the material")
@@ -249,6 +265,8 @@ class Material:
     hamaker: float
     resistivity: float
     source: str
+    mean_free_path: float = 37.7e-9
+    poisson_ratio: float = 0.44
 
 
 #: Metals for ``preset("gold", material=...)``.  Hamaker constants are for the
@@ -257,16 +275,20 @@ class Material:
 MATERIALS: dict[str, Material] = {
     "Au": Material("Au", 78e9, 2.5e-19, 2.2e-8,
                    "E: bulk textbook 78-79 GPa; A (Au-water-Au): AFM, Biggs & Mulvaney 1994; "
-                   "rho: bulk 2.2 uOhm cm"),
+                   "rho: bulk 2.2 uOhm cm; l: 37.7 nm, Gall 2016; nu: textbook 0.44",
+                   37.7e-9, 0.44),
     "Ag": Material("Ag", 83e9, 2.5e-19, 1.6e-8,
                    "E: bulk textbook 83 GPa; A: mid-range of 1-4e-19 J (Tolias 2020 gives the "
-                   "Lifshitz table); rho: bulk 1.6 uOhm cm"),
+                   "Lifshitz table); rho: bulk 1.6 uOhm cm; l: 53.3 nm, Gall 2016; "
+                   "nu: textbook 0.37", 53.3e-9, 0.37),
     "Ni": Material("Ni", 200e9, 1.5e-19, 6.9e-8,
                    "E: bulk textbook 200 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); "
-                   "rho: bulk 6.9 uOhm cm"),
+                   "rho: bulk 6.9 uOhm cm; l: 5.87 nm, Gall 2016; nu: textbook 0.31",
+                   5.87e-9, 0.31),
     "Co": Material("Co", 209e9, 1.5e-19, 6.2e-8,
                    "E: bulk textbook 209 GPa; A: mid-range of 1-2e-19 J (Tolias 2020); "
-                   "rho: bulk 6.2 uOhm cm"),
+                   "rho: bulk 6.2 uOhm cm; l: 7.77 nm, Gall 2016; nu: textbook 0.31",
+                   7.77e-9, 0.31),
 }
 _MATERIAL_ALIASES = {"gold": "Au", "silver": "Ag", "nickel": "Ni", "cobalt": "Co"}
 
@@ -305,7 +327,8 @@ def _material_values(material: str) -> dict[str, Any]:
         )
     m = MATERIALS[key]
     return dict(youngs_modulus=m.youngs_modulus, hamaker=m.hamaker,
-                wire_resistivity=m.resistivity, material=m.name)
+                wire_resistivity=m.resistivity, electron_mean_free_path=m.mean_free_path,
+                poisson_ratio=m.poisson_ratio, material=m.name)
 
 
 def _paper_preset() -> dict[str, Any]:
@@ -392,7 +415,10 @@ def params_from_dict(values: dict[str, Any]) -> Params:
 #: Fields added after save_params files were first written, with the value
 #: that reproduces what a file without them meant (runs before the sliding
 #: model existed were welded).
-_ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rate": 0.0}
+_ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rate": 0.0,
+                 "junction": "specified", "poisson_ratio": 0.44,
+                 "electron_mean_free_path": 37.7e-9, "size_effect": "none", "grain_size": 0.0,
+                 "grain_boundary_reflection": 0.4}
 
 
 def load_params(path: str | os.PathLike) -> Params:

@@ -54,13 +54,14 @@ def main(outdir: str | Path = "netlists") -> dict:
         ("paper20x20_t13.cir", 20, 20, 13.0, 20.0, 12),
     ]
     for name, rows, cols, t, t_scale, seed in decks:
-        params = condperc.preset("paper", rows=rows, cols=cols)
+        params = condperc.preset("paper", rows=rows, cols=cols, wire_resistance=False)
         history = uniform_bond_history(rows, cols, rng=seed, t_scale=t_scale)
         expected[name] = _op_deck(history, t, params, out / name,
                                   f"condperc example: {rows} x {cols} array at etch time "
                                   f"t = {t:g} (random bond history, seed {seed})")
     # a simulated etch: the first time it conducts, and late in the etch
-    params = condperc.preset("paper", rows=12, cols=12, boundary="free", t_max=26.0)
+    params = condperc.preset("paper", rows=12, cols=12, boundary="free", t_max=26.0,
+                             wire_resistance=False)
     run = condperc.simulate_etch(params, rng=6)
     for t in (12.0, 26.0):
         name = f"etch12x12_free_t{t:g}.cir"
@@ -68,7 +69,7 @@ def main(outdir: str | Path = "netlists") -> dict:
                                   f"condperc example: simulated etch of a 12 x 12 array "
                                   f"(paper preset, free boundary, seed 6) at etch time "
                                   f"t = {t:g}")
-    params = condperc.preset("paper", rows=10, cols=10)
+    params = condperc.preset("paper", rows=10, cols=10, wire_resistance=False)
     history = uniform_bond_history(10, 10, rng=13, t_scale=13.0)
     times = np.arange(1.0, 14.0)
     name = "etch10x10_tran.cir"

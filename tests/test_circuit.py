@@ -257,7 +257,7 @@ def test_wire_resistance_in_series_with_the_electrodes():
         def exposed_lengths(self, t):
             return np.full(self.n_wires, 100e-9 * t)
 
-    p = condperc.preset("paper", rows=1, cols=2, wire_resistance=True)
+    p = condperc.preset("paper", rows=1, cols=2, wire_resistance=True, size_effect="none")
     hist = Run(1, 2, Contacts([0], [1], [0.0]), params=p)
     net = build_network(hist, 2.0)
     # R = 2 (R_e + rho L / (pi R^2)) + R_c with L = 200 nm (model in build_network)

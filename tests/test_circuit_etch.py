@@ -29,7 +29,8 @@ def run():
 def test_rayleigh_monotonicity_on_an_etch(run, model):
     # contacts are only added and every element is a conductance: G(t) never
     # decreases (Rayleigh's monotonicity law)
-    p = run.params.replace(contact_resistance_model=model)
+    # (wire resistance off: the edge wires' resistance grows with the etch)
+    p = run.params.replace(contact_resistance_model=model, wire_resistance=False)
     g = conductance_history(run, run.times, p, rng=1)
     assert g[0] == 0.0 and g[-1] > 0.0
     assert np.all(np.diff(g) >= -1e-12 * g[-1])
@@ -37,11 +38,11 @@ def test_rayleigh_monotonicity_on_an_etch(run, model):
 
 def test_wire_resistance_lowers_g_and_uses_exposed_lengths(run):
     t = float(run.times[-1])
-    g0 = solve(build_network(run, t)).conductance
-    p = run.params.replace(wire_resistance=True)
+    g0 = solve(build_network(run, t, run.params.replace(wire_resistance=False))).conductance
+    p = run.params.replace(wire_resistance=True, size_effect="none")
     g1 = solve(build_network(run, t, p)).conductance
     # an extra series resistance can only lower G (Rayleigh), and by little:
-    # rho L / (pi R^2) ~ 2.2e-8 * 6.5e-7 / 1.26e-15 = 11 ohm per edge wire
+    # rho L / (pi R^2) ~ 2.2e-8 * 6.5e-7 / 1.26e-15 = 11 ohm per edge wire (bulk rho)
     assert 0 < g1 < g0
     lengths = run.exposed_lengths(t)
     assert lengths.shape == (64,) and np.all(lengths > 0)

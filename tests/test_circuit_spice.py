@@ -87,7 +87,8 @@ def test_transient_deck_matches_g_of_t(mode):
 def test_contact_times_equal_to_snapshot_times():
     # contacts forming exactly at a snapshot time are closed at that time
     hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [2.0, 3.0]))
-    p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0)
+    p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+                        wire_resistance=False)
     times = np.array([1.0, 2.0, 3.0, 4.0])
     _, current = ngspice_transient(hist, p, times)
     # two 100-ohm contacts in series from t = 3 on: G = 1/200 S (exact)

@@ -195,7 +195,9 @@ def test_run_then_compare_end_to_end(tmp_path, capsys):
     # scales; `condperc compare` must recover them within 3 sigma.  A 6 x 6 array
     # with a free boundary etched to t = 20: seed 2 has runs that conduct (checked).
     run = tmp_path / "run"
-    assert main(["run", "--set", "contact_model=welded", "--set", "rows=6", "--set", "cols=6", "--set", "boundary=free",
+    # (wire resistance off, as when the test was written)
+    assert main(["run", "--set", "contact_model=welded", "--set", "wire_resistance=false",
+                 "--set", "rows=6", "--set", "cols=6", "--set", "boundary=free",
                  "--set", "t_max=20", "--runs", "3", "--rng", "2", "--out", str(run),
                  "--no-figures", "--quiet"]) == 0
     capsys.readouterr()

@@ -146,7 +146,7 @@ def test_tiny_electrode_resistance_equals_zero(contact_resistance):
         for r_el in (1e-6, 0.0):
             p = condperc.preset("paper", rows=8, cols=8, boundary="free",
                                 contact_resistance=contact_resistance,
-                                electrode_resistance=r_el)
+                                electrode_resistance=r_el, wire_resistance=False)
             g[r_el] = conductance_history(hist, times, p)
         np.testing.assert_allclose(g[1e-6], g[0.0], rtol=1e-12, atol=0)
         spanning += int(np.count_nonzero(g[0.0]))

@@ -14,7 +14,9 @@ from condperc.experiment import wilson_interval
 # A small free-boundary array that spans within the etch (measured: P_span
 # rises from 0 at t = 10 to 1 at t = 14 with seed 3), so both sides of every
 # invariant are exercised.
-PARAMS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0)
+# wire resistance off: with it G(t) may fall as the edge wires lengthen, and the
+# monotonicity test below is about the contacts
+PARAMS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0, wire_resistance=False)
 RUNS, SEED = 4, 3
 
 

@@ -168,9 +168,8 @@ def test_write_netlist_refusals(tmp_path):
     with pytest.raises(condperc.CondpercError, match="analysis"):
         write_netlist(net, tmp_path / "t.cir", analysis="ac")
     hist = uniform_bond_history(4, 4, rng=1)
-    p = condperc.preset("paper", rows=4, cols=4, wire_resistance=True)
-    with pytest.raises(condperc.CondpercError, match="wire_resistance"):
-        write_transient_netlist(hist, tmp_path / "t.cir", p, times=[0.5])
+    with pytest.raises(condperc.CondpercError, match="times"):
+        write_transient_netlist(hist, tmp_path / "t.cir", times=[])
     assert not (tmp_path / "t.cir").exists()
 
 
@@ -217,7 +216,8 @@ def test_example_transient_deck_in_ngspice():
 
     exp = EXPECTED["etch10x10_tran.cir"]
     hist = uniform_bond_history(10, 10, rng=13, t_scale=13.0)
-    p = condperc.preset("paper", rows=10, cols=10)
+    # the stored deck predates wire resistance by default
+    p = condperc.preset("paper", rows=10, cols=10, wire_resistance=False)
     _times, current = ngspice_transient(hist, p, exp["times"])
     assert current == pytest.approx(exp["current_A"], rel=1e-6, abs=1e-12)
     body = (NETLISTS / "etch10x10_tran.cir").read_text().split("\n", 1)[1]

@@ -6,7 +6,9 @@ Networks
     :class:`ResistorNetwork` (node pairs, conductances, two electrodes);
     :func:`build_network` turns the contacts of a contact history present
     at etch time ``t`` into one (contact, electrode and wire resistances);
-    :func:`contact_resistances` draws the per-contact resistances.
+    :func:`contact_resistances` draws the per-contact resistances (or takes
+    them from the junction physics of :mod:`condperc.conduction`);
+    :func:`wire_resistivity` is the wires' resistivity with its size effect.
 Solving
     :func:`solve` with ``backend="kirchhoff"`` (condperc's sparse solver:
     trimming, series-parallel reduction, Cholesky with nested dissection,
@@ -30,7 +32,13 @@ from ._exponent import ConductanceExponent, conductance_exponent
 from ._history_solve import conductance_history
 from ._kirchhoff import kirchhoff_solve, reduced_size
 from ._netlist import Netlist, read_netlist, write_netlist, write_transient_netlist
-from ._network import ResistorNetwork, build_network, contact_resistances
+from ._network import (
+    ResistorNetwork,
+    build_network,
+    contact_resistance_quantiles,
+    contact_resistances,
+    wire_resistivity,
+)
 from ._solution import BACKENDS, CircuitSolution, solve
 from ._spice import ngspice_available, ngspice_transient
 
@@ -44,6 +52,7 @@ __all__ = [
     "build_network",
     "conductance_exponent",
     "conductance_history",
+    "contact_resistance_quantiles",
     "contact_resistances",
     "kirchhoff_solve",
     "ngspice_available",
@@ -52,6 +61,7 @@ __all__ = [
     "reduced_size",
     "solve",
     "solve_netlist",
+    "wire_resistivity",
     "write_netlist",
     "write_transient_netlist",
 ]

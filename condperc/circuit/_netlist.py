@@ -182,6 +182,11 @@ def _switch_thresholds(t_on: np.ndarray, times: np.ndarray) -> np.ndarray:
     return t_on - delta
 
 
+#: Floor (ohm) of an edge wire's link resistance in a transient deck, where
+#: electrode_resistance is 0 and the exposed length still 0 at the start.
+MIN_LINK_RESISTANCE = 1e-9
+
+
 def transient_deck_text(history: ContactHistory, params=None, *, times=None,
                         bias: float | None = None, title: str | None = None,
                         rng=None) -> tuple[str, np.ndarray, float]:
@@ -192,9 +197,6 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
     making every time positive.
     """
     params = _default_params(history, params)
-    if params.wire_resistance:
-        raise CondpercError("transient decks do not model wire_resistance "
-                            "(it changes with the exposed length); write .op decks per time")
     if times is None:
         times = history.times if history.times.size else np.unique(history.contacts.t_on)
     times = np.unique(np.asarray(times, dtype=np.float64).ravel())
@@ -204,7 +206,24 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
     # the permanent part: the electrode resistors of a network without contacts
     resist = contact_resistances(history, params, rng=rng)
     t_before = float(history.contacts.t_on[0]) - 1.0 if len(history.contacts) else 0.0
-    net0 = build_network(history, t_before, params, resistances=resist)
+    wire_slope = None
+    if params.wire_resistance:
+        # the edge wires' resistance grows with the exposed length, v0 t s_k:
+        # resistance = electrode_resistance + slope_k * t, written as a
+        # behavioural source whose resistance follows the clock (time)
+        from ._network import _wire_resistance
+
+        wire_slope = _wire_resistance(history, params, 1.0)
+        if not np.allclose(_wire_resistance(history, params, 2.0), 2.0 * wire_slope,
+                           rtol=1e-12, atol=0):
+            raise CondpercError("transient decks need exposed lengths proportional to the "
+                                "etch time; write .op decks per time")
+        # a positive electrode resistance keeps every edge wire its own node
+        r_el = params.electrode_resistance
+        links = params.replace(wire_resistance=False, electrode_resistance=r_el or 1.0)
+        net0 = build_network(history, t_before, links, resistances=resist)
+    else:
+        net0 = build_network(history, t_before, params, resistances=resist)
     names = _node_names(net0)
     c = history.contacts
     node_of = np.concatenate((net0.node_of_wire, [net0.source, net0.sink]))
@@ -230,10 +249,20 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
                        np.unique(np.concatenate(([0.0], times + offset))))
     lines.append(f"Vclk clk 0 PWL({corners})")
     width = len(str(max(net0.n_resistors, len(c))))
+    if wire_slope is not None:
+        lines.append(f"* edge wire links: electrode_resistance + slope * (v(clk) - "
+                     f"{_fmt(offset)}), the wire's resistance growing with its exposed length")
     for e in range(net0.n_resistors):
         a, b = net0.edges[e]
-        lines.append(f"R{e + 1:0{width}d} {names[a]} {names[b]} "
-                     f"{_fmt(1.0 / net0.conductance[e])}")
+        if wire_slope is None:
+            lines.append(f"R{e + 1:0{width}d} {names[a]} {names[b]} "
+                         f"{_fmt(1.0 / net0.conductance[e])}")
+            continue
+        wire = a if a < history.n_wires else b
+        r_of_t = (f"max({_fmt(params.electrode_resistance)} + {_fmt(wire_slope[wire])} * "
+                  f"(v(clk) - {_fmt(offset)}), {_fmt(MIN_LINK_RESISTANCE)})")
+        lines.append(f"B{e + 1:0{width}d} {names[a]} {names[b]} "
+                     f"i = v({names[a]}, {names[b]}) / {r_of_t}")
     for q in np.flatnonzero(live):
         lines.append(f"S{q + 1:0{width}d} {names[ci[q]]} {names[cj[q]]} clk 0 sw{q + 1}"
                      f" ; t_on = {_fmt(c.t_on[q])}")
@@ -258,7 +287,11 @@ def write_transient_netlist(history: ContactHistory, path: str | os.PathLike, pa
         Output file.
     params : Params, optional
         Electrical parameters (default ``history.params`` or the paper
-        preset).  ``wire_resistance`` is not supported here.
+        preset).  With ``wire_resistance`` each edge wire's link to its
+        electrode is a behavioural current source (ngspice ``B``) whose
+        resistance grows with the clock, ``electrode_resistance + rho v0
+        s_k t / (pi R^2)``; the exposed lengths must be proportional to
+        the etch time.
     times : array_like, optional
         Snapshot times at which I(t) is to be read (default
         ``history.times``, or every contact time).  The clock's PWL corners

@@ -16,7 +16,8 @@ import numpy as np
 from .._errors import CondpercError, ParameterError
 from .._history import ContactHistory
 
-__all__ = ["ResistorNetwork", "build_network", "contact_resistances"]
+__all__ = ["ResistorNetwork", "build_network", "contact_resistance_quantiles",
+           "contact_resistances", "wire_resistivity"]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -193,6 +194,11 @@ def contact_resistances(history: ContactHistory, params=None, *, rng=None) -> np
             a fraction ``poor_contact_fraction`` of the contacts are poor
             junctions of ``poor_contact_resistance``, the others
             ``contact_resistance``.
+
+        With ``junction="physical"`` every contact has the resistance of
+        :func:`condperc.conduction.adhesive_contact` (the same for all:
+        every junction has the same radius, metal and adhesion) and nothing
+        is drawn.
     rng : int or numpy.random.Generator, optional
         Seed of the draws.  One value is drawn per contact of the whole
         history, in contact order, so a contact keeps its resistance at
@@ -204,6 +210,10 @@ def contact_resistances(history: ContactHistory, params=None, *, rng=None) -> np
     """
     params = _default_params(history, params)
     m = len(history.contacts)
+    if getattr(params, "junction", "specified") == "physical":
+        from ..conduction import adhesive_contact
+
+        return np.full(m, adhesive_contact(params).resistance)
     model = params.contact_resistance_model
     r0 = float(params.contact_resistance)
     if model == "fixed":
@@ -217,6 +227,52 @@ def contact_resistances(history: ContactHistory, params=None, *, rng=None) -> np
     raise ParameterError(f"contact_resistance_model: unknown model {model!r}")  # pragma: no cover
 
 
+def contact_resistance_quantiles(params, q=(0.05, 0.5, 0.95)) -> np.ndarray:
+    """Quantiles (ohm) of the per-contact resistance that ``params`` draws from.
+
+    The distribution itself, not a sample: ``"physical"`` and ``"fixed"``
+    give one value for every contact; ``"lognormal"`` ``R exp(sigma
+    Phi^-1(q))``; ``"two_population"`` the lower of the two resistances for
+    ``q`` below its population's fraction, else the higher.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    if np.any((q < 0) | (q > 1)):
+        raise CondpercError("q: quantiles must lie in [0, 1]")
+    if params.junction == "physical":
+        from ..conduction import adhesive_contact
+
+        return np.full(q.shape, adhesive_contact(params).resistance)
+    r0 = float(params.contact_resistance)
+    model = params.contact_resistance_model
+    if model == "fixed":
+        return np.full(q.shape, r0)
+    if model == "lognormal":
+        from scipy.special import ndtri
+
+        with np.errstate(over="ignore"):
+            return r0 * np.exp(params.contact_resistance_sigma * ndtri(q))
+    f, r_poor = float(params.poor_contact_fraction), float(params.poor_contact_resistance)
+    (r_lo, f_lo), r_hi = ((r0, 1.0 - f), r_poor) if r0 <= r_poor else ((r_poor, f), r0)
+    return np.where(q < f_lo, r_lo, r_hi)
+
+
+def wire_resistivity(params) -> float:
+    """Resistivity (ohm m) of the wires: bulk, or with the Mayadas-Shatzkes size effect.
+
+    With ``size_effect="mayadas_shatzkes"`` the grains are ``grain_size``
+    large (0: the wire diameter ``2 R``, as in wires electrodeposited in a
+    template), see :func:`condperc.conduction.mayadas_shatzkes_resistivity`.
+    """
+    rho = float(params.wire_resistivity)
+    if getattr(params, "size_effect", "none") != "mayadas_shatzkes":
+        return rho
+    from ..conduction import mayadas_shatzkes_resistivity
+
+    grain = params.grain_size or 2.0 * params.radius
+    return float(mayadas_shatzkes_resistivity(rho, params.electron_mean_free_path, grain,
+                                              params.grain_boundary_reflection))
+
+
 def _wire_resistance(history, params, t) -> np.ndarray:
     """Resistance of each wire's exposed length, rho L_k(t) / (pi R^2)."""
     lengths = None
@@ -224,7 +280,9 @@ def _wire_resistance(history, params, t) -> np.ndarray:
         lengths = np.asarray(history.exposed_lengths(t), dtype=np.float64).ravel()
     if lengths is None or lengths.size != history.n_wires:
         lengths = np.full(history.n_wires, params.v0 * float(t))
-    return params.wire_resistivity * lengths / (math.pi * params.radius**2)
+    # before the etch starts (t < 0) nothing is exposed
+    lengths = np.maximum(lengths, 0.0)
+    return wire_resistivity(params) * lengths / (math.pi * params.radius**2)
 
 
 def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
@@ -272,17 +330,20 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
       When that is 0 (and there is no wire resistance) those wires are
       merged into their electrode node: their nodes stay in the network
       without resistors, and ``node_of_wire`` points them at the electrode.
-    * With ``wire_resistance=True``, the electrodes touch the edge wires
+    * With ``wire_resistance=True`` (the default), the electrodes touch the edge wires
       where they leave the template and the contacts are at the tips, so a
       current between an electrode and a contact runs along the exposed
       length ``L_k(t)`` of an edge wire: ``rho L_k(t) / (pi R^2)`` is added
       in series with the electrode resistance.  Current between two
       contacts of one tip does not run along the wire, so inner wires add
       nothing.  ``L_k(t)`` is ``history.exposed_lengths(t)`` when the
-      history has it, else ``v0 t`` for every wire.
+      history has it, else ``v0 t`` for every wire; ``rho`` is
+      :func:`wire_resistivity` (bulk, or with the size effect).
 
     Every element is a positive conductance and contacts are only ever
-    added, so G(t) never decreases (Rayleigh monotonicity).
+    added, so without wire resistance G(t) never decreases (Rayleigh
+    monotonicity).  With it the edge wires' resistance grows with their
+    exposed length, so G(t) may fall slowly between new contacts.
 
     Complexity: O(M) for M contacts.
     """

@@ -98,7 +98,40 @@ def derived_rows(params) -> list[tuple[str, str]]:
         ("L_lat (lattice instability)", f"{format_si(llat, 'm', 4)}: {when(llat)}"),
         ("exposed at t_max", f"{format_si(params.t_max * v0, 'm', 4)} (longest wire)"
          + (f", t_max = {_seconds(params.t_max * sec)}" if sec is not None else "")),
+        *_electrical_rows(params),
     ]
+    return rows
+
+
+def _electrical_rows(params) -> list[tuple[str, str]]:
+    """The per-contact resistance distribution and the wires' resistance."""
+    import math
+
+    from ..circuit import contact_resistance_quantiles, wire_resistivity
+    from ..units import format_si
+
+    q05, q50, q95 = contact_resistance_quantiles(params)
+    if params.junction == "physical":
+        from ..conduction import adhesive_contact
+
+        c = adhesive_contact(params)
+        text = (f"{format_si(q50, 'ohm', 4)} every contact ({c.regime}, Tabor mu = "
+                f"{c.tabor:.3g}, a = {format_si(c.contact_radius, 'm', 3)}, l/a = "
+                f"{c.knudsen:.3g}; Sharvin {format_si(c.sharvin, 'ohm', 3)}, Maxwell "
+                f"{format_si(c.maxwell, 'ohm', 3)})")
+    elif q05 == q95:
+        text = f"{format_si(q50, 'ohm', 4)} every contact ({params.contact_resistance_model})"
+    else:
+        text = (f"median {format_si(q50, 'ohm', 4)}, 5-95 % {format_si(q05, 'ohm', 3)} to "
+                f"{format_si(q95, 'ohm', 3)} ({params.contact_resistance_model})")
+    rows = [("contact resistance", text)]
+    rho = wire_resistivity(params)
+    per_length = rho / (math.pi * params.radius**2)
+    wire = (f"rho = {rho * 1e8:.4g} uOhm cm ({params.size_effect}); "
+            f"{format_si(per_length * 1e-9, 'ohm', 3)} per nm of exposed length")
+    if not params.wire_resistance:
+        wire += "; off (wire_resistance = false)"
+    rows.append(("edge-wire resistance", wire))
     return rows
 
 

@@ -282,6 +282,12 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
         data_vars[name] = (("run", "t", "size_bin"), arr, {"units": unit, "long_name": doc})
     attrs = {f"param_{k}": (int(v) if isinstance(v, bool) else v)
              for k, v in params.to_dict().items()}
+    from ..circuit import contact_resistance_quantiles, wire_resistivity
+
+    # the per-contact resistance distribution the runs drew from, and the wires' resistivity
+    q05, q50, q95 = (float(x) for x in contact_resistance_quantiles(params))
+    attrs.update(contact_resistance_q05_ohm=q05, contact_resistance_median_ohm=q50,
+                 contact_resistance_q95_ohm=q95, wire_resistivity_ohm_m=wire_resistivity(params))
     attrs.update(seed=str(root.entropy), condperc_version=__version__, backend=backend,
                  title="condperc virtual etch-conductance experiment",
                  source="condperc (model of Silverberg 2008, arXiv:0810.3048)")

@@ -80,7 +80,8 @@ class ModelCurve:
     PCHIP (:class:`scipy.interpolate.PchipInterpolator`), the monotone
     piecewise-cubic Hermite interpolant: it is C¹, never overshoots the
     data, stays monotone where the data are (the mean current of permanent
-    contacts is non-decreasing, by Rayleigh's monotonicity law), and stays
+    contacts is non-decreasing, by Rayleigh's monotonicity law, apart from the
+    slow rise of the edge wires' resistance), and stays
     exactly zero over a run of zero values, so the interpolated onset is not
     smeared below the first conducting snapshot.  Outside ``[t[0], t[-1]]``
     the curves are held at their end values (and their derivative is zero):

@@ -75,10 +75,11 @@ def _params_from_attrs(attrs):
     keys = {k[len("param_"):]: v for k, v in attrs.items() if k.startswith("param_")}
     if not keys:
         return None
-    from .._params import params_from_dict
+    from .._params import _ADDED_FIELDS, params_from_dict
 
     try:
-        return params_from_dict(keys)
+        # a dataset written before a field existed means its old behaviour
+        return params_from_dict({**_ADDED_FIELDS, **keys})
     except CondpercError:
         return None
 
