@@ -133,6 +133,10 @@ class Params:
                            doc="grain size for the size effect; 0: the wire diameter")
     grain_boundary_reflection: float = _p(0.4, lo=0, hi=1, lo_open=False, hi_open=True,
                                           doc="reflection coefficient of a grain boundary")
+    background_conductance: float = _p(
+        0.0, "S", lo=0, hi=1e6, lo_open=False,
+        doc="conductance in parallel with the array between the electrodes (etchant and "
+            "template leakage); G(t) = G_array(t) + this")
     bias_voltage: float = _p(0.1, "V", lo=-1e6, hi=1e6, lo_open=False,
                              doc="bias between the electrodes; I(t) = V G(t)")
     material: str = _p("Au (paper, as printed)", kind=str, doc="label of the material")
@@ -418,7 +422,7 @@ def params_from_dict(values: dict[str, Any]) -> Params:
 _ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rate": 0.0,
                  "junction": "specified", "poisson_ratio": 0.44,
                  "electron_mean_free_path": 37.7e-9, "size_effect": "none", "grain_size": 0.0,
-                 "grain_boundary_reflection": 0.4}
+                 "grain_boundary_reflection": 0.4, "background_conductance": 0.0}
 
 
 def load_params(path: str | os.PathLike) -> Params:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numba
 import numpy as np
 
@@ -64,7 +66,8 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     Returns
     -------
     ndarray of float64, same shape as ``times``
-        G(t) in siemens.
+        G(t) in siemens, ``background_conductance`` included (it is the
+        whole of G before the array conducts).
 
     Notes
     -----
@@ -79,6 +82,12 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     if not np.all(np.isfinite(t)):
         raise CondpercError("times: must be finite")
     params = _default_params(history, params)
+    background = float(params.background_conductance)
+    if background > 0:
+        # the leakage is in parallel with the array: solve the array alone and add it
+        array = dataclasses.replace(params, background_conductance=0.0)
+        return background + conductance_history(history, times, array, backend, rng=rng,
+                                                method=method)
     resist = contact_resistances(history, params, rng=rng)
     flat = t.ravel()
     counts = np.searchsorted(history.contacts.t_on, flat, side="right")

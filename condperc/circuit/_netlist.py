@@ -254,7 +254,7 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
                      f"{_fmt(offset)}), the wire's resistance growing with its exposed length")
     for e in range(net0.n_resistors):
         a, b = net0.edges[e]
-        if wire_slope is None:
+        if wire_slope is None or min(a, b) >= history.n_wires:
             lines.append(f"R{e + 1:0{width}d} {names[a]} {names[b]} "
                          f"{_fmt(1.0 / net0.conductance[e])}")
             continue

@@ -340,6 +340,9 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
       history has it, else ``v0 t`` for every wire; ``rho`` is
       :func:`wire_resistivity` (bulk, or with the size effect).
 
+    * ``background_conductance`` > 0 adds one resistor between the two
+      electrodes, after the electrode links.
+
     Every element is a positive conductance and contacts are only ever
     added, so without wire resistance G(t) never decreases (Rayleigh
     monotonicity).  With it the edge wires' resistance grows with their
@@ -401,6 +404,10 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
         # a contact inside one electrode's merged column is a short across nothing
         live = e[:, 0] != e[:, 1]
         e, g = e[live], g[live]
+    if params.background_conductance > 0:
+        # leakage through the etchant and the template, in parallel with the array
+        el_edges.append(np.array([[source, sink]], dtype=np.int64))
+        el_g.append(np.array([float(params.background_conductance)]))
     edges = np.concatenate([e, *el_edges]).astype(np.int64)
     conductance = np.concatenate([g, *el_g])
     wire = np.full((n_wires + 2, 2), -1, dtype=np.int64)

@@ -92,6 +92,9 @@ def add_arguments(parser):
                         "offset t0 and the scale a")
     g.add_argument("--time-offset", metavar="SECONDS", type=float, default=None,
                    help="hold the offset t0 (lab time at which the etch starts) fixed")
+    g.add_argument("--fit-background", action="store_true",
+                   help="fit a constant leakage current I_bg (etchant, template) beside "
+                        "tau, t0 and a: I_lab = a I_model + I_bg")
     g.add_argument("--loss", default="soft_l1",
                    choices=("soft_l1", "huber", "cauchy", "arctan", "linear"),
                    help="robust loss of the fit (soft_l1)")
@@ -170,6 +173,16 @@ def _table(result, etch_rate_nm_s=None) -> str:
     return "\n".join(lines)
 
 
+def _background_line(background) -> str:
+    """The fitted leakage current, and its conductance when the bias is known."""
+    line = (f"background I_bg = {_pm(background.background_A, background.background_A_err, 'A')}"
+            " (subtracted in the figures)")
+    if background.background_S is not None:
+        line += (f"; G_bg = {_pm(background.background_S, background.background_S_err, 'S')}"
+                 " in parallel with the arrays")
+    return line
+
+
 def _parallel_line(result) -> str:
     """What the scale a means for a macroscopic sample: model arrays in parallel."""
     m = result.model
@@ -220,13 +233,18 @@ def run(args) -> int:
                             stacklevel=2)
     model, model_note = _model(args.run, args.band, args.model_times)
     poor = None
+    fitter = labdata.fit_background if args.fit_background else labdata.fit
     try:
-        result = labdata.fit(curve, model, loss=args.loss, quantity=args.quantity,
-                             bias_V=args.bias,
-                             etch_rate=None if args.etch_rate is None else args.etch_rate * 1e-9,
-                             time_offset_s=args.time_offset)
+        result = fitter(curve, model, loss=args.loss, quantity=args.quantity,
+                        bias_V=args.bias,
+                        etch_rate=None if args.etch_rate is None else args.etch_rate * 1e-9,
+                        time_offset_s=args.time_offset)
     except labdata.PoorFitError as exc:
         result, poor = exc.result, exc
+    background = None
+    if args.fit_background:
+        # the scales' LabFit (of the lab curve minus the background) and the background
+        background, result = result, result.fit
     # the reader's warnings, one line each, without Python's source line
     for w in caught:
         if issubclass(w.category, labdata.LabDataWarning):
@@ -235,7 +253,7 @@ def run(args) -> int:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
     out = Path(args.out) if args.out is not None else Path(args.run) / "compare"
-    record = result.to_dict()
+    record = (background or result).to_dict()
     written = {}
     try:
         if not args.no_figures:
@@ -259,6 +277,8 @@ def run(args) -> int:
         if model_note:
             print(f"  note: {model_note}")
         print(_table(result, args.etch_rate))
+        if background is not None:
+            print("  " + _background_line(background))
         print(f"written: {files}")
     sys.stdout.flush()
     if poor is not None:

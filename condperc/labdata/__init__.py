@@ -25,7 +25,9 @@ Fitting and predicting
     error exceeds :data:`MAX_RELATIVE_ERROR`;
     :func:`predict` (τ = v0 / etch rate, no fit) -> :class:`ScaledModel`;
     :func:`compare` scores a prediction against a lab curve;
-    :func:`lab_onset`, :func:`estimate_noise`.
+    :func:`lab_onset`, :func:`estimate_noise`;
+    :func:`fit_background` adds a constant leakage current I_bg to the fit
+    -> :class:`BackgroundFit`.
 Figures
     :func:`plot_overlay` (lab curve, model and band),
     :func:`plot_residuals`, :func:`save_figures`.
@@ -34,6 +36,7 @@ Synthetic curves (known answers; never a measurement)
     :func:`demo_model` (a made-up model curve, not from the mechanics).
 """
 
+from ._background import BackgroundFit, fit_background
 from ._fit import (
     LOSSES,
     MAX_RELATIVE_ERROR,
@@ -75,6 +78,7 @@ __all__ = [
     "TIME_NAMES",
     "VOLTAGE_NAMES",
     "AssumedUnitWarning",
+    "BackgroundFit",
     "LabCurve",
     "LabDataWarning",
     "LabFit",
@@ -86,6 +90,7 @@ __all__ = [
     "demo_model",
     "estimate_noise",
     "fit",
+    "fit_background",
     "lab_onset",
     "plot_overlay",
     "plot_residuals",

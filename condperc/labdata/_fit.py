@@ -406,8 +406,8 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     smoothly, by up to the spread band, so its residuals are correlated and
     the errors are lower bounds; ``outside_band`` says where the deviation
     exceeds what single arrays of the model show.  A lab current offset
-    (a leakage baseline) is not part of the model: subtract it before
-    fitting.
+    (a leakage baseline) is not part of this fit: :func:`fit_background`
+    fits it as a fourth parameter.
 
     Examples
     --------
