@@ -137,6 +137,15 @@ class Params:
         0.0, "S", lo=0, hi=1e6, lo_open=False,
         doc="conductance in parallel with the array between the electrodes (etchant and "
             "template leakage); G(t) = G_array(t) + this")
+    electrodes: str = _p(
+        "edges", choices=("edges", "four_point", "van_der_pauw"), kind=str,
+        doc="bus bars on the first and last column (two-terminal G); four_point: current "
+            "through them, voltage sensed on two inner columns; van_der_pauw: four corner "
+            "contacts, G = 1 / sheet resistance")
+    corner_contact_size: int = _p(
+        1, lo=1, hi=1000, lo_open=False, kind=int,
+        doc="van_der_pauw: each corner contact touches this many wires per side (1: the "
+            "corner wire; a rigid boundary needs 2, its corner wire never touches anything)")
     bias_voltage: float = _p(0.1, "V", lo=-1e6, hi=1e6, lo_open=False,
                              doc="bias between the electrodes; I(t) = V G(t)")
     material: str = _p("Au (paper, as printed)", kind=str, doc="label of the material")
@@ -157,6 +166,21 @@ class Params:
                 f"smaller than dt ({self.dt:g}), got {self.contact_time_resolution:g}")
         if self.bias_voltage == 0:
             raise ParameterError("bias_voltage: must be non-zero")
+        if self.electrodes == "four_point" and self.cols < 4:
+            raise ParameterError(f"electrodes: four_point needs cols >= 4 (two inner sense "
+                                 f"columns), got cols = {self.cols}")
+        if self.electrodes == "van_der_pauw":
+            k = self.corner_contact_size
+            if min(self.rows, self.cols) < 2 * k:
+                raise ParameterError(f"electrodes: van_der_pauw with {k} x {k} corner contacts "
+                                     f"needs at least {2 * k} rows and columns, got "
+                                     f"{self.rows} x {self.cols}")
+            if self.boundary == "rigid" and k < 2:
+                raise ParameterError("corner_contact_size: van_der_pauw with a rigid boundary "
+                                     "needs >= 2 (the rigid corner wire touches nothing)")
+        if self.electrodes != "edges" and self.background_conductance > 0:
+            raise ParameterError("background_conductance: a leakage between two bus bars "
+                                 "needs electrodes = 'edges'")
 
     # -- derived quantities ---------------------------------------------
     @property
@@ -422,7 +446,8 @@ def params_from_dict(values: dict[str, Any]) -> Params:
 _ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rate": 0.0,
                  "junction": "specified", "poisson_ratio": 0.44,
                  "electron_mean_free_path": 37.7e-9, "size_effect": "none", "grain_size": 0.0,
-                 "grain_boundary_reflection": 0.4, "background_conductance": 0.0}
+                 "grain_boundary_reflection": 0.4, "background_conductance": 0.0,
+                 "electrodes": "edges", "corner_contact_size": 1}
 
 
 def load_params(path: str | os.PathLike) -> Params:

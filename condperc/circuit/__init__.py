@@ -17,6 +17,13 @@ Solving
     :func:`conductance_history` gives G(t) over an etch, reusing work
     between times; :func:`ngspice_transient` gives I(t) from one ngspice
     transient run.
+Electrode layouts
+    ``Params.electrodes``: bus bars (``"edges"``), ``"four_point"`` (two
+    inner sense lines) or ``"van_der_pauw"`` (four corner contacts);
+    :func:`measure` -> :class:`Measurement` (the layout's conductance and
+    the sheet conductance in S/sq), :func:`van_der_pauw_sheet_resistance`,
+    :func:`layout_decks` (the ``.op`` decks of a layout, with its sense
+    nodes), :func:`sense_columns`, :func:`sheet_factor`.
 Netlists
     :func:`write_netlist` (a SPICE ``.op`` deck of one network),
     :func:`write_transient_netlist` (one ``.tran`` deck of a whole etch,
@@ -31,6 +38,17 @@ from ._deck import DeckSolution, solve_netlist
 from ._exponent import ConductanceExponent, conductance_exponent
 from ._history_solve import conductance_history
 from ._kirchhoff import kirchhoff_solve, reduced_size
+from ._layouts import (
+    LAYOUTS,
+    SENSE_RESISTANCE,
+    Measurement,
+    corner_blocks,
+    layout_decks,
+    measure,
+    sense_columns,
+    sheet_factor,
+    van_der_pauw_sheet_resistance,
+)
 from ._netlist import Netlist, read_netlist, write_netlist, write_transient_netlist
 from ._network import (
     ResistorNetwork,
@@ -44,9 +62,12 @@ from ._spice import ngspice_available, ngspice_transient
 
 __all__ = [
     "BACKENDS",
+    "LAYOUTS",
+    "SENSE_RESISTANCE",
     "CircuitSolution",
     "ConductanceExponent",
     "DeckSolution",
+    "Measurement",
     "Netlist",
     "ResistorNetwork",
     "build_network",
@@ -54,13 +75,19 @@ __all__ = [
     "conductance_history",
     "contact_resistance_quantiles",
     "contact_resistances",
+    "corner_blocks",
     "kirchhoff_solve",
+    "layout_decks",
+    "measure",
     "ngspice_available",
     "ngspice_transient",
     "read_netlist",
     "reduced_size",
+    "sense_columns",
+    "sheet_factor",
     "solve",
     "solve_netlist",
+    "van_der_pauw_sheet_resistance",
     "wire_resistivity",
     "write_netlist",
     "write_transient_netlist",

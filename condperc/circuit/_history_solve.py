@@ -43,6 +43,31 @@ def _first_joining_contact(n, eu, ev, cu, cv, source, sink):  # pragma: no cover
     return -1
 
 
+def _layout_history(history, t, params, backend, rng, method) -> np.ndarray:
+    """G(t) of a four-point or van der Pauw layout: one measurement per time.
+
+    Times with the same contacts share one measurement unless wire
+    resistance (which depends on t) is on.
+    """
+    from ._layouts import measure
+
+    resist = contact_resistances(history, params, rng=rng)
+    flat = t.ravel()
+    counts = np.searchsorted(history.contacts.t_on, flat, side="right")
+    out = np.zeros(flat.size)
+    cache: dict[int, float] = {}
+    reuse = not params.wire_resistance
+    for idx, (time, m) in enumerate(zip(flat, counts, strict=True)):
+        if reuse and m in cache:
+            out[idx] = cache[m]
+            continue
+        out[idx] = measure(history, time, params, resistances=resist, backend=backend,
+                           method=method).conductance
+        if reuse:
+            cache[m] = out[idx]
+    return out.reshape(t.shape)
+
+
 def conductance_history(history, times, params=None, backend: str = "kirchhoff", *,
                         rng=None, method: str = "auto") -> np.ndarray:
     """The conductance G(t) between the electrodes at each of ``times``.
@@ -67,7 +92,9 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     -------
     ndarray of float64, same shape as ``times``
         G(t) in siemens, ``background_conductance`` included (it is the
-        whole of G before the array conducts).
+        whole of G before the array conducts).  For ``electrodes =
+        "four_point"`` or ``"van_der_pauw"`` the layout's conductance
+        (:func:`condperc.circuit.measure`): I / V_sense, or 1 / R_s.
 
     Notes
     -----
@@ -88,6 +115,8 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
         array = dataclasses.replace(params, background_conductance=0.0)
         return background + conductance_history(history, times, array, backend, rng=rng,
                                                 method=method)
+    if params.electrodes != "edges":
+        return _layout_history(history, t, params, backend, rng, method)
     resist = contact_resistances(history, params, rng=rng)
     flat = t.ravel()
     counts = np.searchsorted(history.contacts.t_on, flat, side="right")

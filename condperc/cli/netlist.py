@@ -63,8 +63,21 @@ def run(args) -> int:
                             f"got {args.t!r}")
     bias = args.bias if args.bias is not None else params.bias_voltage
     if args.transient:
+        if params.electrodes != "edges":
+            raise CondpercError(f"--transient: transient decks use the bus bars; the run's "
+                                f"electrodes are {params.electrodes!r} (write .op decks with --t)")
         path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)
         print(f"wrote {path}: transient deck of {len(history.contacts)} contacts")
+    elif params.electrodes != "edges":
+        from .._io import atomic_write_text
+        from ..circuit import layout_decks
+
+        # one deck per current configuration, each with its sense nodes
+        out = Path(args.output)
+        for suffix, text in layout_decks(history, args.t, params, rng=rng, bias=bias):
+            path = out.with_name(out.stem + suffix + out.suffix)
+            atomic_write_text(path, text)
+            print(f"wrote {path}: {params.electrodes} deck at t = {args.t!r}")
     else:
         net = build_network(history, args.t, params, rng=rng)
         path = write_netlist(net, args.output, bias=bias,
