@@ -33,15 +33,24 @@ def test_output_files_follow_the_contract(experiment):
     assert {"summary.csv", "runs.nc", "params.toml", "contacts", "figures", "manifest.json",
             "runs"} <= names
     summary = pd.read_csv(out / "summary.csv")
-    assert list(summary.columns[:14]) == [
+    assert list(summary.columns[:13]) == [
         "t", "p_span", "p_span_low", "p_span_high", "p_contact", "mean_size",
         "largest_fraction", "strength", "conductance_mean_S", "conductance_std_S",
         "current_mean_A", "current_std_A", "runs"][:14]
+    # sheet conductance, S/sq: G (cols - 1) / rows = G 4 / 8 for the bus bars
+    assert list(summary.columns[13:]) == ["sheet_conductance_mean_S_sq",
+                                          "sheet_conductance_std_S_sq"]
+    np.testing.assert_allclose(summary["sheet_conductance_mean_S_sq"],
+                               summary["conductance_mean_S"] * 4 / 8, rtol=1e-9, atol=0)
     with xr.open_dataset(out / "runs.nc") as ds:
         assert dict(ds.sizes) == {"run": RUNS, "t": 16, "size_bin": 6}
         for var in ("spans", "p_contact", "mean_size", "largest", "strength", "conductance_S",
                     "current_A"):
             assert ds[var].dims == ("run", "t")
+        np.testing.assert_array_equal(ds["sheet_conductance_S_sq"].values,
+                                      ds["conductance_S"].values * 4 / 8)
+        assert ds["sheet_conductance_S_sq"].attrs["units"] == "S/sq"
+        assert ds.attrs["contact_resistance_median_ohm"] == 100.0
         assert ds.attrs["seed"] == str(SEED)
         assert ds.attrs["param_rows"] == 8 and ds.attrs["param_boundary"] == "free"
         assert ds.attrs["condperc_version"] == cp.__version__

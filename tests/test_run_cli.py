@@ -20,7 +20,7 @@ def test_run_prints_the_table_and_paths(tmp_path, capsys):
                  "--no-figures"]) == 0
     text = capsys.readouterr().out
     assert "2 runs of a 8x5 array" in text
-    assert "P_span" in text and "G mean" in text
+    assert "P_span" in text and "G mean" in text and "G_sheet" in text
     assert str(out / "summary.csv") in text
     assert (out / "runs.nc").exists() and not (out / "figures" / "p_span.png").exists()
 

@@ -34,17 +34,26 @@ def add_arguments(parser):
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _sheet(row) -> str:
+    """The mean sheet conductance of a summary row, in S/sq (a summary without it: '-')."""
+    from ..units import format_si
+
+    value = getattr(row, "sheet_conductance_mean_S_sq", None)
+    return "-" if value is None else format_si(value, "S", 3) + "/sq"
+
+
 def summary_table(summary) -> str:
     from ..units import format_si
 
     head = (f"{'t':>5s} {'P_span':>7s} {'95 % interval':>15s} {'p':>6s} {'S':>7s} "
-            f"{'G mean':>10s} {'I mean':>10s}")
+            f"{'G mean':>10s} {'G_sheet':>11s} {'I mean':>10s}")
     lines = [head]
     for row in summary.itertuples():
         lines.append(
             f"{row.t:5g} {row.p_span:7.3f}  [{row.p_span_low:5.3f}, {row.p_span_high:5.3f}] "
             f"{row.p_contact:6.3f} {row.mean_size:7.2f} "
             f"{format_si(row.conductance_mean_S, 'S', 3):>10s} "
+            f"{_sheet(row):>11s} "
             f"{format_si(row.current_mean_A, 'A', 3):>10s}")
     return "\n".join(lines)
 

@@ -280,6 +280,13 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     for name, (unit, doc) in SIZE_VARIABLES.items():
         arr = np.stack([records[k][name] for k in ks])
         data_vars[name] = (("run", "t", "size_bin"), arr, {"units": unit, "long_name": doc})
+    from ..circuit import sheet_factor
+
+    # G per square: G (cols - 1) / rows for the bus bars (circuit.sheet_factor)
+    data_vars["sheet_conductance_S_sq"] = (
+        ("run", "t"), data_vars["conductance_S"][1] * sheet_factor(params),
+        {"units": "S/sq", "long_name": "sheet conductance: conductance_S x the number of "
+                                        "squares between the electrodes"})
     attrs = {f"param_{k}": (int(v) if isinstance(v, bool) else v)
              for k, v in params.to_dict().items()}
     from ..circuit import contact_resistance_quantiles, wire_resistivity
@@ -315,7 +322,10 @@ def make_summary(ds, params: Params):
     n = ds.sizes["run"]
     spans = ds["spans"].values.astype(float)
     lo, hi = wilson_interval(spans.sum(axis=0), n)
+    from ..circuit import sheet_factor
+
     g = ds["conductance_S"].values
+    sheet = sheet_factor(params)
     cur = ds["current_A"].values
     ddof = 1 if n > 1 else 0
     return pd.DataFrame({
@@ -332,6 +342,9 @@ def make_summary(ds, params: Params):
         "current_mean_A": cur.mean(axis=0),
         "current_std_A": cur.std(axis=0, ddof=ddof),
         "runs": np.full(ds.sizes["t"], n),
+        # after the original columns: S per square (circuit.sheet_factor)
+        "sheet_conductance_mean_S_sq": g.mean(axis=0) * sheet,
+        "sheet_conductance_std_S_sq": g.std(axis=0, ddof=ddof) * sheet,
     })
 
 
