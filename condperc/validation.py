@@ -111,7 +111,8 @@ def validate_circuits(*, ngspice: bool = True) -> list[Check]:
     checks.append(Check("Wheatstone bridge conductance (S)", solve(bridge).conductance,
                         155 / 74, 1e-12, "Kirchhoff's laws by hand: 155/74 S"))
     rows, cols = 30, 31
-    params = preset("paper", rows=rows, cols=cols, electrode_resistance=0.0)
+    params = preset("paper", rows=rows, cols=cols, electrode_resistance=0.0,
+                    wire_resistance=False)
     full = uniform_bond_history(rows, cols, rng=1, t_scale=1.0)
     net = build_network(full, 1.0, params)
     g = 1.0 / params.contact_resistance

@@ -17,8 +17,11 @@ TRUE = np.array([30.0, 45.0, 1.5])
 def real_run(tmp_path_factory):
     # A 5 x 5 array with a free boundary etched to t = 20: seed 2 has runs that conduct
     # from t = 10 on (checked); 3 runs, snapshots at t = 1, 2, ..., 20, dt = 0.05.
+    # Wire resistance off: with it G changes between contacts, and the staircase
+    # test below counts the levels of the mean over contacts alone.
     out = tmp_path_factory.mktemp("real") / "run"
-    assert main(["run", "--set", "contact_model=welded", "--set", "rows=5", "--set", "cols=5", "--set", "boundary=free",
+    assert main(["run", "--set", "contact_model=welded", "--set", "wire_resistance=false",
+                 "--set", "rows=5", "--set", "cols=5", "--set", "boundary=free",
                  "--set", "t_max=20", "--runs", "3", "--rng", "2", "--out", str(out),
                  "--no-figures", "--quiet"]) == 0
     return out

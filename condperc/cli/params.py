@@ -98,7 +98,6 @@ def derived_rows(params) -> list[tuple[str, str]]:
         ("L_lat (lattice instability)", f"{format_si(llat, 'm', 4)}: {when(llat)}"),
         ("exposed at t_max", f"{format_si(params.t_max * v0, 'm', 4)} (longest wire)"
          + (f", t_max = {_seconds(params.t_max * sec)}" if sec is not None else "")),
-        *_electrical_rows(params),
     ]
     return rows
 
@@ -146,6 +145,10 @@ def format_table(params) -> str:
         out.append("  ".join(c.ljust(w) for c, w in zip(r[:4], widths, strict=True))
                    + "  " + r[4])
     out.append("")
+    out.append("electrical:")
+    electrical = _electrical_rows(params)
+    width = max(len(n) for n, _ in electrical)
+    out += [f"  {n.ljust(width)}  {v}" for n, v in electrical]
     out.append("t is the etch time in the model's units: 1 t exposes v0 of the longest wire.")
     out.append("derived:")
     name_w = max(len(n) for n, _ in derived_rows(params))
