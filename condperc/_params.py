@@ -137,6 +137,13 @@ class Params:
         0.0, "S", lo=0, hi=1e6, lo_open=False,
         doc="conductance in parallel with the array between the electrodes (etchant and "
             "template leakage); G(t) = G_array(t) + this")
+    tunnelling: bool = _p(False, kind=bool,
+                          doc="add Simmons tunnelling across open gaps below tunnelling_cutoff "
+                              "(from the tip positions of the latest snapshot)")
+    barrier_height: float = _p(1.602176634e-19, "J", lo=1e-22, hi=1e-17,
+                               doc="tunnelling barrier height, e.g. '1 eV' (water: ~1 eV)")
+    tunnelling_cutoff: float = _p(1e-9, "m", lo=1e-12, hi=1e-7,
+                                  doc="open gaps below this tunnel (Simmons)")
     electrodes: str = _p(
         "edges", choices=("edges", "four_point", "van_der_pauw"), kind=str,
         doc="bus bars on the first and last column (two-terminal G); four_point: current "
@@ -447,7 +454,9 @@ _ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rat
                  "junction": "specified", "poisson_ratio": 0.44,
                  "electron_mean_free_path": 37.7e-9, "size_effect": "none", "grain_size": 0.0,
                  "grain_boundary_reflection": 0.4, "background_conductance": 0.0,
-                 "electrodes": "edges", "corner_contact_size": 1}
+                 "electrodes": "edges", "corner_contact_size": 1,
+                 "tunnelling": False, "barrier_height": 1.602176634e-19,
+                 "tunnelling_cutoff": 1e-9}
 
 
 def load_params(path: str | os.PathLike) -> Params:

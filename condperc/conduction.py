@@ -48,6 +48,7 @@ __all__ = [
     "mayadas_shatzkes_resistivity",
     "sharvin_resistance",
     "simmons_conductance",
+    "simmons_pair_conductance",
     "tabor_parameter",
     "wexler_gamma",
     "wexler_resistance",
@@ -195,6 +196,24 @@ def simmons_conductance(gap, area, barrier_height):
     s = np.asarray(gap, dtype=float)
     root = math.sqrt(2.0 * m_e * barrier_height)
     return (e**2 * root / (h**2 * s)) * area * np.exp(-4.0 * math.pi * s * root / h)
+
+
+def simmons_pair_conductance(gap, radius, barrier_height):
+    """Low-bias tunnelling conductance (S) across the gap between two touching-near tips.
+
+    The tips face each other as a sphere of radius ``R`` and a flat (two
+    crossed equal cylinders, as in :func:`adhesive_contact`), gap
+    ``h(r) = s + r^2 / (2 R)``; integrating :func:`simmons_conductance` per
+    area over the faces gives ``G = 2 pi R C E1(2 kappa s)`` with
+    ``C = e^2 sqrt(2 m phi) / h^2``, ``2 kappa = 4 pi sqrt(2 m phi) / h``
+    and ``E1`` the exponential integral.
+    """
+    from scipy.constants import e, h, m_e
+    from scipy.special import exp1
+
+    root = math.sqrt(2.0 * m_e * barrier_height)
+    s = np.asarray(gap, dtype=float)
+    return 2.0 * math.pi * radius * (e**2 * root / h**2) * exp1(4.0 * math.pi * root * s / h)
 
 
 @dataclass(frozen=True)

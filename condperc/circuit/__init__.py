@@ -55,6 +55,7 @@ from ._network import (
     build_network,
     contact_resistance_quantiles,
     contact_resistances,
+    tunnel_pairs,
     wire_resistivity,
 )
 from ._solution import BACKENDS, CircuitSolution, solve
@@ -87,6 +88,7 @@ __all__ = [
     "sheet_factor",
     "solve",
     "solve_netlist",
+    "tunnel_pairs",
     "van_der_pauw_sheet_resistance",
     "wire_resistivity",
     "write_netlist",

@@ -56,7 +56,7 @@ def _layout_history(history, t, params, backend, rng, method) -> np.ndarray:
     counts = np.searchsorted(history.contacts.t_on, flat, side="right")
     out = np.zeros(flat.size)
     cache: dict[int, float] = {}
-    reuse = not params.wire_resistance
+    reuse = not (params.wire_resistance or params.tunnelling)
     for idx, (time, m) in enumerate(zip(flat, counts, strict=True)):
         if reuse and m in cache:
             out[idx] = cache[m]
@@ -131,10 +131,15 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     m_join = _first_joining_contact(
         net0.n_nodes, net0.edges[:, 0], net0.edges[:, 1],
         node_of[history.contacts.i], node_of[history.contacts.j], net0.source, net0.sink)
-    if m_join < 0:
+    if params.tunnelling:
+        # tunnel conductances join the electrodes before any contact does and
+        # change with every snapshot: solve every time
+        m_join, reuse = 0, False
+    elif m_join < 0:
         return out.reshape(t.shape)
+    else:
+        reuse = not params.wire_resistance
     cache: dict[int, float] = {}
-    reuse = not params.wire_resistance
     for idx, (time, m) in enumerate(zip(flat, counts, strict=True)):
         if m < m_join:
             continue

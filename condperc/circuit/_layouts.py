@@ -38,7 +38,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import CondpercError
-from ._network import ResistorNetwork, _default_params, _wire_resistance, build_network
+from ._network import (
+    ResistorNetwork,
+    _default_params,
+    _wire_resistance,
+    build_network,
+    tunnel_pairs,
+)
 
 __all__ = ["LAYOUTS", "SENSE_RESISTANCE", "Measurement", "corner_blocks", "layout_decks",
            "measure", "sense_columns", "sheet_factor", "van_der_pauw_sheet_resistance"]
@@ -160,6 +166,10 @@ def _corner_network(history, t, params, resistances, wires_in, wires_out):
     node_map = np.concatenate((node_of_wire, [source, sink]))
     e = node_map[np.column_stack((history.contacts.i[:m], history.contacts.j[:m]))]
     g = 1.0 / np.asarray(resistances[:m], dtype=np.float64)
+    if params.tunnelling:
+        pairs, g_tunnel = tunnel_pairs(history, t, params)
+        e = np.concatenate((e, node_map[pairs] if pairs.size else np.empty((0, 2), np.int64)))
+        g = np.concatenate((g, g_tunnel))
     live = e[:, 0] != e[:, 1]
     wire = np.full((n + 2, 2), -1, dtype=np.int64)
     wire[:n, 0], wire[:n, 1] = np.divmod(np.arange(n), history.cols)

@@ -197,6 +197,9 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
     making every time positive.
     """
     params = _default_params(history, params)
+    if params.tunnelling:
+        raise CondpercError("transient decks do not model tunnelling (its gaps change with "
+                            "every snapshot); write .op decks per time")
     if times is None:
         times = history.times if history.times.size else np.unique(history.contacts.t_on)
     times = np.unique(np.asarray(times, dtype=np.float64).ravel())

@@ -285,6 +285,42 @@ def _wire_resistance(history, params, t) -> np.ndarray:
     return wire_resistivity(params) * lengths / (math.pi * params.radius**2)
 
 
+def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
+    """Open pairs of tips closer than ``tunnelling_cutoff`` at ``t``, and their conductance.
+
+    Gaps come from the tip positions of the latest snapshot at or before
+    ``t`` (a history without tip positions has none); pairs in contact at
+    ``t`` are left out; a gap is floored at ``contact_distance``.  The
+    conductance is :func:`condperc.conduction.simmons_pair_conductance`.
+    Returns ``(pairs (K, 2), conductance (K,))``.
+    """
+    from scipy.spatial import cKDTree
+
+    from ..conduction import simmons_pair_conductance
+
+    none = np.empty((0, 2), np.int64), np.empty(0)
+    times = np.asarray(getattr(history, "times", ()), dtype=np.float64)
+    if not hasattr(history, "tip_positions") or times.size == 0:
+        return none
+    k = int(np.searchsorted(times, float(t), side="right")) - 1
+    if k < 0:
+        return none
+    tips = np.asarray(history.tip_positions(times[k]), dtype=np.float64)
+    diameter = 2.0 * params.radius
+    pairs = cKDTree(tips).query_pairs(diameter + params.tunnelling_cutoff, output_type="ndarray")
+    if pairs.size == 0:
+        return none
+    gap = np.linalg.norm(tips[pairs[:, 0]] - tips[pairs[:, 1]], axis=1) - diameter
+    m = history.contacts.count_at(t)
+    n = history.n_wires
+    touching = set((np.minimum(history.contacts.i[:m], history.contacts.j[:m]) * n
+                    + np.maximum(history.contacts.i[:m], history.contacts.j[:m])).tolist())
+    key = np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
+    keep = (gap < params.tunnelling_cutoff) & ~np.isin(key, list(touching))
+    pairs, gap = pairs[keep].astype(np.int64), np.maximum(gap[keep], params.contact_distance)
+    return pairs, simmons_pair_conductance(gap, params.radius, params.barrier_height)
+
+
 def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
                   resistances: np.ndarray | None = None) -> ResistorNetwork:
     """The resistor network of the contacts present at etch time ``t``.
@@ -340,6 +376,9 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
       history has it, else ``v0 t`` for every wire; ``rho`` is
       :func:`wire_resistivity` (bulk, or with the size effect).
 
+    * With ``tunnelling=True``, each open pair of tips closer than
+      ``tunnelling_cutoff`` adds its Simmons conductance
+      (:func:`tunnel_pairs`), after the electrode links.
     * ``background_conductance`` > 0 adds one resistor between the two
       electrodes, after the electrode links.
 
@@ -404,6 +443,13 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
         # a contact inside one electrode's merged column is a short across nothing
         live = e[:, 0] != e[:, 1]
         e, g = e[live], g[live]
+    if params.tunnelling:
+        # open sub-nanometre gaps conduct by tunnelling (Simmons)
+        pairs, g_tunnel = tunnel_pairs(history, t, params)
+        te = node_map[pairs] if pairs.size else np.empty((0, 2), np.int64)
+        live = te[:, 0] != te[:, 1]
+        el_edges.append(te[live])
+        el_g.append(g_tunnel[live])
     if params.background_conductance > 0:
         # leakage through the etchant and the template, in parallel with the array
         el_edges.append(np.array([[source, sink]], dtype=np.int64))
