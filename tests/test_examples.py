@@ -51,3 +51,14 @@ def test_html_report_is_well_formed(tmp_path):
     Check().feed(text)
     assert stack == []
     assert "&lt;2&gt;" in text and "cap &amp; tion" in text
+
+
+def test_sheet_conductance_fss_example(capsys):
+    # two tiny sizes, one run each: the table has both presets and every size, and a
+    # spanning run's four-point sheet conductance is positive
+    found = _load("sheet_conductance_fss").main(["--sizes", "5,6", "--runs", "1",
+                                                 "--t-max", "12"])
+    out = capsys.readouterr().out
+    assert "paper: mean G_sheet (S/sq)" in out and "gold: mean G_sheet (S/sq)" in out
+    assert "L = 5" in out and "L = 6" in out
+    assert found["gold", 6][1][-1] > 0
