@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numba
 import numpy as np
 
@@ -41,6 +43,31 @@ def _first_joining_contact(n, eu, ev, cu, cv, source, sink):  # pragma: no cover
     return -1
 
 
+def _layout_history(history, t, params, backend, rng, method) -> np.ndarray:
+    """G(t) of a four-point or van der Pauw layout: one measurement per time.
+
+    Times with the same contacts share one measurement unless wire
+    resistance (which depends on t) is on.
+    """
+    from ._layouts import measure
+
+    resist = contact_resistances(history, params, rng=rng)
+    flat = t.ravel()
+    counts = np.searchsorted(history.contacts.t_on, flat, side="right")
+    out = np.zeros(flat.size)
+    cache: dict[int, float] = {}
+    reuse = not (params.wire_resistance or params.tunnelling)
+    for idx, (time, m) in enumerate(zip(flat, counts, strict=True)):
+        if reuse and m in cache:
+            out[idx] = cache[m]
+            continue
+        out[idx] = measure(history, time, params, resistances=resist, backend=backend,
+                           method=method).conductance
+        if reuse:
+            cache[m] = out[idx]
+    return out.reshape(t.shape)
+
+
 def conductance_history(history, times, params=None, backend: str = "kirchhoff", *,
                         rng=None, method: str = "auto") -> np.ndarray:
     """The conductance G(t) between the electrodes at each of ``times``.
@@ -64,7 +91,10 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     Returns
     -------
     ndarray of float64, same shape as ``times``
-        G(t) in siemens.
+        G(t) in siemens, ``background_conductance`` included (it is the
+        whole of G before the array conducts).  For ``electrodes =
+        "four_point"`` or ``"van_der_pauw"`` the layout's conductance
+        (:func:`condperc.circuit.measure`): I / V_sense, or 1 / R_s.
 
     Notes
     -----
@@ -79,6 +109,14 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     if not np.all(np.isfinite(t)):
         raise CondpercError("times: must be finite")
     params = _default_params(history, params)
+    background = float(params.background_conductance)
+    if background > 0:
+        # the leakage is in parallel with the array: solve the array alone and add it
+        array = dataclasses.replace(params, background_conductance=0.0)
+        return background + conductance_history(history, times, array, backend, rng=rng,
+                                                method=method)
+    if params.electrodes != "edges":
+        return _layout_history(history, t, params, backend, rng, method)
     resist = contact_resistances(history, params, rng=rng)
     flat = t.ravel()
     counts = np.searchsorted(history.contacts.t_on, flat, side="right")
@@ -93,10 +131,15 @@ def conductance_history(history, times, params=None, backend: str = "kirchhoff",
     m_join = _first_joining_contact(
         net0.n_nodes, net0.edges[:, 0], net0.edges[:, 1],
         node_of[history.contacts.i], node_of[history.contacts.j], net0.source, net0.sink)
-    if m_join < 0:
+    if params.tunnelling:
+        # tunnel conductances join the electrodes before any contact does and
+        # change with every snapshot: solve every time
+        m_join, reuse = 0, False
+    elif m_join < 0:
         return out.reshape(t.shape)
+    else:
+        reuse = not params.wire_resistance
     cache: dict[int, float] = {}
-    reuse = not params.wire_resistance
     for idx, (time, m) in enumerate(zip(flat, counts, strict=True)):
         if m < m_join:
             continue
