@@ -226,6 +226,34 @@ def test_example_transient_deck_in_ngspice():
     assert transient_deck_text(hist, p, times=exp["times"])[0].split("\n", 1)[1] == body
 
 
+@pytest.mark.ngspice
+def test_example_transient_deck_prints_in_plain_batch_mode(tmp_path):
+    # `ngspice -b deck.cir`, no raw file: the deck's own .print line is all the output
+    import shutil
+    import subprocess
+
+    exp = EXPECTED["etch10x10_tran.cir"]
+    text = (NETLISTS / "etch10x10_tran.cir").read_text()
+    offset = float(text.split("etch time + ", 1)[1].split(";", 1)[0])
+    proc = subprocess.run([shutil.which("ngspice"), "-b", str(NETLISTS / "etch10x10_tran.cir")],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120, check=True,
+                          stdin=subprocess.DEVNULL)
+    rows = []
+    for line in proc.stdout.splitlines():
+        cells = line.split()
+        if len(cells) == 4 and cells[0].isdigit():  # index, time, v(clk), vbias#branch
+            rows.append([float(c) for c in cells[1:]])
+    rows = np.array(rows)
+    assert rows.shape[0] > 1000  # the .tran step is a thousandth of the etch
+    assert np.allclose(rows[:, 1], rows[:, 0], rtol=1e-5, atol=1e-6)  # the clock is the time
+    for t, current in zip(exp["times"], exp["current_A"], strict=True):
+        # the printed row at the snapshot time (the last of equal printed times);
+        # 6 printed digits, so the stored Kirchhoff current to 1e-5
+        near = np.flatnonzero(np.isclose(rows[:, 0], t + offset, rtol=2e-6, atol=0))
+        assert near.size, f"no printed time point at t = {t}"
+        assert -rows[near[-1], 2] == pytest.approx(current, rel=1e-5, abs=1e-12)
+
+
 @pytest.mark.parametrize("backend", ["kirchhoff", pytest.param("ngspice",
                                                                 marks=pytest.mark.ngspice)])
 def test_current_source_in_a_floating_deck(backend):

@@ -273,6 +273,8 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
                      f"roff={_fmt(SWITCH_OFF_RESISTANCE)})")
     dt = max((t_stop - offset - t_lo) / 1000.0, 1e-9)
     lines.append(f".tran {_fmt(dt)} {_fmt(t_stop)}")
+    # what `ngspice -b deck.cir` prints: the clock (simulation time) and the source current
+    lines.append(".print tran v(clk) i(vbias)")
     lines.append(".end")
     return "\n".join(lines) + "\n", times, offset
 
@@ -321,7 +323,9 @@ def write_transient_netlist(history: ContactHistory, path: str | os.PathLike, pa
     contacts with ``t_on <= t`` are closed.  The network is purely
     resistive, so the transient at a snapshot time is the DC operating
     point of the network of that time: ``I(t) = bias * G(t)``, up to the
-    leakage ``bias / roff`` of each open switch.
+    leakage ``bias / roff`` of each open switch.  A ``.print tran v(clk)
+    i(vbias)`` line makes ``ngspice -b deck.cir`` print the clock and the
+    source current at every time point (``I(t) = -i(vbias)``).
     """
     text, _, _ = transient_deck_text(history, params, times=times, bias=bias, title=title,
                                      rng=rng)
