@@ -129,7 +129,7 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                     fss_runs: int | None = None, fss_boundary: str = "free",
                     fss_t_max: float = 30.0, contact_models=CONTACT_MODELS,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
-                    client=None, progress: bool = True) -> PaperStudy:
+                    client=None, progress: bool = True, force: bool = False) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
 
     Parameters
@@ -162,6 +162,9 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         As :func:`condperc.run_experiment`.
     progress : bool
         Progress bars on stderr.
+    force : bool
+        Accept fewer runs than an ensemble folder inside ``out`` holds (as
+        :func:`condperc.run_experiment`); without it such a folder is refused.
 
     Returns
     -------
@@ -192,7 +195,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         for name in ("paper", "gold"):
             res = run_experiment(preset(name, rows=size, cols=size, contact_model=m),
                                  runs=runs, rng=rng, out=model_out / name,
-                                 workers=workers, client=client, progress=progress)
+                                 workers=workers, client=client, progress=progress,
+                                 force=force)
             analyses[m][name] = analyse(name, res)
 
         collapse[m], size_onsets[m], fss_results = None, {}, {}
@@ -205,7 +209,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                 n = fss_runs or max(20, runs if L <= 32 else runs // 4)
                 res = run_experiment(fss_params[m, L], runs=n, rng=rng,
                                      out=model_out / f"size-{L}", workers=workers,
-                                     client=client, progress=progress, figures=False)
+                                     client=client, progress=progress, figures=False,
+                                     force=force)
                 fss_results[L] = res
                 crossings.append(res.dataset["spans"].values.astype(float))
                 times = res.times

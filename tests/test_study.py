@@ -115,3 +115,31 @@ def test_report_html_stands_alone_in_a_browser(study, tmp_path):
     images, loaded, console = open_in_browser(moved)
     assert images == text.count("<img ") >= 21 and loaded == images
     assert console == []
+
+
+def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch):
+    # the fixture's study has 3 runs per ensemble; a copy of it is asked for 2
+    import shutil
+
+    import condperc.experiment
+
+    out = tmp_path / "report"
+    shutil.copytree(study, out)
+    before = (out / "sliding" / "paper" / "summary.csv").read_bytes()
+    small = ["paper", "--runs", "2", "--size", "6", "--sizes", "5,6", "--fss-runs", "2",
+             "--out", str(out), "--quiet"]
+    assert main(small) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds an experiment of 3 runs (3 finished)" in err[0]
+    assert "--force" in err[0]
+    assert (out / "sliding" / "paper" / "summary.csv").read_bytes() == before  # not rewritten
+    # --force reaches the ensembles (recorded here instead of rewriting them all)
+    seen = []
+
+    def record(params, **kwargs):
+        seen.append((kwargs["runs"], kwargs["force"]))
+        raise cp.CondpercError("recorded")
+
+    monkeypatch.setattr(condperc.experiment, "run_experiment", record)
+    assert main([*small, "--force"]) == 2
+    assert seen == [(2, True)]

@@ -35,6 +35,9 @@ def add_arguments(parser):
     parser.add_argument("--out", type=non_empty_path, default="paper", help="report folder (paper)")
     parser.add_argument("--rng", type=non_negative_int, default=1)
     parser.add_argument("--workers", type=positive_int, default=None)
+    parser.add_argument("--force", action="store_true",
+                        help="accept fewer --runs (or --fss-runs) than the --out folder's "
+                             "ensembles hold")
     parser.add_argument("--quiet", action="store_true")
 
 
@@ -76,7 +79,7 @@ def run(args) -> int:
                                                 if args.contact_model == "both"
                                                 else (args.contact_model,)),
                                 out=out, rng=args.rng, workers=args.workers,
-                                progress=not args.quiet)
+                                progress=not args.quiet, force=args.force)
     n = study.numbers
     for m, by_preset in study.analyses.items():
         for name in by_preset:
