@@ -288,6 +288,33 @@ def test_lab_fit_linear_and_log_with_the_legend_off_the_data(lab_fit):
     assert ax.get_ylabel() == "lab − model (µA)"
 
 
+def test_conductance_fit_is_drawn_as_conductance():
+    # G = I/V: 3 x the demo current at 0.3 V, against the model at 0.1 V
+    import dataclasses
+
+    model = dataclasses.replace(labdata.demo_model(), bias_voltage=0.1)
+    c = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+                                current_scale=2.5, times_s=np.linspace(0, 1800, 240),
+                                noise_A=1e-5, rng=1)
+    lab = labdata.LabCurve(c.time_s, 3.0 * c.current_A, voltage_V=np.full(240, 0.3))
+    fit = labdata.fit(lab, model, quantity="conductance")
+    for log, label in ((False, "conductance G (mS)"), (True, "conductance G")):
+        ax = plotting.plot_lab_fit(fit, log=log)
+        assert ax.get_ylabel() == label  # lab G up to 22.6 mS: an mS axis
+        (points,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("lab curve")]
+        # the file's I / V, in S (the log axis leaves out values <= 0)
+        g, shown = lab.current_A / 0.3, np.asarray(points.get_ydata())
+        kept = g > 0 if log else np.ones(g.size, dtype=bool)
+        np.testing.assert_array_equal(np.isfinite(shown), kept)
+        np.testing.assert_allclose(shown[kept], g[kept], rtol=1e-12)
+    ax.figure.canvas.draw()
+    assert all(t.get_text().endswith("S") for t in ax.get_yticklabels() if t.get_text())
+    ax = plotting.plot_lab_residuals(fit)
+    (points,) = [ln for ln in ax.get_lines() if ln.get_label() == "lab − model"]
+    np.testing.assert_allclose(points.get_ydata(), fit.residuals_A / 0.1, rtol=1e-12)
+    assert ax.get_ylabel() == "lab − model (µS)"
+
+
 # -------------------------------------------------------------------- files
 
 def test_save_figure_writes_png_and_pdf_with_the_caption(tmp_path, experiment):

@@ -319,8 +319,7 @@ def _title(result, poor) -> str | None:
     """A figure title that says what the figures show when it is not the plain current fit."""
     extra = []
     if result.quantity == "conductance":
-        extra.append(f"conductance G = I/V fitted, shown as G x {result.model_bias_V:g} V "
-                     "(the model's bias)")
+        extra.append("conductance G = I/V fitted")
     if poor is not None:
         extra.append(f"FIT FAILED: {result.failure.split(';')[0]}")
     if not extra:

@@ -34,7 +34,8 @@ def plot_overlay(fit: LabFit, *, title: str | None = None, log: bool | None = No
         axes = fig.subplots(1, 2) if log is None else [fig.add_subplot()]
     if log is None:
         plot_lab_fit(fit, ax=axes[0], title=title)
-        plot_lab_fit(fit, ax=axes[1], log=True, title="log current: the baseline and the rise")
+        what = "conductance" if fit.quantity == "conductance" else "current"
+        plot_lab_fit(fit, ax=axes[1], log=True, title=f"log {what}: the baseline and the rise")
         axes[1].get_legend().remove()
     else:
         plot_lab_fit(fit, ax=axes[0], log=log, title=title)
@@ -67,8 +68,9 @@ def save_figures(fit: LabFit, folder: str | os.PathLike, *, title: str | None = 
     """
     from ..plotting import save_figure
 
+    curve = "G-t curve (G = I/V)" if fit.quantity == "conductance" else "I-t curve"
     figs = {"overlay.png": (plot_overlay(fit, title=title),
-                            _caption(fit, "Lab I-t curve over the scaled model:")),
+                            _caption(fit, f"Lab {curve} over the scaled model:")),
             "residuals.png": (plot_residuals(fit, title=title),
                               _caption(fit, "Residuals lab - model of"))}  # both drawn first
     folder = Path(folder)

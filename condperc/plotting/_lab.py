@@ -1,6 +1,7 @@
 """Figures of a lab comparison: the lab I-t curve over the scaled model, and the residuals.
 
-They are drawn in the lab file's own units (e.g. min and µA).
+They are drawn in the lab file's own units (e.g. min and µA); a conductance
+fit (``quantity="conductance"``) is drawn as G = I/V in siemens.
 """
 
 from __future__ import annotations
@@ -18,8 +19,17 @@ def _pretty(unit: str) -> str:
 
 
 def _axes_units(fit):
+    """Time factor and unit; the y factor, unit and name: the lab's current, or G in S.
+
+    The y values are divided by the factor.  A conductance fit compares
+    I_lab · V_model / V_lab with the model's current, so dividing by the
+    model's bias gives the conductances themselves.
+    """
     c = fit.curve
-    return c.time_factor(), _pretty(c.units[0]), c.current_factor(), _pretty(c.units[1])
+    if fit.quantity == "conductance" and fit.model_bias_V:
+        return c.time_factor(), _pretty(c.units[0]), fit.model_bias_V, "S", "conductance G"
+    return (c.time_factor(), _pretty(c.units[0]), c.current_factor(), _pretty(c.units[1]),
+            "current")
 
 
 def default_title(fit) -> str:
@@ -79,7 +89,7 @@ def plot_lab_fit(fit, *, ax=None, log: bool = False, title: str | None = None, *
     Lab intervals outside the model band are shaded.  The legend sits below
     the axes, off the data.
     """
-    ft, tu, fi, iu = _axes_units(fit)
+    ft, tu, fi, iu, what = _axes_units(fit)
     c = fit.curve
     grid = _model_grid(fit)
     lo, hi = fit.scaled.band(grid)
@@ -116,12 +126,12 @@ def plot_lab_fit(fit, *, ax=None, log: bool = False, title: str | None = None, *
             ax.set_yscale("log")
             top = max(float(np.nanmax(lab)), float(np.max(hi))) / fi
             ax.set_ylim(floor / fi, top * 2)
-            if iu == "A":
-                si_log_axis(ax.yaxis, "A")
-            ax.set_ylabel("current" if iu == "A" else f"current ({iu})")
+            if iu in ("A", "S"):
+                si_log_axis(ax.yaxis, iu)
+            ax.set_ylabel(what if iu in ("A", "S") else f"{what} ({iu})")
         else:
-            unit = si_axis(ax.yaxis, "A", hi) if iu == "A" else iu
-            ax.set_ylabel(f"current ({unit})")
+            unit = si_axis(ax.yaxis, iu, hi / fi) if iu in ("A", "S") else iu
+            ax.set_ylabel(f"{what} ({unit})")
         _outside_legend(ax)
         ax.set_title(title if title is not None else default_title(fit))
     return ax
@@ -134,7 +144,7 @@ def plot_lab_residuals(fit, *, ax=None, title: str | None = None, **style_kw):
     -------
     matplotlib.axes.Axes
     """
-    ft, tu, fi, iu = _axes_units(fit)
+    ft, tu, fi, iu, _what = _axes_units(fit)
     c = fit.curve
     pred = fit.scaled.current(c.time_s)
     lo, hi = fit.scaled.band(c.time_s)
@@ -153,7 +163,7 @@ def plot_lab_residuals(fit, *, ax=None, title: str | None = None, **style_kw):
         for a, b in fit.outside_band:
             ax.axvspan(a / ft, b / ft, color=OKABE_ITO["vermillion"], alpha=0.12, lw=0)
         ax.set_xlabel(f"time ({tu})")
-        unit = si_axis(ax.yaxis, "A", fit.residuals_A) if iu == "A" else iu
+        unit = si_axis(ax.yaxis, iu, fit.residuals_A / fi) if iu in ("A", "S") else iu
         ax.set_ylabel(f"lab − model ({unit})")
         _outside_legend(ax, 0.32)
         ax.set_title(title if title is not None else
