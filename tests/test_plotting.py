@@ -199,6 +199,14 @@ def test_snapshot_times_show_first_contacts_first_spanning_and_the_end(experimen
     assert times[0] == run.times[np.searchsorted(run.times, first_contact)]
 
 
+def test_snapshot_times_when_the_first_contact_is_at_the_last_time():
+    # snapshots t = 1..6, two contacts forming at t = 5.5; before, the gap filling
+    # took the argmax of no gaps and raised
+    run = cp.ContactHistory(4, 4, cp.Contacts([0, 4], [1, 5], [5.5, 5.5]),
+                            np.arange(1.0, 7.0))
+    assert plotting.snapshot_times(run) == [5.0, 6.0]  # the last time without, the first with
+
+
 def test_snapshots_draw_electrodes_scale_bar_and_a_legend(experiment):
     result, out = experiment
     for data in (result, out):

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._errors import CondpercError
 from ._data import as_run
-from ._style import OKABE_ITO, new_figure, style
+from ._style import OKABE_ITO, new_figure, plain, style
 
 __all__ = ["plot_array", "plot_snapshots", "snapshot_times"]
 
@@ -241,7 +241,8 @@ def snapshot_times(run, n: int = 4) -> list[float]:
         return paper
     first = int(np.argmax(counts > 0)) if counts.any() else 0
     last = times.size - 1
-    keep = [first, last]
+    # the first time with a contact, or the one before it when that is the last time
+    keep = [min(first, last - 1), last]
     if spans.any():
         keep.append(int(np.argmax(spans)))
     keep = sorted(set(keep[:n]))
@@ -310,7 +311,7 @@ def plot_snapshots(data, times: Sequence[float] | None = None, *, ax=None,
         if own:
             p = r.params
             who = f"run {index}: " if index is not None else ""
-            fig.suptitle(f"{who}{r.rows} × {r.cols} array, {p.material}, {r.boundary} "
+            fig.suptitle(f"{who}{r.rows} × {r.cols} array, {plain(p.material)}, {r.boundary} "
                          "boundary", fontsize=8)
             fig.legend(handles=legend_handles(r, spanning=any_span, largest=any_largest),
                        loc="outside lower center", ncols=6, handlelength=1.2,
