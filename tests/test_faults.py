@@ -349,3 +349,28 @@ def test_a_write_error_is_one_line_and_still_an_oserror(tmp_path):
     assert str(exc) == f"{target}: cannot write (No such file or directory)"
     assert exc.strerror == "No such file or directory" and exc.errno == 2
     assert exc.filename == str(target)
+
+
+def test_mathtext_in_user_labels_is_drawn_as_text(tmp_path):
+    # before: a material label or a lab file name with "$x_^$" in it raised a mathtext
+    # ParseError when the figure was drawn (after the data were written)
+    from pathlib import Path
+
+    import numpy as np
+
+    from condperc import labdata, plotting
+
+    label = "Au $x_^$ sample"
+    run = condperc.simulate_etch(condperc.Params(rows=4, cols=4, t_max=6.0, material=label),
+                                 rng=1)
+    axes = plotting.plot_snapshots(run)
+    fig = axes[0].figure
+    plotting.save_figure(fig, tmp_path / "snapshots.png", caption="snapshots")
+    assert "Au \\$x_^\\$ sample" in fig.get_suptitle()  # escaped: drawn as typed
+    model = labdata.demo_model()
+    c = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+                                current_scale=2.5, times_s=np.linspace(0, 1800, 240),
+                                noise_A=1e-5, rng=1)
+    lab = labdata.LabCurve(c.time_s, c.current_A, source=Path("lab $x_^$.csv"))
+    written = labdata.save_figures(labdata.fit(lab, model), tmp_path / "lab")
+    assert {"overlay.png", "residuals.png"} <= set(written)

@@ -324,7 +324,9 @@ def _title(result, poor) -> str | None:
         extra.append(f"FIT FAILED: {result.failure.split(';')[0]}")
     if not extra:
         return None
+    from ..plotting._style import plain
+
     c = result.curve
-    name = c.source.name if c.source is not None else "lab curve"
+    name = plain(c.source.name) if c.source is not None else "lab curve"
     head = f"SYNTHETIC data (not a measurement): {name}" if c.is_synthetic else name
     return head + "\n" + "; ".join(extra)

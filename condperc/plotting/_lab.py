@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._style import OKABE_ITO, new_axes, si_axis, si_log_axis, style
+from ._style import OKABE_ITO, new_axes, plain, si_axis, si_log_axis, style
 
 __all__ = ["plot_lab_fit", "plot_lab_residuals"]
 
@@ -35,7 +35,7 @@ def _axes_units(fit):
 def default_title(fit) -> str:
     """The lab file's name (flagged when it holds synthetic data) and fitted or predicted."""
     c = fit.curve
-    name = c.source.name if c.source is not None else "lab curve"
+    name = plain(c.source.name) if c.source is not None else "lab curve"
     what = "fitted" if fit.fitted else "predicted from the etch rate"
     head = (f"SYNTHETIC data (from the model, not measured):\n{name}"
             if c.is_synthetic else f"{name}")
@@ -108,7 +108,7 @@ def plot_lab_fit(fit, *, ax=None, log: bool = False, title: str | None = None, *
 
         band_lo = np.maximum(lo, floor) if log else lo
         ax.fill_between(grid / ft, band_lo / fi, np.maximum(hi, band_lo) / fi,
-                        color=OKABE_ITO["sky"], alpha=0.4, lw=0, label=f"model band ({fit.band})")
+                        color=OKABE_ITO["sky"], alpha=0.4, lw=0, label=f"model band ({plain(fit.band)})")
         kw = dict(ls="none", marker=".", ms=2.5, color="k", alpha=0.75,
                   label=f"lab curve ({c.n_points} points)")
         kw.update(style_kw)
@@ -152,7 +152,7 @@ def plot_lab_residuals(fit, *, ax=None, title: str | None = None, **style_kw):
         ax = new_axes(ax, aspect=0.55)
         ax.fill_between(c.time_s / ft, (lo - pred) / fi, (hi - pred) / fi,
                         color=OKABE_ITO["sky"], alpha=0.4, lw=0,
-                        label=f"model band ({fit.band}) − mean")
+                        label=f"model band ({plain(fit.band)}) − mean")
         ax.axhline(0.0, color=OKABE_ITO["blue"], lw=1)
         for s in (-fit.noise_k, fit.noise_k):
             ax.axhline(s * fit.noise_A / fi, color="0.4", ls="--", lw=0.8,

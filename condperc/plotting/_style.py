@@ -70,6 +70,16 @@ def style() -> Iterator[None]:
         yield
 
 
+def plain(text) -> str:
+    """``text`` to be drawn as it is: every ``$`` escaped, so matplotlib reads no mathtext.
+
+    For strings that come from the user (a material label, a file name): an
+    unbalanced ``$``, or ``_`` and ``^`` between two of them, would otherwise
+    be parsed as math, and fail when the figure is drawn.
+    """
+    return str(text).replace("$", r"\$")
+
+
 def new_axes(ax=None, *, width: float = 1.0, aspect: float = 0.75):
     """``ax``, or the axes of a new figure ``width`` columns wide (no pyplot state)."""
     if ax is not None:
