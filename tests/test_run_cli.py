@@ -52,3 +52,20 @@ def test_sigkill_then_resume_gives_the_uninterrupted_files(tmp_path):
         xr.testing.assert_identical(a.load(), b.load())
     assert (reference / "summary.csv").read_bytes() == (out / "summary.csv").read_bytes()
     assert not list(out.rglob(".*.tmp*"))
+
+
+def test_times_choose_the_snapshots(tmp_path, capsys):
+    # a slice with its stop included, merged with a list; 4 x 4 to t = 3.25, one run
+    import pandas as pd
+
+    out = tmp_path / "out"
+    argv = ["run", "--set", "rows=4", "--set", "cols=4", "--set", "t_max=3.25", "--runs", "1",
+            "--quiet", "--no-figures", "--out", str(out)]
+    assert main([*argv, "--times", "0.5:3:0.5,3.25,1"]) == 0
+    want = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.25]
+    assert list(pd.read_csv(out / "summary.csv")["t"]) == want
+    with xr.open_dataset(out / "runs.nc") as ds:
+        assert list(ds["t"].values) == want
+    capsys.readouterr()
+    assert main([*argv, "--times", "1:3:1"]) == 2  # the folder holds other times
+    assert "times differs" in capsys.readouterr().err

@@ -21,6 +21,13 @@ from condperc.cli.main import main
         (["--config", "absent.toml"], "absent.toml: no such parameter file"),
         (["--backend", "xyce"], "invalid choice"),
         (["--rng", "-1"], "--rng: expected a non-negative integer"),
+        (["--times", "0:3:0.5"], "--times: etch times must be > 0"),
+        (["--times", "1:x:1"], "expected etch times like 1,2,5.5 or 0.25:26:0.25, got 'x'"),
+        (["--times", "1:3:0"], "start:stop:step needs step > 0"),
+        (["--times", "1:3"], "expected start:stop:step, got '1:3'"),
+        (["--times", "nan"], "expected finite etch times"),
+        (["--times", "1:1e9:1e-3"], "more than 100000 etch times"),
+        (["--times", "1,14"], "--times: 14 is beyond t_max = 13; add --set t_max=14"),
     ],
 )
 def test_bad_input(tmp_path, monkeypatch, capsys, argv, message):

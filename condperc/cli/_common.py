@@ -123,5 +123,61 @@ def memory_size(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc).partition(": ")[2]) from None
 
 
+#: Most snapshot times ``--times`` may ask for (each is a relaxation and a circuit solve).
+MAX_TIMES = 100_000
+
+
+def etch_times(text: str):
+    """An argparse type: snapshot etch times, ``1,2,5.5`` or ``start:stop:step`` or both.
+
+    ``start:stop:step`` is start, start + step, ... up to and including stop
+    (to 1e-9 of a step).  The items are merged, sorted, and equal times kept
+    once.  Returns a float64 array.
+    """
+    import argparse
+    import math
+
+    import numpy as np
+
+    def number(item: str) -> float:
+        try:
+            value = float(item)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected etch times like 1,2,5.5 or 0.25:26:0.25, got {item.strip()[:40]!r}"
+            ) from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"expected finite etch times, got {item.strip()!r}")
+        return value
+
+    parts, count = [], 0
+    for item in text.split(","):
+        if not item.strip():
+            continue
+        fields = item.split(":")
+        if len(fields) == 1:
+            parts.append(np.array([number(item)]))
+            count += 1
+            continue
+        if len(fields) != 3:
+            raise argparse.ArgumentTypeError(f"expected start:stop:step, got {item.strip()!r}")
+        start, stop, step = (number(f) for f in fields)
+        if step <= 0 or stop < start:
+            raise argparse.ArgumentTypeError(
+                f"start:stop:step needs step > 0 and stop >= start, got {item.strip()!r}")
+        n = math.floor((stop - start) / step + 1e-9) + 1
+        count += n
+        if count > MAX_TIMES:
+            raise argparse.ArgumentTypeError(f"more than {MAX_TIMES} etch times in {text[:60]!r}")
+        parts.append(start + step * np.arange(n))
+    if not parts:
+        raise argparse.ArgumentTypeError("expected at least one etch time")
+    times = np.unique(np.round(np.concatenate(parts), 12))
+    if times[0] <= 0:
+        raise argparse.ArgumentTypeError(
+            f"etch times must be > 0 (t = 0 is the unetched array), got {times[0]:g}")
+    return times
+
+
 positive_int = _int_at_least(1, "positive")
 non_negative_int = _int_at_least(0, "non-negative")

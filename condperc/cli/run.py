@@ -6,6 +6,7 @@ import sys
 
 from ._common import (
     add_param_arguments,
+    etch_times,
     memory_size,
     non_empty_path,
     non_negative_int,
@@ -20,6 +21,9 @@ def add_arguments(parser):
     add_param_arguments(parser)
     parser.add_argument("--runs", type=positive_int, default=100, help="ensemble size (100)")
     parser.add_argument("--rng", type=non_negative_int, default=1, help="root seed (1)")
+    parser.add_argument("--times", type=etch_times, default=None, metavar="T,...|START:STOP:STEP",
+                        help="snapshot etch times, e.g. 1,2,5.5 or 0.25:20:0.25 (stop "
+                             "included); at most t_max (default: every integer 1..t_max)")
     parser.add_argument("--out", type=non_empty_path, default="out", help="output folder (out)")
     parser.add_argument("--workers", type=positive_int, default=None,
                         help="local worker processes (default: serial)")
@@ -80,9 +84,16 @@ def run(args) -> int:
     from ..experiment import run_experiment
 
     params = params_from_args(args)
+    if args.times is not None and args.times[-1] > params.t_max:
+        from .._errors import ParameterError
+
+        last = f"{args.times[-1]:g}"
+        raise ParameterError(f"--times: {last} is beyond t_max = {params.t_max:g}; "
+                             f"add --set t_max={last}")
     client = _client(args.scheduler)
     try:
-        result = run_experiment(params, runs=args.runs, rng=args.rng, backend=args.backend,
+        result = run_experiment(params, runs=args.runs, rng=args.rng, times=args.times,
+                                backend=args.backend,
                                 workers=args.workers, client=client, out=args.out,
                                 progress=not args.quiet, figures=not args.no_figures,
                                 force=args.force, max_memory=args.max_memory)
