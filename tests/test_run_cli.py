@@ -6,8 +6,10 @@ import subprocess
 import sys
 import time
 
+import pytest
 import xarray as xr
 
+import condperc as cp
 from condperc.cli.main import main
 
 SETTINGS = ["--set", "rows=8", "--set", "cols=5", "--set", "boundary=free",
@@ -69,3 +71,38 @@ def test_times_choose_the_snapshots(tmp_path, capsys):
     capsys.readouterr()
     assert main([*argv, "--times", "1:3:1"]) == 2  # the folder holds other times
     assert "times differs" in capsys.readouterr().err
+
+
+def test_a_known_etch_rate_puts_seconds_beside_t(tmp_path, capsys):
+    # paper preset: v0 = 50 nm, so at 0.5 nm/s one etch-time unit lasts 100 s
+    import pandas as pd
+
+    from condperc.plotting._style import time_label
+
+    out = tmp_path / "out"
+    argv = ["run", "--set", "rows=4", "--set", "cols=4", "--set", "t_max=3", "--runs", "1",
+            "--quiet", "--no-figures", "--out", str(out)]
+    assert main([*argv, "--set", "etch_rate=0.5 nm/s"]) == 0
+    printed = capsys.readouterr().out
+    assert "time (s)" in printed.splitlines()[1]
+    assert [line.split()[:2] for line in printed.splitlines()[2:5]] == [
+        ["1", "100"], ["2", "200"], ["3", "300"]]
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary["time_s"]) == pytest.approx([100.0, 200.0, 300.0], rel=1e-12)
+    assert list(summary["exposed_length_nm"]) == pytest.approx([50.0, 100.0, 150.0], rel=1e-12)
+    with xr.open_dataset(out / "runs.nc") as ds:
+        assert ds["time"].attrs["units"] == "s" and ds["time"].dims == ("t",)
+        assert list(ds["time"].values) == pytest.approx([100.0, 200.0, 300.0], rel=1e-12)
+        assert ds["exposed_length"].attrs["units"] == "m"
+        assert list(ds["exposed_length"].values) == pytest.approx([5e-8, 1e-7, 1.5e-7])
+    params = cp.load_params(out / "params.toml")
+    assert time_label(params) == ("etch time t (unit: v₀ = 50 nm of exposed length = 100 s "
+                                  "at 0.5 nm/s)")
+    # without a rate: no seconds anywhere, the exposed length still
+    assert main([*argv[:-1], str(tmp_path / "norate")]) == 0
+    assert "time (s)" not in capsys.readouterr().out
+    summary = pd.read_csv(tmp_path / "norate" / "summary.csv")
+    assert "time_s" not in summary and list(summary["exposed_length_nm"]) == pytest.approx(
+        [50.0, 100.0, 150.0])
+    with xr.open_dataset(tmp_path / "norate" / "runs.nc") as ds:
+        assert "time" not in ds.coords

@@ -47,14 +47,18 @@ def _sheet(row) -> str:
 
 
 def summary_table(summary) -> str:
+    """The summary as printed: with a ``time (s)`` column when it has ``time_s``."""
     from ..units import format_si
 
-    head = (f"{'t':>5s} {'P_span':>7s} {'95 % interval':>15s} {'p':>6s} {'S':>7s} "
+    seconds = "time_s" in summary
+    head = (f"{'t':>5s} " + (f"{'time (s)':>9s} " if seconds else "")
+            + f"{'P_span':>7s} {'95 % interval':>15s} {'p':>6s} {'S':>7s} "
             f"{'G mean':>10s} {'G_sheet':>11s} {'I mean':>10s}")
     lines = [head]
     for row in summary.itertuples():
         lines.append(
-            f"{row.t:5g} {row.p_span:7.3f}  [{row.p_span_low:5.3f}, {row.p_span_high:5.3f}] "
+            f"{row.t:5g} " + (f"{row.time_s:9.4g} " if seconds else "")
+            + f"{row.p_span:7.3f}  [{row.p_span_low:5.3f}, {row.p_span_high:5.3f}] "
             f"{row.p_contact:6.3f} {row.mean_size:7.2f} "
             f"{format_si(row.conductance_mean_S, 'S', 3):>10s} "
             f"{_sheet(row):>11s} "

@@ -298,11 +298,19 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     attrs.update(seed=str(root.entropy), condperc_version=__version__, backend=backend,
                  title="condperc virtual etch-conductance experiment",
                  source="condperc (model of Silverberg 2008, arXiv:0810.3048)")
-    return xr.Dataset(data_vars, coords={"run": np.array(ks, dtype=np.int64),
-                                         "t": ("t", np.asarray(times, dtype=float),
-                                               {"long_name": "etch time", "units": "1"}),
-                                         "size_bin": np.arange(size_bins(params.n_wires))},
-                      attrs=attrs)
+    t = np.asarray(times, dtype=float)
+    coords = {"run": np.array(ks, dtype=np.int64),
+              "t": ("t", t, {"long_name": "etch time", "units": "1",
+                             "comment": f"1 t exposes v0 = {params.v0:g} m of the longest wire"}),
+              "exposed_length": ("t", params.v0 * t,
+                                 {"long_name": "exposed length of the longest wire, v0 t",
+                                  "units": "m"}),
+              "size_bin": np.arange(size_bins(params.n_wires))}
+    if params.etch_rate > 0:
+        coords["time"] = ("t", t * (params.v0 / params.etch_rate),
+                          {"long_name": "time since the etch began, t v0 / etch_rate",
+                           "units": "s"})
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
 def wilson_interval(successes, n, z: float = 1.959963984540054):
@@ -316,7 +324,12 @@ def wilson_interval(successes, n, z: float = 1.959963984540054):
 
 
 def make_summary(ds, params: Params):
-    """One row per etch time: the columns of ``summary.csv``."""
+    """One row per etch time: the columns of ``summary.csv``.
+
+    Beside the etch time ``t``: ``exposed_length_nm`` (v0 t, the longest
+    wire's) and, when ``params.etch_rate`` is set, ``time_s`` (t v0 /
+    etch_rate, seconds since the etch began).
+    """
     import pandas as pd
 
     n = ds.sizes["run"]
@@ -328,7 +341,7 @@ def make_summary(ds, params: Params):
     sheet = sheet_factor(params)
     cur = ds["current_A"].values
     ddof = 1 if n > 1 else 0
-    return pd.DataFrame({
+    out = pd.DataFrame({
         "t": ds["t"].values,
         "p_span": spans.mean(axis=0),
         "p_span_low": lo,
@@ -346,6 +359,11 @@ def make_summary(ds, params: Params):
         "sheet_conductance_mean_S_sq": g.mean(axis=0) * sheet,
         "sheet_conductance_std_S_sq": g.std(axis=0, ddof=ddof) * sheet,
     })
+    t = out["t"].to_numpy()
+    out["exposed_length_nm"] = t * params.v0 * 1e9
+    if params.etch_rate > 0:
+        out["time_s"] = t * (params.v0 / params.etch_rate)
+    return out
 
 
 def open_result_run(folder, k: int):

@@ -152,11 +152,16 @@ def time_label(params=None) -> str:
     """Axis label of the model's etch time, with its unit.
 
     Etch time has no physical unit in the model: one unit exposes ``v0`` of
-    wire (``L_k = v0 t s_k``), so the label names ``v0``.
+    wire (``L_k = v0 t s_k``), so the label names ``v0``, and with a known
+    ``etch_rate`` also the seconds one unit lasts.
     """
     if params is None or getattr(params, "v0", None) is None:
         return "etch time t (unit: v₀ of exposed length)"
-    return f"etch time t (unit: v₀ = {params.v0 * 1e9:.3g} nm of exposed length)"
+    label = f"etch time t (unit: v₀ = {params.v0 * 1e9:.3g} nm of exposed length"
+    rate = getattr(params, "etch_rate", 0.0) or 0.0
+    if rate > 0:
+        label += f" = {params.v0 / rate:.4g} s at {rate * 1e9:.3g} nm/s"
+    return label + ")"
 
 
 def note(ax, text: str, *, y: float = 0.5) -> None:
