@@ -36,10 +36,11 @@ def test_output_files_follow_the_contract(experiment):
     assert list(summary.columns[:13]) == [
         "t", "p_span", "p_span_low", "p_span_high", "p_contact", "mean_size",
         "largest_fraction", "strength", "conductance_mean_S", "conductance_std_S",
-        "current_mean_A", "current_std_A", "runs"][:14]
-    # sheet conductance, S/sq: G (cols - 1) / rows = G 4 / 8 for the bus bars
+        "current_mean_A", "current_std_A", "runs"]
+    # sheet conductance, S/sq: G (cols - 1) / rows = G 4 / 8 for the bus bars; the
+    # exposed length v0 t; no etch_rate here, so no time_s column
     assert list(summary.columns[13:]) == ["sheet_conductance_mean_S_sq",
-                                          "sheet_conductance_std_S_sq"]
+                                          "sheet_conductance_std_S_sq", "exposed_length_nm"]
     np.testing.assert_allclose(summary["sheet_conductance_mean_S_sq"],
                                summary["conductance_mean_S"] * 4 / 8, rtol=1e-9, atol=0)
     with xr.open_dataset(out / "runs.nc") as ds:
