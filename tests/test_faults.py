@@ -3,7 +3,8 @@
 Covered here: a closed stdout pipe, an empty --out, netlist -o to paths
 that cannot be written (missing folder, a file as folder, a folder as the
 file, a name too long, a read-only folder), a malformed --scheduler
-address and a full disk.  The read-only folder and the full disk are a
+address, a full disk, Ctrl-C in an ensemble (exit 130, the finished runs
+kept) and inside a compiled kernel, and mathtext in user labels.  The read-only folder and the full disk are a
 small tmpfs mounted for the test when running as root (as CI does);
 elsewhere the read-only folder is a chmod and the full disk is skipped.
 """
@@ -374,3 +375,59 @@ def test_mathtext_in_user_labels_is_drawn_as_text(tmp_path):
     lab = labdata.LabCurve(c.time_s, c.current_A, source=Path("lab $x_^$.csv"))
     written = labdata.save_figures(labdata.fit(lab, model), tmp_path / "lab")
     assert {"overlay.png", "residuals.png"} <= set(written)
+
+
+def test_ctrl_c_keeps_the_finished_runs_and_says_so(tmp_path, caplog):
+    # SIGINT once one run is checkpointed: exit 130, one line naming the runs kept,
+    # no partial file; the same command then resumes from them (none is redone)
+    import re
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    argv = ["run", "--set", "rows=5", "--set", "cols=5", "--set", "t_max=10", "--runs", "3",
+            "--out", str(out), "--quiet", "--no-figures"]
+    proc = subprocess.Popen([sys.executable, "-m", "condperc", *argv], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "runs").is_dir() and list((out / "runs").glob("run-*.npz")):
+            proc.send_signal(signal.SIGINT)
+            break
+        time.sleep(0.02)
+    err = proc.communicate(timeout=60)[1].strip()
+    assert proc.returncode == 130, "the ensemble finished before it could be interrupted"
+    assert len(err.splitlines()) == 1, err
+    kept = sorted(p.name for p in (out / "runs").glob("run-[0-9][0-9][0-9][0-9][0-9].npz"))
+    m = re.fullmatch(r"condperc run: interrupted; (\d) of 3 runs are saved in (.*); the same "
+                     r"command resumes from them", err)
+    assert m and int(m.group(1)) == len(kept) and m.group(2) == str(out)
+    assert not list(out.rglob(".*.tmp*")) and not (out / "summary.csv").exists()
+    saved = {name: (out / "runs" / name).read_bytes() for name in kept}
+    with caplog.at_level("WARNING", logger="condperc"):
+        assert main(argv) == 0
+    assert not [r for r in caplog.records if "damaged" in r.getMessage()]
+    assert {name: (out / "runs" / name).read_bytes() for name in kept} == saved  # reused
+
+
+def test_ctrl_c_inside_a_compiled_kernel_is_one_line(monkeypatch, capsys):
+    # numba turns a KeyboardInterrupt met in a kernel into a SystemError whose context
+    # is the interrupt; any other SystemError is a bug and is raised as it is
+    import condperc.cli.audit
+
+    def interrupted_kernel(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("<numba kernel> returned a result with an exception set") from exc
+
+    monkeypatch.setattr(condperc.cli.audit, "run", interrupted_kernel)
+    assert main(["audit"]) == 130
+    assert _one_line(capsys) == "condperc audit: interrupted"
+
+    def broken(args):
+        raise SystemError("a bug")
+
+    monkeypatch.setattr(condperc.cli.audit, "run", broken)
+    with pytest.raises(SystemError, match="a bug"):
+        main(["audit"])

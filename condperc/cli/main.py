@@ -84,9 +84,31 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"condperc {args.command}: error: {_printable(str(exc))}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"condperc {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        return _interrupted(args.command, exc)
+    except SystemError as exc:  # Ctrl-C met inside a compiled (numba) kernel
+        if not _caused_by_interrupt(exc):
+            raise
+        return _interrupted(args.command, None)
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is in the cause or context chain of ``exc``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def _interrupted(command: str, exc: KeyboardInterrupt | None) -> int:
+    """Ctrl-C: one line (with what the command kept, if it says) and the shell's 130."""
+    detail = str(exc) if exc is not None else ""
+    print(f"condperc {command}: interrupted" + (f"; {_printable(detail)}" if detail else ""),
+          file=sys.stderr)
+    return 130
 
 
 #: Longest error message printed whole; a longer one (a 50 MB "number") is cut in the middle.

@@ -66,6 +66,17 @@ def summary_table(summary) -> str:
     return "\n".join(lines)
 
 
+def kept_runs(out, runs: int) -> str:
+    """What an interrupted experiment left in ``out``: its finished runs, to resume from."""
+    from pathlib import Path
+
+    folder = Path(out)
+    finished = sum(1 for p in folder.glob("runs/run-[0-9][0-9][0-9][0-9][0-9].npz")
+                   if int(p.stem[4:]) < runs)
+    return (f"{finished} of {runs} runs are saved in {folder}; the same command resumes "
+            "from them")
+
+
 def _client(address):
     if address is None:
         return None
@@ -101,6 +112,8 @@ def run(args) -> int:
                                 workers=args.workers, client=client, out=args.out,
                                 progress=not args.quiet, figures=not args.no_figures,
                                 force=args.force, max_memory=args.max_memory)
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(kept_runs(args.out, args.runs)) from None
     finally:
         if client is not None:
             client.close()
