@@ -125,6 +125,38 @@ def _check_models(contact_models) -> tuple[str, ...]:
     return models
 
 
+#: What a study writes in its folder: the report, its figures and one folder per model.
+STUDY_NAMES = ("report.md", "report.html", "report.json", "figures", ".lock", *CONTACT_MODELS)
+
+
+def _check_study_folder(out: Path) -> None:
+    """Refuse a non-empty ``out`` that holds anything a study does not write.
+
+    A report without the ensembles it came from (``<model>/paper/`` or
+    ``<model>/gold/`` with their manifest) is a user's file of the same
+    name, and is refused too.
+    """
+    import fnmatch
+
+    from ._errors import CondpercError, InputFileError
+    from ._io import TEMPORARY_GLOB
+
+    if not out.is_dir():
+        return
+    try:
+        names = [e.name for e in out.iterdir() if not fnmatch.fnmatch(e.name, TEMPORARY_GLOB)]
+    except OSError as exc:
+        raise InputFileError(f"{out}: cannot read the folder ({exc.strerror or exc})") from None
+    foreign = [n for n in sorted(names) if n not in STUDY_NAMES]
+    ensembles = any((out / m / n / "manifest.json").is_file()
+                    for m in CONTACT_MODELS for n in ("paper", "gold"))
+    reports = [n for n in sorted(names) if n.startswith("report.")]
+    if foreign or (reports and not ensembles):
+        raise CondpercError(f"{out}: is not empty and is not a condperc paper-study folder "
+                            f"(it holds {(foreign or reports)[0]!r}); choose another --out "
+                            "folder")
+
+
 def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                     fss_runs: int | None = None, fss_boundary: str = "free",
                     fss_t_max: float = 30.0, contact_models=CONTACT_MODELS,
@@ -182,6 +214,7 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     fss_params = {(m, L): preset("paper", rows=L, cols=L, boundary=fss_boundary,
                                  t_max=fss_t_max, contact_model=m)
                   for m in models for L in sizes}
+    _check_study_folder(Path(out))
     out = make_folder(out)
     figs = make_folder(out / "figures")
 

@@ -143,3 +143,18 @@ def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch
     monkeypatch.setattr(condperc.experiment, "run_experiment", record)
     assert main([*small, "--force"]) == 2
     assert seen == [(2, True)]
+
+
+@pytest.mark.parametrize("name", ["notes.txt", "report.md"])
+def test_a_folder_with_the_users_own_files_is_refused(tmp_path, capsys, name):
+    # before: the study wrote its report.md, figures/ and ensembles into any folder
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / name).write_text("the user's own file")
+    assert main(["paper", "--runs", "3", "--size", "6", "--sizes", "", "--out", str(out),
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert f"is not empty and is not a condperc paper-study folder (it holds {name!r})" in err
+    assert sorted(p.name for p in out.iterdir()) == [name]
+    assert (out / name).read_text() == "the user's own file"
