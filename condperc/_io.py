@@ -1,4 +1,4 @@
-"""Atomic file writes, shared by every module that writes output.
+"""Atomic file writes, shared by every module that writes output; checked npz reads.
 
 A file is written under a temporary name in its own folder and renamed into
 place, so a reader (or a resumed experiment) never sees half a file, and an
@@ -8,6 +8,11 @@ the process umask, so the result has the permissions of any other file the
 user writes (``tempfile.mkstemp`` would leave it readable by its owner only).
 The extension is kept last because some writers (Pillow) choose the format
 by it.
+
+:func:`npz_headers` reads the shape and dtype of every array of an npz from
+its header, and checks it against the size of its zip member, before any
+array is read: a damaged header cannot make a reader allocate more than the
+file holds.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["LOCK_NAME", "TEMPORARY_GLOB", "FolderLock", "atomic_path", "atomic_write_npz",
-           "atomic_write_text", "make_folder", "refuse_links"]
+           "atomic_write_text", "make_folder", "npz_headers", "refuse_links"]
 
 #: Glob of the temporary files :func:`atomic_path` creates.
 TEMPORARY_GLOB = ".*.tmp*"
@@ -94,6 +99,67 @@ def atomic_write_npz(path: str | os.PathLike, arrays: dict, *, compressed: bool 
     # a file object, not the name: numpy would append ".npz" to other names
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         (np.savez_compressed if compressed else np.savez)(fh, **arrays)
+
+
+def npz_headers(path: str | os.PathLike, *,
+                max_bytes: int | None = None) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    """Shape and dtype of each array of the npz at ``path``, read from the headers only.
+
+    Every array's declared size (shape times item size, plus its header)
+    must be what its zip member holds, so that loading it allocates no more
+    than the file stores; with ``max_bytes``, no array may declare more.
+    Object arrays (pickles) are refused.
+
+    Raises
+    ------
+    InputFileError
+        One line naming ``path``: not a zip archive, a member that is not
+        an ``.npy`` array, a malformed header, or a declared size that the
+        member does not hold (truncated, damaged) or above ``max_bytes``.
+    """
+    import zipfile
+    import zlib
+
+    from numpy.lib import format as npy
+
+    from ._errors import InputFileError
+
+    path = Path(path)
+    out = {}
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                name = info.filename.removesuffix(".npy")
+                if name == info.filename:
+                    raise InputFileError(f"{path}: {info.filename!r} is not an npy array")
+                with zf.open(info) as fh:
+                    version = npy.read_magic(fh)
+                    if version == (1, 0):
+                        shape, _, dtype = npy.read_array_header_1_0(fh)
+                    elif version == (2, 0):
+                        shape, _, dtype = npy.read_array_header_2_0(fh)
+                    else:
+                        raise InputFileError(f"{path}: {name} is npy format {version}, "
+                                             "not 1.0 or 2.0")
+                    header = fh.tell()
+                if dtype.hasobject:
+                    raise InputFileError(f"{path}: {name} holds Python objects (a pickle)")
+                declared = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                if max_bytes is not None and declared > max_bytes:
+                    raise InputFileError(f"{path}: {name} declares {declared} bytes; at most "
+                                         f"{max_bytes} are expected")
+                if header + declared != info.file_size:
+                    raise InputFileError(f"{path}: {name} declares {declared} bytes of data "
+                                         f"but holds {info.file_size - header} (damaged)")
+                out[name] = (tuple(int(n) for n in shape), dtype)
+    except InputFileError:
+        raise
+    except FileNotFoundError:
+        raise InputFileError(f"{path}: no such file") from None
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as exc:
+        text = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise InputFileError(f"{path}: not a readable npz archive ({text})") from None
+    return out
 
 
 def make_folder(path: str | os.PathLike) -> Path:

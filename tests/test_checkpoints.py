@@ -69,6 +69,26 @@ def _wrong_shape(p, folder):
         np.savez(fh, **checkpoint_arrays(arrays, 3, seed, sha))
 
 
+def _header_of(shape, dtype="<f8") -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": dtype, "fortran_order": False, "shape": shape})
+    return buf.getvalue()
+
+
+def _huge_header(p, folder):
+    # conductance_S's header declares 10^9 values (7.45 GiB) over the 20 it holds
+    with zipfile.ZipFile(p) as zf:
+        members = {name: zf.read(name) for name in zf.namelist()}
+    old = members["conductance_S.npy"]
+    members["conductance_S.npy"] = _header_of((10**9,)) + old[-20 * 8:]
+    with zipfile.ZipFile(p, "w") as zf:
+        for name, data in members.items():
+            zf.writestr(name, data)
+
+
 def _foreign_zip(p, folder):
     with zipfile.ZipFile(p, "w") as zf:
         zf.writestr("readme.txt", "not a checkpoint")
@@ -78,11 +98,13 @@ DAMAGE = {"truncate": (_truncate, "unreadable"), "flip": (_flip, ""),
           "empty": (_empty, "an empty file"),
           "swap": (_swap, "it belongs to run 4, not run 3"),
           "wrong_shape": (_wrong_shape, "conductance_S has shape (2,), expected (20,)"),
+          "huge_header": (_huge_header, "conductance_S declares 8000000000 bytes; at most"),
           "foreign_zip": (_foreign_zip, "not a condperc checkpoint")}
 
 
 CASES = [(how, "runs") for how in DAMAGE] + [
-    (how, "contacts") for how in DAMAGE if how != "wrong_shape"]  # contacts: the etch's format
+    (how, "contacts") for how in DAMAGE
+    if how not in ("wrong_shape", "huge_header")]  # contacts: the etch's format
 
 
 @pytest.mark.parametrize("how, where", CASES)
@@ -127,6 +149,28 @@ def test_damaged_etch_state_is_reported_and_the_etch_restarts(clean, tmp_path, c
     assert "run-00003.etch.npz: damaged etch checkpoint (unreadable" in record.getMessage()
     assert not (folder / "runs" / "run-00003.etch.npz").exists()
     assert (folder / "summary.csv").read_bytes() == (clean / "summary.csv").read_bytes()
+
+
+def test_an_array_declaring_more_than_it_holds_is_refused_before_reading(tmp_path):
+    # the header says 10^9 float64 (8e9 bytes), the member holds 64 bytes
+    from condperc._io import npz_headers
+    from condperc.experiment._checkpoints import etch_checkpoint_problem
+
+    p = tmp_path / "run-00000.etch.npz"
+    with zipfile.ZipFile(p, "w") as zf:
+        zf.writestr("format.npy", _header_of((), "<U24") + "condperc.etch-checkpoint".encode(
+            "utf-32-le"))
+        zf.writestr("u.npy", _header_of((10**9,)) + bytes(64))
+    assert etch_checkpoint_problem(p, {}) == (
+        "unreadable (u declares 8000000000 bytes of data but holds 64 (damaged))")
+    np.savez(tmp_path / "ok.npz", a=np.zeros((3, 2)), b=np.array("x"))
+    assert npz_headers(tmp_path / "ok.npz") == {"a": ((3, 2), np.dtype("<f8")),
+                                                "b": ((), np.dtype("<U1"))}
+    with pytest.raises(condperc.InputFileError, match="a declares 48 bytes; at most 40"):
+        npz_headers(tmp_path / "ok.npz", max_bytes=40)
+    np.savez(tmp_path / "obj.npz", a=np.array([None, 1], dtype=object))
+    with pytest.raises(condperc.InputFileError, match="a holds Python objects"):
+        npz_headers(tmp_path / "obj.npz")
 
 
 def test_netlist_of_a_damaged_run_is_one_line(clean, tmp_path, capsys):

@@ -14,8 +14,9 @@ carries, besides the values:
 ``_checksum``
     the SHA-256 of every other array (name, dtype, shape and bytes).
 
-On resume a checkpoint is used only if the archive reads, every array has
-the shape the experiment expects, the checksum holds, the index and seed
+On resume a checkpoint is used only if the archive reads, every array
+declares (in its header, checked before any array is read) the shape the
+experiment expects and holds that much data, the checksum holds, the index and seed
 are this run's and the contacts file's hash matches.  Anything else is a
 one-line reason; the run is then computed again and both files replaced.
 """
@@ -28,6 +29,9 @@ import zlib
 from pathlib import Path
 
 import numpy as np
+
+from .._errors import InputFileError
+from .._io import npz_headers
 
 __all__ = ["CHECKPOINT_KEYS", "checkpoint_arrays", "contacts_hash", "etch_checkpoint_problem",
            "file_sha256", "read_checkpoint", "run_seed_text"]
@@ -68,6 +72,15 @@ def checkpoint_arrays(values: dict[str, np.ndarray], k: int, seed_text: str,
     return out
 
 
+#: Largest bookkeeping array of a checkpoint (the seed text and the two hashes).
+_BOOKKEEPING_BYTES = 4096
+
+
+def _largest(shapes: dict[str, tuple[int, ...]]) -> int:
+    """Bytes of the largest variable of these shapes, at 8 bytes an item."""
+    return max((8 * int(np.prod(shape)) for shape in shapes.values()), default=0)
+
+
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split()) or type(exc).__name__
     return text[:200]
@@ -79,9 +92,10 @@ def read_checkpoint(path: Path, contacts: Path, k: int, seed_text: str,
 
     ``shapes``: the shape each variable must have.  Returns ``(values,
     None)`` for a checkpoint that passes every check.  Arrays are checked
-    against their expected sizes in the zip directory before any is read,
-    so a damaged header cannot make the reader allocate more than the
-    checkpoint should hold.
+    against their expected shapes in their headers, and the headers
+    against the zip members' sizes (:func:`condperc._io.npz_headers`),
+    before any is read, so a damaged header cannot make the reader
+    allocate more than the checkpoint should hold.
     """
     if path.is_symlink() or contacts.is_symlink():
         return None, "a symbolic link"
@@ -92,16 +106,21 @@ def read_checkpoint(path: Path, contacts: Path, k: int, seed_text: str,
         if path.stat().st_size == 0:
             return None, "an empty file"
         with zipfile.ZipFile(path) as zf:
-            members = {info.filename: info for info in zf.infolist()}
-        limit = {name: 8 * int(np.prod(shape)) + 4096 for name, shape in shapes.items()}
+            members = {info.filename for info in zf.infolist()}
         for name in names:
-            info = members.get(f"{name}.npy")
-            if info is None:
+            if f"{name}.npy" not in members:
                 return None, f"not a condperc checkpoint (no {name})"
-            if info.file_size > limit.get(name, 4096):
-                return None, f"{name} is larger than this experiment's ({info.file_size} bytes)"
+        headers = npz_headers(path, max_bytes=_largest(shapes) + _BOOKKEEPING_BYTES)
+        for name, shape in shapes.items():
+            if headers[name][0] != shape:
+                return None, f"{name} has shape {headers[name][0]}, expected {shape}"
+        for name in CHECKPOINT_KEYS:
+            if headers[name][0] != ():
+                return None, f"{name} has shape {headers[name][0]}, expected ()"
         with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as data:
             arrays = {name: data[name] for name in names}
+    except InputFileError as exc:  # from npz_headers: the headers or sizes are wrong
+        return None, f"unreadable ({_one_line(exc).removeprefix(f'{path}: ')})"
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
         return None, f"unreadable ({_one_line(exc)})"
     stored = arrays.pop("_checksum")
@@ -114,9 +133,6 @@ def read_checkpoint(path: Path, contacts: Path, k: int, seed_text: str,
         return None, f"it belongs to run {int(run)}, not run {k}"
     if str(arrays.pop("_seed")) != seed_text:
         return None, "it belongs to another seed"
-    for name, shape in shapes.items():
-        if arrays[name].shape != shape:
-            return None, f"{name} has shape {arrays[name].shape}, expected {shape}"
     try:
         if str(arrays.pop("_contacts_sha256")) != file_sha256(contacts):
             return None, f"contacts/{contacts.name} does not match it (changed or damaged)"
@@ -156,8 +172,11 @@ def etch_checkpoint_problem(path: Path, params_json: dict) -> str | None:
     try:
         if path.stat().st_size == 0:
             return "an empty file"
+        npz_headers(path)  # every array holds what its header declares, before any is read
         with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as data:
             state = {name: data[name] for name in data.files}
+    except InputFileError as exc:
+        return f"unreadable ({_one_line(exc).removeprefix(f'{path}: ')})"
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error,
             AttributeError) as exc:
         return f"unreadable ({_one_line(exc)})"
