@@ -431,3 +431,30 @@ def test_ctrl_c_inside_a_compiled_kernel_is_one_line(monkeypatch, capsys):
     monkeypatch.setattr(condperc.cli.audit, "run", broken)
     with pytest.raises(SystemError, match="a bug"):
         main(["audit"])
+
+
+def test_a_run_file_declaring_a_huge_array_is_one_line(tmp_path, capsys, saved_run):
+    # displacements' header declares 10^9 x 16 x 2 float64 (238 GiB) over 64 bytes:
+    # refused in one line (out of memory, or naming the file where the allocation passes
+    # or load_run checks the headers first)
+    import io
+    import zipfile
+
+    import numpy as np
+
+    with zipfile.ZipFile(saved_run) as zf:
+        members = {name: zf.read(name) for name in zf.namelist()}
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "<f8", "fortran_order": False, "shape": (10**9, 16, 2)})
+    members["displacements.npy"] = buf.getvalue() + bytes(64)
+    bad = tmp_path / "bad.npz"
+    with zipfile.ZipFile(bad, "w") as zf:
+        for name, data in members.items():
+            zf.writestr(name, data)
+    target = tmp_path / "deck.cir"
+    assert _status(["netlist", str(bad), "--t", "20", "-o", str(target)]) == 2
+    err = _one_line(capsys)
+    assert ("condperc netlist: error: out of memory (Unable to allocate 238. GiB" in err
+            or err.startswith(f"condperc netlist: error: {bad}: "))
+    assert not target.exists()

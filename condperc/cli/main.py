@@ -84,6 +84,12 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"condperc {args.command}: error: {_printable(str(exc))}", file=sys.stderr)
         return 2
+    except MemoryError as exc:  # e.g. a damaged file declaring a huge array
+        if args.traceback:
+            raise
+        print(f"condperc {args.command}: error: out of memory "
+              f"({_printable(str(exc)) or 'MemoryError'})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt as exc:
         return _interrupted(args.command, exc)
     except SystemError as exc:  # Ctrl-C met inside a compiled (numba) kernel
