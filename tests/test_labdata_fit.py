@@ -202,6 +202,25 @@ def test_recovery_from_partial_recordings(model, times):
     assert np.all(np.abs(est - TRUE_VEC) < 3 * err), (est, err)
 
 
+def test_a_long_curve_starts_on_every_kth_point_and_ends_on_all(model, monkeypatch):
+    # 30,000 points over 3 x 10,000 per start: the starts see every 3rd point, the
+    # polish all of them, so the result is the full fit's (to the solver's tolerance)
+    from condperc.labdata import _fit
+
+    noise = 0.02 * TRUE["current_scale"] * model.mean_A.max()
+    curve = labdata.synthetic_curve(model, times_s=np.linspace(0.0, 1800.0, 30_000),
+                                    noise_A=noise, rng=8, **TRUE)
+    monkeypatch.setattr(_fit, "MAX_START_POINTS", 10_000)
+    thinned = labdata.fit(curve, model)
+    monkeypatch.setattr(_fit, "MAX_START_POINTS", 10**9)
+    full = labdata.fit(curve, model)
+    est, err = estimates(thinned)
+    np.testing.assert_allclose(est, estimates(full)[0], rtol=1e-6)
+    np.testing.assert_allclose(err, estimates(full)[1], rtol=1e-4)
+    assert np.all(np.abs(est - TRUE_VEC) < 3 * err)  # and both recover the truth
+    assert thinned.n_points == 30_000
+
+
 def test_robust_loss_resists_outliers(model):
     # 5 % of the points get a spike of 30x the noise: soft_l1 stays within
     # 3 sigma of the truth, plain least squares is pulled further away.

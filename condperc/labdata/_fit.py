@@ -36,6 +36,9 @@ QUANTITIES = ("current", "conductance")
 MIN_R_SQUARED = 0.5
 #: A fitted τ or a whose standard error exceeds its value is not determined.
 MAX_RELATIVE_ERROR = 1.0
+#: Most lab points each start of the fit uses: a longer curve is thinned to every
+#: k-th point for the starts, and the best start is then polished on every point.
+MAX_START_POINTS = 20_000
 _NAMES = ("time_scale_s", "time_offset_s", "current_scale")
 _SYMBOLS = {"time_scale_s": "tau", "time_offset_s": "t0", "current_scale": "a"}
 
@@ -474,27 +477,41 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         x[free] = xf
         return x
 
-    def resid(xf):
-        tau, t0, a = expand(xf)
-        return (a * model.mean((t - t0) / tau) - i) / scale
+    def residuals_of(t, i):
+        def resid(xf):
+            tau, t0, a = expand(xf)
+            return (a * model.mean((t - t0) / tau) - i) / scale
 
-    def jac(xf):
-        tau, t0, a = expand(xf)
-        u = (t - t0) / tau
-        d = model.mean_derivative(u)
-        jm = np.column_stack((-a * d * u / tau, -a * d / tau, model.mean(u))) / scale
-        return jm[:, free]
+        def jac(xf):
+            tau, t0, a = expand(xf)
+            u = (t - t0) / tau
+            d = model.mean_derivative(u)
+            jm = np.column_stack((-a * d * u / tau, -a * d / tau, model.mean(u))) / scale
+            return jm[:, free]
+
+        return resid, jac
 
     lower = np.array([starts[0][0] * 1e-6, -np.inf, -np.inf])[free]
+
+    def solve(x0, resid, jac):
+        return least_squares(resid, np.asarray(x0, dtype=float)[free], jac=jac,
+                             bounds=(lower, np.inf), loss=loss, f_scale=f_scale / scale,
+                             x_scale="jac", method="trf")
+
+    # a long curve: the starts on every k-th point, the best one polished on all of them
+    every = -(-t.size // MAX_START_POINTS)
+    resid, jac = residuals_of(t, i)
     best = None
     nfev = 0
     for x0 in starts:
-        res = least_squares(resid, np.asarray(x0, dtype=float)[free], jac=jac,
-                            bounds=(lower, np.inf), loss=loss, f_scale=f_scale / scale,
-                            x_scale="jac", method="trf")
+        res = solve(x0, *residuals_of(t[::every], i[::every])) if every > 1 else solve(
+            x0, resid, jac)
         nfev += int(res.nfev)
         if best is None or res.cost < best.cost:
             best = res
+    if every > 1:
+        best = solve(expand(best.x), resid, jac)
+        nfev += int(best.nfev)
     x = expand(best.x)
     r = resid(best.x)
     jm = jac(best.x)
