@@ -458,3 +458,16 @@ def test_a_run_file_declaring_a_huge_array_is_one_line(tmp_path, capsys, saved_r
     assert ("condperc netlist: error: out of memory (Unable to allocate 238. GiB" in err
             or err.startswith(f"condperc netlist: error: {bad}: "))
     assert not target.exists()
+
+
+def test_compare_reads_only_regular_lab_files_of_bounded_size(tmp_path, capsys, monkeypatch):
+    from condperc.labdata import _read
+
+    lab = tmp_path / "lab.csv"
+    lab.write_text("time (s),current (A)\n0,1\n")  # 25 bytes
+    monkeypatch.setattr(_read, "MAX_LAB_BYTES", 20)
+    assert _status(["compare", str(lab), "--run", str(tmp_path / "model")]) == 2
+    assert "lab.csv: 25 bytes; the limit is 20" in _one_line(capsys)
+    assert _status(["compare", "/dev/zero", "--run", str(tmp_path / "model")]) == 2
+    assert "/dev/zero: not a regular file" in _one_line(capsys)
+    assert not (tmp_path / "model").exists()

@@ -58,6 +58,8 @@ VOLTAGE_NAMES = ("voltage", "v", "bias", "bias voltage", "source voltage", "vsou
                  "applied voltage")
 
 
+#: Largest lab file read (bytes): some ten million rows of time and current.
+MAX_LAB_BYTES = 1 << 28
 _COMMENT_CHARS = ("#", "%", ";")
 # Date and time separated by spaces: kept in one field of a whitespace table
 _DATE_SPACE_TIME = re.compile(r"(\d{4}[-/]\d{2}[-/]\d{2}) +(\d{1,2}:\d{2})")
@@ -154,7 +156,17 @@ def _names_columns(cells: list[str], wanted: list[str]) -> bool:
 
 
 def _read_text(path: Path) -> str:
+    import stat
+
     try:
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise IsADirectoryError(path)
+        if not stat.S_ISREG(info.st_mode):
+            raise InputFileError(f"{path}: not a regular file (a lab curve is a text file)")
+        if info.st_size > MAX_LAB_BYTES:
+            raise InputFileError(f"{path}: {info.st_size} bytes; the limit is {MAX_LAB_BYTES} "
+                                 "(some ten million rows); cut the file or thin it")
         raw = path.read_bytes()
     except FileNotFoundError:
         raise InputFileError(f"{path}: no such file") from None
