@@ -291,26 +291,29 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
 
 
 def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
-    # before: a kill during the figures left figures/.fss.png.*.tmp.png forever
+    # before: a kill during the figures left figures/sliding/.fss.png.*.tmp.png forever
     import fcntl
 
     out = tmp_path / "report"
-    (out / "figures").mkdir(parents=True)
-    stale = out / "figures" / ".fss.png.4242.0badcafe.tmp.png"
+    (out / "figures" / "sliding").mkdir(parents=True)
+    stale = out / "figures" / "sliding" / ".fss.png.4242.0badcafe.tmp.png"
     stale.write_bytes(b"half a png")
+    top = out / "figures" / ".models.png.4242.0badcafe.tmp.png"
+    top.write_bytes(b"half a png")
     small = ["paper", "--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
-             "--out", str(out), "--quiet"]
+             "--contact-model", "sliding", "--out", str(out), "--quiet"]
     fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
     try:  # another process (here: another open file) is writing the report
         fcntl.flock(fd, fcntl.LOCK_EX)
         os.write(fd, b"4242\n")
         assert _status(small) == 2
         assert "in use by another condperc process (pid 4242)" in _one_line(capsys)
-        assert stale.exists()
+        assert stale.exists() and top.exists()
     finally:
         os.close(fd)
     assert _status(small) == 0
-    assert not stale.exists() and (out / "figures" / "fss.png").exists()
+    assert not stale.exists() and not top.exists()
+    assert (out / "figures" / "sliding" / "fss.png").exists()
 
 
 def test_script_without_main_guard_is_told_why_the_pool_broke(tmp_path):

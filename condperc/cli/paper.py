@@ -45,13 +45,16 @@ def _clean_temporaries(out) -> None:
     """Remove the report's and figures' temporary files of a process that has ended.
 
     Called under the folder's lock, so no live process is writing them (the
-    experiments' own subfolders clean themselves).
+    experiments' own subfolders clean themselves).  The figures are in
+    ``figures/`` and one subfolder per contact model.
     """
     import contextlib
 
     from .._io import TEMPORARY_GLOB
 
-    for folder in (out, out / "figures"):
+    figures = out / "figures"
+    models = [d for d in figures.iterdir() if d.is_dir() and not d.is_symlink()]
+    for folder in (out, figures, *models):
         for tmp in folder.glob(TEMPORARY_GLOB):
             with contextlib.suppress(OSError):
                 tmp.unlink()
