@@ -146,7 +146,8 @@ def _check_study_folder(out: Path) -> None:
     try:
         names = [e.name for e in out.iterdir() if not fnmatch.fnmatch(e.name, TEMPORARY_GLOB)]
     except OSError as exc:
-        raise InputFileError(f"{out}: cannot read the folder ({exc.strerror or exc})") from None
+        raise InputFileError(f"{out}: cannot read the output folder "
+                             f"({exc.strerror or exc})") from None
     foreign = [n for n in sorted(names) if n not in STUDY_NAMES]
     ensembles = any((out / m / n / "manifest.json").is_file()
                     for m in CONTACT_MODELS for n in ("paper", "gold"))
