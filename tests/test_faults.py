@@ -474,3 +474,30 @@ def test_compare_reads_only_regular_lab_files_of_bounded_size(tmp_path, capsys, 
     assert _status(["compare", "/dev/zero", "--run", str(tmp_path / "model")]) == 2
     assert "/dev/zero: not a regular file" in _one_line(capsys)
     assert not (tmp_path / "model").exists()
+
+
+def test_load_run_checks_shapes_before_reading(tmp_path, saved_run):
+    import io
+    import zipfile
+
+    import numpy as np
+
+    with zipfile.ZipFile(saved_run) as zf:
+        members = {name: zf.read(name) for name in zf.namelist()}
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "<f8", "fortran_order": False, "shape": (10**9, 16, 2)})
+    members["displacements.npy"] = buf.getvalue() + bytes(64)
+    bad = tmp_path / "bad.npz"
+    with zipfile.ZipFile(bad, "w") as zf:
+        for name, data in members.items():
+            zf.writestr(name, data)
+    with pytest.raises(condperc.InputFileError,
+                       match="displacements declares 256000000000 bytes of data but holds 64"):
+        condperc.load_run(bad)
+    with np.load(saved_run) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["displacements"] = arrays["displacements"][:, :5]
+    np.savez(tmp_path / "short.npz", **arrays)
+    with pytest.raises(condperc.InputFileError, match=r"displacements: expected shape"):
+        condperc.load_run(tmp_path / "short.npz")

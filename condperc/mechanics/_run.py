@@ -14,7 +14,7 @@ import numpy as np
 
 from .._errors import CondpercError, ConvergenceError, InputFileError, ParameterError
 from .._history import ContactHistory, Contacts, _readonly
-from .._io import atomic_write_npz
+from .._io import atomic_write_npz, npz_headers
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
 from ._relax import ITERATIONS_PER_WIRE, Bundles, ContactLog, RelaxInfo, relax
@@ -179,6 +179,7 @@ def load_run(path: str | os.PathLike) -> EtchRun:
     """
     path = Path(path)
     try:
+        _check_run_shapes(path)
         with np.load(path, allow_pickle=False) as z:
             if str(z["format"]) != _FORMAT:
                 raise InputFileError(f"{path}: not a condperc etch run")
@@ -198,8 +199,32 @@ def load_run(path: str | os.PathLike) -> EtchRun:
     except FileNotFoundError:
         raise InputFileError(f"{path}: no such etch-run file") from None
     except (OSError, zipfile.BadZipFile, KeyError, ValueError, TypeError,
-            json.JSONDecodeError, EOFError) as exc:
+            json.JSONDecodeError, EOFError, MemoryError) as exc:
         raise InputFileError(f"{path}: malformed etch-run file ({exc})") from None
+
+
+def _check_run_shapes(path: Path) -> None:
+    """Refuse an etch-run file whose arrays' headers do not fit its rows, cols and times.
+
+    Only the headers and the two size scalars are read, so a damaged file
+    cannot make :func:`load_run` allocate more than a run of its size holds.
+    """
+    headers = npz_headers(path)  # every array holds what its header declares
+    shape = {name: header[0] for name, header in headers.items()}
+    for name, ndim in (("rows", 0), ("cols", 0), ("times", 1), ("contact_i", 1)):
+        if len(shape.get(name, (0, 0, 0, 0))) != ndim:
+            raise InputFileError(f"{path}: not a condperc etch run ({name} missing or "
+                                 "malformed)")
+    with np.load(path, allow_pickle=False) as z:
+        n = int(z["rows"]) * int(z["cols"])
+    (nt,), nc = shape["times"], shape["contact_i"]
+    expected = dict(contact_j=nc, contact_t_on=nc, length_factors=(n,),
+                    displacements=(nt, n, 2), residual=(nt,), min_gap=(nt,),
+                    iterations=(nt,), converged=(nt,))
+    for name, want in expected.items():
+        if shape.get(name) != want:
+            raise InputFileError(f"{path}: malformed etch-run file ({name}: expected shape "
+                                 f"{want}, got {shape.get(name)})")
 
 
 def _snapshot_times(params: Params, times) -> np.ndarray:
