@@ -217,9 +217,9 @@ class _Pattern:
 
     Every listed pair touching a moving wire keeps its place (a pair beyond
     the cut-off contributes explicit zeros), so the pattern is fixed until
-    the neighbour list or the contacts change, and CHOLMOD's analysis (fill-
-    reducing ordering, elimination tree) is done once for all the Newton
-    iterations on it.  ``slot[k]`` is where triplet ``k`` lands in the CSC
+    the neighbour list changes (a new contact only changes values), and
+    CHOLMOD's analysis (fill-reducing ordering, elimination tree) is done
+    once for all the Newton iterations on it.  ``slot[k]`` is where triplet ``k`` lands in the CSC
     data array.
     """
 
