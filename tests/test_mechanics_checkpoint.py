@@ -77,3 +77,29 @@ def test_a_checkpoint_of_another_etch_is_refused(tmp_path, monkeypatch):
     path.write_bytes(b"not a zip")
     with pytest.raises(cp.CondpercError, match="not a readable etch checkpoint"):
         cp.simulate_etch(PARAMS, rng=4, checkpoint=path)
+
+
+def test_ctrl_c_in_a_step_checkpoints_the_last_completed_one(tmp_path, monkeypatch):
+    # Ctrl-C while step 131 relaxes (the tips, bundles, log and generator already
+    # changed in place): the checkpoint holds the 130 steps before it, and the
+    # resumed etch is the uninterrupted one, bit for bit
+    whole = cp.simulate_etch(PARAMS, rng=4)
+    path = tmp_path / "etch.ckpt.npz"
+    original, calls = _run._advance, {"n": 0}
+
+    def advance(*args, **kwargs):
+        info = original(*args, **kwargs)
+        calls["n"] += 1
+        if calls["n"] == 131:
+            raise KeyboardInterrupt
+        return info
+
+    with monkeypatch.context() as mp:
+        mp.setattr(_run, "_advance", advance)
+        with pytest.raises(KeyboardInterrupt):
+            # no checkpoint falls due by time: the one written is Ctrl-C's
+            cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=1e9)
+    with np.load(path, allow_pickle=False) as z:
+        assert int(z["done"]) == 130
+    _same(whole, cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=1e9))
+    assert not path.exists()

@@ -369,8 +369,19 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
             if not _gaps_ok(model, guess, bundles, contacts):
                 guess = None
         ncont = len(contacts)
-        info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
-                        float(t), params.contact_time_resolution, guess)
+        # the state of the last completed step, to checkpoint on Ctrl-C (the
+        # step itself changes u, the bundles, the log and the generator in place)
+        last = _SavedState(t_done, u, bundles, contacts, gen, ncont) if (
+            saver is not None and done > 0) else None
+        try:
+            info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
+                            float(t), params.contact_time_resolution, guess)
+        except BaseException as exc:
+            if last is not None and _interrupted(exc):
+                last.restore(model, u, bundles, contacts, gen)
+                saver.save(done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
+                           outputs)
+            raise
         t_done = float(t)
         history = [] if len(contacts) != ncont else [*history[-1:], (float(t), u.copy())]
         iters += info.iterations
@@ -399,6 +410,17 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
                    contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
                    length_factors=s, displacements=disp, residual=residual,
                    min_gap=min_gap, iterations=iterations, converged=converged)
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is a Ctrl-C (numba reports one met in a kernel as a SystemError)."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        if not isinstance(exc, SystemError):
+            return False
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 #: Iteration budget of a relaxation at a bisection midpoint (at least a fifth
