@@ -3,6 +3,8 @@
 import importlib.util
 from pathlib import Path
 
+import numpy as np
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
@@ -54,11 +56,15 @@ def test_html_report_is_well_formed(tmp_path):
 
 
 def test_sheet_conductance_fss_example(capsys):
-    # two tiny sizes, one run each: the table has both presets and every size, and a
-    # spanning run's four-point sheet conductance is positive
+    # two tiny sizes, one run each, etched until free arrays of these sizes span (the
+    # sliding model's P_span reaches 1 by t = 15-18 at L = 8..24, README): the table
+    # has both presets and every size, and the four-point sheet conductance is
+    # positive exactly when the run spans
     found = _load("sheet_conductance_fss").main(["--sizes", "5,6", "--runs", "1",
-                                                 "--t-max", "12"])
+                                                 "--t-max", "18"])
     out = capsys.readouterr().out
     assert "paper: mean G_sheet (S/sq)" in out and "gold: mean G_sheet (S/sq)" in out
     assert "L = 5" in out and "L = 6" in out
-    assert found["gold", 6][1][-1] > 0
+    for _, g_sheet, _, p_span in found.values():
+        np.testing.assert_array_equal(g_sheet > 0, p_span > 0)
+    assert all(found[name, 6][3][-1] == 1.0 for name in ("paper", "gold"))
