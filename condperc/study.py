@@ -377,9 +377,10 @@ def _figures(figs: Path, model: str, analyses, fss_results, collapse):
 
 def _models_figure(path: Path, analyses) -> None:
     """P_span, p, the largest cluster and S against t for every model, paper preset."""
-    from .plotting._style import OKABE_ITO, new_figure, style
+    from .plotting._style import OKABE_ITO, new_figure, style, time_label
 
     colours = {"sliding": OKABE_ITO["blue"], "welded": OKABE_ITO["vermillion"]}
+    res = next(iter(analyses.values()))["paper"].result
     panels = (("p_span", "spanning probability P_span"),
               ("p_contact", "contact probability p"),
               ("largest_fraction", "largest cluster / wires"),
@@ -392,10 +393,9 @@ def _models_figure(path: Path, analyses) -> None:
                 s = by_preset["paper"].result.summary
                 ax.plot(s["t"], s[col], "o-", ms=3, color=colours[m], label=m)
             ax.axvspan(0, 13, color="0.93", zorder=0)
-            ax.set_xlabel("etch time t (exposed length / v0)")
+            ax.set_xlabel(time_label(res.params))
             ax.set_ylabel(label)
         axes[0].legend(loc="upper left", title="contacts")
-        res = next(iter(analyses.values()))["paper"].result
         fig.suptitle(f"{res.dataset.sizes['run']} runs of a {res.params.rows} x "
                      f"{res.params.cols} array, paper preset, same wire lengths in both "
                      "models (grey: the paper's window t <= 13)")

@@ -6,8 +6,8 @@ import dataclasses
 import json
 
 import numpy as np
-import pandas as pd
 import pytest
+from _lab import model_folder
 
 import condperc as cp
 from condperc import labdata
@@ -79,21 +79,7 @@ def test_fit_background_recovers_the_leakage(seed):
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    # a result folder with made-up currents, as in test_compare_cli
-    import xarray as xr
-
-    d = tmp_path_factory.mktemp("run")
-    t = np.arange(1.0, 14.0)
-    x = np.maximum(t - 4.0, 0.0) / 3.0
-    f = 1e-3 * x**2 / (1 + x**2)
-    q = np.linspace(-1.5, 1.5, 11)
-    runs = f[None, :] * (1 + 0.3 * q[:, None])
-    xr.Dataset({"current_A": (("run", "t"), runs)},
-               coords={"run": np.arange(11), "t": t}).to_netcdf(d / "runs.nc")
-    pd.DataFrame({"t": t, "current_mean_A": runs.mean(0), "current_std_A": runs.std(0, ddof=1),
-                  "runs": 11}).to_csv(d / "summary.csv", index=False)
-    cp.save_params(cp.preset("paper"), d / "params.toml")
-    return d
+    return model_folder(tmp_path_factory.mktemp("run"))
 
 
 def test_compare_fit_background_cli(run_dir, tmp_path, capsys):

@@ -91,6 +91,26 @@ def saved_run(tmp_path_factory):
     return path
 
 
+def _huge_displacements(saved_run, bad):
+    """A copy of ``saved_run`` whose displacements header declares 10^9 x 16 x 2
+    float64 (238 GiB) over 64 bytes of data."""
+    import io
+    import zipfile
+
+    import numpy as np
+
+    with zipfile.ZipFile(saved_run) as zf:
+        members = {name: zf.read(name) for name in zf.namelist()}
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "<f8", "fortran_order": False, "shape": (10**9, 16, 2)})
+    members["displacements.npy"] = buf.getvalue() + bytes(64)
+    with zipfile.ZipFile(bad, "w") as zf:
+        for name, data in members.items():
+            zf.writestr(name, data)
+    return bad
+
+
 def _netlist(saved_run, target):
     return _status(["netlist", str(saved_run), "--t", "20", "-o", str(target)])
 
@@ -440,21 +460,7 @@ def test_a_run_file_declaring_a_huge_array_is_one_line(tmp_path, capsys, saved_r
     # displacements' header declares 10^9 x 16 x 2 float64 (238 GiB) over 64 bytes:
     # refused in one line (out of memory, or naming the file where the allocation passes
     # or load_run checks the headers first)
-    import io
-    import zipfile
-
-    import numpy as np
-
-    with zipfile.ZipFile(saved_run) as zf:
-        members = {name: zf.read(name) for name in zf.namelist()}
-    buf = io.BytesIO()
-    np.lib.format.write_array_header_1_0(
-        buf, {"descr": "<f8", "fortran_order": False, "shape": (10**9, 16, 2)})
-    members["displacements.npy"] = buf.getvalue() + bytes(64)
-    bad = tmp_path / "bad.npz"
-    with zipfile.ZipFile(bad, "w") as zf:
-        for name, data in members.items():
-            zf.writestr(name, data)
+    bad = _huge_displacements(saved_run, tmp_path / "bad.npz")
     target = tmp_path / "deck.cir"
     assert _status(["netlist", str(bad), "--t", "20", "-o", str(target)]) == 2
     err = _one_line(capsys)
@@ -477,21 +483,9 @@ def test_compare_reads_only_regular_lab_files_of_bounded_size(tmp_path, capsys, 
 
 
 def test_load_run_checks_shapes_before_reading(tmp_path, saved_run):
-    import io
-    import zipfile
-
     import numpy as np
 
-    with zipfile.ZipFile(saved_run) as zf:
-        members = {name: zf.read(name) for name in zf.namelist()}
-    buf = io.BytesIO()
-    np.lib.format.write_array_header_1_0(
-        buf, {"descr": "<f8", "fortran_order": False, "shape": (10**9, 16, 2)})
-    members["displacements.npy"] = buf.getvalue() + bytes(64)
-    bad = tmp_path / "bad.npz"
-    with zipfile.ZipFile(bad, "w") as zf:
-        for name, data in members.items():
-            zf.writestr(name, data)
+    bad = _huge_displacements(saved_run, tmp_path / "bad.npz")
     with pytest.raises(condperc.InputFileError,
                        match="displacements declares 256000000000 bytes of data but holds 64"):
         condperc.load_run(bad)

@@ -9,10 +9,10 @@ noise), written the way a Keithley 2450, a LabVIEW script or Excel writes it.
 import json
 
 import numpy as np
-import pandas as pd
 import pytest
+from _lab import model_folder
 
-from condperc import IllPosedFitError, InputFileError, ParameterError, labdata, preset, save_params
+from condperc import IllPosedFitError, InputFileError, ParameterError, labdata, preset
 from condperc.cli.main import main
 from condperc.labdata import AssumedUnitWarning, LabDataWarning, read_curve
 
@@ -27,20 +27,7 @@ MODEL_BIAS = 0.1  # V, the paper preset's bias_voltage
 def run_dir(tmp_path_factory):
     """A result folder with made-up currents: run k is f(t) (1 + 0.3 q_k), q symmetric
     about 0, so the ensemble mean is exactly f; params.toml is the paper preset at 12 x 12."""
-    import xarray as xr
-
-    d = tmp_path_factory.mktemp("run")
-    t = np.arange(1.0, 14.0)
-    x = np.maximum(t - 4.0, 0.0) / 3.0
-    f = 1e-3 * x**2 / (1 + x**2)
-    q = np.linspace(-1.5, 1.5, 11)
-    runs = f[None, :] * (1 + 0.3 * q[:, None])
-    xr.Dataset({"current_A": (("run", "t"), runs)},
-               coords={"run": np.arange(11), "t": t}).to_netcdf(d / "runs.nc")
-    pd.DataFrame({"t": t, "current_mean_A": runs.mean(0), "current_std_A": runs.std(0, ddof=1),
-                  "runs": 11}).to_csv(d / "summary.csv", index=False)
-    save_params(preset("paper", rows=12, cols=12), d / "params.toml")
-    return d
+    return model_folder(tmp_path_factory.mktemp("run"), preset("paper", rows=12, cols=12))
 
 
 @pytest.fixture(scope="module")
