@@ -26,7 +26,7 @@ run: setup
 
 test: setup
 	$(VENV)/bin/ruff check condperc tests benchmarks examples
-	$(VENV)/bin/python -m pytest
+	$(VENV)/bin/python -m pytest -n auto
 
 setup: system-packages $(VENV)/.installed
 
