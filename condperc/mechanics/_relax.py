@@ -196,6 +196,18 @@ class ContactLog:
         self.items: list[tuple[int, int, float]] = []
         self.pairs: set[tuple[int, int]] = set()
         self.neighbours: dict[int, list[int]] = {}
+        self._keys = np.zeros(0, np.int64)  # i * n + j of the first contacts
+        self._keys_n = 0
+
+    def keys(self, n: int) -> np.ndarray:
+        """``i * n + j`` of every contact (i < j), grown as contacts are added."""
+        if self._keys_n != n:
+            self._keys, self._keys_n = np.zeros(0, np.int64), n
+        have = self._keys.size
+        if have < len(self.items):
+            new = np.array([(i * n + j) for i, j, _ in self.items[have:]], np.int64)
+            self._keys = np.concatenate([self._keys, new])
+        return self._keys
 
     def add(self, i: int, j: int, t: float) -> bool:
         key = (min(i, j), max(i, j))
@@ -209,6 +221,7 @@ class ContactLog:
 
     def truncate(self, n: int) -> None:
         """Forget every contact after the first ``n``."""
+        self._keys = self._keys[:n]
         while len(self.items) > n:
             i, j, _ = self.items.pop()
             self.pairs.discard((i, j))

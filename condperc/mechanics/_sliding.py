@@ -128,8 +128,7 @@ LOCAL_MAX = 0.5
 
 def contact_keys(contacts: ContactLog, n: int) -> np.ndarray:
     """``i * n + j`` of every contact (i < j), to compare with listed pairs."""
-    return np.fromiter((i * n + j for i, j in contacts.pairs), np.int64,
-                       count=len(contacts.pairs))
+    return contacts.keys(n)
 
 
 def contact_stiffness(model: ArrayModel) -> float:
@@ -419,10 +418,16 @@ class _Path:
         u[self.active] = self.u0 + steps[:, None] * self.d
         # a straight step along a contact's tangent stretches it at second
         # order: slide the tips back to the lengths the step predicts (both
-        # tips of a contact are in one cluster, so they share their step)
+        # tips of a contact are in one cluster, so they share their step).
+        # A damped step is stretched to the trust radius, but its change of
+        # the contact lengths is the contacts' response to the load at the
+        # step's own length (fraction 1): scaled up with the step, it would
+        # load the stiff contacts with energies that make the line search
+        # halve the step ten times.
         end = np.where(row[self.ci] >= 0, row[self.ci], row[self.cj])
+        length = self.r0 + np.minimum(steps[end], 1.0) * self.dr
         project_contacts(self.ci, self.cj, row, model.sites, u, model.box[0], model.box[1],
-                         self.r0 + steps[end] * self.dr, PROJECT_TOL, PROJECT_SWEEPS)
+                         length, PROJECT_TOL, PROJECT_SWEEPS)
         return self.system.evaluate(model, u, want_hessian=False)[4]
 
 
@@ -619,7 +624,13 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             if (e_t <= energy + 1e-4 * float(gd @ steps) or tiny or (hit and e_t <= energy)
                     or (newton and largest * dmax < NOISE_STEP)):
                 break
-            alpha = 0.5 * largest
+            # backtrack to the minimum of the quadratic through the energies at
+            # 0 and here with the slope at 0 (the energy along a step is close
+            # to quadratic), within [0.1, 0.5] of this step
+            lin = float(gd @ steps)
+            curv = (e_t - energy) - lin
+            x = -lin / (2.0 * curv) if curv > 0.0 else 0.5
+            alpha = min(0.5, max(0.1, x)) * largest
         else:
             u[active] = u0
             sigma = max(4.0 * sigma, 1e-3 * scale)
