@@ -259,7 +259,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         _figures(make_folder(figs / m), m, analyses[m], fss_results, collapse[m])
         t_range = (float(times[0]), float(times[-1])) if times is not None else (
             -math.inf, math.inf)
-        numbers[m] = _numbers(analyses[m], collapse[m], size_onsets[m], t_range)
+        spacing = float(np.min(np.diff(times))) if times is not None and len(times) > 1 else 1.0
+        numbers[m] = _numbers(analyses[m], collapse[m], size_onsets[m], t_range, spacing)
     _models_figure(figs / "models.png", analyses)
     study = PaperStudy(out, analyses, collapse, size_onsets, numbers)
     _write_report(study, runs, size, sizes, fss_boundary, fss_t_max)
@@ -411,7 +412,8 @@ def _val(fit, attr="exponent"):
     return [float(getattr(fit, attr)), float(getattr(fit, attr + "_err"))]
 
 
-def _numbers(analyses, collapse, size_onsets, t_range=(-math.inf, math.inf)) -> dict:
+def _numbers(analyses, collapse, size_onsets, t_range=(-math.inf, math.inf),
+             spacing: float = 1.0) -> dict:
     out: dict[str, Any] = {}
     for name, a in analyses.items():
         r = a.relations
@@ -436,6 +438,7 @@ def _numbers(analyses, collapse, size_onsets, t_range=(-math.inf, math.inf)) -> 
     elif isinstance(collapse, str):
         out["fss"] = dict(problem=collapse)
     out["onset_by_size"] = {str(L): _val(f, "t_c") for L, f in size_onsets.items()}
+    out["onset_spacing"] = spacing
     return out
 
 
@@ -574,7 +577,8 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
         if n[m]["onset_by_size"]:
             rep.table(["L", f"t_c from the onset fit of P_span(t), {m}"],
                       [[L, _fmt(v)] for L, v in n[m]["onset_by_size"].items()])
-            rep.paragraph(onset_trend(n[m]["onset_by_size"]))
+            rep.paragraph(onset_trend(n[m]["onset_by_size"],
+                                      spacing=n[m].get("onset_spacing", 1.0)))
     rep.heading("Where the paper and condperc differ, and why")
     rep.bullets(_differences(n, size))
     atomic_write_text(study.out / "report.md", rep.to_markdown())
@@ -598,12 +602,33 @@ def collapse_ok(fss: dict) -> bool:
             and 0.1 < nu < 10)
 
 
-def onset_trend(onsets: dict) -> str:
-    """One sentence on whether the fitted onset settles as the array grows."""
-    # An onset known to worse than one etch-time unit (the snapshot spacing) says
-    # nothing about a trend: such sizes are named, not used.
-    known = [(int(L), v) for L, v in onsets.items() if v is not None and v[1] <= 1.0]
-    vague = [str(L) for L, v in onsets.items() if v is None or v[1] > 1.0]
+def onset_trend(onsets: dict, *, spacing: float = 1.0) -> str:
+    """One sentence on whether the fitted onset settles as the array grows.
+
+    Parameters
+    ----------
+    onsets : dict
+        ``{L: (t_c, t_c_err) or None}``, the onset fit of each size.
+    spacing : float, optional
+        Spacing of the etch times at which P_span was sampled.  An onset
+        cannot be located better than the interval between two samples, so
+        each error is taken as at least ``spacing / sqrt(12)`` (the standard
+        deviation of a point anywhere in that interval): a fit that lands
+        exactly on a sample reports an error of 0, which would make any
+        difference between sizes look like hundreds of standard deviations.
+
+    Examples
+    --------
+    >>> print(onset_trend({8: (10.0, 0.0), 24: (13.0, 0.0)}))  # doctest: +NORMALIZE_WHITESPACE
+    t_c does not settle: it grows from 10.00 at L = 8 to 13.00 at L = 24 (7 sigma), so in
+    this model the onset of spanning moves with the array size.
+    """
+    # An onset known to worse than one sample spacing says nothing about a
+    # trend: such sizes are named, not used.
+    floor = spacing / math.sqrt(12.0)
+    known = [(int(L), (v[0], max(v[1], floor))) for L, v in onsets.items()
+             if v is not None and v[1] <= spacing]
+    vague = [str(L) for L, v in onsets.items() if v is None or v[1] > spacing]
     note = (f" (L = {', '.join(vague)}: onset not determined to one etch-time unit, "
             "left out)" if vague else "")
     if len(known) < 2:
@@ -670,7 +695,8 @@ def _differences(n, size: int) -> list[str]:
         elif "nu" in fss:
             items.append(f"{m} contacts: the spanning curves of different sizes do not "
                          "collapse onto one curve with a fixed t_c: "
-                         + onset_trend(nm["onset_by_size"]) +
+                         + onset_trend(nm["onset_by_size"],
+                                       spacing=nm.get("onset_spacing", 1.0)) +
                          " An ordinary percolation transition at a finite t_c would give a "
                          "settling t_c and a good collapse; neither is seen at L <= "
                          f"{max(fss['sizes'])}.")

@@ -158,3 +158,18 @@ def test_a_folder_with_the_users_own_files_is_refused(tmp_path, capsys, name):
     assert f"is not empty and is not a condperc paper-study folder (it holds {name!r})" in err
     assert sorted(p.name for p in out.iterdir()) == [name]
     assert (out / name).read_text() == "the user's own file"
+
+
+def test_onset_trend_counts_the_sampling_interval_as_the_least_error():
+    # Fits that land on a sample report errors of 0; the onset is only known
+    # to the sample spacing (sd spacing / sqrt(12) = 0.289 for spacing 1), so
+    # 10.0 and 10.3 agree (0.3 < hypot(0.289, 0.289) = 0.408) and 10 against
+    # 13 is 7.3 sigma, not infinitely many.
+    from condperc.study import onset_trend
+
+    assert onset_trend({8: (10.0, 0.0), 24: (10.3, 0.0)}).startswith("t_c settles")
+    assert "(7 sigma)" in onset_trend({8: (10.0, 0.0), 24: (13.0, 0.0)})
+    # with half the spacing, the same difference is twice as many sigma
+    assert "(15 sigma)" in onset_trend({8: (10.0, 0.0), 24: (13.0, 0.0)}, spacing=0.5)
+    # an error larger than the spacing leaves that size out
+    assert "left out" in onset_trend({8: (10.0, 0.1), 16: (11.0, 2.0), 24: (13.0, 0.1)})
