@@ -1,8 +1,19 @@
 """The one exception family of condperc.
 
-Every error that a user can cause (a bad parameter, a malformed file, a
-request that makes no sense) is a :class:`CondpercError`.  The command line
-prints its message as one line and exits with status 2.
+Every error that condperc raises on purpose is a :class:`CondpercError`, and
+also the built-in exception a Python user would catch for it: an argument or
+a file that is wrong is a :class:`ValueError`, a file that cannot be written
+an :class:`OSError`, a solver that did not converge a :class:`RuntimeError`,
+a missing optional backend an :class:`ImportError`.  The command line prints
+any of them as one line and exits with status 2.
+
+Examples
+--------
+>>> import condperc as cp
+>>> issubclass(cp.BackendUnavailableError, ImportError)
+True
+>>> issubclass(cp.ConvergenceError, RuntimeError)
+True
 """
 
 __all__ = [
@@ -48,12 +59,24 @@ class NetlistError(InputFileError):
     """A SPICE deck is malformed or asks for something condperc refuses to run."""
 
 
-class ConvergenceError(CondpercError):
-    """A numerical method did not reach its tolerance."""
+class ConvergenceError(CondpercError, RuntimeError):
+    """A numerical method did not reach its tolerance.
+
+    Also a :class:`RuntimeError` (the numbers were fine, the method failed);
+    still a :class:`ValueError` through :class:`CondpercError` in this
+    release, for code that caught it as one.
+    """
 
 
-class BackendUnavailableError(CondpercError):
-    """An optional backend (ngspice, PySpice, dask) is not installed."""
+class BackendUnavailableError(CondpercError, ImportError):
+    """An optional backend (ngspice, PySpice, dask, pyamg) is not installed.
+
+    Also an :class:`ImportError`, so ``except ImportError`` around an
+    optional backend catches it.
+    """
+
+    def __init__(self, *args, **kwargs):
+        ImportError.__init__(self, *args, **kwargs)
 
 
 class IllPosedFitError(CondpercError):

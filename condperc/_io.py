@@ -21,10 +21,15 @@ import contextlib
 import errno
 import os
 import secrets
+import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+from numpy.lib import format as npy
+
+from ._errors import CondpercError, InputFileError, OutputFileError
 
 __all__ = ["LOCK_NAME", "TEMPORARY_GLOB", "FolderLock", "atomic_path", "atomic_write_npz",
            "atomic_write_text", "make_folder", "npz_headers", "refuse_links"]
@@ -70,7 +75,6 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 def _cannot_write(path: Path, why) -> Exception:
     """The one-line error (an OSError too) for a file that cannot be written."""
-    from ._errors import OutputFileError
 
     if isinstance(why, OutputFileError):
         return why
@@ -117,12 +121,8 @@ def npz_headers(path: str | os.PathLike, *,
         an ``.npy`` array, a malformed header, or a declared size that the
         member does not hold (truncated, damaged) or above ``max_bytes``.
     """
-    import zipfile
-    import zlib
 
-    from numpy.lib import format as npy
 
-    from ._errors import InputFileError
 
     path = Path(path)
     out = {}
@@ -164,7 +164,6 @@ def npz_headers(path: str | os.PathLike, *,
 
 def make_folder(path: str | os.PathLike) -> Path:
     """Create ``path`` (and its parents) or raise a one-line InputFileError."""
-    from ._errors import InputFileError
 
     path = Path(path)
     try:
@@ -181,7 +180,6 @@ def refuse_links(folder: str | os.PathLike, names) -> None:
     condperc follows no link inside an output folder: a ``contacts`` folder
     that points elsewhere would have files outside the folder overwritten.
     """
-    from ._errors import InputFileError
 
     for name in names:
         path = Path(folder, name)
@@ -223,10 +221,9 @@ class FolderLock:
             os.close(fd)
 
     def _open(self, *, create: bool) -> int | None:
-        from ._errors import CondpercError
 
         try:
-            import fcntl
+            import fcntl  # lazy: POSIX only
         except ImportError:  # pragma: no cover (not POSIX)
             return None
         path = self.folder / LOCK_NAME
@@ -243,7 +240,7 @@ class FolderLock:
             os.close(fd)
             raise CondpercError(f"{self.folder}: in use by another condperc process (pid "
                                 f"{holder[:20]}); wait for it to end or choose another "
-                                "--out folder") from None
+                                "output folder") from None
         return fd
 
     def release(self) -> None:

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import tomli_w
+
 from . import physics
 from ._errors import InputFileError, ParameterError
 from ._io import atomic_write_text
@@ -306,7 +308,7 @@ class Material:
 
 #: Metals for ``preset("gold", material=...)``.  Hamaker constants are for the
 #: metal across water (the etchant).  Sources: see ``Material.source`` and
-#: shared/references.md.
+#: docs/references.md.
 MATERIALS: dict[str, Material] = {
     "Au": Material("Au", 78e9, 2.5e-19, 2.2e-8,
                    "E: bulk textbook 78-79 GPa; A (Au-water-Au): AFM, Biggs & Mulvaney 1994; "
@@ -503,7 +505,6 @@ def save_params(params: Params, path: str | os.PathLike) -> None:
 
     The file is written atomically (temporary file, then rename).
     """
-    import tomli_w
 
     text = (
         "# condperc parameters: the complete set, every value in SI (etch time in\n"

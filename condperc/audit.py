@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 from . import physics
 from ._params import preset
+from .units import format_si
 
-__all__ = ["AuditRow", "audit_dict", "paper_audit"]
+__all__ = ["AuditRow", "audit_dict", "audit_table", "paper_audit"]
 
 # The paper's printed values (arXiv:0810.3048, Sec. 2 and Sec. 4).
 PAPER_TIP_FORCE = 44e-12          # N, "44 pN"
@@ -127,3 +128,46 @@ def audit_dict() -> dict[str, float | None]:
         if row.paper is not None:
             out[f"paper_{row.key}{suffix}"] = row.paper
     return out
+
+
+def audit_table(rows=None) -> str:
+    """The audit as a plain-text table: quantity, the paper's value, the correct one, a note.
+
+    Parameters
+    ----------
+    rows : list of AuditRow, optional
+        The rows to show; default :func:`paper_audit`.
+
+    Returns
+    -------
+    str
+        A header line, a rule, and one line per row, values in SI with
+        their unit prefix (``-`` where the paper gives no value).
+
+    Raises
+    ------
+    AttributeError
+        If a row is not an :class:`AuditRow`.
+
+    See Also
+    --------
+    paper_audit : The rows.
+    audit_dict : The same values as one dictionary.
+
+    Examples
+    --------
+    >>> from condperc.audit import audit_table
+    >>> print(audit_table().splitlines()[0].split())
+    ['quantity', 'paper', 'correct', 'note']
+    """
+    def fmt(v, unit):
+        if v is None:
+            return "-"
+        return format_si(v, unit, 3) if unit else f"{v:.3g}"
+
+    head = f"{'quantity':58s} {'paper':>11s} {'correct':>11s}  note"
+    lines = [head, "-" * len(head)]
+    for r in paper_audit() if rows is None else rows:
+        lines.append(f"{r.quantity:58s} {fmt(r.paper, r.unit):>11s} "
+                     f"{fmt(r.recomputed, r.unit):>11s}  {r.note}")
+    return "\n".join(lines)

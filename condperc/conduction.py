@@ -38,6 +38,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.constants import e, h, m_e
 
 __all__ = [
     "AdhesiveContact",
@@ -94,7 +95,7 @@ def _md_zero_load(lam: float) -> float:
 
     The first gives ``A(m)``; the second is solved for ``m`` with brentq.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # lazy: keeps `import condperc` fast
 
     def radius_of(m):
         s = math.sqrt(m * m - 1.0)
@@ -191,7 +192,6 @@ def simmons_conductance(gap, area, barrier_height):
     (Simmons, J. Appl. Phys. 34, 1793, 1963, Eq. 25 at low voltage), with
     ``s`` the gap, ``A`` the area and ``phi`` the barrier height (J).
     """
-    from scipy.constants import e, h, m_e
 
     s = np.asarray(gap, dtype=float)
     root = math.sqrt(2.0 * m_e * barrier_height)
@@ -208,8 +208,7 @@ def simmons_pair_conductance(gap, radius, barrier_height):
     ``C = e^2 sqrt(2 m phi) / h^2``, ``2 kappa = 4 pi sqrt(2 m phi) / h``
     and ``E1`` the exponential integral.
     """
-    from scipy.constants import e, h, m_e
-    from scipy.special import exp1
+    from scipy.special import exp1  # lazy: keeps `import condperc` fast
 
     root = math.sqrt(2.0 * m_e * barrier_height)
     s = np.asarray(gap, dtype=float)

@@ -106,8 +106,8 @@ def _shoot(alpha: float):
     deflection along the load and the tip's position along the clamp axis,
     both over L.
     """
-    from scipy.integrate import solve_ivp
-    from scipy.optimize import brentq
+    from scipy.integrate import solve_ivp  # lazy: keeps `import condperc` fast
+    from scipy.optimize import brentq  # lazy: keeps `import condperc` fast
 
     def rhs(s, y):
         theta, kappa, _, _ = y
@@ -154,7 +154,7 @@ def elastica_deflection(load):
     (DOP853, rtol 1e-12) on 161 loads and interpolated with a monotone cubic,
     accurate to about 1e-7 relative.  Values follow Bisshopp & Drucker (1945).
     """
-    from scipy.interpolate import PchipInterpolator
+    from scipy.interpolate import PchipInterpolator  # lazy: keeps `import condperc` fast
 
     alpha, delta = _elastica_table()
     load = np.asarray(load, dtype=float)
@@ -167,7 +167,7 @@ def elastica_deflection(load):
 
 def elastica_load(deflection):
     """Inverse of :func:`elastica_deflection`: the load ``F L^2/(E I)`` for ``delta/L``."""
-    from scipy.interpolate import PchipInterpolator
+    from scipy.interpolate import PchipInterpolator  # lazy: keeps `import condperc` fast
 
     alpha, delta = _elastica_table()
     deflection = np.asarray(deflection, dtype=float)

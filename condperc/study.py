@@ -14,6 +14,8 @@ percolation values side by side.
 
 from __future__ import annotations
 
+import fnmatch
+import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -22,10 +24,18 @@ from typing import Any
 
 import numpy as np
 
-from ._errors import IllPosedFitError, ParameterError
-from ._io import atomic_write_text, make_folder
+from . import scaling
+from ._errors import CondpercError, IllPosedFitError, InputFileError, ParameterError
+from ._io import TEMPORARY_GLOB, atomic_write_text, make_folder
 from ._params import preset
-from .audit import EXACT_2D_EXPONENTS, PAPER_EXPONENTS, paper_audit
+from ._report import Report
+from ._version import __version__
+from .audit import EXACT_2D_EXPONENTS, PAPER_EXPONENTS, audit_table, paper_audit
+from .experiment import run_experiment
+from .mechanics import simulate_etch
+from .plotting import plot_fss, plot_snapshots, plot_spanning, save_figure
+from .plotting._figures import conductance_figure
+from .plotting._style import OKABE_ITO, new_axes, new_figure, note, style, time_label
 
 __all__ = ["PaperStudy", "run_paper_study"]
 
@@ -73,7 +83,6 @@ def _fit(problems, key, func, *args, **kwargs):
 
 def analyse(name: str, result) -> PresetAnalysis:
     """The paper's fits on one experiment's summary."""
-    from . import scaling
 
     s = result.summary
     n = int(s["runs"].iloc[0])
@@ -136,10 +145,7 @@ def _check_study_folder(out: Path) -> None:
     ``<model>/gold/`` with their manifest) is a user's file of the same
     name, and is refused too.
     """
-    import fnmatch
 
-    from ._errors import CondpercError, InputFileError
-    from ._io import TEMPORARY_GLOB
 
     if not out.is_dir():
         return
@@ -154,7 +160,7 @@ def _check_study_folder(out: Path) -> None:
     reports = [n for n in sorted(names) if n.startswith("report.")]
     if foreign or (reports and not ensembles):
         raise CondpercError(f"{out}: is not empty and is not a condperc paper-study folder "
-                            f"(it holds {(foreign or reports)[0]!r}); choose another --out "
+                            f"(it holds {(foreign or reports)[0]!r}); choose another output "
                             "folder")
 
 
@@ -162,7 +168,7 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                     fss_runs: int | None = None, fss_boundary: str = "free",
                     fss_t_max: float = 30.0, contact_models=CONTACT_MODELS,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
-                    client=None, progress: bool = True, force: bool = False) -> PaperStudy:
+                    client=None, progress: bool = False, force: bool = False) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
 
     Parameters
@@ -205,7 +211,6 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         ``analyses[model][preset]``, ``collapse[model]``, ``size_onsets[model]``
         and ``numbers`` (``report.json``: ``numbers[model][preset]``).
     """
-    from .experiment import run_experiment
 
     sizes = _check_study_args(runs, sizes, fss_runs)
     models = _check_models(contact_models)
@@ -230,13 +235,12 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
             res = run_experiment(preset(name, rows=size, cols=size, contact_model=m),
                                  runs=runs, rng=rng, out=model_out / name,
                                  workers=workers, client=client, progress=progress,
-                                 force=force)
+                                 figures=True, force=force)
             analyses[m][name] = analyse(name, res)
 
         collapse[m], size_onsets[m], fss_results = None, {}, {}
         times = None
         if len(sizes) >= 2:
-            from . import scaling
 
             crossings = []
             for L in sizes:
@@ -269,14 +273,12 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
 # -- figures -----------------------------------------------------------------
 
 def _savefig(fig, path: Path, caption: str):
-    from .plotting import save_figure
 
     save_figure(fig, path, caption=caption)
 
 
 def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
     """P or S against the contact probability p, with the paper's fit (its Figs. 7, 8)."""
-    from .plotting._style import OKABE_ITO, new_axes, style
 
     s = a.result.summary
     p = s["p_contact"].to_numpy()
@@ -298,7 +300,6 @@ def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
                     label=f"fit {sym} = {fit.exponent:.2f} ± {fit.exponent_err:.2f}, "
                           f"p_c = {fit.p_c:.3f}")
         elif sym == "β" and not np.any(s["p_span"] > 0):
-            from .plotting._style import note
 
             note(ax, f"no run spans by t = {s['t'].iloc[-1]:g}: nothing to fit")
         ax.set_xlabel("contact probability p (fraction of neighbour pairs)")
@@ -311,10 +312,6 @@ def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
 
 def _figures(figs: Path, model: str, analyses, fss_results, collapse):
     """The paper's figures for one contact model, in ``figs``."""
-    from .experiment._figures import conductance_figure
-    from .mechanics import simulate_etch
-    from .plotting import plot_fss, plot_snapshots, plot_spanning
-    from .plotting._style import new_figure, style
 
     # Fig. 4: a 5 x 5 array etched to t_max = 3
     small = preset("paper", rows=5, cols=5, t_max=3.0, contact_model=model)
@@ -377,7 +374,6 @@ def _figures(figs: Path, model: str, analyses, fss_results, collapse):
 
 def _models_figure(path: Path, analyses) -> None:
     """P_span, p, the largest cluster and S against t for every model, paper preset."""
-    from .plotting._style import OKABE_ITO, new_figure, style, time_label
 
     colours = {"sliding": OKABE_ITO["blue"], "welded": OKABE_ITO["vermillion"]}
     res = next(iter(analyses.values()))["paper"].result
@@ -488,10 +484,7 @@ def _side_by_side(analyses) -> tuple[list[str], list[list[str]]]:
 
 def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: str,
                   fss_t_max: float) -> None:
-    import json
 
-    from ._report import Report
-    from .cli.audit import format_table
 
     models = list(study.analyses)
     rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
@@ -502,14 +495,13 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
                   "Sliding contacts (every wire its own cantilever, contacts that stick but "
                   "slide) are the paper's model; welded contacts (every bundle one rigid "
                   "body) are the comparison. Both models run on the same wire lengths.")
-    from ._version import __version__
 
     first = next(iter(study.analyses[models[0]].values())).result
-    rep.paragraph(f"condperc {__version__}, root seed {first.seed}; each ensemble is a "
+    rep.paragraph(f"condperc {__version__}, root seed {first.rng}; each ensemble is a "
                   "resumable experiment folder beside this report (its params.toml holds "
                   "every parameter).")
     rep.heading("The paper's arithmetic")
-    rep.code(format_table(paper_audit()))
+    rep.code(audit_table(paper_audit()))
     rep.heading("The contact models side by side")
     rep.figure("figures/models.png", "P_span, p, the largest cluster and S against t, "
                "paper preset, one curve per contact model")

@@ -20,7 +20,7 @@ __all__ = ["format_si", "registry", "to_si"]
 @functools.lru_cache(maxsize=1)
 def registry():
     """The pint ``UnitRegistry`` condperc uses (created once, on first use)."""
-    import pint
+    import pint  # lazy: pint takes 0.5 s to import
 
     return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 

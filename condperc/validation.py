@@ -15,6 +15,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._params import preset
+from .circuit import ResistorNetwork, ngspice_available, solve
+from .circuit._bonds import uniform_bond_history
+from .circuit._network import build_network
+from .mechanics import simulate_etch
 
 __all__ = ["Check", "validate_circuits", "validate_mechanics"]
 
@@ -46,7 +50,6 @@ class Check:
 
 def _pair_snap(params, dt: float = 0.001, resolution: float = 0.0) -> float:
     """L at which two free, equal wires of ``params`` first touch, over L*."""
-    from .mechanics import simulate_etch
 
     pair = params.replace(rows=1, cols=2, boundary="free", length_spread=0.0,
                           v0=params.pair_snap_in_length, t_max=1.05, dt=dt,
@@ -63,7 +66,6 @@ def _rhombus(params) -> tuple[float, float, float]:
     12 and 14, and the largest relative change of the open diagonal (the
     distance of the two tips that do not touch) from t = 10 to 14.
     """
-    from .mechanics import simulate_etch
 
     square = params.replace(rows=2, cols=2, boundary="free", length_spread=0.0, t_max=14.0)
     run = simulate_etch(square, rng=0, times=[10.0, 12.0, 14.0])
@@ -102,7 +104,6 @@ def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
     contact_model : {"sliding", "welded"}
         The contact model under test (:attr:`condperc.Params.contact_model`).
     """
-    from .mechanics import simulate_etch
 
     checks = []
     label = f"[{contact_model}] "
@@ -151,9 +152,6 @@ def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
 
 def validate_circuits(*, ngspice: bool = True) -> list[Check]:
     """Hand-solvable networks, the full lattice, and Kirchhoff against ngspice."""
-    from .circuit import ResistorNetwork, ngspice_available, solve
-    from .circuit._bonds import uniform_bond_history
-    from .circuit._network import build_network
 
     checks = []
     # Wheatstone bridge g01 = 1, g02 = 2, g13 = 3, g23 = 4 and bridge g12 = 5 S: by hand,

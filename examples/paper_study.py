@@ -24,7 +24,8 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     sizes = tuple(int(s) for s in args.sizes.split(",") if s)
     study = run_paper_study(runs=args.runs, size=args.size, sizes=sizes,
-                            fss_runs=args.fss_runs, out=args.out, workers=args.workers)
+                            fss_runs=args.fss_runs, out=args.out, workers=args.workers,
+                            progress=True)
     print((study.out / "report.md").read_text(encoding="utf-8"))
 
 

@@ -29,7 +29,7 @@ def main(argv=None) -> None:
     params = cp.preset("paper", rows=args.size, cols=args.size, boundary="free",
                        t_max=args.t_max)
     result = cp.run_experiment(params, runs=args.runs, rng=1, workers=args.workers,
-                               out=args.out)
+                               out=args.out, progress=True, figures=True)
     s = result.summary
     conducting = s[s["conductance_mean_S"] > 0]
     print(s[["t", "p_span", "p_contact", "mean_size", "conductance_mean_S",

@@ -1,4 +1,4 @@
-"""Bounded inputs (issue 20, item 5): estimates refused above limits, physical ranges, echoes."""
+"""Bounded inputs: estimates refused above limits, physical ranges, echoes."""
 
 from __future__ import annotations
 

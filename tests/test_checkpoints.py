@@ -1,4 +1,4 @@
-"""Verified checkpoints (issue 20, item 4): a damaged or foreign one is reported and recomputed.
+"""Verified checkpoints: a damaged or foreign one is reported and recomputed.
 
 The reference is the same experiment run cleanly: after any damage, the
 resumed folder must hold byte-identical summary.csv and the same runs.nc
@@ -20,8 +20,8 @@ import pytest
 import xarray as xr
 
 import condperc
+from condperc._checkpoints import checkpoint_arrays
 from condperc.cli.main import main
-from condperc.experiment._checkpoints import checkpoint_arrays
 
 # 5 x 5 free arrays to t = 20: every run conducts by the end (mean G 10.8 mS)
 ARGS = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
@@ -153,8 +153,8 @@ def test_damaged_etch_state_is_reported_and_the_etch_restarts(clean, tmp_path, c
 
 def test_an_array_declaring_more_than_it_holds_is_refused_before_reading(tmp_path):
     # the header says 10^9 float64 (8e9 bytes), the member holds 64 bytes
+    from condperc._checkpoints import etch_checkpoint_problem
     from condperc._io import npz_headers
-    from condperc.experiment._checkpoints import etch_checkpoint_problem
 
     p = tmp_path / "run-00000.etch.npz"
     with zipfile.ZipFile(p, "w") as zf:

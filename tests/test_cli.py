@@ -39,7 +39,7 @@ def test_unknown_command_exits_2_in_one_line(capsys):
 def test_audit_json_keys_and_values(capsys):
     assert main(["audit", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    # design.md "Known numbers": 44 pN printed, 4.42 pN from Eq. 6; 19 nm printed,
+    # docs/model.md, "The paper audit": 44 pN printed, 4.42 pN from Eq. 6; 19 nm printed,
     # 18.8 nm recomputed; L* = 213 nm for the paper preset.
     assert data["paper_tip_force_N"] == 44e-12
     assert data["tip_force_N"] == pytest.approx(4.42e-12, rel=1e-3)

@@ -133,7 +133,7 @@ def _full_lattice(rows, cols):
 def test_physical_junctions_in_a_full_lattice(name):
     # every bond a physical junction R_c, edge links R_e + rho_MS v0 t / (pi R^2):
     # G = rows / ((cols - 1) R_c + 2 (R_e + R_w)) (Kirchhoff: no current in the
-    # vertical bonds, shared/references.md)
+    # vertical bonds, docs/references.md)
     rows, cols, t = 4, 6, 10.0
     p = cp.preset(name, rows=rows, cols=cols, junction="physical")
     hist = _full_lattice(rows, cols)

@@ -1,4 +1,4 @@
-"""Conductance at extreme ratios of resistances (issue 20, item 1).
+"""Conductance at extreme ratios of resistances.
 
 References are exact: conductances are floats, hence rationals, and the
 effective conductance of a small network is computed with

@@ -23,7 +23,7 @@ RUNS, SEED = 4, 3
 @pytest.fixture(scope="module")
 def experiment(tmp_path_factory):
     out = tmp_path_factory.mktemp("exp") / "out"
-    result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, progress=False)
+    result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, figures=True)
     return result, out
 
 
@@ -182,13 +182,24 @@ def test_refuses_a_foreign_folder(tmp_path):
         (dict(runs=1, times=[0.5, 40]), r"times: must lie in \(0, t_max = 16\]"),
         (dict(runs=1, times=[]), "times: at least one snapshot time"),
         (dict(runs=1, rng=-3), "rng: the seed must be a non-negative integer"),
-        (dict(runs=1, rng=np.random.default_rng(1)), "rng: an ensemble needs an integer seed"),
+        (dict(runs=1, rng="1"), "rng: expected None, a non-negative integer"),
     ],
 )
 def test_bad_arguments(tmp_path, kwargs, message):
     with pytest.raises(cp.ParameterError, match=message):
         cp.run_experiment(PARAMS, out=tmp_path / "never", progress=False, **kwargs)
     assert not (tmp_path / "never").exists()
+
+
+def test_a_generator_seeds_the_ensemble_and_the_result_records_its_root():
+    # SPEC 7: a Generator is accepted; the root it gives is recorded, and
+    # repeats the ensemble as an integer seed
+    a = cp.run_experiment(PARAMS, runs=2, rng=np.random.default_rng(5), times=[1.0, 2.0])
+    again = cp.run_experiment(PARAMS, runs=2, rng=np.random.default_rng(5), times=[1.0, 2.0])
+    b = cp.run_experiment(PARAMS, runs=2, rng=a.rng, times=[1.0, 2.0])
+    assert a.rng == again.rng
+    xr.testing.assert_identical(a.dataset, b.dataset)
+    assert isinstance(a.rng, int) and a.rng >= 0
 
 
 def test_two_workers_give_the_serial_numbers(experiment):
@@ -267,7 +278,7 @@ def test_run_files_reach_the_disk_before_they_count(tmp_path, monkeypatch):
 
 @pytest.mark.ngspice
 def test_ngspice_backend_gives_the_kirchhoff_numbers(experiment):
-    # issue 5: the backends agree to 1e-9 relative; here inside whole experiments
+    # the backends agree to 1e-9 relative; here inside whole experiments
     result, _ = experiment
     ng = cp.run_experiment(PARAMS, runs=2, rng=SEED, backend="ngspice", progress=False)
     g_ng = ng.dataset["conductance_S"].values
@@ -294,10 +305,10 @@ def test_an_interrupted_etch_resumes_inside_the_run(tmp_path, monkeypatch):
     # a run of hours (10^6 wires) keeps its etch's state in runs/run-K.etch.npz:
     # interrupted in the middle of run 0 (step 150 of 320), the experiment run
     # again goes on from there and ends with the uninterrupted numbers
-    from condperc.experiment import _engine
+    from condperc.experiment import _task
     from condperc.mechanics import _run
 
-    monkeypatch.setattr(_engine, "CHECKPOINT_INTERVAL", 0.0)  # a checkpoint every step
+    monkeypatch.setattr(_task, "CHECKPOINT_INTERVAL", 0.0)  # a checkpoint every step
     whole = cp.run_experiment(PARAMS, runs=2, rng=SEED, progress=False)
     original, calls = _run._advance, []
 
@@ -318,3 +329,31 @@ def test_an_interrupted_etch_resumes_inside_the_run(tmp_path, monkeypatch):
     assert len(calls) == (320 - 150) + 320  # run 0 from its checkpoint, run 1 whole
     xr.testing.assert_identical(resumed.dataset, whole.dataset)
     assert not list(out.rglob("*.etch.npz")) and not list(out.rglob(".*.tmp*"))
+
+
+def test_the_old_seed_name_warns_and_still_answers(experiment):
+    # ExperimentResult.seed was renamed rng (docs/api-conventions.md): one release of warnings
+    result, _ = experiment
+    with pytest.warns(DeprecationWarning, match=r"ExperimentResult.seed is deprecated.*use "
+                                                r"ExperimentResult.rng"):
+        assert result.seed == result.rng == SEED
+    with pytest.warns(DeprecationWarning, match=r"ExperimentResult\(seed=...\)"):
+        old = cp.ExperimentResult(result.params, seed=7, times=result.times,
+                                  dataset=result.dataset, summary=result.summary)
+    assert old.rng == 7
+
+
+def test_run_one_takes_keywords_and_warns_for_the_old_positional_form():
+    params = PARAMS.replace(t_max=3.0)
+    seed = np.random.SeedSequence(11)
+    new = cp.experiment.run_one(params, k=2, rng=seed, times=[2.0, 3.0])
+    with pytest.warns(DeprecationWarning, match="positional options"):
+        old = cp.experiment.run_one(params, seed, [2.0, 3.0], 2)
+    with pytest.warns(DeprecationWarning, match=r"run_one\(seed=...\)"):
+        aliased = cp.experiment.run_one(params, k=2, seed=seed, times=[2.0, 3.0])
+    assert new.k == old.k == aliased.k == 2
+    for name in new.values:
+        np.testing.assert_array_equal(old.values[name], new.values[name])
+        np.testing.assert_array_equal(aliased.values[name], new.values[name])
+    with pytest.raises(cp.ParameterError, match="k: must be a non-negative run index"):
+        cp.experiment.run_one(params, rng=1, times=[2.0])

@@ -40,8 +40,8 @@ def test_exported_op_deck_resolves_to_the_stored_conductance(folder, tmp_path, c
 
 @pytest.mark.ngspice
 def test_exported_transient_deck_gives_the_stored_current(folder, tmp_path):
+    from condperc._record import open_result_run
     from condperc.circuit import ngspice_transient
-    from condperc.experiment._output import open_result_run
 
     run, params, rng = open_result_run(folder, 1)
     with xr.open_dataset(folder / "runs.nc") as ds:
@@ -49,7 +49,7 @@ def test_exported_transient_deck_gives_the_stored_current(folder, tmp_path):
         times = ds["t"].values
     snap, current = ngspice_transient(run, params, times, rng=rng)
     np.testing.assert_allclose(snap, times)
-    # issue 5: the transient I(t) equals bias * G(t) of the Kirchhoff backend to 1e-6
+    # the transient I(t) equals bias * G(t) of the Kirchhoff backend to 1e-6
     np.testing.assert_allclose(current, stored, rtol=1e-6,
                                atol=1e-6 * np.abs(stored).max())
 

@@ -1,4 +1,4 @@
-"""Faults end in one line and exit status 2, with nothing half-written (issue 20, item 7).
+"""Faults end in one line and exit status 2, with nothing half-written.
 
 Covered here: a closed stdout pipe, an empty --out, netlist -o to paths
 that cannot be written (missing folder, a file as folder, a folder as the

@@ -1,4 +1,4 @@
-"""Output folders keep what they hold (issue 20, item 3): fewer runs, foreign files, links."""
+"""Output folders keep what they hold: fewer runs, foreign files, links."""
 
 from __future__ import annotations
 

@@ -30,7 +30,7 @@ def test_paper_v0_puts_onset_in_the_etch():
 
 @pytest.mark.parametrize("material", ["Au", "Ag", "Ni", "Co", "nickel"])
 def test_material_presets_keep_the_dimensionless_schedule(material):
-    # The clumping depends on lambda = C L^4 / (E I g0^3.5) alone (design.md), so a
+    # The clumping depends on lambda = C L^4 / (E I g0^3.5) alone (docs/model.md), so a
     # material preset matched to the paper's onset has the same lambda at every t.
     paper = cp.preset("paper")
     mat = cp.preset("gold", material=material)
@@ -43,7 +43,7 @@ def test_material_presets_keep_the_dimensionless_schedule(material):
 
 
 def test_gold_preset_values():
-    # E = 78 GPa, A = 2.5e-19 J (Biggs & Mulvaney 1994); L* = 535 nm (design.md),
+    # E = 78 GPa, A = 2.5e-19 J (Biggs & Mulvaney 1994); L* = 535 nm (docs/model.md),
     # so v0 = 50 nm * 535 / 213 = 125.7 nm per unit.
     g = cp.preset("gold")
     assert (g.youngs_modulus, g.hamaker, g.material) == (78e9, 2.5e-19, "Au")

@@ -12,14 +12,14 @@ from condperc.cli.main import main
 
 def snap_in_length(radius, wall_gap, youngs_modulus, hamaker):
     """L*^4 = 3 E I g_s^3.5 / (5 C), I = pi R^4 / 4, C = A sqrt(R) / 16, g_s = 5 d / 7
-    (design.md, "Analytic results"), written out here independently of condperc.physics."""
+    (docs/model.md, "Two analytic results"), written out here independently of condperc.physics."""
     second_moment = math.pi * radius**4 / 4
     c = hamaker * math.sqrt(radius) / 16
     return (3 * youngs_modulus * second_moment * (5 * wall_gap / 7) ** 3.5 / (5 * c)) ** 0.25
 
 
 def lattice_length(radius, wall_gap, youngs_modulus, hamaker):
-    """L_lat^4 = 3 E I d^3.5 / (10 C) (design.md)."""
+    """L_lat^4 = 3 E I d^3.5 / (10 C) (docs/model.md)."""
     second_moment = math.pi * radius**4 / 4
     c = hamaker * math.sqrt(radius) / 16
     return (3 * youngs_modulus * second_moment * wall_gap**3.5 / (10 * c)) ** 0.25
@@ -38,7 +38,7 @@ def test_every_parameter_is_listed_with_unit_range_and_meaning(capsys):
     for f in dataclasses.fields(cp.Params):
         assert f.name in lines, f.name
         assert f.metadata["doc"][:40] in lines[f.name]
-    # values in SI with a prefix, in the paper preset (design.md's parameter table)
+    # values in SI with a prefix, in the paper preset (docs/model.md)
     assert re.search(r"^radius\s+20 nm\s+m\s+\[1e-10, 1e-05\] m\s+wire radius R", out, re.M)
     assert re.search(r"^youngs_modulus\s+78 MPa\s+Pa", out, re.M)
     assert re.search(r"^hamaker\s+1e-20 J\s+J", out, re.M)
@@ -52,7 +52,7 @@ def test_derived_lengths_and_when_the_etch_reaches_them(capsys):
     p = cp.preset("paper")
     lstar = snap_in_length(p.radius, p.wall_gap, p.youngs_modulus, p.hamaker)
     llat = lattice_length(p.radius, p.wall_gap, p.youngs_modulus, p.hamaker)
-    assert f"{lstar * 1e9:.4g} nm" == "212.8 nm"  # design.md: 213 nm
+    assert f"{lstar * 1e9:.4g} nm" == "212.8 nm"  # docs/model.md: 213 nm
     # the longest wire is exposed by v0 t, the shortest by 0.85 v0 t
     assert (f"L* (pair snap-in)            212.8 nm: longest wire at t = "
             f"{lstar / 50e-9:.4g}, shortest at t = {lstar / (0.85 * 50e-9):.4g}") in out
@@ -74,7 +74,7 @@ def test_etch_rate_puts_seconds_beside_t(capsys):
 
 
 def test_gold_preset_same_onset_time_other_length(capsys):
-    # E = 78 GPa, A = 2.5e-19 J: L* = 535 nm (design.md); v0 is matched so that the
+    # E = 78 GPa, A = 2.5e-19 J: L* = 535 nm (docs/model.md); v0 is matched so that the
     # longest wire reaches it at the same t as in the paper preset
     _, out, _ = run(capsys, "--preset", "gold")
     g = cp.preset("gold")

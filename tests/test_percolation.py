@@ -155,8 +155,13 @@ def test_periodic_wrap_pairs_are_bonds_and_spanning_is_nan():
     assert per.p_contact == 1 / 24 and per.n_clusters == 11
     assert math.isnan(per.spans) and math.isnan(per.strength)
     assert cluster_stats([[0, 3]], 3, 4).p_contact == 0.0
-    assert len(lattice_bonds(3, 4, periodic=True)) == 24
-    assert {frozenset(p) for p in lattice_bonds(3, 4, periodic=True).tolist()} == (
+    assert len(lattice_bonds(3, 4, boundary="periodic")) == 24
+    with pytest.warns(DeprecationWarning, match=r"lattice_bonds\(periodic=...\) is deprecated"):
+        old = lattice_bonds(3, 4, periodic=True)
+    np.testing.assert_array_equal(old, lattice_bonds(3, 4, boundary="periodic"))
+    with pytest.warns(DeprecationWarning):
+        np.testing.assert_array_equal(lattice_bonds(3, 4, periodic=False), lattice_bonds(3, 4))
+    assert {frozenset(p) for p in lattice_bonds(3, 4, boundary="periodic").tolist()} == (
         lattice_pairs_reference(3, 4, periodic=True)
     )
 

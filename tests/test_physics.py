@@ -1,4 +1,4 @@
-"""The closed-form physics against references.md (shared/references.md)."""
+"""The closed-form physics against docs/references.md."""
 
 import math
 
@@ -40,7 +40,7 @@ def test_force_is_minus_energy_derivative():
 
 def test_cantilever_deflection_paper_example():
     # F L^3 / (3 E I) with F = 4.42 pN and the paper's E = 7.8e7 Pa: 18.8 nm
-    # (the paper prints 19 nm; design.md "Known numbers").
+    # (the paper prints 19 nm; docs/model.md, "The paper audit").
     f = physics.tip_force(G0, L, R, A_PAPER)
     assert physics.cantilever_deflection(f, L, R, E_PAPER) == pytest.approx(18.79e-9, rel=1e-3)
     # I = pi R^4 / 4, k = 3 E I / L^3
@@ -52,9 +52,9 @@ def test_cantilever_deflection_paper_example():
 @pytest.mark.parametrize(
     "youngs_modulus, hamaker, expected",
     [
-        (7.8e7, 1e-20, 213e-9),    # paper's constants as printed (design.md)
-        (78e9, 1e-20, 1196e-9),    # corrected modulus (design.md)
-        (78e9, 2.5e-19, 535e-9),   # corrected modulus and Au-water-Au Hamaker (design.md)
+        (7.8e7, 1e-20, 213e-9),    # paper's constants as printed (docs/model.md)
+        (78e9, 1e-20, 1196e-9),    # corrected modulus (docs/model.md)
+        (78e9, 2.5e-19, 535e-9),   # corrected modulus and Au-water-Au Hamaker (docs/model.md)
     ],
 )
 def test_pair_snap_in_length(youngs_modulus, hamaker, expected):
@@ -64,7 +64,7 @@ def test_pair_snap_in_length(youngs_modulus, hamaker, expected):
 
 def test_pair_snap_in_is_a_tangency():
     # At L*, each tip has moved x = g0/7 and the force balance k x = C L / g^2.5
-    # is tangent: k = 5 C L / g^3.5 with g = 5 g0 / 7 (references.md derivation).
+    # is tangent: k = 5 C L / g^3.5 with g = 5 g0 / 7 (docs/references.md derivation).
     ls = physics.pair_snap_in_length(R, G0, E_PAPER, A_PAPER)
     k = physics.cantilever_stiffness(ls, R, E_PAPER)
     c = physics.force_constant(R, A_PAPER)
@@ -74,7 +74,7 @@ def test_pair_snap_in_is_a_tangency():
 
 
 def test_lattice_instability_ratio():
-    # L_lat / L* = (7/5)^(7/8) / 2^(1/4) = 1.1288 (design.md: 1.13).
+    # L_lat / L* = (7/5)^(7/8) / 2^(1/4) = 1.1288 (docs/model.md: 1.13).
     ratio = (physics.lattice_instability_length(R, G0, E_PAPER, A_PAPER)
              / physics.pair_snap_in_length(R, G0, E_PAPER, A_PAPER))
     assert ratio == pytest.approx((7 / 5) ** (7 / 8) / 2 ** 0.25, rel=1e-12)

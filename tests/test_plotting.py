@@ -34,7 +34,7 @@ STILL = cp.preset("paper", rows=5, cols=5)
 @pytest.fixture(scope="module")
 def experiment(tmp_path_factory):
     out = tmp_path_factory.mktemp("plot") / "free"
-    result = cp.run_experiment(CONDUCTS, runs=4, rng=3, out=out, progress=False)
+    result = cp.run_experiment(CONDUCTS, runs=4, rng=3, out=out, figures=True)
     return result, out
 
 

@@ -16,7 +16,7 @@ def bonds():
 
 def test_contact_history_repr_is_one_line(bonds):
     assert repr(bonds) == (f"ContactHistory(12x12, {len(bonds.contacts)} contacts, "
-                           "t = 0.2..0.6, free)")
+                           "t = 0.2..0.6, rigid)")
 
 
 def test_etch_run_repr_names_convergence():
@@ -60,7 +60,7 @@ def test_circuit_solution_repr_and_per_resistor_table(bonds):
 def test_experiment_result_repr_and_tables(tmp_path):
     params = cp.preset("paper", rows=4, cols=4, t_max=4.0)
     res = cp.run_experiment(params, runs=2, rng=1, progress=False)
-    assert repr(res) == ("ExperimentResult(2 runs of 4x4 rigid, t = 1..4, seed 1, "
+    assert repr(res) == ("ExperimentResult(2 runs of 4x4 rigid, t = 1..4, rng 1, "
                          "P_span(4) = 0.00, mean G = 0 S)")
     df = res.to_dataframe()
     assert df.index.names == ["run", "t"] and len(df) == 2 * 4

@@ -2,7 +2,7 @@
 
 Each synthetic curve is generated from the model with stated parameters;
 the fits must return them (exactly for noiseless data, within the reported
-errors for noisy data).  Exact exponents: references.md (β = 5/36,
+errors for noisy data).  Exact exponents: docs/references.md (β = 5/36,
 γ = 43/18, ν = 4/3, α = -2/3, δ = 91/5, Δ = 91/36).
 """
 
@@ -156,7 +156,7 @@ def test_fit_gamma_ill_posed_and_bad_input():
 
 
 def test_scaling_relations_exact_2d():
-    # references.md: α = -2/3, ν = 4/3, δ = 91/5, Δ = 91/36 from β = 5/36, γ = 43/18.
+    # docs/references.md: α = -2/3, ν = 4/3, δ = 91/5, Δ = 91/36 from β = 5/36, γ = 43/18.
     r = scaling_relations(5 / 36, 43 / 18)
     assert r.gap == pytest.approx(91 / 36, rel=1e-14)
     assert r.alpha == pytest.approx(-2 / 3, rel=1e-14)

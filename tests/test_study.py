@@ -35,7 +35,7 @@ def test_report_files(study):
 
 def test_report_sets_the_paper_beside_the_exact_values(study):
     text = (study / "report.md").read_text()
-    # the paper's values (Silverberg 2008, Sec. 4) and exact 2D percolation (references.md)
+    # the paper's values (Silverberg 2008, Sec. 4) and exact 2D percolation (docs/references.md)
     for paper_value in ("| β | 2.1 |", "| γ | 0.57 |", "| Δ | 2.7 |", "| α | -2.8 |",
                         "| ν | 2.4 |", "| δ | 1.3 |", "| t_c (onset fit) | 4 |"):
         assert paper_value in text
@@ -74,7 +74,7 @@ def test_models_side_by_side_on_the_same_lengths(study):
 
 
 def test_gold_and_paper_presets_clump_identically(study):
-    # Same lambda(t) (design.md): the gold preset is the paper preset on the same
+    # Same lambda(t) (docs/model.md): the gold preset is the paper preset on the same
     # etch-time axis, so the percolation statistics agree run for run.
     import xarray as xr
 

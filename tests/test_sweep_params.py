@@ -1,4 +1,4 @@
-"""A sweep point is what ``condperc run`` builds from the same preset and settings (issue 20, item 2)."""
+"""A sweep point is what ``condperc run`` builds from the same preset and settings."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """``condperc validate percolation``: exact 2D percolation values recovered.
 
-Exact values (references.md): p_c = 1/2 (Sykes & Essam 1964), crossing
+Exact values (docs/references.md): p_c = 1/2 (Sykes & Essam 1964), crossing
 probability 1/2 at p_c on L x (L+1) (self-duality), ν = 4/3, β = 5/36,
 γ = 43/18 (den Nijs 1979, Nienhuis 1982), so β/ν = 5/48 and γ/ν = 43/24.
 The quick run (L = 16..128, 300 samples each) must find each within 3 of

@@ -2,7 +2,17 @@
 
 from __future__ import annotations
 
-from .._errors import ParameterError
+import argparse
+import math
+import os
+import stat
+
+import numpy as np
+
+from .._errors import InputFileError, ParameterError
+from .._params import load_params
+from ..experiment._budget import parse_bytes
+from ..experiment._sweep import point_params
 
 
 def add_param_arguments(parser) -> None:
@@ -35,7 +45,6 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
 
 def params_from_args(args):
     """The :class:`~condperc.Params` that ``--preset``, ``--config`` and ``--set`` describe."""
-    from ..experiment._sweep import point_params
 
     return point_params(base_from_args(args), parse_overrides(args.overrides))
 
@@ -47,7 +56,6 @@ def base_from_args(args):
     :func:`condperc.experiment._sweep.point_params`, so a sweep point is
     what ``run`` builds from the same preset and settings.
     """
-    from .._params import load_params
 
     if args.config:
         if args.preset:
@@ -64,10 +72,7 @@ MAX_CONFIG_BYTES = 1 << 20
 
 def _check_config_file(path: str) -> None:
     """Refuse a --config that is not a regular file of reasonable size (``/dev/zero``)."""
-    import os
-    import stat
 
-    from .._errors import InputFileError
 
     try:
         info = os.stat(path)
@@ -86,7 +91,6 @@ def _int_at_least(minimum: int, name: str):
     """An argparse type: an integer >= ``minimum``."""
 
     def convert(text: str) -> int:
-        import argparse
 
         try:
             value = int(text)
@@ -102,7 +106,6 @@ def _int_at_least(minimum: int, name: str):
 
 def non_empty_path(text: str) -> str:
     """An argparse type: a non-empty path (``--out ""`` is refused before any work)."""
-    import argparse
 
     if not text.strip():
         raise argparse.ArgumentTypeError(f"expected a path, got {text!r}")
@@ -113,9 +116,7 @@ def non_empty_path(text: str) -> str:
 
 def memory_size(text: str) -> float:
     """An argparse type: a memory size such as ``16GiB`` or ``500MB``, in bytes."""
-    import argparse
 
-    from ..experiment._budget import parse_bytes
 
     try:
         return parse_bytes(text)
@@ -134,10 +135,7 @@ def etch_times(text: str):
     (to 1e-9 of a step).  The items are merged, sorted, and equal times kept
     once.  Returns a float64 array.
     """
-    import argparse
-    import math
 
-    import numpy as np
 
     def number(item: str) -> float:
         try:

@@ -11,7 +11,18 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
+
+import numpy as np
+
+from .. import labdata
+from .._errors import InputFileError, ParameterError
+from .._io import atomic_write_text as atomic_write
+from ..labdata import ModelCurve
+from ..labdata._read import _read_curve
+from ..plotting._style import plain
+from ..units import format_si, to_si
 
 HELP = "compare a measured current-versus-time curve with an experiment's model curve"
 
@@ -39,7 +50,6 @@ def _positive(what: str, unit: str):
 
 
 def _volts(text: str) -> float:
-    from ..units import to_si
 
     try:
         value = to_si(text, "V", name="--bias")
@@ -110,7 +120,6 @@ def add_arguments(parser):
 
 
 def _pm(v, e, unit):
-    from ..units import format_si
 
     s = format_si(v, unit) if unit else f"{v:.5g}"
     if e == e:  # not NaN
@@ -119,7 +128,6 @@ def _pm(v, e, unit):
 
 
 def _table(result, etch_rate_nm_s=None) -> str:
-    from ..units import format_si
 
     g = result.quantity == "conductance"
     sym = "G" if g else "I"
@@ -204,12 +212,7 @@ def _parallel_line(result) -> str:
 
 
 def run(args) -> int:
-    import warnings
 
-    from .. import labdata
-    from .._errors import InputFileError, ParameterError
-    from .._io import atomic_write_text as atomic_write
-    from ..labdata._read import _read_curve
 
     # everything that can fail on the user's input happens before anything is written
     if args.columns is not None and (args.time_col or args.current_col):
@@ -296,9 +299,7 @@ MIN_LEVELS = 10
 
 def _model(folder, band: str, choice: str):
     """The model curve for ``--model-times``, and a note when ``finest`` fell back."""
-    import numpy as np
 
-    from ..labdata import ModelCurve
 
     if choice != "finest":
         return ModelCurve.from_folder(folder, band=band, times=choice), None
@@ -324,7 +325,6 @@ def _title(result, poor) -> str | None:
         extra.append(f"FIT FAILED: {result.failure.split(';')[0]}")
     if not extra:
         return None
-    from ..plotting._style import plain
 
     c = result.curve
     name = plain(c.source.name) if c.source is not None else "lab curve"

@@ -12,9 +12,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
+import re
 import sys
 
-from .._errors import CondpercError
+from .._errors import CondpercError, ParameterError
 from .._version import __version__
 
 # Subcommands, in the order ``--help`` lists them.
@@ -62,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, module in _available_commands():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+        p.set_defaults(_run=module.run, _parser=p)
     return parser
 
 
@@ -82,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     except CondpercError as exc:
         if args.traceback:
             raise
-        print(f"condperc {args.command}: error: {_printable(str(exc))}", file=sys.stderr)
+        message = as_flags(str(exc), args._parser, leading=isinstance(exc, ParameterError))
+        print(f"condperc {args.command}: error: {_printable(message)}", file=sys.stderr)
         return 2
     except MemoryError as exc:  # e.g. a damaged file declaring a huge array
         if args.traceback:
@@ -96,6 +99,41 @@ def main(argv: list[str] | None = None) -> int:
         if not _caused_by_interrupt(exc):
             raise
         return _interrupted(args.command, None)
+
+
+#: ``name=value`` in a library message: an argument and the value to give it.
+_ASSIGNMENT = re.compile(r"\b([a-z][a-z0-9_]*)=(True|\.\.\.|[\w.+-]+)")
+
+
+def as_flags(message: str, parser: argparse.ArgumentParser, *, leading: bool = True) -> str:
+    """A library message with the command's flags in place of the arguments it names.
+
+    The library speaks of its own arguments (``runs: must be ...``, ``pass
+    force=True``, ``raise with max_memory=...``), never of command-line
+    flags; at the command line the same words name the flag of the same
+    destination (``--runs: must be ...``, ``pass --force``, ``raise with
+    --max-memory ...``).  ``leading``: also translate a leading ``name:``
+    (for argument errors only, where it names an argument, not a path).
+    """
+    options = {a.dest: a for a in parser._actions if a.option_strings}
+
+    def flag(action) -> str:
+        long = [o for o in action.option_strings if o.startswith("--")]
+        return (long or action.option_strings)[0]
+
+    def assignment(m):
+        action = options.get(m.group(1))
+        if action is None:
+            return m.group(0)
+        if action.nargs == 0:  # a switch such as --force
+            return flag(action) if m.group(2) == "True" else m.group(0)
+        return f"{flag(action)} {m.group(2)}"
+
+    if leading:
+        head = re.match(r"([a-z][a-z0-9_]*):", message)
+        if head and head.group(1) in options:
+            message = flag(options[head.group(1)]) + message[head.end(1):]
+    return _ASSIGNMENT.sub(assignment, message)
 
 
 def _caused_by_interrupt(exc: BaseException) -> bool:
@@ -140,7 +178,6 @@ def _reader_gone() -> int:
     stdout is pointed at /dev/null so that the interpreter's last flush at
     exit does not raise again; the status is the shell's for SIGPIPE.
     """
-    import os
 
     try:
         devnull = os.open(os.devnull, os.O_WRONLY)

@@ -9,6 +9,15 @@ draws are used, so solving the deck gives the conductance stored in
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
+from .._errors import CondpercError
+from .._io import atomic_write_text
+from .._params import preset
+from .._record import open_result_run
+from ..circuit import build_network, layout_decks, write_netlist, write_transient_netlist
+from ..mechanics import load_run
 from ._common import non_empty_path
 
 HELP = "write the SPICE deck of a saved etch run or of run K of an experiment folder"
@@ -28,11 +37,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import math
-    from pathlib import Path
 
-    from .._errors import CondpercError
-    from ..circuit import build_network, write_netlist, write_transient_netlist
 
     if not args.transient and args.t is None:
         raise CondpercError("--t: an etch time is needed (or give --transient)")
@@ -42,7 +47,6 @@ def run(args) -> int:
         raise CondpercError(f"--bias: must be finite and non-zero, got {args.bias}")
     rng = None
     if Path(args.run_file).is_dir():
-        from ..experiment._output import open_result_run
 
         if args.run is None:
             raise CondpercError("--run: give the run index K of the experiment folder")
@@ -50,12 +54,10 @@ def run(args) -> int:
     else:
         if args.run is not None:
             raise CondpercError("--run: only with an experiment folder")
-        from ..mechanics import load_run
 
         history = load_run(args.run_file)
         params = getattr(history, "params", None)
     if params is None:
-        from .._params import preset
 
         params = preset("paper")
     if args.t is not None and not 0 <= args.t <= params.t_max:
@@ -69,8 +71,6 @@ def run(args) -> int:
         path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)
         print(f"wrote {path}: transient deck of {len(history.contacts)} contacts")
     elif params.electrodes != "edges":
-        from .._io import atomic_write_text
-        from ..circuit import layout_decks
 
         # one deck per current configuration, each with its sense nodes
         out = Path(args.output)

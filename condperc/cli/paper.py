@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+from pathlib import Path
+
+from .._io import TEMPORARY_GLOB, FolderLock
+from ..study import run_paper_study
 from ._common import non_empty_path, non_negative_int, positive_int
 
 HELP = "reproduce the paper's study (Figs. 4-8, exponents) and write a report"
 
 
 def _sizes(text: str):
-    import argparse
 
     try:
         sizes = tuple(int(s) for s in text.split(",") if s.strip())
@@ -48,9 +53,7 @@ def _clean_temporaries(out) -> None:
     experiments' own subfolders clean themselves).  The figures are in
     ``figures/`` and one subfolder per contact model.
     """
-    import contextlib
 
-    from .._io import TEMPORARY_GLOB
 
     figures = out / "figures"
     models = [d for d in figures.iterdir() if d.is_dir() and not d.is_symlink()]
@@ -61,11 +64,7 @@ def _clean_temporaries(out) -> None:
 
 
 def run(args) -> int:
-    import contextlib
-    from pathlib import Path
 
-    from .._io import FolderLock
-    from ..study import run_paper_study
 
     out = Path(args.out)
     # a report folder the study wrote before (it has figures/): one process at a time,

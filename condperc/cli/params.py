@@ -10,8 +10,15 @@ the complete parameter set as a file that ``--config`` reads back.
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 
+import tomli_w
+
+from .._params import _range_text
+from ..circuit import contact_resistance_quantiles, wire_resistivity
+from ..conduction import adhesive_contact
+from ..units import format_si
 from ._common import add_param_arguments, params_from_args
 
 HELP = "list every parameter (value, SI unit, range, meaning) and the lengths they imply"
@@ -31,7 +38,6 @@ _PREFIXED = ("m", "Pa", "ohm", "V")
 
 
 def _value(value, unit: str) -> str:
-    from ..units import format_si
 
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -50,7 +56,6 @@ def _seconds(value: float) -> str:
 
 def parameter_rows(params) -> list[tuple[str, str, str, str, str]]:
     """(name, value, SI unit, range, meaning) for every field of ``params``."""
-    from .._params import _range_text
 
     v0_nm = params.v0 * 1e9
     rows = []
@@ -70,7 +75,6 @@ def parameter_rows(params) -> list[tuple[str, str, str, str, str]]:
 
 def derived_rows(params) -> list[tuple[str, str]]:
     """The lengths the parameters imply, and when the etch reaches them."""
-    from ..units import format_si
 
     v0 = params.v0
     shortest = 1.0 - params.length_spread
@@ -104,14 +108,10 @@ def derived_rows(params) -> list[tuple[str, str]]:
 
 def _electrical_rows(params) -> list[tuple[str, str]]:
     """The per-contact resistance distribution and the wires' resistance."""
-    import math
 
-    from ..circuit import contact_resistance_quantiles, wire_resistivity
-    from ..units import format_si
 
     q05, q50, q95 = contact_resistance_quantiles(params)
     if params.junction == "physical":
-        from ..conduction import adhesive_contact
 
         c = adhesive_contact(params)
         text = (f"{format_si(q50, 'ohm', 4)} every contact ({c.regime}, Tabor mu = "
@@ -159,7 +159,6 @@ def format_table(params) -> str:
 def run(args) -> int:
     params = params_from_args(args)
     if args.toml:
-        import tomli_w
 
         print("# condperc parameters: the complete set, every value in SI (etch time in\n"
               "# the model's units).  Read back with condperc.load_params or --config.")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..plotting import write_report
+
 HELP = "write DIR/report.html: figures inline, summary, parameters, version and seed"
 
 
@@ -13,7 +15,6 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from ..plotting import write_report
 
     path = write_report(args.folder, out=args.out, redraw=args.redraw)
     print(f"report: {path}")

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
+from .._errors import BackendUnavailableError, ParameterError
+from ..experiment import run_experiment
+from ..units import format_si
 from ._common import (
     add_param_arguments,
     etch_times,
@@ -40,7 +44,6 @@ def add_arguments(parser):
 
 def _sheet(row) -> str:
     """The mean sheet conductance of a summary row, in S/sq (a summary without it: '-')."""
-    from ..units import format_si
 
     value = getattr(row, "sheet_conductance_mean_S_sq", None)
     return "-" if value is None else format_si(value, "S", 3) + "/sq"
@@ -48,7 +51,6 @@ def _sheet(row) -> str:
 
 def summary_table(summary) -> str:
     """The summary as printed: with a ``time (s)`` column when it has ``time_s``."""
-    from ..units import format_si
 
     seconds = "time_s" in summary
     head = (f"{'t':>5s} " + (f"{'time (s)':>9s} " if seconds else "")
@@ -68,7 +70,6 @@ def summary_table(summary) -> str:
 
 def kept_runs(out, runs: int) -> str:
     """What an interrupted experiment left in ``out``: its finished runs, to resume from."""
-    from pathlib import Path
 
     folder = Path(out)
     finished = sum(1 for p in folder.glob("runs/run-[0-9][0-9][0-9][0-9][0-9].npz")
@@ -80,10 +81,9 @@ def kept_runs(out, runs: int) -> str:
 def _client(address):
     if address is None:
         return None
-    from .._errors import BackendUnavailableError
 
     try:
-        from dask.distributed import Client
+        from dask.distributed import Client  # optional dependency
     except ImportError:
         raise BackendUnavailableError(
             "--scheduler needs dask.distributed: pip install 'condperc[distributed]'") from None
@@ -96,11 +96,9 @@ def _client(address):
 
 
 def run(args) -> int:
-    from ..experiment import run_experiment
 
     params = params_from_args(args)
     if args.times is not None and args.times[-1] > params.t_max:
-        from .._errors import ParameterError
 
         last = f"{args.times[-1]:g}"
         raise ParameterError(f"--times: {last} is beyond t_max = {params.t_max:g}; "

@@ -6,6 +6,7 @@ import json
 import math
 
 from .._errors import CondpercError
+from ..circuit import read_netlist, solve_netlist
 
 HELP = "solve a SPICE resistor deck: conductance, source current and voltage"
 
@@ -20,7 +21,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..circuit import read_netlist, solve_netlist
 
     deck = read_netlist(args.file)
     sol = solve_netlist(deck, backend=args.backend, ngspice_mode=args.ngspice_mode)

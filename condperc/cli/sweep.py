@@ -2,7 +2,18 @@
 
 from __future__ import annotations
 
-from ._common import memory_size, non_empty_path, non_negative_int, positive_int
+from .._errors import ParameterError
+from ..experiment import run_sweep
+from ..experiment._sweep import sweep_points
+from ._common import (
+    base_from_args,
+    memory_size,
+    non_empty_path,
+    non_negative_int,
+    positive_int,
+    split_assignments,
+)
+from .run import _client
 
 HELP = "run the experiment for every combination of --set key=v1,v2,... values"
 
@@ -27,8 +38,6 @@ def add_arguments(parser):
 
 
 def parse_grid(items):
-    from .._errors import ParameterError
-    from ._common import split_assignments
 
     grid = {}
     for key, values in split_assignments(items, "KEY=V1,V2,...").items():
@@ -40,13 +49,9 @@ def parse_grid(items):
 
 
 def run(args) -> int:
-    from ..experiment import run_sweep
-    from ._common import base_from_args
-    from .run import _client
 
     base = base_from_args(args)
     grid = parse_grid(args.grid)
-    from ..experiment._sweep import sweep_points
 
     sweep_points(base, grid)  # validate every point before anything is written
     client = _client(args.scheduler)

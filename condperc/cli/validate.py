@@ -13,6 +13,11 @@ from __future__ import annotations
 import json
 import math
 
+from .._errors import CondpercError
+from ..circuit import conductance_exponent as measure
+from ..percolation import validate_bond_percolation
+from ..validation import validate_circuits, validate_mechanics
+
 HELP = "run the analysis on problems with exact answers (percolation: p_c, ν, β/ν, γ/ν)"
 
 #: Sizes and samples of the full and the quick (test) run.
@@ -78,7 +83,6 @@ def add_arguments(parser) -> None:
 
 
 def _omega(text: str) -> float | None:
-    from .._errors import CondpercError  # light; kept local like the other imports
 
     if text.strip().lower() == "none":
         return None
@@ -97,15 +101,12 @@ def run(args) -> int:
 
 def conductance_exponent(sizes, samples: int, *, rng) -> dict:
     """t/ν at p_c from :func:`condperc.circuit.conductance_exponent`."""
-    from ..circuit import conductance_exponent as measure
 
     res = measure(list(sizes), int(samples), rng=rng)
     return {"t_over_nu": float(res.t_over_nu), "t_over_nu_err": float(res.t_over_nu_err)}
 
 
 def _percolation(args) -> int:
-    from .._errors import CondpercError
-    from ..percolation import validate_bond_percolation
 
     mode = QUICK if args.quick else FULL
     sizes = tuple(args.sizes) if args.sizes else mode["sizes"]
@@ -242,14 +243,12 @@ def _checks(name: str, checks, args) -> int:
 
 
 def _mechanics(args) -> int:
-    from ..validation import validate_mechanics
 
     models = ("sliding", "welded") if args.contact_model == "both" else (args.contact_model,)
     return _checks("mechanics", [c for m in models for c in validate_mechanics(m)], args)
 
 
 def _circuits(args) -> int:
-    from ..validation import validate_circuits
 
     return _checks("circuits", validate_circuits(), args)
 

@@ -6,9 +6,11 @@ Dask cluster), checkpoints it in an output folder, and returns an
 pandas ``summary`` per etch time.
 """
 
-from ._engine import VARIABLES, ExperimentResult, RunRecord, default_times, run_experiment, run_one
+from .._record import VARIABLES, ExperimentResult, RunRecord, default_times
+from ._engine import run_experiment
 from ._output import wilson_interval
 from ._sweep import run_sweep, sweep_points
+from ._task import run_one
 
 __all__ = ["VARIABLES", "ExperimentResult", "RunRecord", "default_times", "run_experiment",
            "run_one", "run_sweep", "sweep_points", "wilson_interval"]

@@ -102,13 +102,13 @@ def parse_bytes(text: str) -> float:
     """Bytes from ``"16 GiB"``, ``"500MB"``, ``"32G"`` (binary prefixes), or a plain number."""
     m = _SIZE.match(str(text))
     if not m:
-        raise ParameterError(f"--max-memory: expected a size such as 16GiB, got "
+        raise ParameterError(f"max_memory: expected a size such as 16GiB, got "
                              f"{str(text)[:40]!r}")
     value, unit = float(m.group(1)), (m.group(2) or "B").upper()
     power = "BKMGT".index(unit[0])
     size = value * (1024.0 if "I" in unit or len(unit) == 1 else 1000.0) ** power
     if not math.isfinite(size) or size <= 0:
-        raise ParameterError(f"--max-memory: must be positive, got {text!r}")
+        raise ParameterError(f"max_memory: must be positive, got {text!r}")
     return size
 
 
@@ -133,7 +133,7 @@ def check_budget(params, runs: int, n_times: int, workers: int | None = None, *,
         raise ParameterError(
             f"the experiment needs ~{format_bytes(b.memory)} ({params.rows} x {params.cols} "
             f"wires, {b.steps:.3g} steps, {runs} runs); limit {format_bytes(limit)}; "
-            "raise with --max-memory")
+            "raise with max_memory=...")
     if b.wire_steps > MAX_WIRE_STEPS:
         raise ParameterError(
             f"the experiment is ~{b.wire_steps:.3g} wire-steps (~{b.cpu_seconds / 86400:.3g} "

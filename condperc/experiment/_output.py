@@ -31,6 +31,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checkpoints import (
+    checkpoint_arrays,
+    etch_checkpoint_problem,
+    file_sha256,
+    read_checkpoint,
+    run_seed_text,
+)
 from .._errors import CondpercError, InputFileError
 from .._io import (
     LOCK_NAME,
@@ -43,22 +50,16 @@ from .._io import (
     refuse_links,
 )
 from .._params import Params, save_params
+from .._record import MANIFEST, SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
 from .._version import __version__
-from ._checkpoints import (
-    checkpoint_arrays,
-    contacts_hash,
-    etch_checkpoint_problem,
-    file_sha256,
-    read_checkpoint,
-    run_seed_text,
-)
-from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
+from ..circuit import contact_resistance_quantiles, sheet_factor, wire_resistivity
+from ..mechanics import load_run
+from ..plotting._figures import draw_all
 
 _LOG = logging.getLogger("condperc")
 
 __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_interval"]
 
-MANIFEST = "manifest.json"
 #: What condperc writes in an output folder (none of them may be a symbolic link).
 OWN_NAMES = (MANIFEST, "params.toml", "summary.csv", "runs.nc", "contacts", "runs", "figures")
 
@@ -137,7 +138,7 @@ class RunStore:
             diff = _first_difference(old.get("identity", {}), identity)
             raise CondpercError(
                 f"{path}: holds an experiment with other settings ({diff}); "
-                "choose another --out folder"
+                "choose another output folder"
             )
         stored = old.get("runs") if old is not None else None
         if (not force and isinstance(stored, int) and not isinstance(stored, bool)
@@ -145,8 +146,8 @@ class RunStore:
             finished = sum(1 for _ in path.glob("runs/run-[0-9][0-9][0-9][0-9][0-9].npz"))
             raise CondpercError(
                 f"{path}: holds an experiment of {stored} runs ({finished} finished); "
-                f"--runs {runs} would replace its summary, runs.nc and figures by those of "
-                f"{runs} (give --force to do that, or choose another --out folder)")
+                f"runs={runs} would replace its summary, runs.nc and figures by those of "
+                f"{runs} (pass force=True to do that, or choose another output folder)")
 
     @staticmethod
     def _inspect(path: Path) -> dict | None:
@@ -237,8 +238,6 @@ class RunStore:
             rec.values, rec.k, self._seed_text(rec.k), file_sha256(contacts)))
 
     def load_run(self, k: int):
-        from ..mechanics import load_run
-
         p = self.contacts_path(k)
         return load_run(p) if p.exists() else None
 
@@ -250,8 +249,6 @@ class RunStore:
         with atomic_path(self.path / "runs.nc") as tmp:
             result.dataset.to_netcdf(tmp)
         if figures:
-            from ._figures import draw_all
-
             draw_all(result, self.path / "figures")
 
 
@@ -270,7 +267,7 @@ def _first_difference(old: dict, new: dict) -> str:
 def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root, times,
                  backend: str):
     """An xarray Dataset over (run, t) from per-run values."""
-    import xarray as xr
+    import xarray as xr  # lazy: keeps `import condperc` fast
 
     ks = sorted(records)
     data_vars = {}
@@ -280,8 +277,6 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     for name, (unit, doc) in SIZE_VARIABLES.items():
         arr = np.stack([records[k][name] for k in ks])
         data_vars[name] = (("run", "t", "size_bin"), arr, {"units": unit, "long_name": doc})
-    from ..circuit import sheet_factor
-
     # G per square: G (cols - 1) / rows for the bus bars (circuit.sheet_factor)
     data_vars["sheet_conductance_S_sq"] = (
         ("run", "t"), data_vars["conductance_S"][1] * sheet_factor(params),
@@ -289,8 +284,6 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
                                         "squares between the electrodes"})
     attrs = {f"param_{k}": (int(v) if isinstance(v, bool) else v)
              for k, v in params.to_dict().items()}
-    from ..circuit import contact_resistance_quantiles, wire_resistivity
-
     # the per-contact resistance distribution the runs drew from, and the wires' resistivity
     q05, q50, q95 = (float(x) for x in contact_resistance_quantiles(params))
     attrs.update(contact_resistance_q05_ohm=q05, contact_resistance_median_ohm=q50,
@@ -330,13 +323,11 @@ def make_summary(ds, params: Params):
     wire's) and, when ``params.etch_rate`` is set, ``time_s`` (t v0 /
     etch_rate, seconds since the etch began).
     """
-    import pandas as pd
+    import pandas as pd  # lazy: keeps `import condperc` fast
 
     n = ds.sizes["run"]
     spans = ds["spans"].values.astype(float)
     lo, hi = wilson_interval(spans.sum(axis=0), n)
-    from ..circuit import sheet_factor
-
     g = ds["conductance_S"].values
     sheet = sheet_factor(params)
     cur = ds["current_A"].values
@@ -365,38 +356,3 @@ def make_summary(ds, params: Params):
         out["time_s"] = t * (params.v0 / params.etch_rate)
     return out
 
-
-def open_result_run(folder, k: int):
-    """Run ``k`` of a finished experiment folder, for re-solving or exporting it.
-
-    Returns ``(run, params, circuit_rng)``: the :class:`EtchRun`, the
-    experiment's parameters, and a Generator that redraws the run's contact
-    resistances exactly as the experiment drew them.
-    """
-    from ..mechanics import load_run
-    from ._seeds import circuit_seed
-
-    folder = Path(folder)
-    manifest = folder / MANIFEST
-    try:
-        info = json.loads(manifest.read_text(encoding="utf-8"))["identity"]
-    except FileNotFoundError:
-        raise InputFileError(f"{folder}: not a condperc result folder (no {MANIFEST})") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InputFileError(f"{manifest}: unreadable manifest ({exc})") from None
-    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
-        raise CondpercError(f"--run: must be a non-negative run index, got {k!r}")
-    path = folder / "contacts" / f"run-{k:05d}.npz"
-    if not path.exists():
-        raise InputFileError(f"{folder}: has no run {k} (no {path.name})")
-    stats = folder / "runs" / path.name
-    recorded = contacts_hash(stats) if stats.is_file() else None
-    if recorded is None or path.is_symlink() or recorded != file_sha256(path):
-        raise InputFileError(f"{path}: not verified by {stats.name} (damaged, changed or "
-                             "unfinished); run the experiment on the folder again to "
-                             "compute it again")
-    from .._params import params_from_dict
-
-    params = params_from_dict(info["params"])
-    seed = np.random.SeedSequence(int(info["seed"]), spawn_key=(*info["spawn_key"], k))
-    return load_run(path), params, np.random.default_rng(circuit_seed(seed))

@@ -6,13 +6,23 @@ index in ``todo``; the numbers depend only on each run's seed.
 
 from __future__ import annotations
 
+import ctypes
+import multiprocessing as mp
+import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from .._errors import BackendUnavailableError, CondpercError
-from ._engine import RunRecord, run_one
+from .._record import RunRecord
+from ._task import run_one
 
 __all__ = ["execute"]
 
@@ -23,8 +33,6 @@ STEP_PROGRESS_MIN = 10_000
 
 
 def _progress_bar(total: int, initial: int, enabled: bool):
-    from tqdm.auto import tqdm
-
     return tqdm(total=total, initial=initial, desc="etch runs", unit="run",
                 disable=not enabled, file=sys.stderr, dynamic_ncols=True)
 
@@ -45,8 +53,8 @@ def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
         elif workers is None or workers == 1 or len(todo) <= 1:
             steps = progress and params.n_wires >= STEP_PROGRESS_MIN
             for k in todo:
-                rec = run_one(params, seeds[k], times, k, backend, progress=steps,
-                              checkpoint=checkpoints.get(k))
+                rec = run_one(params, k=k, rng=seeds[k], times=times, backend=backend,
+                              progress=steps, checkpoint=checkpoints.get(k))
                 bar.update(1)
                 yield rec
         else:
@@ -64,14 +72,7 @@ def _exit_with_parent(parent: int) -> None:
     every second.  Without this a worker deep in an etch of hours would run
     on after its parent was killed, with no one to take its result.
     """
-    import os
-    import signal
-    import threading
-    import time
-
     try:
-        import ctypes
-
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
     except (OSError, AttributeError):  # pragma: no cover (not Linux)
@@ -89,17 +90,13 @@ def _exit_with_parent(parent: int) -> None:
 
 
 def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
-    import multiprocessing as mp
-    import os
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
-
     # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent,
                              initargs=(os.getpid(),)) as pool:
-        pending = {pool.submit(run_one, params, seeds[k], times, k, backend, False,
-                               checkpoints.get(k)) for k in todo}
+        pending = {pool.submit(run_one, params, k=k, rng=seeds[k], times=times,
+                               backend=backend, checkpoint=checkpoints.get(k))
+                   for k in todo}
         try:
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -120,14 +117,14 @@ def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
 
 
 def _dask(client, params, seeds, times, todo, backend, bar):
-    try:
-        from dask.distributed import as_completed
+    try:  # dask is an optional extra, imported only for a Dask client
+        from dask.distributed import as_completed  # optional dependency
     except ImportError:  # pragma: no cover - dask is an extra
         raise BackendUnavailableError(
             "dask.distributed is not installed: pip install 'condperc[distributed]'"
         ) from None
-    futures = [client.submit(run_one, params, seeds[k], times, k, backend, pure=False)
-               for k in todo]
+    futures = [client.submit(run_one, params, k=k, rng=seeds[k], times=times, backend=backend,
+                             pure=False) for k in todo]
     try:
         for fut in as_completed(futures):
             rec = fut.result()

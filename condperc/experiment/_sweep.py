@@ -10,8 +10,20 @@ import os
 import re
 from pathlib import Path
 
-from .._errors import ParameterError
+from .._errors import CondpercError, InputFileError, ParameterError
+from .._io import (
+    LOCK_NAME,
+    TEMPORARY_GLOB,
+    FolderLock,
+    atomic_path,
+    atomic_write_text,
+    make_folder,
+    refuse_links,
+)
 from .._params import Params, preset
+from .._record import check_times
+from .._seeds import root_seed_sequence
+from ._budget import check_budget
 from ._engine import run_experiment
 
 __all__ = ["point_params", "run_sweep", "sweep_points"]
@@ -42,7 +54,7 @@ def point_params(base: Params | str, changes: dict) -> Params:
         return preset(base, **changes)
     if "material" in changes:
         raise ParameterError("material: changing it on a parameter file would change only the "
-                             "label; use --preset gold --set material=...")
+                             "label; start from a preset name (base='gold') and put material in the grid")
     return base.replace(**changes) if changes else base
 
 
@@ -54,7 +66,7 @@ def sweep_points(base: Params | str, grid: dict[str, list]) -> list[tuple[dict, 
     :func:`itertools.product` over the keys as given.
     """
     if not grid:
-        raise ParameterError("sweep: give at least one --set key=v1,v2,...")
+        raise ParameterError("grid: give at least one parameter with its values")
     for key, values in grid.items():
         if not values:
             raise ParameterError(f"{key}: the sweep needs at least one value")
@@ -83,9 +95,6 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
     another sweep would get a table of other points.  Links are not
     followed (see :func:`condperc._io.refuse_links`).
     """
-    from .._errors import CondpercError, InputFileError
-    from .._io import LOCK_NAME, TEMPORARY_GLOB, FolderLock, refuse_links
-
     try:
         if out.exists() and not out.is_dir():
             raise InputFileError(f"{out}: exists and is not a folder")
@@ -103,12 +112,12 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
                                      f"({' '.join(str(exc).split())})") from None
             if not isinstance(old, dict) or old.get("identity") != identity:
                 raise CondpercError(f"{out}: holds a sweep with other settings; "
-                                    "choose another --out folder")
+                                    "choose another output folder")
             return True
         if any(p.name != LOCK_NAME and not fnmatch.fnmatch(p.name, TEMPORARY_GLOB)
                for p in out.iterdir()):
             raise CondpercError(f"{out}: is not empty and is not a condperc sweep folder "
-                                f"(no {SWEEP_MANIFEST}); choose another --out folder")
+                                f"(no {SWEEP_MANIFEST}); choose another output folder")
     except OSError as exc:
         raise InputFileError(f"{out}: cannot read the output folder "
                              f"({exc.strerror or exc})") from None
@@ -116,8 +125,6 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
 
 
 def _sweep_identity(base, grid, rng, backend) -> dict:
-    from ._seeds import root_seed_sequence
-
     root = root_seed_sequence(rng)
     return dict(base=base if isinstance(base, str) else base.to_dict(),
                 grid={k: [str(v) for v in vals] for k, vals in grid.items()},
@@ -126,7 +133,7 @@ def _sweep_identity(base, grid, rng, backend) -> dict:
 
 def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
               out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
-              progress: bool = True, figures: bool = False, force: bool = False,
+              progress: bool = False, figures: bool = False, force: bool = False,
               max_memory: float | None = None):
     """Run one experiment per grid point; return the combined summary table.
 
@@ -141,15 +148,10 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     folder as this sweep's (a folder with other files, or of another
     sweep, is refused).  ``force``, ``max_memory``: as for :func:`run_experiment`.
     """
-    from .._io import TEMPORARY_GLOB, FolderLock, atomic_path, atomic_write_text, make_folder
-
     points = sweep_points(base, grid)
     out = Path(out)
     folders = [_folder_name(index, changes) for index, (changes, _) in enumerate(points)]
     identity = _sweep_identity(base, grid, rng, backend)
-    from ._budget import check_budget
-    from ._engine import check_times
-
     for _, params in points:  # every point within the limits, before anything is written
         check_budget(params, int(runs), len(check_times(None, params)), workers,
                      max_memory=max_memory)
@@ -170,7 +172,7 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
 
 
 def _run_points(points, folders, out, **kw):
-    import pandas as pd
+    import pandas as pd  # lazy: keeps `import condperc` fast
 
     frames = []
     for (changes, params), folder in zip(points, folders, strict=True):

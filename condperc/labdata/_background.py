@@ -108,7 +108,7 @@ def fit_background(curve: LabCurve, model, *, check: bool = True, **options) -> 
     the uncertainty of the background is in the errors of τ, t0 and a.
     The background is constant: a drifting baseline is not modelled.
     """
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
 
     model = as_model(model, band=options.get("band", "auto"),
                      band_k=options.get("band_k", 1.0))

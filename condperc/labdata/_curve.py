@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputFileError, ParameterError
+from ..units import registry
 
 __all__ = ["MIN_POINTS", "AssumedUnitWarning", "LabCurve", "LabDataWarning"]
 
@@ -132,9 +133,8 @@ class LabCurve:
 
 def _factor(unit: str, si: str, column: str, where: str) -> float:
     """Multiplier from ``unit`` to the SI unit ``si``, or InputFileError."""
-    import pint
+    import pint  # lazy: pint takes 0.5 s to import
 
-    from ..units import registry
 
     ureg = registry()
     text = unit.strip().replace("μ", "u").replace("µ", "u")  # Greek mu, micro sign

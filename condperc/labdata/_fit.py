@@ -15,12 +15,14 @@ against a lab curve.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._errors import IllPosedFitError, ParameterError
+from ..units import to_si
 from ._curve import LabCurve
 from ._model import ModelCurve, ScaledModel, as_model
 from ._onset import _starts, estimate_noise, lab_onset
@@ -434,9 +436,8 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     >>> held.fixed, abs(held.current_scale - 2.5) < 3 * held.current_scale_err
     (('time_scale_s',), True)
     """
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
 
-    from ..units import to_si
 
     _check_common(curve, noise_k, min_run)
     if loss not in LOSSES:
@@ -612,7 +613,6 @@ def _failure(r2: float, x: np.ndarray, err: np.ndarray, free: np.ndarray,
 
 def _at_model_bias(curve: LabCurve, model: ModelCurve, bias_V: float | None) -> LabCurve:
     """The lab conductance I/V times the model's bias: G_lab on the model's current axis."""
-    import dataclasses
 
     if model.bias_voltage is None:
         raise IllPosedFitError(f"{model.source}: the model's bias is unknown (no "
@@ -677,7 +677,6 @@ def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: floa
     >>> [round(t, 6) for t in scaled.time_range_s]  # snapshots 1 and 13, in lab seconds
     [25.0, 325.0]
     """
-    from ..units import to_si
 
     rate = to_si(etch_rate, "m/s", name="etch_rate")
     if not (math.isfinite(rate) and rate > 0):

@@ -19,7 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import InputFileError, ParameterError
+from .._errors import CondpercError, InputFileError, ParameterError
+from .._params import load_params
+from .._record import open_result_run
+from ..circuit import conductance_history
 
 __all__ = ["ModelCurve", "ScaledModel", "as_model"]
 
@@ -128,7 +131,7 @@ class ModelCurve:
             raise InputFileError(f"{where}: the band's low edge exceeds its high edge")
         for name, a in arrays.items():
             object.__setattr__(self, name, a)
-        from scipy.interpolate import PchipInterpolator
+        from scipy.interpolate import PchipInterpolator  # lazy: keeps `import condperc` fast
 
         t = arrays["t"]
         interp = tuple(PchipInterpolator(t, arrays[k], extrapolate=False)
@@ -252,7 +255,7 @@ class ModelCurve:
         if not summary_path.is_file():
             raise InputFileError(f"{summary_path}: no such file (is {folder} an output "
                                  "folder of condperc run?)")
-        import pandas as pd
+        import pandas as pd  # lazy: keeps `import condperc` fast
 
         try:
             summary = pd.read_csv(summary_path)
@@ -261,7 +264,7 @@ class ModelCurve:
         dataset = None
         nc = folder / "runs.nc"
         if nc.is_file():
-            import xarray as xr
+            import xarray as xr  # lazy: keeps `import condperc` fast
 
             try:
                 with xr.open_dataset(nc) as ds:
@@ -271,7 +274,6 @@ class ModelCurve:
         params = None
         toml = folder / "params.toml"
         if toml.is_file():
-            from .._params import load_params
 
             params = load_params(toml)
         if isinstance(times, str) and times == "snapshots":
@@ -321,9 +323,6 @@ class ModelCurve:
 
 def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float):
     """The model curve of a result folder with every run re-solved at ``times``."""
-    from .._errors import CondpercError
-    from ..circuit import conductance_history
-    from ..experiment._output import open_result_run
 
     if band not in _BANDS:
         raise ParameterError(f"band: must be one of {', '.join(_BANDS)}, got {band!r}")

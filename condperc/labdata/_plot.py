@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from ..plotting import plot_lab_fit, plot_lab_residuals, save_figure
+from ..plotting._style import new_figure, style
 from ._fit import LabFit
 
 __all__ = ["plot_overlay", "plot_residuals", "save_figures"]
@@ -26,8 +28,6 @@ def plot_overlay(fit: LabFit, *, title: str | None = None, log: bool | None = No
         One panel with a linear (False) or log (True) current axis; default
         (None) both side by side, so the baseline before the onset shows.
     """
-    from ..plotting import plot_lab_fit
-    from ..plotting._style import new_figure, style
 
     with style():
         fig = new_figure(2.0 if log is None else 1.0, 0.85)
@@ -44,7 +44,6 @@ def plot_overlay(fit: LabFit, *, title: str | None = None, log: bool | None = No
 
 def plot_residuals(fit: LabFit, *, title: str | None = None):
     """Residuals I_lab − I_model, as a :class:`matplotlib.figure.Figure`."""
-    from ..plotting import plot_lab_residuals
 
     return plot_lab_residuals(fit, title=title).figure
 
@@ -66,7 +65,6 @@ def save_figures(fit: LabFit, folder: str | os.PathLike, *, title: str | None = 
     place, with a one-line caption in its metadata.  Returns the paths by
     name.
     """
-    from ..plotting import save_figure
 
     curve = "G-t curve (G = I/V)" if fit.quantity == "conductance" else "I-t curve"
     figs = {"overlay.png": (plot_overlay(fit, title=title),

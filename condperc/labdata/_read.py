@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 import warnings
 from pathlib import Path
 
@@ -156,7 +157,6 @@ def _names_columns(cells: list[str], wanted: list[str]) -> bool:
 
 
 def _read_text(path: Path) -> str:
-    import stat
 
     try:
         info = path.stat()
@@ -261,7 +261,7 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
         seconds, amperes and volts are assumed.
     LabDataWarning
         Once, counting the rows that were out of order (sorted), held an
-        instrument's overflow or no-reading marker (|x| >= 9.9e37,
+        instrument's overflow or no-reading marker (``|x| >= 9.9e37``,
         ``OVERFLOW``, ``Inf``), had a missing value (empty, ``NaN``), or
         repeated an earlier time (dropped; the first occurrence of a time is
         kept), with the line numbers of the dropped rows.

@@ -16,14 +16,16 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from .._errors import CondpercError
+from ..scaling import fit_collapse, fit_power_law
 from ._history import history_stats
 from ._random import random_bond_history
 
 __all__ = ["EXACT_2D", "BondPercolationValidation", "validate_bond_percolation"]
 
-#: Exact 2D bond-percolation values (square lattice); see references.md.
+#: Exact 2D bond-percolation values (square lattice); see docs/references.md.
 EXACT_2D = {
     "p_c": 0.5,  # Sykes & Essam 1964; Kesten 1980
     "crossing_at_pc": 0.5,  # L x (L+1), self-duality (Bollobás & Riordan 2006)
@@ -213,9 +215,7 @@ def validate_bond_percolation(
     :func:`random_bond_history` then :func:`history_stats` at the
     ``n_points`` bond fractions.  Cost O(samples · Σ L²).
     """
-    from tqdm.auto import tqdm
 
-    from ..scaling import fit_collapse, fit_power_law
 
     sizes = _check_sizes(sizes)
     for name, v, lo in (("samples", samples, 2), ("n_points", n_points, 5)):

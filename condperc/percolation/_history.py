@@ -8,6 +8,7 @@ import numpy as np
 
 from .._errors import CondpercError
 from .._history import ContactHistory
+from ._kernels import sweep
 from ._random import n_lattice_bonds
 from ._stats import ClusterStats
 from ._validation import check_history, check_times
@@ -84,13 +85,13 @@ class HistoryStats:
 
     def to_dataframe(self):
         """A :class:`pandas.DataFrame`, one row per time: ``t`` and each statistic."""
-        import pandas as pd
+        import pandas as pd  # lazy: keeps `import condperc` fast
 
         return pd.DataFrame({"t": self.times, **{c: getattr(self, c) for c in self._COLUMNS}})
 
     def to_xarray(self):
         """An :class:`xarray.Dataset` of the statistics over dimension ``t``."""
-        import xarray as xr
+        import xarray as xr  # lazy: keeps `import condperc` fast
 
         return xr.Dataset({c: ("t", np.asarray(getattr(self, c))) for c in self._COLUMNS},
                           coords={"t": ("t", self.times, {"long_name": "etch time"})},
@@ -212,7 +213,6 @@ def history_stats(history: ContactHistory, times=None) -> HistoryStats:
     rows, cols = history.rows, history.cols
     periodic = history.boundary == "periodic"
     c = history.contacts
-    from ._kernels import sweep  # numba, imported on first use
 
     order = np.argsort(t, kind="stable")
     stops = np.searchsorted(c.t_on, t[order], side="right").astype(np.int64)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._deprecation import warn_deprecated
 from .._errors import CondpercError
 from .._history import ContactHistory, Contacts
 from ._validation import check_boundary, check_shape, check_times
@@ -22,15 +23,19 @@ def n_lattice_bonds(rows: int, cols: int, periodic: bool) -> int:
     return rows * ring(cols) + cols * ring(rows)
 
 
-def lattice_bonds(rows: int, cols: int, *, periodic: bool = False) -> np.ndarray:
+def lattice_bonds(rows: int, cols: int, *, boundary: str = "rigid",
+                  periodic: bool | None = None) -> np.ndarray:
     """The nearest-neighbour pairs of a ``rows x cols`` square lattice.
 
     Parameters
     ----------
     rows, cols : int
         Lattice size; site ``(r, c)`` is ``r*cols + c``.
+    boundary : {"rigid", "free", "periodic"}, optional
+        ``"periodic"`` adds the wrap-around pairs (each distinct pair
+        once); ``"rigid"`` and ``"free"`` give the same lattice.
     periodic : bool, optional
-        Add the wrap-around pairs (each distinct pair once).
+        Deprecated: ``periodic=True`` is ``boundary="periodic"``.
 
     Returns
     -------
@@ -38,7 +43,35 @@ def lattice_bonds(rows: int, cols: int, *, periodic: bool = False) -> np.ndarray
         Pairs ``(a, b)`` with ``a < b``: the horizontal bonds row by row,
         then the vertical bonds; ``B = rows*(cols-1) + cols*(rows-1)`` when
         not periodic.
+
+    Raises
+    ------
+    CondpercError
+        If ``rows``, ``cols`` or ``boundary`` is invalid.
+
+    See Also
+    --------
+    random_bond_history : These bonds, each with a random formation time.
+    cluster_stats : Statistics of a subset of them.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> cp.percolation.lattice_bonds(2, 3)
+    array([[0, 1],
+           [1, 2],
+           [3, 4],
+           [4, 5],
+           [0, 3],
+           [1, 4],
+           [2, 5]])
+    >>> len(cp.percolation.lattice_bonds(3, 4, boundary="periodic"))
+    24
     """
+    if periodic is not None:
+        warn_deprecated("lattice_bonds(periodic=...)", "lattice_bonds(boundary='periodic')")
+        boundary = "periodic" if periodic else "rigid"
+    periodic = check_boundary(boundary) == "periodic"
     rows, cols = check_shape(rows, cols)
     site = np.arange(rows * cols, dtype=np.int64).reshape(rows, cols)
     pairs = [
@@ -58,7 +91,7 @@ def random_bond_history(
     *,
     rng=None,
     times=None,
-    boundary: str = "free",
+    boundary: str = "rigid",
 ) -> ContactHistory:
     """A contact history whose snapshot at time p is bond percolation at p.
 
@@ -77,12 +110,15 @@ def random_bond_history(
         Source of randomness (keyword only).
     times : array_like of float, optional
         Snapshot times stored in the history; default 101 points from 0 to 1.
-    boundary : {"free", "rigid", "periodic"}, optional
-        ``"periodic"`` includes the wrap-around bonds.
+    boundary : {"rigid", "free", "periodic"}, optional
+        ``"periodic"`` includes the wrap-around bonds; ``"rigid"`` (the
+        default, as everywhere) and ``"free"`` give the same lattice and
+        differ only in the label the history carries.
 
     Returns
     -------
     ContactHistory
+        Its contacts are the lattice bonds, in order of formation.
 
     Raises
     ------
@@ -107,7 +143,7 @@ def random_bond_history(
     except (TypeError, ValueError) as exc:
         raise CondpercError(f"rng: not a seed or Generator ({exc})") from None
     t = np.linspace(0.0, 1.0, 101) if times is None else check_times(times)
-    bonds = lattice_bonds(rows, cols, periodic=boundary == "periodic")
+    bonds = lattice_bonds(rows, cols, boundary=boundary)
     t_on = rng.random(len(bonds))
     order = np.argsort(t_on, kind="stable")
     contacts = Contacts(bonds[order, 0], bonds[order, 1], t_on[order])

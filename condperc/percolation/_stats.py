@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import sweep
 from ._random import n_lattice_bonds
 from ._validation import check_boundary, check_edges, check_shape
 
@@ -121,7 +122,6 @@ def cluster_stats(edges, rows: int, cols: int, *, boundary: str = "rigid") -> Cl
     rows, cols = check_shape(rows, cols)
     periodic = check_boundary(boundary) == "periodic"
     e = check_edges(edges, rows * cols)
-    from ._kernels import sweep  # numba, imported on first use
 
     i, j = e[:, 0].copy(), e[:, 1].copy()
     # Read-only like the arrays of a ContactHistory: one compiled signature.

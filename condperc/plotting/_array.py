@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .._errors import CondpercError
 from ._data import as_run
@@ -22,8 +24,6 @@ ELECTRODE = OKABE_ITO["yellow"]
 
 def _components(run, t: float) -> np.ndarray:
     """Cluster label of every wire at ``t`` (connected components of the contacts)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
 
     e = run.edges(t)
     n = run.n_wires
@@ -69,7 +69,7 @@ def _segments(run, x: np.ndarray, e: np.ndarray) -> np.ndarray:
 
 def _frame(ax, run, *, electrodes: bool, scale_bar: bool) -> None:
     """Electrodes beside the first and last columns, a scale bar below, limits and aspect."""
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Rectangle  # lazy: matplotlib loads with the first figure
 
     pitch = run.params.pitch * 1e9
     radius = run.params.radius * 1e9
@@ -113,7 +113,9 @@ def wire_colours(run) -> np.ndarray:
 
 def draw_wires(ax, run, x: np.ndarray, colours) -> None:
     """The tips as circles of the wire radius at positions ``x`` (nm)."""
-    from matplotlib.collections import EllipseCollection
+    from matplotlib.collections import (
+        EllipseCollection,  # lazy: matplotlib loads with the first figure
+    )
 
     n = run.n_wires
     d = 2 * run.params.radius * 1e9
@@ -124,8 +126,8 @@ def draw_wires(ax, run, x: np.ndarray, colours) -> None:
 
 def legend_handles(run, *, spanning: bool, largest: bool, electrodes: bool = True):
     """Legend entries for what :func:`plot_array` draws."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
+    from matplotlib.lines import Line2D  # lazy: matplotlib loads with the first figure
+    from matplotlib.patches import Patch  # lazy: matplotlib loads with the first figure
 
     def dot(colour, label):
         return Line2D([], [], ls="none", marker="o", ms=5, mfc=colour, mec="none", label=label)
@@ -184,7 +186,9 @@ def plot_array(data, t: float | None = None, *, ax=None, run: int | None = None,
     CondpercError
         If the run has no tip positions or ``t`` is not a snapshot time.
     """
-    from matplotlib.collections import LineCollection
+    from matplotlib.collections import (
+        LineCollection,  # lazy: matplotlib loads with the first figure
+    )
 
     r, index = as_run(data, run)
     t = float(r.times[-1]) if t is None else float(t)

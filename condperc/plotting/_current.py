@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from .._errors import CondpercError
+from .._record import open_result_run
+from ..circuit import build_network, solve
 from ._array import _frame, _segments, draw_wires, wire_colours
 from ._data import as_run
 from ._style import SEQUENTIAL, new_figure, note, si_format, si_log_axis, style
@@ -36,8 +40,6 @@ def contact_currents(run, t: float, *, params=None, rng=None, network=None, solu
         islands.
     network, solution
     """
-    from ..circuit import build_network, solve
-
     if network is None:
         network = build_network(run, t, params, rng=rng)
     if solution is None:
@@ -89,14 +91,12 @@ def plot_current_map(data, t: float | None = None, *, ax=None, run: int | None =
     -------
     matplotlib.axes.Axes
     """
-    import os
-
-    from matplotlib.collections import LineCollection
-    from matplotlib.colors import LogNorm
+    from matplotlib.collections import (
+        LineCollection,  # lazy: matplotlib loads with the first figure
+    )
+    from matplotlib.colors import LogNorm  # lazy: matplotlib loads with the first figure
 
     if rng is None and isinstance(data, (str, os.PathLike)):
-        from ..experiment._output import open_result_run
-
         index = 0 if run is None else run
         r, params_run, rng = open_result_run(data, index)
         params = params or params_run

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._errors import CondpercError, IllPosedFitError
+from .._params import _ADDED_FIELDS, params_from_dict
+from ..scaling import fit_onset
 from ._data import as_result
 from ._style import (
     OKABE_ITO,
@@ -75,7 +78,6 @@ def _params_from_attrs(attrs):
     keys = {k[len("param_"):]: v for k, v in attrs.items() if k.startswith("param_")}
     if not keys:
         return None
-    from .._params import _ADDED_FIELDS, params_from_dict
 
     try:
         # a dataset written before a field existed means its old behaviour
@@ -132,7 +134,9 @@ def plot_conductance(data, *, ax=None, log: bool = False, current: bool = True,
     (t = 13) when the etch goes beyond it.  When no run conducts at any
     time, the figure says so instead of drawing a flat line.
     """
-    from matplotlib.collections import LineCollection
+    from matplotlib.collections import (
+        LineCollection,  # lazy: matplotlib loads with the first figure
+    )
 
     e = _ensemble(data)
     t, g = e.t, e.conductance
@@ -244,7 +248,6 @@ def onset_fit_problem(fit, t, P) -> str | None:
 
 
 def _fit_onset(t, P, runs):
-    from ..scaling import fit_onset
 
     sigma = np.sqrt(np.maximum(P * (1 - P), 1.0 / runs) / runs)
     try:
@@ -333,7 +336,7 @@ def plot_cluster_sizes(data, *, ax=None, **style_kw):
     -------
     matplotlib.axes.Axes
     """
-    import matplotlib
+    import matplotlib  # lazy: matplotlib loads with the first figure
 
     e = _ensemble(data)
     if "size_fraction" not in e.dataset:
@@ -364,7 +367,6 @@ def plot_cluster_sizes(data, *, ax=None, **style_kw):
 
 def _sizes(data) -> dict[int, Any]:
     """{L: ExperimentResult} from a dict of results or folders, or a study folder."""
-    from pathlib import Path
 
     if isinstance(data, (str, os.PathLike)):
         folder = Path(data)

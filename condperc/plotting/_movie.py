@@ -7,8 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_path
+from ..circuit import conductance_history
 from ._array import plot_array
-from ._data import as_run
+from ._data import as_result, as_run
 from ._style import OKABE_ITO, new_figure, note, si_axis, style, time_label
 
 __all__ = ["save_movie"]
@@ -16,14 +18,12 @@ __all__ = ["save_movie"]
 
 def _run_conductance(data, run, index, times):
     """G(t) of the drawn run at ``times``: from the experiment's dataset when there is one."""
-    from ._data import as_result
 
     if not hasattr(data, "tip_positions") and not str(data).endswith(".npz"):
         ds = as_result(data).dataset
         if index is not None and index in ds["run"].values:
             g = ds["conductance_S"].sel(run=index)
             return np.interp(times, ds["t"].values, g.values)
-    from ..circuit import conductance_history
 
     return np.asarray(conductance_history(run, times, run.params), dtype=float)
 
@@ -61,9 +61,8 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     -----
     Files are written to a temporary name and renamed into place.
     """
-    import matplotlib.animation as animation
+    import matplotlib.animation as animation  # lazy: matplotlib loads with the first figure
 
-    from .._io import atomic_path
 
     r, index = as_run(data, run)
     times = np.asarray(r.times if times is None else times, dtype=float)

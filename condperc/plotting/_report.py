@@ -11,6 +11,13 @@ import json
 import os
 from pathlib import Path
 
+from .._io import atomic_write_text
+from .._report import Report
+from ..units import format_si
+from ._data import load_result
+from ._figures import draw_all
+from ._style import read_caption
+
 __all__ = ["write_report"]
 
 #: Figures of an experiment folder, in the order the report shows them.
@@ -19,7 +26,6 @@ FIGURES = ("p_span.png", "conductance.png", "cluster_sizes.png", "snapshots.png"
 
 
 def _summary_rows(summary):
-    from ..units import format_si
 
     rows = []
     for r in summary.itertuples():
@@ -30,7 +36,6 @@ def _summary_rows(summary):
 
 
 def _param_rows(params):
-    from ..units import format_si
 
     units = {"radius": "m", "wall_gap": "m", "youngs_modulus": "Pa", "hamaker": "J",
              "contact_distance": "m", "v0": "m", "contact_resistance": "Ω",
@@ -68,11 +73,6 @@ def write_report(folder: str | os.PathLike, *, out: str | os.PathLike | None = N
     Missing figures are drawn first (:func:`condperc.experiment` figures,
     into ``folder/figures``).  The page is written atomically.
     """
-    from .._io import atomic_write_text
-    from .._report import Report
-    from ..experiment._figures import draw_all
-    from ._data import load_result
-    from ._style import read_caption
 
     folder = Path(folder)
     result = load_result(folder)
@@ -87,7 +87,7 @@ def write_report(folder: str | os.PathLike, *, out: str | os.PathLike | None = N
     ident = info.get("identity", {})
     rep.table(["this run", ""], [
         ["condperc version", str(ident.get("condperc", info.get("condperc", "?")))],
-        ["seed", str(result.seed)],
+        ["seed", str(result.rng)],
         ["runs", str(runs)],
         ["etch times", f"{result.times[0]:g} .. {result.times[-1]:g} ({result.times.size} "
                        "snapshots)"],

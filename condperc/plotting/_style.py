@@ -16,6 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_path
+from .._version import __version__
+
 __all__ = ["COLUMN_WIDTH", "OKABE_ITO", "PNG_DPI", "SEQUENTIAL", "save_figure", "si_format",
            "time_label"]
 
@@ -56,7 +59,7 @@ _RC = {
 
 
 def _cycler():
-    from cycler import cycler
+    from cycler import cycler  # lazy: matplotlib loads with the first figure
 
     return cycler(color=_CYCLE)
 
@@ -64,7 +67,7 @@ def _cycler():
 @contextlib.contextmanager
 def style() -> Iterator[None]:
     """Draw inside this context to get condperc's look (fonts, palette, spines)."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib loads with the first figure
 
     with matplotlib.rc_context({**_RC, "axes.prop_cycle": _cycler()}):
         yield
@@ -84,7 +87,7 @@ def new_axes(ax=None, *, width: float = 1.0, aspect: float = 0.75):
     """``ax``, or the axes of a new figure ``width`` columns wide (no pyplot state)."""
     if ax is not None:
         return ax
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: matplotlib loads with the first figure
 
     w = COLUMN_WIDTH * width
     return Figure(figsize=(w, w * aspect), layout="constrained").add_subplot()
@@ -92,7 +95,7 @@ def new_axes(ax=None, *, width: float = 1.0, aspect: float = 0.75):
 
 def new_figure(width: float = 1.0, height: float = 0.75):
     """A new figure ``width`` columns wide and ``height`` columns high."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: matplotlib loads with the first figure
 
     return Figure(figsize=(COLUMN_WIDTH * width, COLUMN_WIDTH * height), layout="constrained")
 
@@ -122,7 +125,7 @@ def si_axis(axis, unit: str, values) -> str:
 
     The data stay in SI; the tick labels are divided by the prefix factor.
     """
-    from matplotlib.ticker import FuncFormatter
+    from matplotlib.ticker import FuncFormatter  # lazy: matplotlib loads with the first figure
 
     values = np.asarray(values, dtype=float)
     values = values[np.isfinite(values)]
@@ -138,7 +141,11 @@ def si_log_axis(axis, unit: str, limits=None) -> None:
     Over a range of less than three decades the ticks are at 1, 2 and 5
     times each power of ten, so that at least two are labelled.
     """
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    from matplotlib.ticker import (  # lazy: matplotlib loads with the first figure
+        FuncFormatter,
+        LogLocator,
+        NullFormatter,
+    )
 
     lo, hi = sorted(axis.get_view_interval() if limits is None else limits)
     few = lo > 0 and hi / lo < 1e3
@@ -210,8 +217,6 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     into place (:func:`condperc._io.atomic_path`), so a reader never sees
     half a figure.
     """
-    from .._io import atomic_path
-    from .._version import __version__
 
     path = Path(path)
     caption = " ".join(str(caption).split())
@@ -235,7 +240,7 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
 
 def read_caption(path: str | os.PathLike) -> str:
     """The caption stored in a PNG written by :func:`save_figure`."""
-    from PIL import Image
+    from PIL import Image  # lazy: matplotlib's imaging library, with the first figure
 
     with Image.open(path) as img:
         return img.text.get("Description", "")

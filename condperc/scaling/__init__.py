@@ -5,7 +5,7 @@ Onset of spanning
     P = a (t - t_c)^x near the onset.
 Critical exponents the paper's way
     :func:`fit_beta` (P ∝ (p - p_c)^β) and :func:`fit_gamma`
-    (S ∝ |p - p_c|^(-γ)) returning :class:`ExponentFit`.
+    (``S ∝ |p - p_c|^(-γ)``) returning :class:`ExponentFit`.
 Scaling relations (the paper's Eq. 14)
     :func:`scaling_relations` returning :class:`ScalingRelations`
     (Δ = β + γ, α = 2 - 2β - γ, ν = (2 - α)/d, δ = Δ/β).

@@ -21,6 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .._record import circuit_rng
+from ._array import plot_snapshots
+from ._current import plot_current_map
+from ._ensemble import plot_cluster_sizes, plot_conductance, plot_spanning
+from ._movie import save_movie
+from ._style import new_figure, save_figure, style
+
 __all__ = ["captions", "draw_all"]
 
 
@@ -53,9 +60,6 @@ def captions(result) -> dict[str, str]:
 
 def conductance_figure(result):
     """G(t) on a linear and on a log axis, side by side, 17 cm wide."""
-    from ..plotting import plot_conductance
-    from ..plotting._style import new_figure, style
-
     with style():
         fig = new_figure(2.0, 0.8)
         lin, log = fig.subplots(1, 2)
@@ -70,15 +74,6 @@ def conductance_figure(result):
 
 def draw_all(result, folder: Path) -> dict[str, Path]:
     """Draw every figure of an experiment into ``folder``; return their paths."""
-    from ..plotting import (
-        plot_cluster_sizes,
-        plot_current_map,
-        plot_snapshots,
-        plot_spanning,
-        save_figure,
-        save_movie,
-    )
-
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     caps = captions(result)
@@ -93,7 +88,7 @@ def draw_all(result, folder: Path) -> dict[str, Path]:
         t_end = float(run.times[-1])
         if run.boundary != "periodic" and np.any(result.dataset["conductance_S"].values[0] > 0):
             figs["current_map.png"] = plot_current_map(
-                run, t_end, run=0, params=result.params, rng=_circuit_rng(result)).figure
+                run, t_end, run=0, params=result.params, rng=circuit_rng(result.rng)).figure
     written = {}
     for name, fig in figs.items():
         for fmt, path in save_figure(fig, folder / name, caption=caps[name]).items():
@@ -105,10 +100,3 @@ def draw_all(result, folder: Path) -> dict[str, Path]:
                 written[value.name] = value
     return written
 
-
-def _circuit_rng(result):
-    """The generator that drew run 0's contact resistances in the experiment."""
-    from ._seeds import circuit_seed, run_seeds
-
-    root = np.random.SeedSequence(int(result.seed))
-    return np.random.default_rng(circuit_seed(run_seeds(root, 1)[0]))

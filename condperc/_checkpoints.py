@@ -24,14 +24,15 @@ one-line reason; the run is then computed again and both files replaced.
 from __future__ import annotations
 
 import hashlib
+import json
 import zipfile
 import zlib
 from pathlib import Path
 
 import numpy as np
 
-from .._errors import InputFileError
-from .._io import npz_headers
+from ._errors import InputFileError
+from ._io import npz_headers
 
 __all__ = ["CHECKPOINT_KEYS", "checkpoint_arrays", "contacts_hash", "etch_checkpoint_problem",
            "file_sha256", "read_checkpoint", "run_seed_text"]
@@ -165,8 +166,6 @@ def etch_checkpoint_problem(path: Path, params_json: dict) -> str | None:
     file is found here rather than half-way into the etch; a state of other
     parameters is a problem too.
     """
-    import json
-
     if path.is_symlink():
         return "a symbolic link"
     try:
