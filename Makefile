@@ -1,6 +1,7 @@
 # The two commands of the README, each doing all of its own set-up:
 #   make run    the virtual etch experiment with the paper's parameters
 #   make test   the test suite
+# and the documentation site: make docs (docs/_build/html, warnings are errors)
 # Set-up: a virtualenv in .venv with condperc and every extra installed, and
 # Debian's ngspice (the second circuit backend) and SuiteSparse (for the
 # optional CHOLMOD solver), installed with apt-get when running as root,
@@ -12,7 +13,7 @@ VENV   ?= .venv
 OUT    ?= out
 APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev chromium-headless-shell
 
-.PHONY: run test setup system-packages clean
+.PHONY: run test docs setup system-packages clean
 
 # The paper's constants and its 20 x 20 array with sliding contacts (the
 # default model).  Nothing spans within the paper's window t <= 13, so the
@@ -27,6 +28,11 @@ run: setup
 test: setup
 	$(VENV)/bin/ruff check condperc tests benchmarks examples
 	$(VENV)/bin/python -m pytest
+
+# Sphinx with warnings as errors; the API pages are generated from the docstrings
+docs: setup
+	rm -rf docs/generated
+	$(VENV)/bin/python -m sphinx -W --keep-going -q -b html docs docs/_build/html
 
 setup: system-packages $(VENV)/.installed
 
@@ -52,4 +58,4 @@ system-packages:
 	fi
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) build *.egg-info .pytest_cache docs/_build docs/generated
