@@ -29,15 +29,57 @@ __all__ = [
 
 
 class CondpercError(ValueError):
-    """Base class of every error condperc raises on purpose."""
+    """Base class of every error condperc raises on purpose.
+
+    See Also
+    --------
+    ParameterError, InputFileError, ConvergenceError, BackendUnavailableError : Its members.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> try:
+    ...     cp.preset("paper", rows=0)
+    ... except cp.CondpercError as exc:
+    ...     print(exc)  # doctest: +ELLIPSIS
+    rows: ...
+    """
 
 
 class ParameterError(CondpercError):
-    """A model parameter is unknown, of the wrong type or unit, or out of range."""
+    """A model parameter is unknown, of the wrong type or unit, or out of range.
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> try:
+    ...     cp.preset("paper", radius="20 kg")
+    ... except cp.ParameterError as exc:
+    ...     print(type(exc).__name__, isinstance(exc, ValueError))
+    ParameterError True
+    """
 
 
 class InputFileError(CondpercError):
-    """A file that condperc reads is missing, unreadable or malformed."""
+    """A file that condperc reads is missing, unreadable or malformed.
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> try:
+    ...     cp.load_params("no-such-file.toml")
+    ... except cp.InputFileError as exc:
+    ...     print(str(exc).split(":")[0])
+    no-such-file.toml
+    """
 
 
 class OutputFileError(InputFileError, OSError):
@@ -45,6 +87,16 @@ class OutputFileError(InputFileError, OSError):
 
     Also an :class:`OSError` (``strerror`` is the reason, ``filename`` the
     path), so that code which catches OSError around a write still does.
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> issubclass(cp._errors.OutputFileError, (cp.InputFileError, OSError))
+    True
     """
 
     def __init__(self, path, reason: str, errno: int | None = None):
@@ -56,7 +108,18 @@ class OutputFileError(InputFileError, OSError):
 
 
 class NetlistError(InputFileError):
-    """A SPICE deck is malformed or asks for something condperc refuses to run."""
+    """A SPICE deck is malformed or asks for something condperc refuses to run.
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> issubclass(cp.NetlistError, cp.InputFileError)
+    True
+    """
 
 
 class ConvergenceError(CondpercError, RuntimeError):
@@ -65,6 +128,16 @@ class ConvergenceError(CondpercError, RuntimeError):
     Also a :class:`RuntimeError` (the numbers were fine, the method failed);
     still a :class:`ValueError` through :class:`CondpercError` in this
     release, for code that caught it as one.
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> isinstance(cp.ConvergenceError("no convergence"), RuntimeError)
+    True
     """
 
 
@@ -73,6 +146,19 @@ class BackendUnavailableError(CondpercError, ImportError):
 
     Also an :class:`ImportError`, so ``except ImportError`` around an
     optional backend catches it.
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> try:
+    ...     raise cp.BackendUnavailableError("PySpice is not installed")
+    ... except ImportError as exc:
+    ...     print(exc)
+    PySpice is not installed
     """
 
     def __init__(self, *args, **kwargs):
@@ -80,4 +166,19 @@ class BackendUnavailableError(CondpercError, ImportError):
 
 
 class IllPosedFitError(CondpercError):
-    """A fit cannot be made from the data given (too few points, no onset...)."""
+    """A fit cannot be made from the data given (too few points, no onset...).
+
+    See Also
+    --------
+    CondpercError : The family; docs/api-conventions.md lists every member and its built-in base.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import condperc as cp
+    >>> try:
+    ...     cp.scaling.fit_onset([1.0, 2.0], [0.0, 0.0])
+    ... except cp.IllPosedFitError as exc:
+    ...     print(type(exc).__name__)
+    IllPosedFitError
+    """

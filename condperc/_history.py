@@ -37,6 +37,22 @@ class Contacts:
         Node indices of the two wires, with ``i < j``.
     t_on : ndarray of float64, shape (M,)
         Etch time at which the contact formed, non-decreasing.
+
+    Raises
+    ------
+    CondpercError
+        If ``i``, ``j`` and ``t_on`` differ in length or a time is not finite.
+
+    See Also
+    --------
+    ContactHistory : The contacts of an array over an etch.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> c = cp.Contacts([3, 0], [1, 1], [0.5, 0.2])   # sorted by time, i < j
+    >>> c.i.tolist(), c.j.tolist(), c.count_at(0.3)
+    ([0, 1], [1, 3], 1)
     """
 
     i: np.ndarray
@@ -96,6 +112,26 @@ class ContactHistory:
     boundary : {"rigid", "free", "periodic"}
         Boundary condition of the array.  With ``"periodic"`` spanning and
         electrodes are not defined.
+
+    Raises
+    ------
+    CondpercError
+        For a bad size, boundary or contacts outside the array.
+
+    See Also
+    --------
+    condperc.simulate_etch : Makes one from the mechanics.
+    condperc.percolation.random_bond_history : Makes one of uncorrelated bonds.
+    condperc.percolation.history_stats : Its statistics at every time.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> h = cp.ContactHistory(2, 2, cp.Contacts([0, 0], [1, 2], [1.0, 3.0]), times=[1.0, 3.0])
+    >>> h
+    ContactHistory(2x2, 2 contacts, t = 1..3, rigid)
+    >>> h.edges(2.0).tolist()
+    [[0, 1]]
     """
 
     rows: int

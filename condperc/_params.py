@@ -49,8 +49,27 @@ class Params:
 
     Build one with :func:`preset` (``preset("paper", rows=30, radius="25 nm")``)
     and vary it with :func:`dataclasses.replace` or :meth:`replace`, which
-    both validate.  Each field's unit, range and meaning are in
-    ``Params.describe()``.
+    both validate.  The fields, each with its SI unit, accepted range and
+    meaning, are listed under Attributes (and by ``Params.describe()``).
+
+    Raises
+    ------
+    ParameterError
+        For a value of the wrong type or unit, or out of its range.
+
+    See Also
+    --------
+    preset : The named parameter sets.
+    load_params, save_params : The TOML file format.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> p = cp.preset("paper")
+    >>> p.radius, p.boundary, p.bias_voltage
+    (2e-08, 'rigid', 0.1)
+    >>> p.replace(rows=8, radius="25 nm").radius
+    2.5e-08
     """
 
     # array
@@ -234,6 +253,20 @@ class Params:
 _FIELDS = {f.name: f for f in dataclasses.fields(Params)}
 
 
+def _attributes_section() -> str:
+    """The numpydoc Attributes section of :class:`Params`, from the fields' metadata."""
+    lines = ["", "    Attributes", "    ----------"]
+    for f in dataclasses.fields(Params):
+        m = f.metadata
+        kind = m["kind"].__name__
+        unit = f" ({m['unit']})" if m["unit"] else ""
+        lines.append(f"    {f.name} : {kind}")
+        lines.append(f"        {m['doc'][:1].upper()}{m['doc'][1:]}{unit}; {_range_text(m)}, "
+                     f"default ``{f.default!r}``.")
+    return "\n".join(lines) + "\n"
+
+
+
 def _range_text(m) -> str:
     if m["choices"]:
         return "one of " + ", ".join(m["choices"])
@@ -245,6 +278,10 @@ def _range_text(m) -> str:
     hi = ")" if m["hi_open"] else "]"
     unit = f" {m['unit']}" if m["unit"] else ""
     return f"{lo}{m['lo']:g}, {m['hi']:g}{hi}{unit}"
+
+
+# the fields' documentation lives in their metadata; the docstring shows it
+Params.__doc__ = Params.__doc__.replace("\n    Raises\n", _attributes_section() + "\n    Raises\n", 1)
 
 
 def _check(f, value):
@@ -295,7 +332,36 @@ def _check(f, value):
 
 @dataclass(frozen=True)
 class Material:
-    """Bulk properties of a wire metal, with where each number comes from."""
+    """Bulk properties of a wire metal, with where each number comes from.
+
+    Attributes
+    ----------
+    name : str
+        Chemical symbol.
+    youngs_modulus : float
+        Bulk Young's modulus (Pa).
+    hamaker : float
+        Hamaker constant of the metal across water (J).
+    resistivity : float
+        Bulk resistivity (ohm m).
+    source : str
+        Where each number comes from.
+    mean_free_path : float
+        Electron mean free path (m).
+    poisson_ratio : float
+        Poisson's ratio.
+
+    See Also
+    --------
+    MATERIALS : The metals condperc knows.
+    preset : ``preset("gold", material="Ag")`` takes a metal's constants.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> cp.MATERIALS["Au"].youngs_modulus
+    78000000000.0
+    """
 
     name: str
     youngs_modulus: float
@@ -406,10 +472,20 @@ def preset(name: str = "paper", **overrides) -> Params:
         (``radius="25 nm"``).  Unless ``v0`` is given, the material presets
         re-match ``v0`` to the overridden geometry and constants.
 
+    Returns
+    -------
+    Params
+        The preset's parameters with the overrides, validated.
+
     Raises
     ------
     ParameterError
         For an unknown preset, an unknown key or a bad value.
+
+    See Also
+    --------
+    Params : Every field, its unit and range.
+    load_params : The same from a TOML file.
 
     Examples
     --------
@@ -469,6 +545,38 @@ def load_params(path: str | os.PathLike) -> Params:
     :func:`save_params` writes it) is read as it stands.  Otherwise an
     optional ``preset = "gold"`` (and ``material``) picks the base that the
     keys override (default: ``"paper"``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+
+    Returns
+    -------
+    Params
+        The parameters, validated.
+
+    Raises
+    ------
+    InputFileError
+        If the file is missing, unreadable or not TOML.
+    ParameterError
+        For an unknown key or a bad value in it.
+
+    See Also
+    --------
+    save_params : Writes such a file.
+    preset : The bases a partial file overrides.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import condperc as cp
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.toml"
+    >>> _ = path.write_text('preset = "paper"\\nrows = 8\\nradius = "25 nm"\\n')
+    >>> p = cp.load_params(path)
+    >>> p.rows, p.radius
+    (8, 2.5e-08)
     """
     path = Path(path)
     try:
@@ -504,6 +612,35 @@ def save_params(params: Params, path: str | os.PathLike) -> None:
     """Write ``params`` to a TOML file, every field in SI; exact round trip.
 
     The file is written atomically (temporary file, then rename).
+
+    Parameters
+    ----------
+    params : Params
+        What to write.
+    path : str or os.PathLike
+        The TOML file (replaced if it exists).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    OutputFileError
+        If the file cannot be written.
+
+    See Also
+    --------
+    load_params : Reads it back.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import condperc as cp
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.toml"
+    >>> cp.save_params(cp.preset("gold", rows=6), path)
+    >>> cp.load_params(path) == cp.preset("gold", rows=6)
+    True
     """
 
     text = (

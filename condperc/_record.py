@@ -153,6 +153,18 @@ class RunRecord:
         The contact history and tip snapshots.
     timings : dict of str to float
         Wall time of the mechanics, the statistics and the circuits (s).
+
+    See Also
+    --------
+    condperc.experiment.run_one : Makes one.
+    ExperimentResult : The ensemble's records together.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> rec = cp.experiment.run_one(cp.preset("paper", rows=3, cols=3, t_max=1), k=4, rng=2)
+    >>> rec.k, sorted(rec.timings)
+    (4, ['circuits', 'mechanics', 'statistics'])
     """
 
     k: int
@@ -295,6 +307,31 @@ def load_result(folder: str | os.PathLike):
     ------
     InputFileError
         If the folder is not a complete condperc result folder.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        An output folder of :func:`~condperc.run_experiment` (``out=``) or of
+        ``condperc run``.
+
+    Returns
+    -------
+    ExperimentResult
+        Without timings (they are not stored).
+
+    See Also
+    --------
+    condperc.run_experiment : Writes such a folder.
+    condperc.plotting.write_report : A web page of it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import condperc as cp
+    >>> out = tempfile.mkdtemp()
+    >>> res = cp.run_experiment(cp.preset("paper", rows=3, cols=3, t_max=2), runs=2, rng=1, out=out)
+    >>> cp.plotting.load_result(out).rng
+    1
     """
     import pandas as pd  # lazy: keeps `import condperc` fast
     import xarray as xr  # lazy: keeps `import condperc` fast

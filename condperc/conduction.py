@@ -62,12 +62,68 @@ DUGDALE_RANGE = 0.97
 
 
 def work_of_adhesion(hamaker, contact_distance):
-    """``W = A / (12 pi D0^2)`` (J/m^2): the van der Waals energy per area at contact."""
+    """``W = A / (12 pi D0^2)`` (J/m^2): the van der Waals energy per area at contact.
+
+    Parameters
+    ----------
+    hamaker : float
+        Hamaker constant A (J).
+    contact_distance : array_like
+        Cut-off distance D0 (m).
+
+    Returns
+    -------
+    ndarray
+        W (J/m^2).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    tabor_parameter, adhesive_contact
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> round(float(conduction.work_of_adhesion(2.5e-19, 0.165e-9)), 3)  # Au across water
+    0.244
+    """
     return hamaker / (12.0 * math.pi * np.asarray(contact_distance, dtype=float) ** 2)
 
 
 def effective_modulus(youngs_modulus, poisson_ratio):
-    """Contact modulus of two bodies of the same metal, ``E* = E / (2 (1 - nu^2))`` (Pa)."""
+    """Contact modulus of two bodies of the same metal, ``E* = E / (2 (1 - nu^2))`` (Pa).
+
+    Parameters
+    ----------
+    youngs_modulus : float or array_like
+        Young's modulus E (Pa).
+    poisson_ratio : float or array_like
+        Poisson's ratio nu.
+
+    Returns
+    -------
+    float or ndarray
+        E* (Pa).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    tabor_parameter
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> f"{conduction.effective_modulus(78e9, 0.44) / 1e9:.1f} GPa"
+    '48.4 GPa'
+    """
     return youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
 
 
@@ -77,6 +133,40 @@ def tabor_parameter(radius, youngs_modulus, poisson_ratio, work, contact_distanc
     ``radius`` is the contact's equivalent radius.  ``mu < 0.1``: DMT
     (the surfaces deform little next to the range of the forces);
     ``mu > 5``: JKR.
+
+    Parameters
+    ----------
+    radius : float
+        Equivalent radius of the contact (m).
+    youngs_modulus : float
+        Young's modulus E (Pa).
+    poisson_ratio : float
+        Poisson's ratio.
+    work : float
+        Work of adhesion W (J/m^2).
+    contact_distance : float
+        Cut-off distance D0 (m).
+
+    Returns
+    -------
+    float
+        mu (dimensionless).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    maugis_zero_load_radius : The contact radius for any mu.
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> w = conduction.work_of_adhesion(2.5e-19, 0.165e-9)
+    >>> round(float(conduction.tabor_parameter(20e-9, 78e9, 0.44, w, 0.165e-9)), 2)  # gold
+    0.48
     """
     e_star = effective_modulus(youngs_modulus, poisson_ratio)
     return (radius * work**2 / (e_star**2 * contact_distance**3)) ** (1.0 / 3.0)
@@ -122,6 +212,40 @@ def maugis_zero_load_radius(radius, youngs_modulus, poisson_ratio, work, contact
     ``K = 4 E* / 3``, ``sigma0 = W / (0.97 D0)``.  Tends to the DMT radius
     ``(2 pi W R^2 / K)^(1/3)`` for ``lambda -> 0`` and to the JKR radius
     ``(6 pi W R^2 / K)^(1/3)`` for ``lambda -> inf``.  Scalars only.
+
+    Parameters
+    ----------
+    radius : float
+        Equivalent radius R of the contact (m).
+    youngs_modulus : float
+        Young's modulus E (Pa).
+    poisson_ratio : float
+        Poisson's ratio.
+    work : float
+        Work of adhesion W (J/m^2).
+    contact_distance : float
+        Cut-off distance D0 (m).
+
+    Returns
+    -------
+    float
+        Contact radius a (m).
+
+    Raises
+    ------
+    TypeError
+        If an argument is an array (scalars only).
+
+    See Also
+    --------
+    tabor_parameter, adhesive_contact
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> w = float(conduction.work_of_adhesion(2.5e-19, 0.165e-9))
+    >>> f"{conduction.maugis_zero_load_radius(20e-9, 78e9, 0.44, w, 0.165e-9) * 1e9:.2f} nm"
+    '2.58 nm'
     """
     k = 4.0 / 3.0 * effective_modulus(youngs_modulus, poisson_ratio)
     sigma0 = work / (DUGDALE_RANGE * contact_distance)
@@ -131,7 +255,37 @@ def maugis_zero_load_radius(radius, youngs_modulus, poisson_ratio, work, contact
 
 
 def sharvin_resistance(contact_radius, resistivity, mean_free_path):
-    """Ballistic (Sharvin) resistance ``4 rho l / (3 pi a^2)`` of a circular contact (ohm)."""
+    """Ballistic (Sharvin) resistance ``4 rho l / (3 pi a^2)`` of a circular contact (ohm).
+
+    Parameters
+    ----------
+    contact_radius : array_like
+        Radius a of the contact (m).
+    resistivity : float
+        Bulk resistivity rho (ohm m).
+    mean_free_path : float
+        Electron mean free path l (m).
+
+    Returns
+    -------
+    ndarray
+        Resistance (ohm).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    wexler_resistance : Between this limit and the Maxwell one.
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> round(float(conduction.sharvin_resistance(2e-9, 2.2e-8, 38e-9)), 1)
+    88.7
+    """
     a = np.asarray(contact_radius, dtype=float)
     return 4.0 * resistivity * mean_free_path / (3.0 * math.pi * a**2)
 
@@ -141,6 +295,33 @@ def maxwell_resistance(contact_radius, resistivity):
 
     Both half-spaces together: ``rho / (4 a)`` on each side (Holm,
     *Electric Contacts*, 4th ed., 1967, section 4).
+
+    Parameters
+    ----------
+    contact_radius : array_like
+        Radius a of the contact (m).
+    resistivity : float
+        Bulk resistivity rho (ohm m).
+
+    Returns
+    -------
+    ndarray
+        Resistance (ohm).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    wexler_resistance : Between this limit and the Sharvin one.
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> round(float(conduction.maxwell_resistance(2e-9, 2.2e-8)), 3)
+    5.5
     """
     return resistivity / (2.0 * np.asarray(contact_radius, dtype=float))
 
@@ -149,6 +330,31 @@ def wexler_gamma(knudsen):
     """Wexler's ``Gamma(K)``, Nikolic & Allen's fit ``(1 + 0.83 K) / (1 + 1.33 K)``.
 
     ``Gamma(0) = 1`` (Maxwell); it falls slowly to 0.62 for ``K -> inf``.
+
+    Parameters
+    ----------
+    knudsen : array_like
+        Knudsen number K = l / a.
+
+    Returns
+    -------
+    ndarray
+        Gamma(K), from 1 down to 0.62.
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    wexler_resistance
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> float(conduction.wexler_gamma(0.0))
+    1.0
     """
     k = np.asarray(knudsen, dtype=float)
     return (1.0 + 0.83 * k) / (1.0 + 1.33 * k)
@@ -159,6 +365,35 @@ def wexler_resistance(contact_radius, resistivity, mean_free_path):
 
     ``R = 4 rho l / (3 pi a^2) + Gamma(l / a) rho / (2 a)``: the Sharvin
     resistance for ``a << l``, the Maxwell resistance for ``a >> l``.
+
+    Parameters
+    ----------
+    contact_radius : array_like
+        Radius a of the contact (m).
+    resistivity : float
+        Bulk resistivity rho (ohm m).
+    mean_free_path : float
+        Electron mean free path l (m).
+
+    Returns
+    -------
+    ndarray
+        Resistance (ohm).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    sharvin_resistance, maxwell_resistance, wexler_gamma
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> round(float(conduction.wexler_resistance(2e-9, 2.2e-8, 38e-9)), 1)  # mostly Sharvin
+    92.2
     """
     a = np.asarray(contact_radius, dtype=float)
     return (sharvin_resistance(a, resistivity, mean_free_path)
@@ -172,6 +407,37 @@ def mayadas_shatzkes_resistivity(resistivity, mean_free_path, grain_size, reflec
     with ``alpha = (l / D) R / (1 - R)``, ``D`` the grain size and ``R``
     the grain boundaries' reflection coefficient.  For small ``alpha``,
     ``rho / rho0 = 1 + 3 alpha / 2``; for large, ``4 alpha / 3``.
+
+    Parameters
+    ----------
+    resistivity : float
+        Bulk resistivity rho0 (ohm m).
+    mean_free_path : float
+        Electron mean free path l (m).
+    grain_size : float or array_like
+        Grain size D (m).
+    reflection : float
+        Reflection coefficient R of a grain boundary, in [0, 1).
+
+    Returns
+    -------
+    float or ndarray
+        Resistivity rho (ohm m), at least rho0.
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    condperc.circuit.wire_resistivity : The wires' resistivity under a Params.
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> f"{conduction.mayadas_shatzkes_resistivity(2.2e-8, 38e-9, 40e-9, 0.4):.3e}"
+    '4.141e-08'
     """
     alpha = np.asarray(mean_free_path / grain_size * reflection / (1.0 - reflection), float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -191,6 +457,35 @@ def simmons_conductance(gap, area, barrier_height):
     ``G = (e^2 sqrt(2 m phi) / (h^2 s)) A exp(-(4 pi s / h) sqrt(2 m phi))``
     (Simmons, J. Appl. Phys. 34, 1793, 1963, Eq. 25 at low voltage), with
     ``s`` the gap, ``A`` the area and ``phi`` the barrier height (J).
+
+    Parameters
+    ----------
+    gap : array_like
+        Barrier thickness s (m).
+    area : float or array_like
+        Barrier area A (m^2).
+    barrier_height : float
+        Barrier height phi (J).
+
+    Returns
+    -------
+    ndarray
+        Conductance (S).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    simmons_pair_conductance : Integrated over two facing tips.
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> f"{float(conduction.simmons_conductance(0.5e-9, 1e-18, 5 * 1.602e-19)):.3e}"
+    '1.497e-09'
     """
 
     s = np.asarray(gap, dtype=float)
@@ -207,6 +502,35 @@ def simmons_pair_conductance(gap, radius, barrier_height):
     area over the faces gives ``G = 2 pi R C E1(2 kappa s)`` with
     ``C = e^2 sqrt(2 m phi) / h^2``, ``2 kappa = 4 pi sqrt(2 m phi) / h``
     and ``E1`` the exponential integral.
+
+    Parameters
+    ----------
+    gap : array_like
+        Closest distance s between the tips (m).
+    radius : float
+        Tip radius R (m).
+    barrier_height : float
+        Barrier height phi (J).
+
+    Returns
+    -------
+    ndarray
+        Conductance (S).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number or an array of numbers.
+
+    See Also
+    --------
+    simmons_conductance
+
+    Examples
+    --------
+    >>> from condperc import conduction
+    >>> f"{float(conduction.simmons_pair_conductance(0.5e-9, 20e-9, 5 * 1.602e-19)):.3e}"
+    '7.593e-09'
     """
     from scipy.special import exp1  # lazy: keeps `import condperc` fast
 
@@ -235,6 +559,17 @@ class AdhesiveContact:
         ``l / a``.
     sharvin, maxwell, resistance : float
         The two limits and Wexler's resistance of the contact (ohm).
+
+    See Also
+    --------
+    adhesive_contact : Makes one from a Params.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> c = cp.conduction.adhesive_contact(cp.preset("gold"))
+    >>> c.regime, round(c.resistance, 1)
+    ('Maugis-Dugdale', 55.5)
     """
 
     work_of_adhesion: float
@@ -262,6 +597,33 @@ def adhesive_contact(params) -> AdhesiveContact:
     load: the cantilevers pull with piconewtons against a pull-off force
     ``~ 2 pi W R`` of tens of nanonewtons.  The resistance is Wexler's with
     the bulk resistivity ``wire_resistivity`` and ``electron_mean_free_path``.
+
+    Parameters
+    ----------
+    params : Params
+        Uses ``hamaker``, ``contact_distance``, ``radius``,
+        ``youngs_modulus``, ``poisson_ratio``, ``wire_resistivity`` and
+        ``electron_mean_free_path``.
+
+    Returns
+    -------
+    AdhesiveContact
+        The contact's regime, radius and resistance.
+
+    Raises
+    ------
+    AttributeError
+        If ``params`` is not a :class:`~condperc.Params`.
+
+    See Also
+    --------
+    wexler_resistance, maugis_zero_load_radius
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> print(cp.conduction.adhesive_contact(cp.preset("gold")))  # doctest: +ELLIPSIS
+    junction: Maugis-Dugdale contact (Tabor mu = 0.483), W = 0.244 J/m^2, a = 2.58 nm, ...
     """
     work = float(work_of_adhesion(params.hamaker, params.contact_distance))
     mu = float(tabor_parameter(params.radius, params.youngs_modulus, params.poisson_ratio,

@@ -102,7 +102,26 @@ def run_experiment(
     Raises
     ------
     ParameterError
-        For a bad ``runs``, ``times``, ``backend`` or ``workers``.
+        For a bad ``runs``, ``times``, ``backend``, ``rng`` or ``workers``,
+        or an experiment above the memory and work limits.
+    CondpercError
+        If ``out`` holds another experiment or files that are not condperc's.
+    BackendUnavailableError
+        With a ``client`` and no dask.distributed installed.
+
+    See Also
+    --------
+    run_one : One run of the ensemble.
+    condperc.experiment.run_sweep : One experiment per point of a grid.
+    condperc.plotting.load_result : Reads an output folder back.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> params = cp.preset("paper", rows=6, cols=6, boundary="free", t_max=3)
+    >>> res = cp.run_experiment(params, runs=3, rng=1)
+    >>> res.dataset.sizes["run"], list(res.summary["t"])
+    (3, [1.0, 2.0, 3.0])
     """
     if not isinstance(params, Params):
         raise ParameterError(f"params: expected condperc.Params, got {type(params).__name__}")

@@ -307,7 +307,38 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
 
 
 def wilson_interval(successes, n, z: float = 1.959963984540054):
-    """Wilson score interval of a binomial proportion (default 95 %)."""
+    """Wilson score interval of a binomial proportion (default 95 %).
+
+    Parameters
+    ----------
+    successes : array_like
+        Number of successes (e.g. runs that span) at each point.
+    n : int
+        Number of trials (runs).
+    z : float, optional
+        Normal quantile of the interval (1.96 for 95 %).
+
+    Returns
+    -------
+    low, high : ndarray
+        The interval's bounds, within [0, 1].
+
+    Raises
+    ------
+    ZeroDivisionError
+        If ``n`` is 0.
+
+    See Also
+    --------
+    run_experiment : Reports P_span with this interval.
+
+    Examples
+    --------
+    >>> from condperc.experiment import wilson_interval
+    >>> low, high = wilson_interval(0, 20)
+    >>> round(float(low), 3), round(float(high), 3)
+    (0.0, 0.161)
+    """
     successes = np.asarray(successes, dtype=float)
     p = successes / n
     denom = 1.0 + z**2 / n

@@ -64,6 +64,34 @@ def sweep_points(base: Params | str, grid: dict[str, list]) -> list[tuple[dict, 
     ``base`` is a preset name or a :class:`Params` (see :func:`point_params`).
     Returns ``(changes, params)`` pairs in the order of
     :func:`itertools.product` over the keys as given.
+
+    Parameters
+    ----------
+    base : str or Params
+        A preset name or a :class:`Params`.
+    grid : dict of str to list
+        The values of each swept parameter.
+
+    Returns
+    -------
+    list of (dict, Params)
+        Each point's changes and its parameters.
+
+    Raises
+    ------
+    ParameterError
+        For an empty grid, an unknown key or a bad value.
+
+    See Also
+    --------
+    run_sweep : Runs an experiment at each point.
+
+    Examples
+    --------
+    >>> from condperc.experiment import sweep_points
+    >>> points = sweep_points("paper", {"rows": [4, 6], "length_spread": [0.1]})
+    >>> [(c, p.rows) for c, p in points]
+    [({'rows': 4, 'length_spread': 0.1}, 4), ({'rows': 6, 'length_spread': 0.1}, 6)]
     """
     if not grid:
         raise ParameterError("grid: give at least one parameter with its values")
@@ -147,6 +175,48 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     etch time, with a column per swept key; ``out/sweep.json`` marks the
     folder as this sweep's (a folder with other files, or of another
     sweep, is refused).  ``force``, ``max_memory``: as for :func:`run_experiment`.
+
+    Parameters
+    ----------
+    base : str or Params
+        A preset name or a :class:`Params`.
+    grid : dict of str to list
+        The values of each swept parameter.
+    runs : int
+        Runs per point.
+    rng : int, SeedSequence or Generator
+        The root seed of every point.
+    out : path
+        The sweep's folder.
+    workers, client, backend, progress, figures, force, max_memory
+        As for :func:`run_experiment`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every point's summary, one row per point and etch time.
+
+    Raises
+    ------
+    ParameterError
+        For a bad grid or point, or an experiment above the limits.
+    CondpercError
+        If ``out`` holds something else.
+
+    See Also
+    --------
+    sweep_points : The points.
+    run_experiment : One point.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import condperc as cp
+    >>> from condperc.experiment import run_sweep
+    >>> table = run_sweep(cp.preset("paper", t_max=2), {"rows": [3, 4]}, runs=1, rng=1,
+    ...                   out=tempfile.mkdtemp())
+    >>> table[["rows", "t", "p_span"]].to_numpy().tolist()
+    [[3.0, 1.0, 0.0], [3.0, 2.0, 0.0], [4.0, 1.0, 0.0], [4.0, 2.0, 0.0]]
     """
     points = sweep_points(base, grid)
     out = Path(out)

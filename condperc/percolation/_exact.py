@@ -85,6 +85,17 @@ class BondPercolationValidation:
         Wall time of the run.
     exact : dict
         The exact values the estimates are compared with.
+
+    See Also
+    --------
+    validate_bond_percolation : Makes one.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> v = cp.percolation.validate_bond_percolation((6, 8, 10, 12), 40, rng=1, n_bootstrap=10)
+    >>> v.sizes
+    (6, 8, 10, 12)
     """
 
     sizes: tuple
@@ -214,6 +225,20 @@ def validate_bond_percolation(
     Every history goes through the public pipeline:
     :func:`random_bond_history` then :func:`history_stats` at the
     ``n_points`` bond fractions.  Cost O(samples · Σ L²).
+
+    See Also
+    --------
+    random_bond_history, history_stats : The pipeline it runs.
+    condperc.scaling.fit_collapse : The finite-size scaling fit.
+
+    Examples
+    --------
+    Small arrays and few samples (a real validation takes minutes):
+
+    >>> import condperc as cp
+    >>> v = cp.percolation.validate_bond_percolation((6, 8, 10, 12), 40, rng=1, n_bootstrap=10)
+    >>> 0.3 < v.p_c < 0.7
+    True
     """
 
 

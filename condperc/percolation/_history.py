@@ -53,6 +53,18 @@ class HistoryStats:
         s, number of clusters of size s, how many of those span
         horizontally) at ``times[k]``, by increasing s.  Use
         :meth:`cluster_sizes` or :meth:`size_distribution`.
+
+    See Also
+    --------
+    history_stats : Makes one.
+    ClusterStats : The statistics at one time.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> h = cp.percolation.random_bond_history(8, 9, rng=1)
+    >>> cp.percolation.history_stats(h, [0.5])
+    HistoryStats(8x9, 1 times t = 0.5..0.5, spans at 1 of 1 times, largest cluster 48 at t = 0.5)
     """
 
     times: np.ndarray
@@ -207,6 +219,11 @@ def history_stats(history: ContactHistory, times=None) -> HistoryStats:
     >>> st = cp.percolation.history_stats(h, [0.0, 0.5, 1.0])
     >>> st.n_clusters[[0, 2]].tolist(), st.p_contact[[0, 2]].tolist()
     ([72, 1], [0.0, 1.0])
+
+    See Also
+    --------
+    cluster_stats : The same statistics at one time, from an edge list.
+    condperc.run_experiment : Takes them at every snapshot of every run.
     """
     history = check_history(history)
     t = history.times if times is None else check_times(times)

@@ -135,6 +135,11 @@ def random_bond_history(
     >>> h = cp.percolation.random_bond_history(4, 5, rng=0)
     >>> len(h.contacts), h.contacts.count_at(1.0)   # 4*4 + 5*3 bonds
     (31, 31)
+
+    See Also
+    --------
+    lattice_bonds : The bonds.
+    validate_bond_percolation : The exact answers these histories must give.
     """
     rows, cols = check_shape(rows, cols)
     boundary = check_boundary(boundary)

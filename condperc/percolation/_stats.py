@@ -44,6 +44,18 @@ class ClusterStats:
         divided by the number of such pairs, ``rows*(cols-1) + cols*(rows-1)``
         (with a periodic boundary the wrap-around pairs are lattice pairs
         too).  NaN for a 1 x 1 array, which has no lattice pairs.
+
+    See Also
+    --------
+    cluster_stats : Makes one.
+    HistoryStats : The same over a whole contact history.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> s = cp.cluster_stats([[0, 1], [1, 2]], 2, 3)   # the first row joined
+    >>> s.spans, s.largest, s.n_clusters
+    (True, 3, 4)
     """
 
     spans: bool
