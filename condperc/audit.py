@@ -30,7 +30,34 @@ EXACT_2D_EXPONENTS = dict(beta=5 / 36, gamma=43 / 18, Delta=91 / 36, alpha=-2 / 
 
 @dataclass(frozen=True)
 class AuditRow:
-    """One audited quantity: the paper's value beside the recomputed one."""
+    """One audited quantity: the paper's value beside the recomputed one.
+
+    Attributes
+    ----------
+    key : str
+        Short name, the key of :func:`audit_dict`.
+    quantity : str
+        What is audited, in words.
+    paper : float or None
+        The paper's printed value (SI), if it prints one.
+    recomputed : float
+        The value its formulas and constants give (SI).
+    unit : str
+        SI unit of both (``""``: dimensionless).
+    note : str
+        What the difference is due to.
+
+    See Also
+    --------
+    paper_audit : The rows.
+
+    Examples
+    --------
+    >>> from condperc.audit import paper_audit
+    >>> row = paper_audit()[0]
+    >>> row.key, row.unit
+    ('tip_force', 'N')
+    """
 
     key: str
     quantity: str
@@ -55,6 +82,22 @@ def paper_audit() -> list[AuditRow]:
     >>> rows = {r.key: r for r in paper_audit()}
     >>> round(rows["tip_force"].recomputed * 1e12, 2)
     4.42
+
+    Returns
+    -------
+    list of AuditRow
+        Tip force, deflection, Young's modulus, Hamaker constant, snap-in
+        length and the exponents of the scaling relations.
+
+    Raises
+    ------
+    ParameterError
+        Never with the built-in presets (it builds :func:`condperc.preset`).
+
+    See Also
+    --------
+    audit_table : The rows as text (``condperc audit``).
+    audit_dict : The same as one dictionary.
     """
     p = preset("paper")
     g = preset("gold")
@@ -120,6 +163,27 @@ def audit_dict() -> dict[str, float | None]:
     Keys: ``<key>`` (recomputed, SI, with the unit as suffix for dimensioned
     quantities, e.g. ``tip_force_N``) and ``paper_<key>`` where the paper
     prints a value.
+
+    Returns
+    -------
+    dict of str to float or None
+        The values, JSON-ready (``condperc audit --json``).
+
+    Raises
+    ------
+    ParameterError
+        Never with the built-in presets.
+
+    See Also
+    --------
+    paper_audit : The rows it flattens.
+
+    Examples
+    --------
+    >>> from condperc.audit import audit_dict
+    >>> d = audit_dict()
+    >>> round(d["tip_force_N"] * 1e12, 2), d["paper_tip_force_N"]
+    (4.42, 4.4e-11)
     """
     out: dict[str, float | None] = {}
     for row in paper_audit():

@@ -59,7 +59,37 @@ class PresetAnalysis:
 
 @dataclass(frozen=True)
 class PaperStudy:
-    """Everything :func:`run_paper_study` computed; the report is in ``out``."""
+    """Everything :func:`run_paper_study` computed; the report is in ``out``.
+
+    Attributes
+    ----------
+    out : Path
+        The report folder (``report.md``, ``report.html``, ``report.json``,
+        ``figures/`` and one experiment folder per ensemble).
+    analyses : dict
+        ``analyses[model][preset]``: the paper's fits on each ensemble.
+    collapse : dict
+        ``collapse[model]``: the finite-size-scaling collapse, or None.
+    size_onsets : dict
+        ``size_onsets[model]``: the onset fit of each array size.
+    numbers : dict
+        What ``report.json`` holds.
+
+    See Also
+    --------
+    run_paper_study : Makes one.
+
+    Examples
+    --------
+    A study of a few minutes on small arrays:
+
+    >>> import tempfile
+    >>> from condperc.study import run_paper_study
+    >>> study = run_paper_study(runs=3, size=6, sizes=(5, 6), fss_runs=2,
+    ...                         out=tempfile.mkdtemp())  # doctest: +SKIP
+    >>> sorted(study.analyses)  # doctest: +SKIP
+    ['sliding', 'welded']
+    """
 
     out: Path
     analyses: dict
@@ -210,6 +240,31 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     PaperStudy
         ``analyses[model][preset]``, ``collapse[model]``, ``size_onsets[model]``
         and ``numbers`` (``report.json``: ``numbers[model][preset]``).
+
+    Raises
+    ------
+    ParameterError
+        For bad sizes, runs or contact models.
+    CondpercError
+        If ``out`` holds something other than a study, or fewer runs are asked
+        for than an ensemble inside it holds (without ``force``).
+
+    See Also
+    --------
+    condperc.audit.paper_audit : The paper's arithmetic.
+    condperc.run_experiment : Each ensemble.
+
+    Examples
+    --------
+    A study of a few minutes on small arrays (``condperc paper`` runs the
+    paper's 500 runs):
+
+    >>> import tempfile
+    >>> from condperc.study import run_paper_study
+    >>> study = run_paper_study(runs=3, size=6, sizes=(5, 6), fss_runs=2,
+    ...                         out=tempfile.mkdtemp())  # doctest: +SKIP
+    >>> (study.out / "report.md").exists()  # doctest: +SKIP
+    True
     """
 
     sizes = _check_study_args(runs, sizes, fss_runs)

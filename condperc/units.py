@@ -43,6 +43,22 @@ def to_si(value, unit: str, *, name: str) -> float:
     ------
     ParameterError
         If the string does not parse, or its unit has the wrong dimension.
+
+    Returns
+    -------
+    float
+        The value in ``unit``.
+
+    See Also
+    --------
+    format_si : The other way, for display.
+    condperc.preset : Accepts such strings for every field.
+
+    Examples
+    --------
+    >>> from condperc.units import to_si
+    >>> to_si("25 nm", "m", name="radius"), to_si(3e-8, "m", name="radius")
+    (2.5e-08, 3e-08)
     """
     if isinstance(value, bool):
         raise ParameterError(f"{name}: expected a number, got {value!r}")
@@ -87,7 +103,37 @@ _PREFIXES = ((1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, 
 
 
 def format_si(value: float, unit: str, digits: int = 4) -> str:
-    """Format ``value`` (in SI ``unit``) with an engineering prefix, e.g. ``4.42 pN``."""
+    """Format ``value`` (in SI ``unit``) with an engineering prefix, e.g. ``4.42 pN``.
+
+    Parameters
+    ----------
+    value : float
+        The value, in SI.
+    unit : str
+        Its SI unit (``""``: no prefix).
+    digits : int, optional
+        Significant digits.
+
+    Returns
+    -------
+    str
+        Such as ``"4.42 pN"``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a number.
+
+    See Also
+    --------
+    to_si : The other way.
+
+    Examples
+    --------
+    >>> from condperc.units import format_si
+    >>> format_si(4.42e-12, "N", 3), format_si(0.0, "S")
+    ('4.42 pN', '0 S')
+    """
     if value == 0 or not math.isfinite(value) or not unit:
         return f"{value:.{digits}g} {unit}".strip()
     a = abs(value)

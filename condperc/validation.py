@@ -25,7 +25,32 @@ __all__ = ["Check", "validate_circuits", "validate_mechanics"]
 
 @dataclass(frozen=True)
 class Check:
-    """One validation: ``measured`` against ``reference`` within ``tolerance`` (relative)."""
+    """One validation: ``measured`` against ``reference`` within ``tolerance`` (relative).
+
+    Attributes
+    ----------
+    quantity : str
+        What is checked.
+    measured : float
+        What condperc computed.
+    reference : float
+        The exact or independent value.
+    tolerance : float
+        Accepted relative deviation.
+    source : str
+        Where the reference comes from.
+
+    See Also
+    --------
+    validate_mechanics, validate_circuits : Make them.
+
+    Examples
+    --------
+    >>> from condperc.validation import Check
+    >>> c = Check("p_c", 0.501, 0.5, 0.01, "Sykes & Essam 1964")
+    >>> round(c.deviation, 6), c.ok
+    (0.002, True)
+    """
 
     quantity: str
     measured: float
@@ -103,6 +128,29 @@ def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
     ----------
     contact_model : {"sliding", "welded"}
         The contact model under test (:attr:`condperc.Params.contact_model`).
+
+    Returns
+    -------
+    list of Check
+        The analytic lengths and invariances, measured.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``contact_model``.
+
+    See Also
+    --------
+    validate_circuits : The same for the circuits.
+    condperc.physics.pair_snap_in_length : The analytic length checked first.
+
+    Examples
+    --------
+    Eight simulations, about ten seconds:
+
+    >>> from condperc.validation import validate_mechanics
+    >>> all(c.ok for c in validate_mechanics())  # doctest: +SKIP
+    True
     """
 
     checks = []
@@ -151,7 +199,36 @@ def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
 
 
 def validate_circuits(*, ngspice: bool = True) -> list[Check]:
-    """Hand-solvable networks, the full lattice, and Kirchhoff against ngspice."""
+    """Hand-solvable networks, the full lattice, and Kirchhoff against ngspice.
+
+    Parameters
+    ----------
+    ngspice : bool, optional
+        Also solve the networks with ngspice (skipped, with no check, when
+        ngspice is not installed).
+
+    Returns
+    -------
+    list of Check
+        One per network.
+
+    Raises
+    ------
+    ConvergenceError
+        If a solver fails on a network it must solve.
+
+    See Also
+    --------
+    validate_mechanics : The same for the mechanics.
+    condperc.circuit.solve : What is checked.
+
+    Examples
+    --------
+    >>> from condperc.validation import validate_circuits
+    >>> checks = validate_circuits(ngspice=False)
+    >>> all(c.ok for c in checks), checks[0].quantity
+    (True, 'Wheatstone bridge conductance (S)')
+    """
 
     checks = []
     # Wheatstone bridge g01 = 1, g02 = 2, g13 = 3, g23 = 4 and bridge g12 = 5 S: by hand,

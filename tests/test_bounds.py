@@ -52,7 +52,7 @@ def test_one_double_per_wire_is_a_lower_bound():
     p = condperc.preset("paper", rows=100_000, cols=100_000)
     assert estimate(p, 1, 13).memory > 8 * 1e10  # 74.5 GiB, the allocation
     p = condperc.preset("paper", rows=30_000, cols=30_000)
-    with pytest.raises(condperc.CondpercError, match="raise with --max-memory"):
+    with pytest.raises(condperc.CondpercError, match=r"raise with max_memory=\.\.\."):
         check_budget(p, 1, 13)
     check_budget(p, 1, 13, max_memory=100 * 2**40)  # a raised limit is honoured
 

@@ -30,70 +30,6 @@ OWNED_ELSEWHERE = {
     "condperc.mechanics": "mechanics docstrings: the coordinator's branch",
 }
 
-#: Exports whose sections are still to be written (strict: a completed one
-#: must leave this list).
-PENDING = {
-    "condperc.audit.AuditRow",
-    "condperc.audit.audit_dict",
-    "condperc.audit.paper_audit",
-    "condperc.labdata.AssumedUnitWarning",
-    "condperc.labdata.BackgroundFit",
-    "condperc.labdata.LabCurve",
-    "condperc.labdata.LabDataWarning",
-    "condperc.labdata.LabFit",
-    "condperc.labdata.ModelCurve",
-    "condperc.labdata.PoorFitError",
-    "condperc.labdata.ScaledModel",
-    "condperc.labdata.as_model",
-    "condperc.labdata.compare",
-    "condperc.labdata.demo_model",
-    "condperc.labdata.estimate_noise",
-    "condperc.labdata.fit",
-    "condperc.labdata.fit_background",
-    "condperc.labdata.lab_onset",
-    "condperc.labdata.plot_overlay",
-    "condperc.labdata.plot_residuals",
-    "condperc.labdata.predict",
-    "condperc.labdata.read_curve",
-    "condperc.labdata.save_figures",
-    "condperc.labdata.synthetic_curve",
-    "condperc.labdata.write_curve",
-    "condperc.plotting.onset_fit_problem",
-    "condperc.plotting.plot_array",
-    "condperc.plotting.plot_cluster_sizes",
-    "condperc.plotting.plot_conductance",
-    "condperc.plotting.plot_current_map",
-    "condperc.plotting.plot_fss",
-    "condperc.plotting.plot_lab_fit",
-    "condperc.plotting.plot_lab_residuals",
-    "condperc.plotting.plot_snapshots",
-    "condperc.plotting.plot_spanning",
-    "condperc.plotting.read_caption",
-    "condperc.plotting.save_figure",
-    "condperc.plotting.save_movie",
-    "condperc.plotting.snapshot_times",
-    "condperc.plotting.write_report",
-    "condperc.scaling.CollapseFit",
-    "condperc.scaling.ExponentFit",
-    "condperc.scaling.OnsetFit",
-    "condperc.scaling.PowerLawFit",
-    "condperc.scaling.ScalingRelations",
-    "condperc.scaling.fit_beta",
-    "condperc.scaling.fit_collapse",
-    "condperc.scaling.fit_gamma",
-    "condperc.scaling.fit_onset",
-    "condperc.scaling.fit_power_law",
-    "condperc.scaling.scaling_relations",
-    "condperc.study.PaperStudy",
-    "condperc.study.run_paper_study",
-    "condperc.units.format_si",
-    "condperc.units.to_si",
-    "condperc.validation.Check",
-    "condperc.validation.validate_circuits",
-    "condperc.validation.validate_mechanics",
-}
-
-
 def _exports():
     """(public name, object) of every exported class and function, each object once."""
     seen = {}
@@ -139,8 +75,6 @@ def _params(item):
     name, obj = item
     owner = _owner(obj)
     marks = [pytest.mark.xfail(reason=owner, strict=False)] if owner else []
-    if name in PENDING:
-        marks = [pytest.mark.xfail(reason="sections still to be written", strict=True)]
     return pytest.param(obj, id=name, marks=marks)
 
 

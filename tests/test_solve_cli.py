@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import condperc
+import condperc.cli.netlist
 from condperc.circuit import build_network, read_netlist, solve
 from condperc.circuit._bonds import uniform_bond_history
 from condperc.cli.main import main
@@ -62,7 +63,7 @@ def test_unsafe_decks_are_refused_by_both_backends(tmp_path, capsys, backend, bo
 def test_netlist_cli_op_and_transient(tmp_path, capsys, monkeypatch):
     # a random bond history stands in for a saved etch run (its contacts span)
     hist = uniform_bond_history(6, 6, rng=4, t_scale=13.0)
-    monkeypatch.setattr(condperc.mechanics, "load_run", lambda path: hist)
+    monkeypatch.setattr(condperc.cli.netlist, "load_run", lambda path: hist)
     out = tmp_path / "run_t10.cir"
     assert main(["netlist", "run.nc", "--t", "10", "-o", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
@@ -79,7 +80,7 @@ def test_netlist_cli_op_and_transient(tmp_path, capsys, monkeypatch):
 
 def test_netlist_cli_errors_write_nothing(tmp_path, capsys, monkeypatch):
     out = tmp_path / "x.cir"
-    monkeypatch.setattr(condperc.mechanics, "load_run",
+    monkeypatch.setattr(condperc.cli.netlist, "load_run",
                         lambda path: condperc.ContactHistory(3, 3, boundary="periodic"))
     assert main(["netlist", "run.nc", "--t", "1", "-o", str(out)]) == 2
     assert "periodic" in capsys.readouterr().err

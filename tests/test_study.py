@@ -121,7 +121,7 @@ def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch
     # the fixture's study has 3 runs per ensemble; a copy of it is asked for 2
     import shutil
 
-    import condperc.experiment
+    import condperc.study
 
     out = tmp_path / "report"
     shutil.copytree(study, out)
@@ -140,7 +140,7 @@ def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch
         seen.append((kwargs["runs"], kwargs["force"]))
         raise cp.CondpercError("recorded")
 
-    monkeypatch.setattr(condperc.experiment, "run_experiment", record)
+    monkeypatch.setattr(condperc.study, "run_experiment", record)
     assert main([*small, "--force"]) == 2
     assert seen == [(2, True)]
 

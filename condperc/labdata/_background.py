@@ -43,6 +43,22 @@ class BackgroundFit:
         conductance fit, the model's bias the curve is expressed at);
         None when the bias is unknown.
     background_S_err : float or None
+
+    See Also
+    --------
+    fit_background : Makes one.
+    LabFit : The fit without a background.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> b = labdata.fit_background(curve, model)
+    >>> abs(b.fit.time_scale_s - 120) < 3 * b.fit.time_scale_s_err
+    True
     """
 
     fit: LabFit
@@ -107,6 +123,28 @@ def fit_background(curve: LabCurve, model, *, check: bool = True, **options) -> 
     come from the joint covariance (Huber's correction, as in ``fit``), so
     the uncertainty of the background is in the errors of τ, t0 and a.
     The background is constant: a drifting baseline is not modelled.
+
+    Raises
+    ------
+    PoorFitError
+        With ``check``, when the fit fails the quality checks.
+    IllPosedFitError
+        If the curve cannot determine the scales.
+
+    See Also
+    --------
+    fit : The same without a background.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> b = labdata.fit_background(curve, model)
+    >>> type(b).__name__
+    'BackgroundFit'
     """
     from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
 

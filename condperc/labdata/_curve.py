@@ -18,11 +18,48 @@ MIN_POINTS = 5
 
 
 class LabDataWarning(UserWarning):
-    """A lab curve was repaired on reading: rows were dropped or re-ordered."""
+    """A lab curve was repaired on reading: rows were dropped or re-ordered.
+
+    See Also
+    --------
+    read_curve : Says what it dropped or sorted.
+    AssumedUnitWarning : A column without a unit.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, warnings
+    >>> from condperc import labdata
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "unsorted.csv"
+    >>> rows = "".join(f"{k}, {k * 2}\\n" for k in (0, 2, 1, 3, 4, 5, 6))
+    >>> _ = p.write_text("t (s), I (nA)\\n" + rows)
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     curve = labdata.read_curve(p)
+    >>> [type(w.message).__name__ for w in caught], curve.time_s.tolist()
+    (['LabDataWarning'], [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    """
 
 
 class AssumedUnitWarning(LabDataWarning):
-    """A column of a lab curve has no unit, and one was assumed."""
+    """A column of a lab curve has no unit, and one was assumed.
+
+    See Also
+    --------
+    read_curve : Names the column and the unit it assumed.
+    LabDataWarning : Rows repaired on reading.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, warnings
+    >>> from condperc import labdata
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "bare.csv"
+    >>> _ = p.write_text("time,current\\n" + "".join(f"{k},{k * 1e-9}\\n" for k in range(6)))
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     _ = labdata.read_curve(p)
+    >>> {type(w.message).__name__ for w in caught}
+    {'AssumedUnitWarning'}
+    """
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +100,21 @@ class LabCurve:
         When built directly from arrays that are not 1-D and of one length,
         not finite, not strictly increasing in time, or fewer than
         :data:`MIN_POINTS`.
+
+    See Also
+    --------
+    read_curve : Reads one from a file.
+    synthetic_curve : A made-up one with known scales.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> curve.time_s.size, curve.current_A.dtype
+    (120, dtype('float64'))
     """
 
     time_s: np.ndarray

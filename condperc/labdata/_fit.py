@@ -50,6 +50,18 @@ class PoorFitError(IllPosedFitError):
 
     The result is kept so that it can be inspected (its figures drawn), never
     reported as a result.
+
+    See Also
+    --------
+    fit : Raises it with ``check=True``.
+    MIN_R_SQUARED, MAX_RELATIVE_ERROR : The thresholds.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import labdata
+    >>> issubclass(labdata.PoorFitError, cp.IllPosedFitError)
+    True
     """
 
     def __init__(self, message: str, result: LabFit):
@@ -124,6 +136,22 @@ class LabFit:
         so that only the interpolation between two model times was
         fitted), else None.  :func:`fit` raises
         :class:`PoorFitError` for such a fit unless ``check=False``.
+
+    See Also
+    --------
+    fit, compare : Make one.
+    save_figures : Its figures.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> result.fitted, round(result.r_squared, 2)
+    (True, 0.99)
     """
 
     time_scale_s: float
@@ -435,6 +463,11 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     >>> held = labdata.fit(curve, model, time_scale_s=120.0)
     >>> held.fixed, abs(held.current_scale - 2.5) < 3 * held.current_scale_err
     (('time_scale_s',), True)
+
+    See Also
+    --------
+    predict, compare : No fit: the scales from a known etch rate.
+    fit_background : The same with a leakage current.
     """
     from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
 
@@ -676,6 +709,11 @@ def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: floa
     25.0
     >>> [round(t, 6) for t in scaled.time_range_s]  # snapshots 1 and 13, in lab seconds
     [25.0, 325.0]
+
+    See Also
+    --------
+    compare : Scores the prediction against a lab curve.
+    fit : Fits the scales instead.
     """
 
     rate = to_si(etch_rate, "m/s", name="etch_rate")
@@ -699,6 +737,45 @@ def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0,
     errors, and R², the band exits and the residuals as for :func:`fit`;
     ``failure`` says so when R² < :data:`MIN_R_SQUARED` (nothing is
     raised: scoring a prediction is the point).
+
+    Parameters
+    ----------
+    curve : LabCurve
+        The measured curve.
+    scaled : ScaledModel
+        The model on lab axes, from :func:`predict`.
+    noise_k : float, optional
+        Residuals within ``noise_k`` noise deviations count as inside the band.
+    min_run : int, optional
+        Points in a row outside the band that count as leaving it.
+
+    Returns
+    -------
+    LabFit
+        With ``fitted=False``.
+
+    Raises
+    ------
+    ParameterError
+        For bad options.
+
+    See Also
+    --------
+    predict : Makes ``scaled``.
+    fit : Fits the scales instead.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> scaled = labdata.predict(model, etch_rate=f"{50 / 120} nm/s", v0="50 nm",
+    ...                          time_offset_s=60.0)
+    >>> scored = labdata.compare(curve, scaled)
+    >>> scored.fitted, round(scored.r_squared, 2)
+    (False, 0.99)
     """
     _check_common(curve, noise_k, min_run)
     if not isinstance(scaled, ScaledModel):

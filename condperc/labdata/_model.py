@@ -91,6 +91,18 @@ class ModelCurve:
     before the first snapshot the current is its first value (zero when the
     first snapshot precedes the onset), after the last it stays at its last
     value.  A fit reports how many lab points fall beyond the model's range.
+
+    See Also
+    --------
+    as_model : Makes one from a result, a folder or a table.
+    ScaledModel : The curve on lab axes.
+
+    Examples
+    --------
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> model.t[[0, -1]].tolist(), float(model.mean_A[-1]) > 0
+    ([1.0, 13.0], True)
     """
 
     t: np.ndarray
@@ -390,6 +402,39 @@ def as_model(model, *, band: str = "auto", band_k: float = 1.0) -> ModelCurve:
     ExperimentResult (anything with ``summary`` and ``params``), the path of
     an output folder, or a table with columns ``t``, ``current_mean_A`` and
     ``current_std_A`` (which has only the std band).
+
+    Parameters
+    ----------
+    model : ModelCurve, ExperimentResult, path or pandas.DataFrame
+        The model's ensemble curve in one of its forms.
+    band : {"auto", "quantile", "std"}, optional
+        Which spread band to use when there is a choice.
+    band_k : float, optional
+        Width of a ``"std"`` band in standard deviations.
+
+    Returns
+    -------
+    ModelCurve
+        The mean current and its band against etch time.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``band`` or an object of none of these kinds.
+    InputFileError
+        For a folder that is not a finished experiment.
+
+    See Also
+    --------
+    ModelCurve : What it returns.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import labdata
+    >>> res = cp.run_experiment(cp.preset("paper", rows=3, cols=3, t_max=2), runs=2, rng=1)
+    >>> labdata.as_model(res).t.tolist()
+    [1.0, 2.0]
     """
     if band not in _BANDS:
         raise ParameterError(f"band: must be one of {', '.join(_BANDS)}, got {band!r}")
@@ -425,6 +470,18 @@ class ScaledModel:
         t0, the lab time (s) that etch time 0 maps to.
     current_scale : float
         a, lab current per model current (dimensionless).
+
+    See Also
+    --------
+    predict : Makes one from an etch rate.
+    LabFit : Holds the fitted one.
+
+    Examples
+    --------
+    >>> from condperc import labdata
+    >>> scaled = labdata.predict(labdata.demo_model(), etch_rate="2 nm/s", v0="50 nm")
+    >>> round(scaled.time_scale_s, 9)
+    25.0
     """
 
     model: ModelCurve

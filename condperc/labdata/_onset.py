@@ -33,6 +33,33 @@ def estimate_noise(current_A) -> float:
     From the second differences d_k = I_{k+1} − 2 I_k + I_{k−1}, which
     remove any locally linear signal and have variance 6 σ² for white
     noise: σ = 1.4826 · MAD(d) / √6.  O(n log n).
+
+    Parameters
+    ----------
+    current_A : array_like
+        The sampled current (A), evenly spaced or nearly.
+
+    Returns
+    -------
+    float
+        sigma (A).
+
+    Raises
+    ------
+    IllPosedFitError
+        With fewer than 3 points.
+
+    See Also
+    --------
+    lab_onset : Uses it for the baseline's noise.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> noise = np.random.default_rng(0).normal(0, 1e-9, 4000)
+    >>> round(labdata.estimate_noise(np.linspace(0, 1e-6, 4000) + noise) * 1e9, 1)
+    1.0
     """
     i = np.asarray(current_A, dtype=float)
     if i.size < 3:
@@ -78,6 +105,33 @@ def lab_onset(curve: LabCurve, *, noise_A: float | None = None) -> float:
     ------
     IllPosedFitError
         If the curve never rises clearly above its baseline.
+
+    Parameters
+    ----------
+    curve : LabCurve
+        The measured curve.
+    noise_A : float, optional
+        The noise deviation (default: :func:`estimate_noise`).
+
+    Returns
+    -------
+    float
+        The onset time (s).
+
+    See Also
+    --------
+    estimate_noise : The noise it compares with.
+    condperc.scaling.fit_onset : The model's onset.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> 400 < labdata.lab_onset(curve) < 1000
+    True
     """
     noise = estimate_noise(curve.current_A) if noise_A is None else float(noise_A)
     base, sign, rise, thr = _rise(curve, noise)

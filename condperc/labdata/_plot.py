@@ -27,6 +27,32 @@ def plot_overlay(fit: LabFit, *, title: str | None = None, log: bool | None = No
     log : bool, optional
         One panel with a linear (False) or log (True) current axis; default
         (None) both side by side, so the baseline before the onset shows.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel.
+
+    Raises
+    ------
+    AttributeError
+        If ``fit`` is not a LabFit.
+
+    See Also
+    --------
+    plot_residuals : The residuals.
+    condperc.plotting.plot_lab_fit : The same drawn into given axes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> type(labdata.plot_overlay(result)).__name__
+    'Figure'
     """
 
     with style():
@@ -43,7 +69,40 @@ def plot_overlay(fit: LabFit, *, title: str | None = None, log: bool | None = No
 
 
 def plot_residuals(fit: LabFit, *, title: str | None = None):
-    """Residuals I_lab − I_model, as a :class:`matplotlib.figure.Figure`."""
+    """Residuals I_lab − I_model, as a :class:`matplotlib.figure.Figure`.
+
+    Parameters
+    ----------
+    fit : LabFit
+        A lab fit.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel.
+
+    Raises
+    ------
+    AttributeError
+        If ``fit`` is not a LabFit.
+
+    See Also
+    --------
+    plot_overlay : The curves themselves.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> type(labdata.plot_residuals(result)).__name__
+    'Figure'
+    """
 
     return plot_lab_residuals(fit, title=title).figure
 
@@ -64,6 +123,43 @@ def save_figures(fit: LabFit, folder: str | os.PathLike, *, title: str | None = 
     Each file is written to a temporary name in ``folder`` and renamed into
     place, with a one-line caption in its metadata.  Returns the paths by
     name.
+
+    Parameters
+    ----------
+    fit : LabFit
+        A lab fit.
+    folder : str or os.PathLike
+        Where to write (created if missing).
+    title : str, optional
+        Axes title.
+    dpi : int, optional
+        Resolution of the PNGs.
+
+    Returns
+    -------
+    dict of str to Path
+        The files written, by name.
+
+    Raises
+    ------
+    OutputFileError
+        If a file cannot be written.
+
+    See Also
+    --------
+    plot_overlay, plot_residuals : The figures.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> import tempfile
+    >>> sorted(labdata.save_figures(result, tempfile.mkdtemp()))
+    ['overlay.pdf', 'overlay.png', 'residuals.pdf', 'residuals.png']
     """
 
     curve = "G-t curve (G = I/V)" if fit.quantity == "conductance" else "I-t curve"

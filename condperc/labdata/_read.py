@@ -289,6 +289,11 @@ def read_curve(path: str | os.PathLike, *, time_col: str | int | None = None,
     >>> curve = read_curve(p)
     >>> float(curve.time_s[-1]), float(curve.current_A[-1])
     (300.0, 1e-08)
+
+    See Also
+    --------
+    write_curve : Writes a file it reads.
+    LabCurve : What it returns.
     """
     return _read_curve(path, KEYWORDS, time_col=time_col, current_col=current_col,
                        voltage_col=voltage_col, columns=columns, time_unit=time_unit,

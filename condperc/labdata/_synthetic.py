@@ -34,6 +34,40 @@ def demo_model(*, onset: float = 4.0, width: float = 3.0, saturation_A: float = 
     rise that saturates, as the conductance of an array that ends up fully
     connected does.  Its spread band is mean ± ``relative_spread`` · mean.
     Default snapshot times are the paper's ``1, 2, ..., 13``.
+
+    Parameters
+    ----------
+    onset : float, optional
+        Etch time where the current starts.
+    width : float, optional
+        Etch time over which it rises.
+    saturation_A : float, optional
+        The current it saturates at (A).
+    relative_spread : float, optional
+        Half width of the band over the mean.
+    times : array_like, optional
+        Snapshot times.
+
+    Returns
+    -------
+    ModelCurve
+        The made-up curve.
+
+    Raises
+    ------
+    ParameterError
+        For a non-positive width or bad times.
+
+    See Also
+    --------
+    synthetic_curve : A lab curve from it.
+
+    Examples
+    --------
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> float(model.mean_A[3]), float(model.mean_A[-1]) < 1e-3
+    (0.0, True)
     """
     t = np.arange(1.0, 14.0) if times is None else np.asarray(times, dtype=float)
     x = np.maximum(t - onset, 0.0) / width
@@ -66,6 +100,26 @@ def synthetic_curve(model: ModelCurve, *, time_scale_s: float, time_offset_s: fl
     -------
     LabCurve
         With :data:`SYNTHETIC_NOTE` and the true values in its comments.
+
+    Raises
+    ------
+    ParameterError
+        For bad scales, times or noise.
+
+    See Also
+    --------
+    demo_model : A model curve to start from.
+    write_curve : Writes it to a file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> curve.comments[0].startswith("SYNTHETIC")
+    True
     """
     rng = np.random.default_rng(rng)
     if not (np.isfinite(noise_A) and noise_A >= 0):
@@ -94,6 +148,49 @@ def write_curve(curve: LabCurve, path: str | os.PathLike, *, time_unit: str = "s
     in the file), then the header ``time (unit), current (unit)``, then one
     row per point with 12 significant digits.  Written to a temporary file
     and renamed into place.
+
+    Parameters
+    ----------
+    curve : LabCurve
+        The curve.
+    path : str or os.PathLike
+        The file.
+    time_unit, current_unit : str, optional
+        Units of the columns written.
+    delimiter : str, optional
+        Column separator.
+    time_name, current_name : str, optional
+        Column names.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputFileError
+        If the file cannot be written.
+    ParameterError
+        For an unknown unit.
+
+    See Also
+    --------
+    read_curve : Reads it back.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> import pathlib, tempfile
+    >>> path = labdata.write_curve(curve, pathlib.Path(tempfile.mkdtemp()) / "c.csv",
+    ...                            time_unit="min", current_unit="mA")
+    >>> back = labdata.read_curve(path)
+    >>> np.allclose(back.current_A, curve.current_A, rtol=1e-10)
+    True
     """
     if delimiter not in (",", "\t", ";", " "):
         raise ParameterError(f"delimiter: must be ',', tab, ';' or ' ', got {delimiter!r}")

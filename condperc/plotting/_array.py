@@ -185,6 +185,19 @@ def plot_array(data, t: float | None = None, *, ax=None, run: int | None = None,
     ------
     CondpercError
         If the run has no tip positions or ``t`` is not a snapshot time.
+
+    See Also
+    --------
+    plot_snapshots : Several times side by side.
+    plot_current_map : The contacts coloured by their current.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> plotting.plot_array(run, 3.0).get_title()
+    't = 3: 0 contacts, no clusters'
     """
     from matplotlib.collections import (
         LineCollection,  # lazy: matplotlib loads with the first figure
@@ -233,6 +246,35 @@ def snapshot_times(run, n: int = 4) -> list[float]:
     does), and the last time, filled up with evenly spaced times between.
     The paper's Fig. 5 times (3, 6, 8, 13) are used when the run has them,
     ends at 13 and never spans.
+
+    Parameters
+    ----------
+    run : EtchRun or ContactHistory
+        The etch.
+    n : int, optional
+        How many times at most.
+
+    Returns
+    -------
+    list of float
+        Snapshot times of ``run``, increasing.
+
+    Raises
+    ------
+    AttributeError
+        If ``run`` is not a contact history.
+
+    See Also
+    --------
+    plot_snapshots : Draws them.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> plotting.snapshot_times(run)
+    [1.0, 2.0, 3.0]
     """
     times = np.asarray(run.times, dtype=float)
     if times.size <= n:
@@ -284,6 +326,25 @@ def plot_snapshots(data, times: Sequence[float] | None = None, *, ax=None,
     -------
     ndarray of matplotlib Axes
         One per time.
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+
+    See Also
+    --------
+    snapshot_times : The default times.
+    plot_array : One panel.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> axes = plotting.plot_snapshots(run, [1.0, 3.0])
+    >>> len(axes)
+    2
     """
     r, index = as_run(data, run)
     times = snapshot_times(r) if times is None else [float(v) for v in times]

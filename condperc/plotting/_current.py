@@ -90,6 +90,30 @@ def plot_current_map(data, t: float | None = None, *, ax=None, run: int | None =
     Returns
     -------
     matplotlib.axes.Axes
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+    ParameterError
+        If nothing conducts at ``t`` (no spanning cluster).
+
+    See Also
+    --------
+    contact_currents : The currents it draws.
+    plot_array : The same array without currents.
+
+    Examples
+    --------
+    A 3 x 3 array with a free boundary, which spans by t = 12:
+
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=3, cols=3, boundary="free", t_max=12),
+    ...                        rng=3, times=[12.0])
+    >>> print(plotting.plot_current_map(run, 12.0).get_title())
+    t = 12: current through each contact
+    G = 13.7 mS, I = 1.37 mA at 100 mV
     """
     from matplotlib.collections import (
         LineCollection,  # lazy: matplotlib loads with the first figure

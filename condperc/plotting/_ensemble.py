@@ -133,6 +133,25 @@ def plot_conductance(data, *, ax=None, log: bool = False, current: bool = True,
     and the bias; a dotted line marks the end of the paper's window
     (t = 13) when the etch goes beyond it.  When no run conducts at any
     time, the figure says so instead of drawing a flat line.
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+
+    See Also
+    --------
+    plot_spanning : P_span(t) of the same ensemble.
+    condperc.circuit.conductance_history : G(t) of one run.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> res = cp.run_experiment(cp.preset("paper", rows=4, cols=4, boundary="free", t_max=3),
+    ...                         runs=2, rng=1)
+    >>> plotting.plot_conductance(res, log=True).get_ylabel()
+    'conductance G'
     """
     from matplotlib.collections import (
         LineCollection,  # lazy: matplotlib loads with the first figure
@@ -220,6 +239,33 @@ def onset_fit_problem(fit, t, P) -> str | None:
     non-zero errors, a t_c strictly between the last zero sample and the
     first positive one (a t_c on a sample or on a bound of the fit means the
     data do not fix it), and an exponent away from the fit's bounds.
+
+    Parameters
+    ----------
+    fit : OnsetFit or None
+        The fit, or None when it failed.
+    t, P : array_like
+        The etch times and P_span it was fitted to.
+
+    Returns
+    -------
+    str or None
+        The reason in words, or None for a fit worth drawing.
+
+    Raises
+    ------
+    TypeError
+        If ``t`` or ``P`` is not numeric.
+
+    See Also
+    --------
+    plot_spanning : Draws the fit only when this is None.
+
+    Examples
+    --------
+    >>> from condperc import plotting
+    >>> plotting.onset_fit_problem(None, [1.0, 2.0, 3.0], [0.0, 0.0, 0.0])  # doctest: +ELLIPSIS
+    '...'
     """
     if fit is None:
         return "no fit"
@@ -279,6 +325,25 @@ def plot_spanning(data, *, ax=None, fit="auto", **style_kw):
     Notes
     -----
     The band is the 95 % Wilson score interval of the binomial proportion.
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+
+    See Also
+    --------
+    onset_fit_problem : When the fit is left out.
+    condperc.scaling.fit_onset : The fit.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> res = cp.run_experiment(cp.preset("paper", rows=4, cols=4, boundary="free", t_max=3),
+    ...                         runs=2, rng=1)
+    >>> plotting.plot_spanning(res).get_xlabel()
+    'etch time t (unit: v₀ = 50 nm of exposed length)'
     """
     summary, _, params = _result_input(data)
     t = summary["t"].to_numpy(dtype=float)
@@ -335,6 +400,24 @@ def plot_cluster_sizes(data, *, ax=None, **style_kw):
     Returns
     -------
     matplotlib.axes.Axes
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+
+    See Also
+    --------
+    plot_snapshots : The clusters themselves.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> res = cp.run_experiment(cp.preset("paper", rows=4, cols=4, boundary="free", t_max=3),
+    ...                         runs=2, rng=1)
+    >>> plotting.plot_cluster_sizes(res).get_xlabel()
+    'etch time t (unit: v₀ = 50 nm of exposed length)'
     """
     import matplotlib  # lazy: matplotlib loads with the first figure
 
@@ -404,6 +487,24 @@ def plot_fss(data, *, ax=None, collapse=None, **style_kw):
     Returns
     -------
     matplotlib.axes.Axes
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a mapping of sizes to results or folders.
+
+    See Also
+    --------
+    condperc.scaling.fit_collapse : The collapse it can draw.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> runs = {L: cp.run_experiment(cp.preset("paper", rows=L, cols=L, t_max=2), runs=2, rng=1)
+    ...         for L in (3, 4)}
+    >>> len(plotting.plot_fss(runs).get_lines())
+    2
     """
     results = _sizes(data)
     colours = [OKABE_ITO[k] for k in ("blue", "orange", "green", "vermillion", "purple",

@@ -88,6 +88,27 @@ def plot_lab_fit(fit, *, ax=None, log: bool = False, title: str | None = None, *
     -----
     Lab intervals outside the model band are shaded.  The legend sits below
     the axes, off the data.
+
+    Raises
+    ------
+    AttributeError
+        If ``fit`` is not a LabFit.
+
+    See Also
+    --------
+    plot_lab_residuals : The residuals of the same fit.
+    condperc.labdata.fit : Makes the fit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata, plotting
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> plotting.plot_lab_fit(result).get_xlabel()  # doctest: +ELLIPSIS
+    '...'
     """
     ft, tu, fi, iu, what = _axes_units(fit)
     c = fit.curve
@@ -143,6 +164,37 @@ def plot_lab_residuals(fit, *, ax=None, title: str | None = None, **style_kw):
     Returns
     -------
     matplotlib.axes.Axes
+
+    Parameters
+    ----------
+    fit : LabFit
+        A lab fit.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    title : str, optional
+        Axes title.
+    **style_kw
+        Passed to the residuals' markers.
+
+    Raises
+    ------
+    AttributeError
+        If ``fit`` is not a LabFit.
+
+    See Also
+    --------
+    plot_lab_fit : The fit itself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata, plotting
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> plotting.plot_lab_residuals(result).get_xlabel()  # doctest: +ELLIPSIS
+    '...'
     """
     ft, tu, fi, iu, _what = _axes_units(fit)
     c = fit.curve

@@ -60,6 +60,27 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     Notes
     -----
     Files are written to a temporary name and renamed into place.
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+    OutputFileError
+        If a file cannot be written.
+
+    See Also
+    --------
+    plot_array : One frame.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> import pathlib, tempfile
+    >>> written = plotting.save_movie(run, pathlib.Path(tempfile.mkdtemp()) / "etch.gif")
+    >>> written["gif"].suffix
+    '.gif'
     """
     import matplotlib.animation as animation  # lazy: matplotlib loads with the first figure
 

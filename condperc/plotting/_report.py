@@ -72,6 +72,26 @@ def write_report(folder: str | os.PathLike, *, out: str | os.PathLike | None = N
     -----
     Missing figures are drawn first (:func:`condperc.experiment` figures,
     into ``folder/figures``).  The page is written atomically.
+
+    Returns
+    -------
+    Path
+        The page written.
+
+    See Also
+    --------
+    load_result : The result it reads.
+    condperc.run_experiment : Writes the folder.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> out = tempfile.mkdtemp()
+    >>> _ = cp.run_experiment(cp.preset("paper", rows=3, cols=3, t_max=2), runs=2, rng=1, out=out)
+    >>> plotting.write_report(out).name
+    'report.html'
     """
 
     folder = Path(folder)

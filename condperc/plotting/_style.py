@@ -216,6 +216,27 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     Each file is written under a temporary name in its folder and renamed
     into place (:func:`condperc._io.atomic_path`), so a reader never sees
     half a figure.
+
+    Raises
+    ------
+    OutputFileError
+        If a file cannot be written (the old one, if any, is kept).
+
+    See Also
+    --------
+    read_caption : Reads the caption back.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from matplotlib.figure import Figure
+    >>> from condperc import plotting
+    >>> fig = Figure()
+    >>> _ = fig.add_subplot().plot([0, 1], [0, 1])
+    >>> paths = plotting.save_figure(fig, pathlib.Path(tempfile.mkdtemp()) / "line.png",
+    ...                              caption="A straight line.")
+    >>> sorted(paths), plotting.read_caption(paths["png"])
+    (['pdf', 'png'], 'A straight line.')
     """
 
     path = Path(path)
@@ -239,7 +260,37 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
 
 
 def read_caption(path: str | os.PathLike) -> str:
-    """The caption stored in a PNG written by :func:`save_figure`."""
+    """The caption stored in a PNG written by :func:`save_figure`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A PNG.
+
+    Returns
+    -------
+    str
+        The caption, or ``""`` if it has none.
+
+    Raises
+    ------
+    InputFileError
+        If the file cannot be read as a PNG.
+
+    See Also
+    --------
+    save_figure : Writes it.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from matplotlib.figure import Figure
+    >>> from condperc import plotting
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "empty.png"
+    >>> _ = plotting.save_figure(Figure(), path, caption="Nothing.", vector=None)
+    >>> plotting.read_caption(path)
+    'Nothing.'
+    """
     from PIL import Image  # lazy: matplotlib's imaging library, with the first figure
 
     with Image.open(path) as img:

@@ -32,6 +32,20 @@ class ExponentFit:
         Sum of squared (weighted) residuals at the optimum.
     quantity : str
         ``"beta"`` or ``"gamma"``.
+
+    See Also
+    --------
+    fit_beta, fit_gamma : Make one.
+    scaling_relations : The other exponents from β and γ.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_beta
+    >>> p = np.linspace(0.52, 0.8, 15)
+    >>> f = fit_beta(p, 2 * (p - 0.5) ** 0.3, p_c=0.5)
+    >>> f.quantity, round(f.exponent, 4), round(f.amplitude, 4)
+    ('beta', 0.3, 2.0)
     """
 
     exponent: float
@@ -86,6 +100,21 @@ def fit_beta(
     -----
     The same bounded least-squares fit as :func:`fit_onset` with p in
     place of t.
+
+    See Also
+    --------
+    fit_gamma : The mean-size exponent.
+    fit_onset : The same fit against etch time.
+    scaling_relations : The other exponents from β and γ.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_beta
+    >>> p = np.linspace(0.52, 0.8, 15)
+    >>> f = fit_beta(p, 2 * (p - 0.5) ** 0.3, p_c=0.5)
+    >>> f.quantity, round(f.exponent, 4), round(f.amplitude, 4)
+    ('beta', 0.3, 2.0)
     """
     f = fit_onset(
         p,
@@ -161,6 +190,20 @@ def fit_gamma(
     Least squares on ``log S = log a - γ log|p - p_c|`` (errors
     ``sigma / S``), so every decade of S weighs alike, with
     :func:`scipy.optimize.curve_fit`.
+
+    See Also
+    --------
+    fit_beta : The strength exponent.
+    scaling_relations : The other exponents from β and γ.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_gamma
+    >>> p = np.linspace(0.2, 0.45, 12)
+    >>> f = fit_gamma(p, 0.5 * (0.5 - p) ** -1.2, p_c=0.5)
+    >>> f.quantity, round(f.exponent, 4)
+    ('gamma', 1.2)
     """
     from scipy.optimize import OptimizeWarning, curve_fit  # slow to import: only when fitting
 
@@ -276,6 +319,19 @@ class PowerLawFit:
         Weighted sum of squared residuals of log y.
     dof : int
         Degrees of freedom, ``n_points`` minus the number of parameters.
+
+    See Also
+    --------
+    fit_power_law : Makes one.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_power_law
+    >>> L = np.array([8.0, 16.0, 32.0, 64.0])
+    >>> f = fit_power_law(L, 3 * L ** -0.75)
+    >>> round(f.exponent, 6), round(f.amplitude, 6)
+    (-0.75, 3.0)
     """
 
     exponent: float
@@ -324,6 +380,20 @@ def fit_power_law(x, y, *, sigma=None, correction: float | None = None) -> Power
     Without a correction, linear least squares on ``log y = log a + k log
     x``; with one, :func:`scipy.optimize.curve_fit` on ``log y = log a +
     k log x + log(1 + b x^(-ω))`` started from the linear fit.
+
+    See Also
+    --------
+    fit_collapse : p_c and ν from the crossing probabilities.
+    condperc.percolation.validate_bond_percolation : Fits β/ν and γ/ν with it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_power_law
+    >>> L = np.array([8.0, 16.0, 32.0, 64.0])
+    >>> f = fit_power_law(L, 3 * L ** -0.75)
+    >>> round(f.exponent, 6), round(f.amplitude, 6)
+    (-0.75, 3.0)
     """
     x_raw = x
     x, y = check_curve(x, y, "x", "y")

@@ -37,6 +37,25 @@ class CollapseFit:
         The linear sizes L.
     order : int
         Degree of the master polynomial.
+
+    See Also
+    --------
+    fit_collapse : Makes one.
+    condperc.plotting.plot_fss : Draws the collapse.
+
+    Examples
+    --------
+    Crossing probabilities drawn from a scaling form with p_c = 1/2:
+
+    >>> import numpy as np
+    >>> from scipy.special import ndtr
+    >>> from condperc.scaling import fit_collapse
+    >>> rng = np.random.default_rng(0)
+    >>> sizes, p = [8, 16, 32], np.linspace(0.4, 0.6, 11)
+    >>> crossings = [rng.random((400, p.size)) < ndtr(4 * (p - 0.5) * L ** 0.75) for L in sizes]
+    >>> f = fit_collapse(sizes, p, crossings, rng=1, n_bootstrap=20)
+    >>> round(f.p_c, 2)
+    0.5
     """
 
     p_c: float
@@ -193,6 +212,25 @@ def fit_collapse(
     the estimates over bootstrap resamples of the samples of each size,
     with the window's points held fixed.  Cost O(B · I · n · order²) for B
     resamples, I iterations and n points.
+
+    See Also
+    --------
+    fit_power_law : The size dependence of a statistic at p_c.
+    condperc.percolation.validate_bond_percolation : Runs it on bond percolation.
+
+    Examples
+    --------
+    Crossing probabilities drawn from a scaling form with p_c = 1/2:
+
+    >>> import numpy as np
+    >>> from scipy.special import ndtr
+    >>> from condperc.scaling import fit_collapse
+    >>> rng = np.random.default_rng(0)
+    >>> sizes, p = [8, 16, 32], np.linspace(0.4, 0.6, 11)
+    >>> crossings = [rng.random((400, p.size)) < ndtr(4 * (p - 0.5) * L ** 0.75) for L in sizes]
+    >>> f = fit_collapse(sizes, p, crossings, rng=1, n_bootstrap=20)
+    >>> round(f.p_c, 2)
+    0.5
     """
     L, ps, cs = _check(sizes, p, crossings)
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:

@@ -34,6 +34,21 @@ class OnsetFit:
         every point above it, within the window).
     chi2 : float
         Sum of squared (weighted) residuals at the optimum.
+
+    See Also
+    --------
+    fit_onset : Makes one.
+    condperc.plotting.plot_spanning : Draws it over P_span(t).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_onset
+    >>> t = np.arange(1.0, 14.0)
+    >>> P = 0.01 * np.clip(t - 4, 0, None) ** 2.8       # the paper's t_c = 4, x = 2.8
+    >>> f = fit_onset(t, P)
+    >>> round(f.t_c, 3), round(f.exponent, 3)
+    (4.0, 2.8)
     """
 
     t_c: float
@@ -117,6 +132,21 @@ def fit_onset(
     and the first positive point; the start is the best of a grid of
     ``t_c`` values, each with a log-log linear fit of ``a`` and ``x``.
     Cost O(n) per iteration.
+
+    See Also
+    --------
+    fit_beta : The same fit against the contact fraction p.
+    condperc.plotting.onset_fit_problem : Why a fit would be ill-posed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.scaling import fit_onset
+    >>> t = np.arange(1.0, 14.0)
+    >>> P = 0.01 * np.clip(t - 4, 0, None) ** 2.8       # the paper's t_c = 4, x = 2.8
+    >>> f = fit_onset(t, P)
+    >>> round(f.t_c, 3), round(f.exponent, 3)
+    (4.0, 2.8)
     """
     from scipy.optimize import OptimizeWarning, curve_fit  # slow to import: only when fitting
 

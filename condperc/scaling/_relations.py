@@ -32,6 +32,19 @@ class ScalingRelations:
     beta_err, gamma_err, gap_err, alpha_err, nu_err, delta_err : float
         Standard errors, propagated to first order from independent
         errors of β and γ (zero when none were given).
+
+    See Also
+    --------
+    scaling_relations : Makes one.
+
+    Examples
+    --------
+    The paper's β and γ give (rounded) its Δ = 2.7, α = −2.8, ν = 2.4:
+
+    >>> from condperc.scaling import scaling_relations
+    >>> r = scaling_relations(2.1, 0.57)
+    >>> round(r.gap, 2), round(r.alpha, 2), round(r.nu, 3)
+    (2.67, -2.77, 2.385)
     """
 
     beta: float
@@ -86,6 +99,11 @@ def scaling_relations(
     >>> r = scaling_relations(5 / 36, 43 / 18)
     >>> round(r.alpha, 12), round(r.nu, 12), round(r.delta, 12)
     (-0.666666666667, 1.333333333333, 18.2)
+
+    See Also
+    --------
+    fit_beta, fit_gamma : Where β and γ come from.
+    condperc.audit.paper_audit : Sets the paper's values beside these.
     """
     for name, v in (
         ("beta", beta),
