@@ -7,9 +7,11 @@ the category (:class:`DeprecationWarning`) and where the warning points
 
 from __future__ import annotations
 
+import functools
+import inspect
 import warnings
 
-__all__ = ["DEPRECATED_SINCE", "REMOVED_IN", "warn_deprecated"]
+__all__ = ["DEPRECATED_SINCE", "REMOVED_IN", "keyword_only", "warn_deprecated"]
 
 #: The release that deprecates the names of :doc:`api-conventions`' table of renames.
 DEPRECATED_SINCE = "0.2"
@@ -25,3 +27,32 @@ def warn_deprecated(old: str, new: str, *, stacklevel: int = 3) -> None:
     """
     warnings.warn(f"{old} is deprecated since condperc {DEPRECATED_SINCE} and will be removed "
                   f"in {REMOVED_IN}; use {new}", DeprecationWarning, stacklevel=stacklevel)
+
+
+def keyword_only(*names: str):
+    """Decorator: the options ``names``, once positional, are keyword-only now.
+
+    The function is written with them after ``*``; a call that still gives
+    them by position works, with a warning, for one release.
+    """
+    def decorate(func):
+        positional = sum(1 for p in inspect.signature(func).parameters.values()
+                         if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD))
+
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            if len(args) > positional:
+                extra = args[positional:]
+                if len(extra) > len(names):
+                    raise TypeError(f"{func.__name__}() takes {positional} positional "
+                                    f"arguments but {len(args)} were given")
+                given = names[:len(extra)]
+                warn_deprecated(f"{func.__name__}() with {', '.join(given)} by position",
+                                f"{func.__name__}(..., {given[0]}=...)")
+                kwargs.update(zip(given, extra, strict=True))
+                args = args[:positional]
+            return func(*args, **kwargs)
+
+        return wrapper
+
+    return decorate

@@ -276,7 +276,7 @@ class ExperimentResult:
         t = np.asarray(self.times)
         s = self.summary
         tail = (f", P_span({t[-1]:g}) = {float(s['p_span'].iloc[-1]):.2f}, "
-                f"mean G = {format_si(float(s['conductance_mean_S'].iloc[-1]), 'S', 3)}"
+                f"mean G = {format_si(float(s['conductance_mean_S'].iloc[-1]), 'S', digits=3)}"
                 if len(s) else "")
         out = f", out={str(self.out)!r}" if self.out is not None else ""
         return (f"ExperimentResult({self.dataset.sizes['run']} runs of {p.rows}x{p.cols} "

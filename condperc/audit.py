@@ -227,7 +227,7 @@ def audit_table(rows=None) -> str:
     def fmt(v, unit):
         if v is None:
             return "-"
-        return format_si(v, unit, 3) if unit else f"{v:.3g}"
+        return format_si(v, unit, digits=3) if unit else f"{v:.3g}"
 
     head = f"{'quantity':58s} {'paper':>11s} {'correct':>11s}  note"
     lines = [head, "-" * len(head)]

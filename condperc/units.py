@@ -12,6 +12,7 @@ import functools
 import math
 import numbers
 
+from ._deprecation import keyword_only
 from ._errors import ParameterError
 
 __all__ = ["format_si", "registry", "to_si"]
@@ -102,7 +103,8 @@ _PREFIXES = ((1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, 
              (1e-6, "µ"), (1e-9, "n"), (1e-12, "p"), (1e-15, "f"), (1e-18, "a"))
 
 
-def format_si(value: float, unit: str, digits: int = 4) -> str:
+@keyword_only("digits")
+def format_si(value: float, unit: str, *, digits: int = 4) -> str:
     """Format ``value`` (in SI ``unit``) with an engineering prefix, e.g. ``4.42 pN``.
 
     Parameters
@@ -131,7 +133,7 @@ def format_si(value: float, unit: str, digits: int = 4) -> str:
     Examples
     --------
     >>> from condperc.units import format_si
-    >>> format_si(4.42e-12, "N", 3), format_si(0.0, "S")
+    >>> format_si(4.42e-12, "N", digits=3), format_si(0.0, "S")
     ('4.42 pN', '0 S')
     """
     if value == 0 or not math.isfinite(value) or not unit:

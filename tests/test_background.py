@@ -63,7 +63,7 @@ def test_fit_background_recovers_the_leakage(seed):
     curve = labdata.synthetic_curve(model, time_scale_s=truth[0], time_offset_s=truth[1],
                                     current_scale=truth[2], noise_A=5e-5, rng=seed,
                                     times_s=np.linspace(0, 1800, 240))
-    result = labdata.fit_background(_with_background(curve, truth[3]), model, bias_V=0.1)
+    result = labdata.fit_background(_with_background(curve, truth[3]), model, bias_voltage=0.1)
     f = result.fit
     est = np.array([f.time_scale_s, f.time_offset_s, f.current_scale, result.background_A])
     err = np.array([f.time_scale_s_err, f.time_offset_s_err, f.current_scale_err,

@@ -63,3 +63,24 @@ def test_console_entry_point_runs_as_module():
     res = subprocess.run([sys.executable, "-m", "condperc", "audit", "--json"],
                          capture_output=True, text=True, check=True)
     assert "tip_force_N" in json.loads(res.stdout)
+
+
+def test_library_argument_names_become_the_commands_flags():
+    # the library names its arguments; the CLI says its flags for the same things
+    import argparse
+
+    from condperc.cli.main import as_flags
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--runs", type=int)
+    parser.add_argument("--max-memory")
+    parser.add_argument("--force", action="store_true")
+    parser.add_argument("--run", type=int)
+    message = ("out: holds 3 runs; runs=2 would replace them (pass force=True, or raise "
+               "with max_memory=...); t_max=13 stays")
+    assert as_flags(message, parser) == (
+        "out: holds 3 runs; --runs 2 would replace them (pass --force, or raise "
+        "with --max-memory ...); t_max=13 stays")
+    assert as_flags("run: must be a non-negative run index", parser) == (
+        "--run: must be a non-negative run index")
+    assert as_flags("run: no such file", parser, leading=False) == "run: no such file"

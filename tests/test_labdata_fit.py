@@ -399,3 +399,14 @@ def test_figures_render(tmp_path, model):
         assert p.stat().st_mode & 0o777 == reference.stat().st_mode & 0o777
     fig = labdata.plot_overlay(result)
     assert fig.axes[0].get_title().startswith("SYNTHETIC data")
+
+
+def test_the_old_bias_keyword_warns_and_gives_the_same_fit():
+    # labdata.fit(bias_V=...) is bias_voltage= now (docs/api-conventions.md)
+    model = labdata.demo_model()
+    curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+                                    noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    new = labdata.fit(curve, model, bias_voltage=0.1)
+    with pytest.warns(DeprecationWarning, match=r"fit\(bias_V=...\) is deprecated"):
+        old = labdata.fit(curve, model, bias_V=0.1)
+    assert old.time_scale_s == new.time_scale_s and old.lab_bias_V == new.lab_bias_V == 0.1

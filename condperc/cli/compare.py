@@ -123,7 +123,7 @@ def _pm(v, e, unit):
 
     s = format_si(v, unit) if unit else f"{v:.5g}"
     if e == e:  # not NaN
-        s += " ± " + (format_si(e, unit, 2) if unit else f"{e:.2g}")
+        s += " ± " + (format_si(e, unit, digits=2) if unit else f"{e:.2g}")
     return s
 
 
@@ -146,8 +146,8 @@ def _table(result, etch_rate_nm_s=None) -> str:
                          (f"a   ({what} scale)", _pm(result.current_scale,
                                                      result.current_scale_err, ""))):
         lines.append(f"  {label:26s} = {value}")
-    noise = (format_si(result.noise_A / result.model_bias_V, "S", 3) if g
-             else format_si(result.noise_A, "A", 3))
+    noise = (format_si(result.noise_A / result.model_bias_V, "S", digits=3) if g
+             else format_si(result.noise_A, "A", digits=3))
     lines.append(f"  R^2 = {result.r_squared:.5f} over {result.n_points} points; lab noise "
                  f"{noise}; lab onset {result.lab_onset_s:.5g} s")
     m = result.model
@@ -239,7 +239,7 @@ def run(args) -> int:
     fitter = labdata.fit_background if args.fit_background else labdata.fit
     try:
         result = fitter(curve, model, loss=args.loss, quantity=args.quantity,
-                        bias_V=args.bias,
+                        bias_voltage=args.bias,
                         etch_rate=None if args.etch_rate is None else args.etch_rate * 1e-9,
                         time_offset_s=args.time_offset)
     except labdata.PoorFitError as exc:

@@ -46,7 +46,7 @@ def _value(value, unit: str) -> str:
     if isinstance(value, int):
         return str(value)
     if unit in _PREFIXED:
-        return format_si(value, unit, 4)
+        return format_si(value, unit, digits=4)
     return f"{value:.6g} {unit}".strip()
 
 
@@ -93,14 +93,14 @@ def derived_rows(params) -> list[tuple[str, str]]:
     lstar = params.pair_snap_in_length
     llat = params.lattice_instability_length
     rows = [
-        ("etch-time unit", f"1 t = v0 = {format_si(v0, 'm', 4)} of exposed wire (longest "
+        ("etch-time unit", f"1 t = v0 = {format_si(v0, 'm', digits=4)} of exposed wire (longest "
                            f"wire; the shortest gets {shortest:g} of it)"
          + (f" = {_seconds(sec)} at {params.etch_rate * 1e9:.4g} nm/s"
             if sec is not None else "; no etch_rate, so no seconds")),
-        ("pitch 2R + d", format_si(params.pitch, "m", 4)),
-        ("L* (pair snap-in)", f"{format_si(lstar, 'm', 4)}: {when(lstar)}"),
-        ("L_lat (lattice instability)", f"{format_si(llat, 'm', 4)}: {when(llat)}"),
-        ("exposed at t_max", f"{format_si(params.t_max * v0, 'm', 4)} (longest wire)"
+        ("pitch 2R + d", format_si(params.pitch, "m", digits=4)),
+        ("L* (pair snap-in)", f"{format_si(lstar, 'm', digits=4)}: {when(lstar)}"),
+        ("L_lat (lattice instability)", f"{format_si(llat, 'm', digits=4)}: {when(llat)}"),
+        ("exposed at t_max", f"{format_si(params.t_max * v0, 'm', digits=4)} (longest wire)"
          + (f", t_max = {_seconds(params.t_max * sec)}" if sec is not None else "")),
     ]
     return rows
@@ -114,20 +114,20 @@ def _electrical_rows(params) -> list[tuple[str, str]]:
     if params.junction == "physical":
 
         c = adhesive_contact(params)
-        text = (f"{format_si(q50, 'ohm', 4)} every contact ({c.regime}, Tabor mu = "
-                f"{c.tabor:.3g}, a = {format_si(c.contact_radius, 'm', 3)}, l/a = "
-                f"{c.knudsen:.3g}; Sharvin {format_si(c.sharvin, 'ohm', 3)}, Maxwell "
-                f"{format_si(c.maxwell, 'ohm', 3)})")
+        text = (f"{format_si(q50, 'ohm', digits=4)} every contact ({c.regime}, Tabor mu = "
+                f"{c.tabor:.3g}, a = {format_si(c.contact_radius, 'm', digits=3)}, l/a = "
+                f"{c.knudsen:.3g}; Sharvin {format_si(c.sharvin, 'ohm', digits=3)}, Maxwell "
+                f"{format_si(c.maxwell, 'ohm', digits=3)})")
     elif q05 == q95:
-        text = f"{format_si(q50, 'ohm', 4)} every contact ({params.contact_resistance_model})"
+        text = f"{format_si(q50, 'ohm', digits=4)} every contact ({params.contact_resistance_model})"
     else:
-        text = (f"median {format_si(q50, 'ohm', 4)}, 5-95 % {format_si(q05, 'ohm', 3)} to "
-                f"{format_si(q95, 'ohm', 3)} ({params.contact_resistance_model})")
+        text = (f"median {format_si(q50, 'ohm', digits=4)}, 5-95 % {format_si(q05, 'ohm', digits=3)} to "
+                f"{format_si(q95, 'ohm', digits=3)} ({params.contact_resistance_model})")
     rows = [("contact resistance", text)]
     rho = wire_resistivity(params)
     per_length = rho / (math.pi * params.radius**2)
     wire = (f"rho = {rho * 1e8:.4g} uOhm cm ({params.size_effect}); "
-            f"{format_si(per_length * 1e-9, 'ohm', 3)} per nm of exposed length")
+            f"{format_si(per_length * 1e-9, 'ohm', digits=3)} per nm of exposed length")
     if not params.wire_resistance:
         wire += "; off (wire_resistance = false)"
     rows.append(("edge-wire resistance", wire))

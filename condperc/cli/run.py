@@ -46,7 +46,7 @@ def _sheet(row) -> str:
     """The mean sheet conductance of a summary row, in S/sq (a summary without it: '-')."""
 
     value = getattr(row, "sheet_conductance_mean_S_sq", None)
-    return "-" if value is None else format_si(value, "S", 3) + "/sq"
+    return "-" if value is None else format_si(value, "S", digits=3) + "/sq"
 
 
 def summary_table(summary) -> str:
@@ -62,9 +62,9 @@ def summary_table(summary) -> str:
             f"{row.t:5g} " + (f"{row.time_s:9.4g} " if seconds else "")
             + f"{row.p_span:7.3f}  [{row.p_span_low:5.3f}, {row.p_span_high:5.3f}] "
             f"{row.p_contact:6.3f} {row.mean_size:7.2f} "
-            f"{format_si(row.conductance_mean_S, 'S', 3):>10s} "
+            f"{format_si(row.conductance_mean_S, 'S', digits=3):>10s} "
             f"{_sheet(row):>11s} "
-            f"{format_si(row.current_mean_A, 'A', 3):>10s}")
+            f"{format_si(row.current_mean_A, 'A', digits=3):>10s}")
     return "\n".join(lines)
 
 

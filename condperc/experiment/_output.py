@@ -38,6 +38,7 @@ from .._checkpoints import (
     read_checkpoint,
     run_seed_text,
 )
+from .._deprecation import keyword_only
 from .._errors import CondpercError, InputFileError
 from .._io import (
     LOCK_NAME,
@@ -306,7 +307,8 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
-def wilson_interval(successes, n, z: float = 1.959963984540054):
+@keyword_only("z")
+def wilson_interval(successes, n, *, z: float = 1.959963984540054):
     """Wilson score interval of a binomial proportion (default 95 %).
 
     Parameters

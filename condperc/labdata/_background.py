@@ -108,7 +108,7 @@ def fit_background(curve: LabCurve, model, *, check: bool = True, **options) -> 
         :class:`BackgroundFit`.
     **options
         The options of :func:`~condperc.labdata.fit` (loss, band, quantity,
-        bias_V, etch_rate, time_scale_s, time_offset_s, ...).
+        bias_voltage, etch_rate, time_scale_s, time_offset_s, ...).
 
     Returns
     -------

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._deprecation import warn_deprecated
 from .._errors import IllPosedFitError, ParameterError
 from ..units import to_si
 from ._curve import LabCurve
@@ -338,9 +339,9 @@ def _check_common(curve, noise_k, min_run):
 
 def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         band_k: float = 1.0, noise_k: float = 3.0, min_run: int = 2,
-        quantity: str = "current", bias_V=None, etch_rate=None,
+        quantity: str = "current", bias_voltage=None, etch_rate=None,
         time_scale_s: float | None = None, time_offset_s: float | None = None,
-        check: bool = True) -> LabFit:
+        check: bool = True, bias_V=None) -> LabFit:
     """Fit the model's mean current (or conductance) curve to a lab curve.
 
     Finds τ, t0 and a in I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ), or in
@@ -373,13 +374,16 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         than not; with Gaussian noise 0.27 % of the points are).
     quantity : {"current", "conductance"}
         ``"conductance"`` compares G_lab = I/V, V from the curve's voltage
-        column (``read_curve(..., voltage_col="auto")``) or ``bias_V``,
+        column (``read_curve(..., voltage_col="auto")``) or ``bias_voltage``,
         with the model's Ḡ = Ī / V_model: the bias drops out and a is the
         ratio of conductances.
-    bias_V : float or str, optional
+    bias_voltage : float or str, optional
         The lab's bias (V, or a string with units): for a conductance fit
         without a voltage column, and to turn a current scale into a number
-        of parallel arrays.
+        of parallel arrays.  Default: the median of the curve's voltage
+        column, if it has one.
+    bias_V : float or str, optional
+        Deprecated alias of ``bias_voltage``.
     etch_rate : float or str, optional
         A known etch rate (m/s, or ``"2 nm/s"``): holds τ = v0 / etch_rate
         fixed (v0 from the model's parameters) and fits t0 and a.
@@ -480,11 +484,15 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
                              f"got {quantity!r}")
     if not isinstance(check, bool):
         raise ParameterError(f"check: must be True or False, got {check!r}")
-    lab_bias = None
     if bias_V is not None:
-        lab_bias = to_si(bias_V, "V", name="bias_V")
+        warn_deprecated("labdata.fit(bias_V=...)", "labdata.fit(bias_voltage=...)")
+        bias_voltage = bias_V
+    lab_bias = None
+    if bias_voltage is not None:
+        lab_bias = to_si(bias_voltage, "V", name="bias_voltage")
         if not (math.isfinite(lab_bias) and lab_bias != 0):
-            raise ParameterError(f"bias_V: must be a finite non-zero voltage, got {bias_V!r}")
+            raise ParameterError("bias_voltage: must be a finite non-zero voltage, got "
+                                 f"{bias_voltage!r}")
     model = as_model(model, band=band, band_k=band_k)
     fixed_values = _fixed_scales(model, etch_rate, time_scale_s, time_offset_s)
     if not np.any(model.mean_A != 0):
@@ -493,7 +501,7 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     if lab_bias is None and curve.voltage_V is not None:
         lab_bias = float(np.median(curve.voltage_V))
     if quantity == "conductance":
-        curve = _at_model_bias(curve, model, lab_bias if bias_V is not None else None)
+        curve = _at_model_bias(curve, model, lab_bias if bias_voltage is not None else None)
     t, i = curve.time_s, curve.current_A
     noise = estimate_noise(i)
     scale = float(np.max(np.abs(i)))

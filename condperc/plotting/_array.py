@@ -8,6 +8,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .._deprecation import keyword_only
 from .._errors import CondpercError
 from ._data import as_run
 from ._style import OKABE_ITO, new_figure, plain, style
@@ -238,7 +239,8 @@ def plot_array(data, t: float | None = None, *, ax=None, run: int | None = None,
     return ax
 
 
-def snapshot_times(run, n: int = 4) -> list[float]:
+@keyword_only("n")
+def snapshot_times(run, *, n: int = 4) -> list[float]:
     """``n`` snapshot times that show the etch: first contacts, spanning, the end.
 
     From the run's own snapshots: the first time with a contact, the last

@@ -31,7 +31,7 @@ def _summary_rows(summary):
     for r in summary.itertuples():
         rows.append([f"{r.t:g}", f"{r.p_span:.3f}", f"[{r.p_span_low:.3f}, {r.p_span_high:.3f}]",
                      f"{r.p_contact:.3f}", f"{r.mean_size:.2f}",
-                     format_si(r.conductance_mean_S, "S", 3), format_si(r.current_mean_A, "A", 3)])
+                     format_si(r.conductance_mean_S, "S", digits=3), format_si(r.current_mean_A, "A", digits=3)])
     return rows
 
 
@@ -44,7 +44,7 @@ def _param_rows(params):
     rows = []
     for k, v in params.to_dict().items():
         if k in units and isinstance(v, (int, float)) and not isinstance(v, bool):
-            rows.append([k, format_si(float(v), units[k], 4)])
+            rows.append([k, format_si(float(v), units[k], digits=4)])
         else:
             rows.append([k, str(v)])
     return rows
