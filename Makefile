@@ -27,7 +27,7 @@ run: setup
 
 test: setup
 	$(VENV)/bin/ruff check condperc tests benchmarks examples
-	$(VENV)/bin/python -m pytest
+	$(VENV)/bin/python -m pytest -n auto
 
 # Sphinx with warnings as errors; the API pages are generated from the docstrings
 docs: setup
