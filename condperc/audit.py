@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 from . import physics
 from ._params import preset
+from .units import format_si
 
-__all__ = ["AuditRow", "audit_dict", "paper_audit"]
+__all__ = ["AuditRow", "audit_dict", "audit_table", "paper_audit"]
 
 # The paper's printed values (arXiv:0810.3048, Sec. 2 and Sec. 4).
 PAPER_TIP_FORCE = 44e-12          # N, "44 pN"
@@ -29,7 +30,34 @@ EXACT_2D_EXPONENTS = dict(beta=5 / 36, gamma=43 / 18, Delta=91 / 36, alpha=-2 / 
 
 @dataclass(frozen=True)
 class AuditRow:
-    """One audited quantity: the paper's value beside the recomputed one."""
+    """One audited quantity: the paper's value beside the recomputed one.
+
+    Attributes
+    ----------
+    key : str
+        Short name, the key of :func:`audit_dict`.
+    quantity : str
+        What is audited, in words.
+    paper : float or None
+        The paper's printed value (SI), if it prints one.
+    recomputed : float
+        The value its formulas and constants give (SI).
+    unit : str
+        SI unit of both (``""``: dimensionless).
+    note : str
+        What the difference is due to.
+
+    See Also
+    --------
+    paper_audit : The rows.
+
+    Examples
+    --------
+    >>> from condperc.audit import paper_audit
+    >>> row = paper_audit()[0]
+    >>> row.key, row.unit
+    ('tip_force', 'N')
+    """
 
     key: str
     quantity: str
@@ -54,6 +82,22 @@ def paper_audit() -> list[AuditRow]:
     >>> rows = {r.key: r for r in paper_audit()}
     >>> round(rows["tip_force"].recomputed * 1e12, 2)
     4.42
+
+    Returns
+    -------
+    list of AuditRow
+        Tip force, deflection, Young's modulus, Hamaker constant, snap-in
+        length and the exponents of the scaling relations.
+
+    Raises
+    ------
+    ParameterError
+        Never with the built-in presets (it builds :func:`condperc.preset`).
+
+    See Also
+    --------
+    audit_table : The rows as text (``condperc audit``).
+    audit_dict : The same as one dictionary.
     """
     p = preset("paper")
     g = preset("gold")
@@ -119,6 +163,27 @@ def audit_dict() -> dict[str, float | None]:
     Keys: ``<key>`` (recomputed, SI, with the unit as suffix for dimensioned
     quantities, e.g. ``tip_force_N``) and ``paper_<key>`` where the paper
     prints a value.
+
+    Returns
+    -------
+    dict of str to float or None
+        The values, JSON-ready (``condperc audit --json``).
+
+    Raises
+    ------
+    ParameterError
+        Never with the built-in presets.
+
+    See Also
+    --------
+    paper_audit : The rows it flattens.
+
+    Examples
+    --------
+    >>> from condperc.audit import audit_dict
+    >>> d = audit_dict()
+    >>> round(d["tip_force_N"] * 1e12, 2), d["paper_tip_force_N"]
+    (4.42, 4.4e-11)
     """
     out: dict[str, float | None] = {}
     for row in paper_audit():
@@ -127,3 +192,46 @@ def audit_dict() -> dict[str, float | None]:
         if row.paper is not None:
             out[f"paper_{row.key}{suffix}"] = row.paper
     return out
+
+
+def audit_table(rows=None) -> str:
+    """The audit as a plain-text table: quantity, the paper's value, the correct one, a note.
+
+    Parameters
+    ----------
+    rows : list of AuditRow, optional
+        The rows to show; default :func:`paper_audit`.
+
+    Returns
+    -------
+    str
+        A header line, a rule, and one line per row, values in SI with
+        their unit prefix (``-`` where the paper gives no value).
+
+    Raises
+    ------
+    AttributeError
+        If a row is not an :class:`AuditRow`.
+
+    See Also
+    --------
+    paper_audit : The rows.
+    audit_dict : The same values as one dictionary.
+
+    Examples
+    --------
+    >>> from condperc.audit import audit_table
+    >>> print(audit_table().splitlines()[0].split())
+    ['quantity', 'paper', 'correct', 'note']
+    """
+    def fmt(v, unit):
+        if v is None:
+            return "-"
+        return format_si(v, unit, digits=3) if unit else f"{v:.3g}"
+
+    head = f"{'quantity':58s} {'paper':>11s} {'correct':>11s}  note"
+    lines = [head, "-" * len(head)]
+    for r in paper_audit() if rows is None else rows:
+        lines.append(f"{r.quantity:58s} {fmt(r.paper, r.unit):>11s} "
+                     f"{fmt(r.recomputed, r.unit):>11s}  {r.note}")
+    return "\n".join(lines)

@@ -15,13 +15,42 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._params import preset
+from .circuit import ResistorNetwork, ngspice_available, solve
+from .circuit._bonds import uniform_bond_history
+from .circuit._network import build_network
+from .mechanics import simulate_etch
 
 __all__ = ["Check", "validate_circuits", "validate_mechanics"]
 
 
 @dataclass(frozen=True)
 class Check:
-    """One validation: ``measured`` against ``reference`` within ``tolerance`` (relative)."""
+    """One validation: ``measured`` against ``reference`` within ``tolerance`` (relative).
+
+    Attributes
+    ----------
+    quantity : str
+        What is checked.
+    measured : float
+        What condperc computed.
+    reference : float
+        The exact or independent value.
+    tolerance : float
+        Accepted relative deviation.
+    source : str
+        Where the reference comes from.
+
+    See Also
+    --------
+    validate_mechanics, validate_circuits : Make them.
+
+    Examples
+    --------
+    >>> from condperc.validation import Check
+    >>> c = Check("p_c", 0.501, 0.5, 0.01, "Sykes & Essam 1964")
+    >>> round(c.deviation, 6), c.ok
+    (0.002, True)
+    """
 
     quantity: str
     measured: float
@@ -46,7 +75,6 @@ class Check:
 
 def _pair_snap(params, dt: float = 0.001, resolution: float = 0.0) -> float:
     """L at which two free, equal wires of ``params`` first touch, over L*."""
-    from .mechanics import simulate_etch
 
     pair = params.replace(rows=1, cols=2, boundary="free", length_spread=0.0,
                           v0=params.pair_snap_in_length, t_max=1.05, dt=dt,
@@ -63,7 +91,6 @@ def _rhombus(params) -> tuple[float, float, float]:
     12 and 14, and the largest relative change of the open diagonal (the
     distance of the two tips that do not touch) from t = 10 to 14.
     """
-    from .mechanics import simulate_etch
 
     square = params.replace(rows=2, cols=2, boundary="free", length_spread=0.0, t_max=14.0)
     run = simulate_etch(square, rng=0, times=[10.0, 12.0, 14.0])
@@ -101,8 +128,30 @@ def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
     ----------
     contact_model : {"sliding", "welded"}
         The contact model under test (:attr:`condperc.Params.contact_model`).
+
+    Returns
+    -------
+    list of Check
+        The analytic lengths and invariances, measured.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``contact_model``.
+
+    See Also
+    --------
+    validate_circuits : The same for the circuits.
+    condperc.physics.pair_snap_in_length : The analytic length checked first.
+
+    Examples
+    --------
+    Eight simulations, about ten seconds:
+
+    >>> from condperc.validation import validate_mechanics
+    >>> all(c.ok for c in validate_mechanics())  # doctest: +SKIP
+    True
     """
-    from .mechanics import simulate_etch
 
     checks = []
     label = f"[{contact_model}] "
@@ -150,10 +199,36 @@ def validate_mechanics(contact_model: str = "sliding") -> list[Check]:
 
 
 def validate_circuits(*, ngspice: bool = True) -> list[Check]:
-    """Hand-solvable networks, the full lattice, and Kirchhoff against ngspice."""
-    from .circuit import ResistorNetwork, ngspice_available, solve
-    from .circuit._bonds import uniform_bond_history
-    from .circuit._network import build_network
+    """Hand-solvable networks, the full lattice, and Kirchhoff against ngspice.
+
+    Parameters
+    ----------
+    ngspice : bool, optional
+        Also solve the networks with ngspice (skipped, with no check, when
+        ngspice is not installed).
+
+    Returns
+    -------
+    list of Check
+        One per network.
+
+    Raises
+    ------
+    ConvergenceError
+        If a solver fails on a network it must solve.
+
+    See Also
+    --------
+    validate_mechanics : The same for the mechanics.
+    condperc.circuit.solve : What is checked.
+
+    Examples
+    --------
+    >>> from condperc.validation import validate_circuits
+    >>> checks = validate_circuits(ngspice=False)
+    >>> all(c.ok for c in checks), checks[0].quantity
+    (True, 'Wheatstone bridge conductance (S)')
+    """
 
     checks = []
     # Wheatstone bridge g01 = 1, g02 = 2, g13 = 3, g23 = 4 and bridge g12 = 5 S: by hand,

@@ -39,7 +39,7 @@ def test_unknown_command_exits_2_in_one_line(capsys):
 def test_audit_json_keys_and_values(capsys):
     assert main(["audit", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    # design.md "Known numbers": 44 pN printed, 4.42 pN from Eq. 6; 19 nm printed,
+    # docs/model.md, "The paper audit": 44 pN printed, 4.42 pN from Eq. 6; 19 nm printed,
     # 18.8 nm recomputed; L* = 213 nm for the paper preset.
     assert data["paper_tip_force_N"] == 44e-12
     assert data["tip_force_N"] == pytest.approx(4.42e-12, rel=1e-3)
@@ -63,3 +63,24 @@ def test_console_entry_point_runs_as_module():
     res = subprocess.run([sys.executable, "-m", "condperc", "audit", "--json"],
                          capture_output=True, text=True, check=True)
     assert "tip_force_N" in json.loads(res.stdout)
+
+
+def test_library_argument_names_become_the_commands_flags():
+    # the library names its arguments; the CLI says its flags for the same things
+    import argparse
+
+    from condperc.cli.main import as_flags
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--runs", type=int)
+    parser.add_argument("--max-memory")
+    parser.add_argument("--force", action="store_true")
+    parser.add_argument("--run", type=int)
+    message = ("out: holds 3 runs; runs=2 would replace them (pass force=True, or raise "
+               "with max_memory=...); t_max=13 stays")
+    assert as_flags(message, parser) == (
+        "out: holds 3 runs; --runs 2 would replace them (pass --force, or raise "
+        "with --max-memory ...); t_max=13 stays")
+    assert as_flags("run: must be a non-negative run index", parser) == (
+        "--run: must be a non-negative run index")
+    assert as_flags("run: no such file", parser, leading=False) == "run: no such file"

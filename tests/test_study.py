@@ -35,7 +35,7 @@ def test_report_files(study):
 
 def test_report_sets_the_paper_beside_the_exact_values(study):
     text = (study / "report.md").read_text()
-    # the paper's values (Silverberg 2008, Sec. 4) and exact 2D percolation (references.md)
+    # the paper's values (Silverberg 2008, Sec. 4) and exact 2D percolation (docs/references.md)
     for paper_value in ("| β | 2.1 |", "| γ | 0.57 |", "| Δ | 2.7 |", "| α | -2.8 |",
                         "| ν | 2.4 |", "| δ | 1.3 |", "| t_c (onset fit) | 4 |"):
         assert paper_value in text
@@ -74,7 +74,7 @@ def test_models_side_by_side_on_the_same_lengths(study):
 
 
 def test_gold_and_paper_presets_clump_identically(study):
-    # Same lambda(t) (design.md): the gold preset is the paper preset on the same
+    # Same lambda(t) (docs/model.md): the gold preset is the paper preset on the same
     # etch-time axis, so the percolation statistics agree run for run.
     import xarray as xr
 
@@ -121,7 +121,7 @@ def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch
     # the fixture's study has 3 runs per ensemble; a copy of it is asked for 2
     import shutil
 
-    import condperc.experiment
+    import condperc.study
 
     out = tmp_path / "report"
     shutil.copytree(study, out)
@@ -140,7 +140,7 @@ def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch
         seen.append((kwargs["runs"], kwargs["force"]))
         raise cp.CondpercError("recorded")
 
-    monkeypatch.setattr(condperc.experiment, "run_experiment", record)
+    monkeypatch.setattr(condperc.study, "run_experiment", record)
     assert main([*small, "--force"]) == 2
     assert seen == [(2, True)]
 

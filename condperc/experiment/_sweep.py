@@ -10,8 +10,20 @@ import os
 import re
 from pathlib import Path
 
-from .._errors import ParameterError
+from .._errors import CondpercError, InputFileError, ParameterError
+from .._io import (
+    LOCK_NAME,
+    TEMPORARY_GLOB,
+    FolderLock,
+    atomic_path,
+    atomic_write_text,
+    make_folder,
+    refuse_links,
+)
 from .._params import Params, preset
+from .._record import check_times
+from .._seeds import root_seed_sequence
+from ._budget import check_budget
 from ._engine import run_experiment
 
 __all__ = ["point_params", "run_sweep", "sweep_points"]
@@ -42,7 +54,7 @@ def point_params(base: Params | str, changes: dict) -> Params:
         return preset(base, **changes)
     if "material" in changes:
         raise ParameterError("material: changing it on a parameter file would change only the "
-                             "label; use --preset gold --set material=...")
+                             "label; start from a preset name (base='gold') and put material in the grid")
     return base.replace(**changes) if changes else base
 
 
@@ -52,9 +64,37 @@ def sweep_points(base: Params | str, grid: dict[str, list]) -> list[tuple[dict, 
     ``base`` is a preset name or a :class:`Params` (see :func:`point_params`).
     Returns ``(changes, params)`` pairs in the order of
     :func:`itertools.product` over the keys as given.
+
+    Parameters
+    ----------
+    base : str or Params
+        A preset name or a :class:`Params`.
+    grid : dict of str to list
+        The values of each swept parameter.
+
+    Returns
+    -------
+    list of (dict, Params)
+        Each point's changes and its parameters.
+
+    Raises
+    ------
+    ParameterError
+        For an empty grid, an unknown key or a bad value.
+
+    See Also
+    --------
+    run_sweep : Runs an experiment at each point.
+
+    Examples
+    --------
+    >>> from condperc.experiment import sweep_points
+    >>> points = sweep_points("paper", {"rows": [4, 6], "length_spread": [0.1]})
+    >>> [(c, p.rows) for c, p in points]
+    [({'rows': 4, 'length_spread': 0.1}, 4), ({'rows': 6, 'length_spread': 0.1}, 6)]
     """
     if not grid:
-        raise ParameterError("sweep: give at least one --set key=v1,v2,...")
+        raise ParameterError("grid: give at least one parameter with its values")
     for key, values in grid.items():
         if not values:
             raise ParameterError(f"{key}: the sweep needs at least one value")
@@ -83,9 +123,6 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
     another sweep would get a table of other points.  Links are not
     followed (see :func:`condperc._io.refuse_links`).
     """
-    from .._errors import CondpercError, InputFileError
-    from .._io import LOCK_NAME, TEMPORARY_GLOB, FolderLock, refuse_links
-
     try:
         if out.exists() and not out.is_dir():
             raise InputFileError(f"{out}: exists and is not a folder")
@@ -103,12 +140,12 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
                                      f"({' '.join(str(exc).split())})") from None
             if not isinstance(old, dict) or old.get("identity") != identity:
                 raise CondpercError(f"{out}: holds a sweep with other settings; "
-                                    "choose another --out folder")
+                                    "choose another output folder")
             return True
         if any(p.name != LOCK_NAME and not fnmatch.fnmatch(p.name, TEMPORARY_GLOB)
                for p in out.iterdir()):
             raise CondpercError(f"{out}: is not empty and is not a condperc sweep folder "
-                                f"(no {SWEEP_MANIFEST}); choose another --out folder")
+                                f"(no {SWEEP_MANIFEST}); choose another output folder")
     except OSError as exc:
         raise InputFileError(f"{out}: cannot read the output folder "
                              f"({exc.strerror or exc})") from None
@@ -116,8 +153,6 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
 
 
 def _sweep_identity(base, grid, rng, backend) -> dict:
-    from ._seeds import root_seed_sequence
-
     root = root_seed_sequence(rng)
     return dict(base=base if isinstance(base, str) else base.to_dict(),
                 grid={k: [str(v) for v in vals] for k, vals in grid.items()},
@@ -126,7 +161,7 @@ def _sweep_identity(base, grid, rng, backend) -> dict:
 
 def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
               out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
-              progress: bool = True, figures: bool = False, force: bool = False,
+              progress: bool = False, figures: bool = False, force: bool = False,
               max_memory: float | None = None):
     """Run one experiment per grid point; return the combined summary table.
 
@@ -140,16 +175,53 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     etch time, with a column per swept key; ``out/sweep.json`` marks the
     folder as this sweep's (a folder with other files, or of another
     sweep, is refused).  ``force``, ``max_memory``: as for :func:`run_experiment`.
-    """
-    from .._io import TEMPORARY_GLOB, FolderLock, atomic_path, atomic_write_text, make_folder
 
+    Parameters
+    ----------
+    base : str or Params
+        A preset name or a :class:`Params`.
+    grid : dict of str to list
+        The values of each swept parameter.
+    runs : int
+        Runs per point.
+    rng : int, SeedSequence or Generator
+        The root seed of every point.
+    out : path
+        The sweep's folder.
+    workers, client, backend, progress, figures, force, max_memory
+        As for :func:`run_experiment`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every point's summary, one row per point and etch time.
+
+    Raises
+    ------
+    ParameterError
+        For a bad grid or point, or an experiment above the limits.
+    CondpercError
+        If ``out`` holds something else.
+
+    See Also
+    --------
+    sweep_points : The points.
+    run_experiment : One point.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import condperc as cp
+    >>> from condperc.experiment import run_sweep
+    >>> table = run_sweep(cp.preset("paper", t_max=2), {"rows": [3, 4]}, runs=1, rng=1,
+    ...                   out=tempfile.mkdtemp())
+    >>> table[["rows", "t", "p_span"]].to_numpy().tolist()
+    [[3.0, 1.0, 0.0], [3.0, 2.0, 0.0], [4.0, 1.0, 0.0], [4.0, 2.0, 0.0]]
+    """
     points = sweep_points(base, grid)
     out = Path(out)
     folders = [_folder_name(index, changes) for index, (changes, _) in enumerate(points)]
     identity = _sweep_identity(base, grid, rng, backend)
-    from ._budget import check_budget
-    from ._engine import check_times
-
     for _, params in points:  # every point within the limits, before anything is written
         check_budget(params, int(runs), len(check_times(None, params)), workers,
                      max_memory=max_memory)
@@ -170,7 +242,7 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
 
 
 def _run_points(points, folders, out, **kw):
-    import pandas as pd
+    import pandas as pd  # lazy: keeps `import condperc` fast
 
     frames = []
     for (changes, params), folder in zip(points, folders, strict=True):

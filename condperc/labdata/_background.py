@@ -43,6 +43,22 @@ class BackgroundFit:
         conductance fit, the model's bias the curve is expressed at);
         None when the bias is unknown.
     background_S_err : float or None
+
+    See Also
+    --------
+    fit_background : Makes one.
+    LabFit : The fit without a background.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> b = labdata.fit_background(curve, model)
+    >>> abs(b.fit.time_scale_s - 120) < 3 * b.fit.time_scale_s_err
+    True
     """
 
     fit: LabFit
@@ -92,7 +108,7 @@ def fit_background(curve: LabCurve, model, *, check: bool = True, **options) -> 
         :class:`BackgroundFit`.
     **options
         The options of :func:`~condperc.labdata.fit` (loss, band, quantity,
-        bias_V, etch_rate, time_scale_s, time_offset_s, ...).
+        bias_voltage, etch_rate, time_scale_s, time_offset_s, ...).
 
     Returns
     -------
@@ -107,8 +123,30 @@ def fit_background(curve: LabCurve, model, *, check: bool = True, **options) -> 
     come from the joint covariance (Huber's correction, as in ``fit``), so
     the uncertainty of the background is in the errors of τ, t0 and a.
     The background is constant: a drifting baseline is not modelled.
+
+    Raises
+    ------
+    PoorFitError
+        With ``check``, when the fit fails the quality checks.
+    IllPosedFitError
+        If the curve cannot determine the scales.
+
+    See Also
+    --------
+    fit : The same without a background.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> b = labdata.fit_background(curve, model)
+    >>> type(b).__name__
+    'BackgroundFit'
     """
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
 
     model = as_model(model, band=options.get("band", "auto"),
                      band_k=options.get("band_k", 1.0))

@@ -15,12 +15,15 @@ against a lab curve.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._deprecation import warn_deprecated
 from .._errors import IllPosedFitError, ParameterError
+from ..units import to_si
 from ._curve import LabCurve
 from ._model import ModelCurve, ScaledModel, as_model
 from ._onset import _starts, estimate_noise, lab_onset
@@ -48,6 +51,18 @@ class PoorFitError(IllPosedFitError):
 
     The result is kept so that it can be inspected (its figures drawn), never
     reported as a result.
+
+    See Also
+    --------
+    fit : Raises it with ``check=True``.
+    MIN_R_SQUARED, MAX_RELATIVE_ERROR : The thresholds.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import labdata
+    >>> issubclass(labdata.PoorFitError, cp.IllPosedFitError)
+    True
     """
 
     def __init__(self, message: str, result: LabFit):
@@ -122,6 +137,22 @@ class LabFit:
         so that only the interpolation between two model times was
         fitted), else None.  :func:`fit` raises
         :class:`PoorFitError` for such a fit unless ``check=False``.
+
+    See Also
+    --------
+    fit, compare : Make one.
+    save_figures : Its figures.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> result = labdata.fit(curve, model)
+    >>> result.fitted, round(result.r_squared, 2)
+    (True, 0.99)
     """
 
     time_scale_s: float
@@ -308,9 +339,9 @@ def _check_common(curve, noise_k, min_run):
 
 def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         band_k: float = 1.0, noise_k: float = 3.0, min_run: int = 2,
-        quantity: str = "current", bias_V=None, etch_rate=None,
+        quantity: str = "current", bias_voltage=None, etch_rate=None,
         time_scale_s: float | None = None, time_offset_s: float | None = None,
-        check: bool = True) -> LabFit:
+        check: bool = True, bias_V=None) -> LabFit:
     """Fit the model's mean current (or conductance) curve to a lab curve.
 
     Finds τ, t0 and a in I_lab(τ_lab) ≈ a · Ī((τ_lab − t0) / τ), or in
@@ -343,13 +374,16 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
         than not; with Gaussian noise 0.27 % of the points are).
     quantity : {"current", "conductance"}
         ``"conductance"`` compares G_lab = I/V, V from the curve's voltage
-        column (``read_curve(..., voltage_col="auto")``) or ``bias_V``,
+        column (``read_curve(..., voltage_col="auto")``) or ``bias_voltage``,
         with the model's Ḡ = Ī / V_model: the bias drops out and a is the
         ratio of conductances.
-    bias_V : float or str, optional
+    bias_voltage : float or str, optional
         The lab's bias (V, or a string with units): for a conductance fit
         without a voltage column, and to turn a current scale into a number
-        of parallel arrays.
+        of parallel arrays.  Default: the median of the curve's voltage
+        column, if it has one.
+    bias_V : float or str, optional
+        Deprecated alias of ``bias_voltage``.
     etch_rate : float or str, optional
         A known etch rate (m/s, or ``"2 nm/s"``): holds τ = v0 / etch_rate
         fixed (v0 from the model's parameters) and fits t0 and a.
@@ -433,10 +467,14 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     >>> held = labdata.fit(curve, model, time_scale_s=120.0)
     >>> held.fixed, abs(held.current_scale - 2.5) < 3 * held.current_scale_err
     (('time_scale_s',), True)
-    """
-    from scipy.optimize import least_squares
 
-    from ..units import to_si
+    See Also
+    --------
+    predict, compare : No fit: the scales from a known etch rate.
+    fit_background : The same with a leakage current.
+    """
+    from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
+
 
     _check_common(curve, noise_k, min_run)
     if loss not in LOSSES:
@@ -446,11 +484,15 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
                              f"got {quantity!r}")
     if not isinstance(check, bool):
         raise ParameterError(f"check: must be True or False, got {check!r}")
-    lab_bias = None
     if bias_V is not None:
-        lab_bias = to_si(bias_V, "V", name="bias_V")
+        warn_deprecated("labdata.fit(bias_V=...)", "labdata.fit(bias_voltage=...)")
+        bias_voltage = bias_V
+    lab_bias = None
+    if bias_voltage is not None:
+        lab_bias = to_si(bias_voltage, "V", name="bias_voltage")
         if not (math.isfinite(lab_bias) and lab_bias != 0):
-            raise ParameterError(f"bias_V: must be a finite non-zero voltage, got {bias_V!r}")
+            raise ParameterError("bias_voltage: must be a finite non-zero voltage, got "
+                                 f"{bias_voltage!r}")
     model = as_model(model, band=band, band_k=band_k)
     fixed_values = _fixed_scales(model, etch_rate, time_scale_s, time_offset_s)
     if not np.any(model.mean_A != 0):
@@ -459,7 +501,7 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     if lab_bias is None and curve.voltage_V is not None:
         lab_bias = float(np.median(curve.voltage_V))
     if quantity == "conductance":
-        curve = _at_model_bias(curve, model, lab_bias if bias_V is not None else None)
+        curve = _at_model_bias(curve, model, lab_bias if bias_voltage is not None else None)
     t, i = curve.time_s, curve.current_A
     noise = estimate_noise(i)
     scale = float(np.max(np.abs(i)))
@@ -612,7 +654,6 @@ def _failure(r2: float, x: np.ndarray, err: np.ndarray, free: np.ndarray,
 
 def _at_model_bias(curve: LabCurve, model: ModelCurve, bias_V: float | None) -> LabCurve:
     """The lab conductance I/V times the model's bias: G_lab on the model's current axis."""
-    import dataclasses
 
     if model.bias_voltage is None:
         raise IllPosedFitError(f"{model.source}: the model's bias is unknown (no "
@@ -676,8 +717,12 @@ def predict(model, *, etch_rate, time_offset_s: float = 0.0, current_scale: floa
     25.0
     >>> [round(t, 6) for t in scaled.time_range_s]  # snapshots 1 and 13, in lab seconds
     [25.0, 325.0]
+
+    See Also
+    --------
+    compare : Scores the prediction against a lab curve.
+    fit : Fits the scales instead.
     """
-    from ..units import to_si
 
     rate = to_si(etch_rate, "m/s", name="etch_rate")
     if not (math.isfinite(rate) and rate > 0):
@@ -700,6 +745,45 @@ def compare(curve: LabCurve, scaled: ScaledModel, *, noise_k: float = 3.0,
     errors, and R², the band exits and the residuals as for :func:`fit`;
     ``failure`` says so when R² < :data:`MIN_R_SQUARED` (nothing is
     raised: scoring a prediction is the point).
+
+    Parameters
+    ----------
+    curve : LabCurve
+        The measured curve.
+    scaled : ScaledModel
+        The model on lab axes, from :func:`predict`.
+    noise_k : float, optional
+        Residuals within ``noise_k`` noise deviations count as inside the band.
+    min_run : int, optional
+        Points in a row outside the band that count as leaving it.
+
+    Returns
+    -------
+    LabFit
+        With ``fitted=False``.
+
+    Raises
+    ------
+    ParameterError
+        For bad options.
+
+    See Also
+    --------
+    predict : Makes ``scaled``.
+    fit : Fits the scales instead.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc import labdata
+    >>> model = labdata.demo_model()
+    >>> curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+    ...                                 noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    >>> scaled = labdata.predict(model, etch_rate=f"{50 / 120} nm/s", v0="50 nm",
+    ...                          time_offset_s=60.0)
+    >>> scored = labdata.compare(curve, scaled)
+    >>> scored.fitted, round(scored.r_squared, 2)
+    (False, 0.99)
     """
     _check_common(curve, noise_k, min_run)
     if not isinstance(scaled, ScaledModel):

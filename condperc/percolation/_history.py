@@ -8,6 +8,7 @@ import numpy as np
 
 from .._errors import CondpercError
 from .._history import ContactHistory
+from ._kernels import sweep
 from ._random import n_lattice_bonds
 from ._stats import ClusterStats
 from ._validation import check_history, check_times
@@ -52,6 +53,18 @@ class HistoryStats:
         s, number of clusters of size s, how many of those span
         horizontally) at ``times[k]``, by increasing s.  Use
         :meth:`cluster_sizes` or :meth:`size_distribution`.
+
+    See Also
+    --------
+    history_stats : Makes one.
+    ClusterStats : The statistics at one time.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> h = cp.percolation.random_bond_history(8, 9, rng=1)
+    >>> cp.percolation.history_stats(h, [0.5])
+    HistoryStats(8x9, 1 times t = 0.5..0.5, spans at 1 of 1 times, largest cluster 48 at t = 0.5)
     """
 
     times: np.ndarray
@@ -84,13 +97,13 @@ class HistoryStats:
 
     def to_dataframe(self):
         """A :class:`pandas.DataFrame`, one row per time: ``t`` and each statistic."""
-        import pandas as pd
+        import pandas as pd  # lazy: keeps `import condperc` fast
 
         return pd.DataFrame({"t": self.times, **{c: getattr(self, c) for c in self._COLUMNS}})
 
     def to_xarray(self):
         """An :class:`xarray.Dataset` of the statistics over dimension ``t``."""
-        import xarray as xr
+        import xarray as xr  # lazy: keeps `import condperc` fast
 
         return xr.Dataset({c: ("t", np.asarray(getattr(self, c))) for c in self._COLUMNS},
                           coords={"t": ("t", self.times, {"long_name": "etch time"})},
@@ -206,13 +219,17 @@ def history_stats(history: ContactHistory, times=None) -> HistoryStats:
     >>> st = cp.percolation.history_stats(h, [0.0, 0.5, 1.0])
     >>> st.n_clusters[[0, 2]].tolist(), st.p_contact[[0, 2]].tolist()
     ([72, 1], [0.0, 1.0])
+
+    See Also
+    --------
+    cluster_stats : The same statistics at one time, from an edge list.
+    condperc.run_experiment : Takes them at every snapshot of every run.
     """
     history = check_history(history)
     t = history.times if times is None else check_times(times)
     rows, cols = history.rows, history.cols
     periodic = history.boundary == "periodic"
     c = history.contacts
-    from ._kernels import sweep  # numba, imported on first use
 
     order = np.argsort(t, kind="stable")
     stops = np.searchsorted(c.t_on, t[order], side="right").astype(np.int64)

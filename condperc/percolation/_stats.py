@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import sweep
 from ._random import n_lattice_bonds
 from ._validation import check_boundary, check_edges, check_shape
 
@@ -43,6 +44,18 @@ class ClusterStats:
         divided by the number of such pairs, ``rows*(cols-1) + cols*(rows-1)``
         (with a periodic boundary the wrap-around pairs are lattice pairs
         too).  NaN for a 1 x 1 array, which has no lattice pairs.
+
+    See Also
+    --------
+    cluster_stats : Makes one.
+    HistoryStats : The same over a whole contact history.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> s = cp.cluster_stats([[0, 1], [1, 2]], 2, 3)   # the first row joined
+    >>> s.spans, s.largest, s.n_clusters
+    (True, 3, 4)
     """
 
     spans: bool
@@ -121,7 +134,6 @@ def cluster_stats(edges, rows: int, cols: int, *, boundary: str = "rigid") -> Cl
     rows, cols = check_shape(rows, cols)
     periodic = check_boundary(boundary) == "periodic"
     e = check_edges(edges, rows * cols)
-    from ._kernels import sweep  # numba, imported on first use
 
     i, j = e[:, 0].copy(), e[:, 1].copy()
     # Read-only like the arrays of a ContactHistory: one compiled signature.

@@ -5,7 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
+from .._deprecation import keyword_only
 from .._errors import CondpercError
 from ._data import as_run
 from ._style import OKABE_ITO, new_figure, plain, style
@@ -22,8 +25,6 @@ ELECTRODE = OKABE_ITO["yellow"]
 
 def _components(run, t: float) -> np.ndarray:
     """Cluster label of every wire at ``t`` (connected components of the contacts)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
 
     e = run.edges(t)
     n = run.n_wires
@@ -69,7 +70,7 @@ def _segments(run, x: np.ndarray, e: np.ndarray) -> np.ndarray:
 
 def _frame(ax, run, *, electrodes: bool, scale_bar: bool) -> None:
     """Electrodes beside the first and last columns, a scale bar below, limits and aspect."""
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Rectangle  # lazy: matplotlib loads with the first figure
 
     pitch = run.params.pitch * 1e9
     radius = run.params.radius * 1e9
@@ -113,7 +114,9 @@ def wire_colours(run) -> np.ndarray:
 
 def draw_wires(ax, run, x: np.ndarray, colours) -> None:
     """The tips as circles of the wire radius at positions ``x`` (nm)."""
-    from matplotlib.collections import EllipseCollection
+    from matplotlib.collections import (
+        EllipseCollection,  # lazy: matplotlib loads with the first figure
+    )
 
     n = run.n_wires
     d = 2 * run.params.radius * 1e9
@@ -124,8 +127,8 @@ def draw_wires(ax, run, x: np.ndarray, colours) -> None:
 
 def legend_handles(run, *, spanning: bool, largest: bool, electrodes: bool = True):
     """Legend entries for what :func:`plot_array` draws."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
+    from matplotlib.lines import Line2D  # lazy: matplotlib loads with the first figure
+    from matplotlib.patches import Patch  # lazy: matplotlib loads with the first figure
 
     def dot(colour, label):
         return Line2D([], [], ls="none", marker="o", ms=5, mfc=colour, mec="none", label=label)
@@ -183,8 +186,23 @@ def plot_array(data, t: float | None = None, *, ax=None, run: int | None = None,
     ------
     CondpercError
         If the run has no tip positions or ``t`` is not a snapshot time.
+
+    See Also
+    --------
+    plot_snapshots : Several times side by side.
+    plot_current_map : The contacts coloured by their current.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> plotting.plot_array(run, 3.0).get_title()
+    't = 3: 0 contacts, no clusters'
     """
-    from matplotlib.collections import LineCollection
+    from matplotlib.collections import (
+        LineCollection,  # lazy: matplotlib loads with the first figure
+    )
 
     r, index = as_run(data, run)
     t = float(r.times[-1]) if t is None else float(t)
@@ -221,7 +239,8 @@ def plot_array(data, t: float | None = None, *, ax=None, run: int | None = None,
     return ax
 
 
-def snapshot_times(run, n: int = 4) -> list[float]:
+@keyword_only("n")
+def snapshot_times(run, *, n: int = 4) -> list[float]:
     """``n`` snapshot times that show the etch: first contacts, spanning, the end.
 
     From the run's own snapshots: the first time with a contact, the last
@@ -229,6 +248,35 @@ def snapshot_times(run, n: int = 4) -> list[float]:
     does), and the last time, filled up with evenly spaced times between.
     The paper's Fig. 5 times (3, 6, 8, 13) are used when the run has them,
     ends at 13 and never spans.
+
+    Parameters
+    ----------
+    run : EtchRun or ContactHistory
+        The etch.
+    n : int, optional
+        How many times at most.
+
+    Returns
+    -------
+    list of float
+        Snapshot times of ``run``, increasing.
+
+    Raises
+    ------
+    AttributeError
+        If ``run`` is not a contact history.
+
+    See Also
+    --------
+    plot_snapshots : Draws them.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> plotting.snapshot_times(run)
+    [1.0, 2.0, 3.0]
     """
     times = np.asarray(run.times, dtype=float)
     if times.size <= n:
@@ -280,6 +328,25 @@ def plot_snapshots(data, times: Sequence[float] | None = None, *, ax=None,
     -------
     ndarray of matplotlib Axes
         One per time.
+
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+
+    See Also
+    --------
+    snapshot_times : The default times.
+    plot_array : One panel.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=5, cols=5, t_max=3), rng=4, times=[1.0, 2.0, 3.0])
+    >>> axes = plotting.plot_snapshots(run, [1.0, 3.0])
+    >>> len(axes)
+    2
     """
     r, index = as_run(data, run)
     times = snapshot_times(r) if times is None else [float(v) for v in times]

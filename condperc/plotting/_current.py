@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from .._errors import CondpercError
+from .._record import open_result_run
+from ..circuit import build_network, solve
 from ._array import _frame, _segments, draw_wires, wire_colours
 from ._data import as_run
 from ._style import SEQUENTIAL, new_figure, note, si_format, si_log_axis, style
@@ -36,8 +40,6 @@ def contact_currents(run, t: float, *, params=None, rng=None, network=None, solu
         islands.
     network, solution
     """
-    from ..circuit import build_network, solve
-
     if network is None:
         network = build_network(run, t, params, rng=rng)
     if solution is None:
@@ -88,15 +90,37 @@ def plot_current_map(data, t: float | None = None, *, ax=None, run: int | None =
     Returns
     -------
     matplotlib.axes.Axes
-    """
-    import os
 
-    from matplotlib.collections import LineCollection
-    from matplotlib.colors import LogNorm
+    Raises
+    ------
+    CondpercError
+        If ``data`` is not a result, a run or the folder of one.
+    ParameterError
+        If nothing conducts at ``t`` (no spanning cluster).
+
+    See Also
+    --------
+    contact_currents : The currents it draws.
+    plot_array : The same array without currents.
+
+    Examples
+    --------
+    A 3 x 3 array with a free boundary, which spans by t = 12:
+
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=3, cols=3, boundary="free", t_max=12),
+    ...                        rng=3, times=[12.0])
+    >>> print(plotting.plot_current_map(run, 12.0).get_title())
+    t = 12: current through each contact
+    G = 13.7 mS, I = 1.37 mA at 100 mV
+    """
+    from matplotlib.collections import (
+        LineCollection,  # lazy: matplotlib loads with the first figure
+    )
+    from matplotlib.colors import LogNorm  # lazy: matplotlib loads with the first figure
 
     if rng is None and isinstance(data, (str, os.PathLike)):
-        from ..experiment._output import open_result_run
-
         index = 0 if run is None else run
         r, params_run, rng = open_result_run(data, index)
         params = params or params_run

@@ -11,6 +11,13 @@ import json
 import os
 from pathlib import Path
 
+from .._io import atomic_write_text
+from .._report import Report
+from ..units import format_si
+from ._data import load_result
+from ._figures import draw_all
+from ._style import read_caption
+
 __all__ = ["write_report"]
 
 #: Figures of an experiment folder, in the order the report shows them.
@@ -19,18 +26,16 @@ FIGURES = ("p_span.png", "conductance.png", "cluster_sizes.png", "snapshots.png"
 
 
 def _summary_rows(summary):
-    from ..units import format_si
 
     rows = []
     for r in summary.itertuples():
         rows.append([f"{r.t:g}", f"{r.p_span:.3f}", f"[{r.p_span_low:.3f}, {r.p_span_high:.3f}]",
                      f"{r.p_contact:.3f}", f"{r.mean_size:.2f}",
-                     format_si(r.conductance_mean_S, "S", 3), format_si(r.current_mean_A, "A", 3)])
+                     format_si(r.conductance_mean_S, "S", digits=3), format_si(r.current_mean_A, "A", digits=3)])
     return rows
 
 
 def _param_rows(params):
-    from ..units import format_si
 
     units = {"radius": "m", "wall_gap": "m", "youngs_modulus": "Pa", "hamaker": "J",
              "contact_distance": "m", "v0": "m", "contact_resistance": "Ω",
@@ -39,7 +44,7 @@ def _param_rows(params):
     rows = []
     for k, v in params.to_dict().items():
         if k in units and isinstance(v, (int, float)) and not isinstance(v, bool):
-            rows.append([k, format_si(float(v), units[k], 4)])
+            rows.append([k, format_si(float(v), units[k], digits=4)])
         else:
             rows.append([k, str(v)])
     return rows
@@ -67,12 +72,27 @@ def write_report(folder: str | os.PathLike, *, out: str | os.PathLike | None = N
     -----
     Missing figures are drawn first (:func:`condperc.experiment` figures,
     into ``folder/figures``).  The page is written atomically.
+
+    Returns
+    -------
+    Path
+        The page written.
+
+    See Also
+    --------
+    load_result : The result it reads.
+    condperc.run_experiment : Writes the folder.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import condperc as cp
+    >>> from condperc import plotting
+    >>> out = tempfile.mkdtemp()
+    >>> _ = cp.run_experiment(cp.preset("paper", rows=3, cols=3, t_max=2), runs=2, rng=1, out=out)
+    >>> plotting.write_report(out).name
+    'report.html'
     """
-    from .._io import atomic_write_text
-    from .._report import Report
-    from ..experiment._figures import draw_all
-    from ._data import load_result
-    from ._style import read_caption
 
     folder = Path(folder)
     result = load_result(folder)
@@ -87,7 +107,7 @@ def write_report(folder: str | os.PathLike, *, out: str | os.PathLike | None = N
     ident = info.get("identity", {})
     rep.table(["this run", ""], [
         ["condperc version", str(ident.get("condperc", info.get("condperc", "?")))],
-        ["seed", str(result.seed)],
+        ["seed", str(result.rng)],
         ["runs", str(runs)],
         ["etch times", f"{result.times[0]:g} .. {result.times[-1]:g} ({result.times.size} "
                        "snapshots)"],
