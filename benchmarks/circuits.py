@@ -104,7 +104,7 @@ def bench_ngspice(size: int) -> dict:
                             text=True, check=True, cwd=tmp)
         parsed = read_netlist(deck).network
         solve(parsed)  # warm the JIT caches
-        t_cp, sol = _timed(lambda: solve(read_netlist(deck).network, bias=0.1), repeat=3)
+        t_cp, sol = _timed(lambda: solve(read_netlist(deck).network, bias_voltage=0.1), repeat=3)
         t_solve, _ = _timed(solve, parsed, bias=0.1, repeat=3)
     line = next(x for x in proc.stdout.splitlines() if "vbias#branch" in x)
     g_ng = -float(line.split()[-1]) / 0.1

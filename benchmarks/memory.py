@@ -48,7 +48,8 @@ else:
     hist = uniform_bond_history(size, size, rng=1, t_scale=13.0)
     out["contacts"] = len(hist.contacts)
 t1 = time.perf_counter()
-g = conductance_history(hist, times, cp.preset("paper", rows=size, cols=size))
+g = conductance_history(hist, times=times,
+                        params=cp.preset("paper", rows=size, cols=size)).conductance
 out["conductance_s"] = time.perf_counter() - t1
 out["G_last_S"] = float(g[-1])
 out["peak_rss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -40,7 +40,7 @@ def _op_deck(history, t: float, params, path: Path, title: str) -> dict:
     """Write the .op deck of ``history`` at ``t``; its Kirchhoff values."""
     net = build_network(history, t, params)
     write_netlist(net, path, bias=params.bias_voltage, title=title)
-    sol = solve(net, bias=params.bias_voltage)
+    sol = solve(net, bias_voltage=params.bias_voltage)
     return dict(conductance_S=sol.conductance, current_A=sol.current, voltage_V=sol.voltage)
 
 
@@ -76,7 +76,7 @@ def main(outdir: str | Path = "netlists") -> dict:
     write_transient_netlist(history, out / name, params, times=times,
                             title="condperc example: transient etch of a 10 x 10 array "
                                   "(random bond history, seed 13)")
-    g = conductance_history(history, times, params)
+    g = conductance_history(history, times=times, params=params).conductance
     expected[name] = dict(times=times.tolist(), current_A=(params.bias_voltage * g).tolist(),
                           voltage_V=params.bias_voltage)
     atomic_write_text(out / "expected.json", json.dumps(expected, indent=2) + "\n")

@@ -25,15 +25,16 @@ def test_background_in_parallel_with_a_full_lattice():
     hist = cp.ContactHistory(rows, cols, cp.Contacts(b[:, 0], b[:, 1], np.zeros(len(b))))
     expected = rows / ((cols - 1) * 100.0 + 2 * 10.0) + g_bg
     assert solve(build_network(hist, 1.0, p)).conductance == pytest.approx(expected, rel=1e-13)
-    assert conductance_history(hist, [1.0], p)[0] == pytest.approx(expected, rel=1e-13)
+    assert conductance_history(hist, times=[1.0], params=p).conductance[0] == pytest.approx(expected, rel=1e-13)
 
 
 def test_background_is_the_whole_conductance_before_the_array_conducts():
     hist = uniform_bond_history(6, 6, rng=2, t_scale=13.0)
     times = np.arange(0.0, 14.0)
     p = cp.preset("paper", rows=6, cols=6)
-    g = conductance_history(hist, times, p)
-    gb = conductance_history(hist, times, p.replace(background_conductance="3 uS"))
+    g = conductance_history(hist, times=times, params=p).conductance
+    gb = conductance_history(hist, times=times,
+                             params=p.replace(background_conductance="3 uS")).conductance
     assert g[0] == 0.0 and gb[0] == 3e-6
     np.testing.assert_allclose(gb - 3e-6, g, rtol=0, atol=1e-15)
     # the network built at one time carries the same leakage (one extra resistor)

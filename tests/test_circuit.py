@@ -26,8 +26,9 @@ from condperc.circuit import (
 from condperc.circuit._bonds import lattice_bonds, uniform_bond_history
 from condperc.circuit._reduce import current_block, merge_parallel, series_parallel
 
-METHODS = ["auto", "splu", "amg"] + (["cholmod"] if importlib.util.find_spec("sksparse")
-                                     else [])
+METHODS = ["auto", "splu", "amg"] + [m for m, module in (("cholmod", "sksparse"),
+                                                          ("qdldl", "qdldl"))
+                                     if importlib.util.find_spec(module)]
 
 
 def dense_conductance(n, edges, g, s, k):
@@ -61,7 +62,7 @@ def full_history(rows, cols, t_on=0.0):
 def test_series_and_parallel(method):
     # 1 S + 2 S in series = 2/3 S; in parallel with 1 S: 5/3 S (exact)
     net = ResistorNetwork.from_edges([(0, 1), (1, 2), (0, 2)], [1.0, 2.0, 1.0], 0, 2)
-    sol = solve(net, method=method)
+    sol = solve(net, method=method, bias_voltage=1.0)
     assert sol.conductance == pytest.approx(5 / 3, rel=1e-14)
     # node 1 divides the bias as 1/R1 : 1/R2 -> phi_1 = V * g1/(g1+g2) = 1/3 (exact)
     assert sol.potentials[1] == pytest.approx(1 / 3, rel=1e-14)
@@ -75,7 +76,7 @@ def test_wheatstone_bridge(method):
     # -> p1 = 63/85, p2 = 58/85, I = (1-p1) + (1-p2)/2 = 71/170 A
     edges = [(0, 1), (0, 2), (1, 3), (2, 3), (1, 2)]
     g = 1 / np.array([1.0, 2.0, 3.0, 4.0, 5.0])
-    sol = solve(ResistorNetwork.from_edges(edges, g, 0, 3), method=method)
+    sol = solve(ResistorNetwork.from_edges(edges, g, 0, 3), method=method, bias_voltage=1.0)
     assert sol.conductance == pytest.approx(71 / 170, rel=1e-13)
     assert sol.potentials[1:3] == pytest.approx([63 / 85, 58 / 85], rel=1e-13)
     # balanced bridge (R01/R13 = R02/R23): no current in the bridge (exact)
@@ -115,7 +116,7 @@ def test_full_lattice_with_electrode_resistance():
     # rows in parallel: G = rows / ((cols-1) R_c + 2 R_e)
     rows, cols = 10, 10
     params = condperc.preset("paper", rows=rows, cols=cols)
-    sol = solve(build_network(full_history(rows, cols), 0.0, params), bias=0.1)
+    sol = solve(build_network(full_history(rows, cols), 0.0, params), bias_voltage=0.1)
     expected = rows / ((cols - 1) * params.contact_resistance + 2 * params.electrode_resistance)
     assert sol.conductance == pytest.approx(expected, rel=1e-12)
     assert sol.current == pytest.approx(0.1 * expected, rel=1e-12)
@@ -123,7 +124,7 @@ def test_full_lattice_with_electrode_resistance():
 
 def test_no_path_gives_exact_zero():
     net = ResistorNetwork.from_edges([(0, 1), (2, 3), (4, 5)], 1.0, 0, 3, n_nodes=6)
-    sol = solve(net)
+    sol = solve(net, bias_voltage=1.0)
     assert sol.conductance == 0.0
     assert sol.current == 0.0
     assert sol.method == "no path"
@@ -152,7 +153,7 @@ def test_dead_ends_and_hanging_loops_carry_no_current():
     # triangle hanging from 2 (5, 6, 7): the hanging parts take the potential
     # of their attachment node and carry exactly no current
     edges = [(0, 1), (1, 2), (1, 3), (3, 4), (2, 5), (5, 6), (6, 7), (7, 5)]
-    sol = solve(ResistorNetwork.from_edges(edges, 1.0, 0, 2))
+    sol = solve(ResistorNetwork.from_edges(edges, 1.0, 0, 2), bias_voltage=1.0)
     assert sol.conductance == 0.5  # two unit resistors in series (exact)
     assert sol.potentials[[3, 4]].tolist() == [0.5, 0.5]
     assert sol.potentials[[5, 6, 7]].tolist() == [0.0, 0.0, 0.0]
@@ -225,7 +226,7 @@ def test_zero_electrode_resistance_merges_edge_columns():
     assert net.node_of_wire[[3, 7, 11]].tolist() == [13] * 3
     # vertical bonds inside a merged column vanish: 17 - 2*2 = 13 resistors
     assert net.n_resistors == 13
-    sol = solve(net)
+    sol = solve(net, bias_voltage=1.0)
     phi = net.wire_potentials(sol.potentials)
     # linear potential along the rows: 1, 2/3, 1/3, 0 (exact, by symmetry)
     assert phi.reshape(3, 4)[0] == pytest.approx([1, 2 / 3, 1 / 3, 0], rel=1e-13)
@@ -291,7 +292,7 @@ def test_rayleigh_monotonicity_of_g_t(model):
     hist = uniform_bond_history(25, 25, rng=4, t_scale=13.0)
     p = condperc.preset("paper", rows=25, cols=25, contact_resistance_model=model)
     times = np.linspace(0, 13, 40)
-    g = conductance_history(hist, times, p, rng=5)
+    g = conductance_history(hist, times=times, params=p, rng=5).conductance
     assert g[0] == 0.0 and g[-1] > 0
     assert np.all(np.diff(g) >= -1e-12 * g.max())
 
@@ -300,7 +301,7 @@ def test_conductance_history_equals_one_solve_per_time():
     hist = uniform_bond_history(12, 12, rng=6, t_scale=13.0)
     p = condperc.preset("paper", rows=12, cols=12, contact_resistance_model="lognormal")
     times = np.array([2.0, 7.0, 7.0, 9.5, 13.0])
-    g = conductance_history(hist, times, p, rng=8)
+    g = conductance_history(hist, times=times, params=p, rng=8).conductance
     r = contact_resistances(hist, p, rng=8)
     ref = [solve(build_network(hist, t, p, resistances=r)).conductance for t in times]
     assert g == pytest.approx(ref, rel=1e-12)
@@ -317,7 +318,7 @@ def test_bad_networks_are_refused():
     with pytest.raises(condperc.CondpercError, match="backend"):
         solve(net, backend="spectre")
     with pytest.raises(condperc.CondpercError, match="bias"):
-        solve(net, bias=0.0)
+        solve(net, bias_voltage=0.0)
 
 
 # -- conductance exponent -----------------------------------------------------

@@ -31,7 +31,7 @@ def test_rayleigh_monotonicity_on_an_etch(run, model):
     # decreases (Rayleigh's monotonicity law)
     # (wire resistance off: the edge wires' resistance grows with the etch)
     p = run.params.replace(contact_resistance_model=model, wire_resistance=False)
-    g = conductance_history(run, run.times, p, rng=1)
+    g = conductance_history(run, times=run.times, params=p, rng=1).conductance
     assert g[0] == 0.0 and g[-1] > 0.0
     assert np.all(np.diff(g) >= -1e-12 * g[-1])
 
@@ -52,11 +52,11 @@ def test_wire_resistance_lowers_g_and_uses_exposed_lengths(run):
 def test_etch_both_backends_and_transient(run):
     t = float(run.times[-1])
     net = build_network(run, t)
-    ref = solve(net, bias=run.params.bias_voltage)
-    ng = solve(net, backend="ngspice", bias=run.params.bias_voltage)
+    ref = solve(net, bias_voltage=run.params.bias_voltage)
+    ng = solve(net, backend="ngspice", bias_voltage=run.params.bias_voltage)
     assert ng.conductance == pytest.approx(ref.conductance, rel=1e-9)
-    g = conductance_history(run, run.times)
-    _, current = ngspice_transient(run, times=run.times)
+    g = conductance_history(run).conductance
+    current = ngspice_transient(run, times=run.times).current
     assert current == pytest.approx(run.params.bias_voltage * g, rel=1e-6, abs=1e-12)
 
 

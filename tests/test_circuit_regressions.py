@@ -13,9 +13,9 @@ def test_ngspice_on_a_network_without_a_path():
     # failed the KCL check, whose scale was the (noise) largest branch current.
     net = ResistorNetwork.from_edges(np.array([[0, 1], [2, 3]]), np.array([0.01, 0.01]),
                                      0, 3, n_nodes=4)
-    sol = solve(net, backend="ngspice", bias=0.1)
+    sol = solve(net, backend="ngspice", bias_voltage=0.1)
     assert abs(sol.conductance) < 1e-12 * 0.01
-    assert solve(net, backend="kirchhoff", bias=0.1).conductance == 0.0
+    assert solve(net, backend="kirchhoff", bias_voltage=0.1).conductance == 0.0
 
 
 def test_kcl_scale_is_floored_by_the_bias():

@@ -54,8 +54,8 @@ def _networks():
 @pytest.mark.parametrize(("name", "net"), list(_networks()), ids=lambda x: x
                          if isinstance(x, str) else "")
 def test_backends_agree(name, net, mode):
-    ref = solve(net, bias=0.1)
-    sol = solve(net, backend="ngspice", bias=0.1, ngspice_mode=mode)
+    ref = solve(net, bias_voltage=0.1)
+    sol = solve(net, backend="ngspice", bias_voltage=0.1, ngspice_mode=mode)
     assert sol.backend == "ngspice" and sol.method == f"ngspice-{mode}"
     assert sol.conductance == pytest.approx(ref.conductance, rel=1e-9, abs=1e-300)
     live = ~np.isnan(ref.potentials)
@@ -76,8 +76,9 @@ def test_transient_deck_matches_g_of_t(mode):
     hist = uniform_bond_history(10, 10, rng=5, t_scale=13.0)
     p = condperc.preset("paper", rows=10, cols=10, contact_resistance_model="lognormal")
     times = np.arange(1.0, 14.0)
-    g = conductance_history(hist, times, p, rng=9)
-    t, current = ngspice_transient(hist, p, times, mode=mode, rng=9)
+    g = conductance_history(hist, times=times, params=p, rng=9).conductance
+    tr = ngspice_transient(hist, params=p, times=times, ngspice_mode=mode, rng=9)
+    t, current = tr.times, tr.current
     assert np.array_equal(t, times)
     assert g[0] == 0 and g[-1] > 0
     # I(t) = bias G(t) to 1e-6; open switches leak bias/roff each (1e-15 S)
@@ -90,7 +91,7 @@ def test_contact_times_equal_to_snapshot_times():
     p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
                         wire_resistance=False)
     times = np.array([1.0, 2.0, 3.0, 4.0])
-    _, current = ngspice_transient(hist, p, times)
+    current = ngspice_transient(hist, params=p, times=times).current
     # two 100-ohm contacts in series from t = 3 on: G = 1/200 S (exact)
     assert current == pytest.approx([0, 0, 0.1 / 200, 0.1 / 200], abs=1e-12)
 

@@ -206,7 +206,7 @@ def test_transient_deck_follows_the_growing_wire_resistance():
     times = np.arange(1.0, 14.0)
     for r_el in (10.0, 0.0):
         p = cp.preset("paper", rows=5, cols=5, electrode_resistance=r_el)
-        g = conductance_history(hist, times, p)
-        _, current = ngspice_transient(hist, p, times, mode="batch")
+        g = conductance_history(hist, times=times, params=p).conductance
+        current = ngspice_transient(hist, params=p, times=times, ngspice_mode="batch").current
         assert g[-1] > 0
         assert current == pytest.approx(p.bias_voltage * g, rel=1e-6, abs=1e-12)

@@ -118,7 +118,7 @@ def test_branch_currents_match_exact_arithmetic():
         net = ResistorNetwork.from_edges(e, g, 0, n - 1) if len(e) else None
         if net is None:
             continue
-        sol = solve(net)
+        sol = solve(net, bias_voltage=1.0)
         if sol.conductance == 0.0:
             continue
         phi = _exact_potentials(n, e, g, 0, n - 1)
@@ -147,7 +147,7 @@ def test_tiny_electrode_resistance_equals_zero(contact_resistance):
             p = condperc.preset("paper", rows=8, cols=8, boundary="free",
                                 contact_resistance=contact_resistance,
                                 electrode_resistance=r_el, wire_resistance=False)
-            g[r_el] = conductance_history(hist, times, p)
+            g[r_el] = conductance_history(hist, times=times, params=p).conductance
         np.testing.assert_allclose(g[1e-6], g[0.0], rtol=1e-12, atol=0)
         spanning += int(np.count_nonzero(g[0.0]))
         assert np.all((g[0.0] > 0) == (g[1e-6] > 0))
@@ -179,7 +179,7 @@ def test_ngspice_round_off_without_a_path_becomes_zero(monkeypatch):
         return out
 
     monkeypatch.setattr(_spice, "run_deck", fake_run_deck)
-    sol = _spice.ngspice_solve(net, 1.0)
+    sol = _spice.ngspice_solve(net, bias_voltage=1.0)
     assert sol.conductance == 0.0 and sol.current == 0.0
     assert str(sol.conductance) == "0.0"  # not -0.0
 

@@ -47,7 +47,8 @@ def test_exported_transient_deck_gives_the_stored_current(folder, tmp_path):
     with xr.open_dataset(folder / "runs.nc") as ds:
         stored = ds["current_A"].values[1]
         times = ds["t"].values
-    snap, current = ngspice_transient(run, params, times, rng=rng)
+    tr = ngspice_transient(run, params=params, times=times, rng=rng)
+    snap, current = tr.times, tr.current
     np.testing.assert_allclose(snap, times)
     # issue 5: the transient I(t) equals bias * G(t) of the Kirchhoff backend to 1e-6
     np.testing.assert_allclose(current, stored, rtol=1e-6,

@@ -139,7 +139,7 @@ def test_no_path_is_zero_and_history_matches_measure():
     times = np.arange(0.0, 14.0)
     for layout in ("four_point", "van_der_pauw"):
         p = params(layout, 8, 8)
-        g = conductance_history(hist, times, p)
+        g = conductance_history(hist, times=times, params=p).conductance
         assert g[0] == 0.0 and g[-1] > 0
         ref = [measure(hist, t, p).conductance for t in times]
         np.testing.assert_allclose(g, ref, rtol=1e-14, atol=0)
@@ -181,7 +181,7 @@ def _deck_value(text, layout, rows, cols, solver):
         path = Path(d) / "deck.cir"
         path.write_text(text)
         nl = read_netlist(path)
-    sol = solve(nl.network, bias=nl.voltage)
+    sol = solve(nl.network, bias_voltage=nl.voltage)
     idx = {name: k for k, name in enumerate(nl.node_names)}
     return sol.current, sol.potentials[idx[a]] - sol.potentials[idx[b]]
 

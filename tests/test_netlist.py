@@ -143,7 +143,7 @@ def test_round_trip_gives_the_same_network_and_conductance(tmp_path):
     path = write_netlist(net, tmp_path / "net.cir", bias=0.25)
     nl = read_netlist(path)
     assert nl.voltage == 0.25 and nl.source_name == "Vbias"
-    ref = solve(net, bias=0.25)
+    ref = solve(net, bias_voltage=0.25)
     got = solve_netlist(nl)
     # resistances are written with 17 digits: the same doubles up to 1/(1/g)
     assert got.conductance == pytest.approx(ref.conductance, rel=1e-14)
@@ -218,7 +218,7 @@ def test_example_transient_deck_in_ngspice():
     hist = uniform_bond_history(10, 10, rng=13, t_scale=13.0)
     # the stored deck predates wire resistance by default
     p = condperc.preset("paper", rows=10, cols=10, wire_resistance=False)
-    _times, current = ngspice_transient(hist, p, exp["times"])
+    current = ngspice_transient(hist, params=p, times=exp["times"]).current
     assert current == pytest.approx(exp["current_A"], rel=1e-6, abs=1e-12)
     body = (NETLISTS / "etch10x10_tran.cir").read_text().split("\n", 1)[1]
     from condperc.circuit._netlist import transient_deck_text

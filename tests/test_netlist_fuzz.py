@@ -43,7 +43,7 @@ def test_written_decks_read_back_to_the_same_conductance(n, m, seed):
     g = rng.lognormal(0.0, 3.0, len(e))
     net = ResistorNetwork.from_edges(e, g, 0, 1, n_nodes=n)
     nl = parse_netlist(deck_text(net, bias=0.5))
-    ref = solve(net, bias=0.5)
+    ref = solve(net, bias_voltage=0.5)
     got = solve_netlist(nl)
     # 17 significant digits per resistance: the same doubles up to the rounding of
     # 1/(1/g), one ulp per element; conductances spread over e^(+-9) (sigma = 3)

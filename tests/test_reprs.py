@@ -42,7 +42,7 @@ def test_history_stats_repr_and_tables(bonds):
 
 def test_circuit_solution_repr_and_per_resistor_table(bonds):
     net = build_network(bonds, 0.6)
-    sol = solve(net, bias=0.1)
+    sol = solve(net, bias_voltage=0.1)
     text = repr(sol)
     assert text.startswith("CircuitSolution(G = ") and "at 100 mV" in text and "\n" not in text
     df = sol.to_dataframe(net)

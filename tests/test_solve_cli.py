@@ -67,10 +67,10 @@ def test_netlist_cli_op_and_transient(tmp_path, capsys, monkeypatch):
     assert main(["netlist", "run.nc", "--t", "10", "-o", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
     p = condperc.preset("paper")
-    ref = solve(build_network(hist, 10.0, p), bias=p.bias_voltage)
+    ref = solve(build_network(hist, 10.0, p), bias_voltage=p.bias_voltage)
     nl = read_netlist(out)
     assert nl.voltage == p.bias_voltage
-    assert solve(nl.network, bias=nl.voltage).conductance == pytest.approx(ref.conductance,
+    assert solve(nl.network, bias_voltage=nl.voltage).conductance == pytest.approx(ref.conductance,
                                                                            rel=1e-13)
     tran = tmp_path / "run.cir"
     assert main(["netlist", "run.nc", "--transient", "-o", str(tran)]) == 0

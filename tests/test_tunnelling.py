@@ -86,9 +86,10 @@ def test_two_tips_half_a_nanometre_apart():
     expected = 1 / (2 * (p.electrode_resistance + r_w) + 1 / g_t)
     assert solve(build_network(hist, 10.0, p)).conductance == pytest.approx(expected,
                                                                            rel=1e-12)
-    assert conductance_history(hist, [10.0], p)[0] == pytest.approx(expected, rel=1e-12)
+    assert conductance_history(hist, times=[10.0], params=p).conductance[0] == pytest.approx(expected, rel=1e-12)
     # off by default, and nothing beyond the cut-off
-    assert conductance_history(hist, [10.0], p.replace(tunnelling=False))[0] == 0.0
+    assert conductance_history(hist, times=[10.0],
+                               params=p.replace(tunnelling=False)).conductance[0] == 0.0
     assert tunnel_pairs(hist, 10.0, p.replace(tunnelling_cutoff="0.4 nm"))[0].size == 0
     assert cp.preset("paper").tunnelling is False
 

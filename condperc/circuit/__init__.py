@@ -11,12 +11,15 @@ Networks
     :func:`wire_resistivity` is the wires' resistivity with its size effect.
 Solving
     :func:`solve` with ``backend="kirchhoff"`` (condperc's sparse solver:
-    trimming, series-parallel reduction, Cholesky with nested dissection,
-    AMG-CG when very large) or ``backend="ngspice"`` (PySpice shared
+    trimming, series-parallel reduction, sparse Cholesky (CHOLMOD when
+    scikit-sparse is installed, else qdldl), spectral PCG for nearly
+    complete lattices, AMG-CG when very large) or ``backend="ngspice"`` (PySpice shared
     library or ``ngspice -b``); the result is a :class:`CircuitSolution`.
-    :func:`conductance_history` gives G(t) over an etch, reusing work
-    between times; :func:`ngspice_transient` gives I(t) from one ngspice
-    transient run.
+    :class:`SolverOptions` holds the method, tolerances and thresholds.
+    :func:`conductance_history` gives G(t) over an etch (by default at every
+    snapshot, ``times="steps"``), reusing work between times, as a
+    :class:`ConductanceCurve`; :func:`ngspice_transient` gives I(t) from one
+    ngspice transient run, as a :class:`TransientCurrent`.
 Electrode layouts
     ``Params.electrodes``: bus bars (``"edges"``), ``"four_point"`` (two
     inner sense lines) or ``"van_der_pauw"`` (four corner contacts);
@@ -35,8 +38,9 @@ Validation
 """
 
 from ._deck import DeckSolution, solve_netlist
+from ._dispatch import BACKENDS, solve
 from ._exponent import ConductanceExponent, conductance_exponent
-from ._history_solve import conductance_history
+from ._history_solve import ConductanceCurve, conductance_history, step_times
 from ._kirchhoff import kirchhoff_solve, reduced_size
 from ._layouts import (
     LAYOUTS,
@@ -58,19 +62,24 @@ from ._network import (
     tunnel_pairs,
     wire_resistivity,
 )
-from ._solution import BACKENDS, CircuitSolution, solve
-from ._spice import ngspice_available, ngspice_transient
+from ._options import METHODS, SolverOptions
+from ._solution import CircuitSolution
+from ._spice import TransientCurrent, ngspice_available, ngspice_transient
 
 __all__ = [
     "BACKENDS",
     "LAYOUTS",
+    "METHODS",
     "SENSE_RESISTANCE",
     "CircuitSolution",
+    "ConductanceCurve",
     "ConductanceExponent",
     "DeckSolution",
     "Measurement",
     "Netlist",
     "ResistorNetwork",
+    "SolverOptions",
+    "TransientCurrent",
     "build_network",
     "conductance_exponent",
     "conductance_history",
@@ -88,6 +97,7 @@ __all__ = [
     "sheet_factor",
     "solve",
     "solve_netlist",
+    "step_times",
     "tunnel_pairs",
     "van_der_pauw_sheet_resistance",
     "wire_resistivity",

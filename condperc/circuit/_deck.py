@@ -10,8 +10,10 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from .._errors import NetlistError
+from ._compat import warn_deprecated
+from ._dispatch import solve
 from ._netlist import Netlist, _fmt
-from ._solution import solve
+from ._spice import run_deck
 
 __all__ = ["DeckSolution", "solve_netlist"]
 
@@ -125,7 +127,7 @@ def _deck_text_with_sources(nl: Netlist) -> str:
     return "\n".join(lines) + "\n"
 
 
-def solve_netlist(nl: Netlist, backend: str = "kirchhoff", *,
+def solve_netlist(nl: Netlist, *args, backend: str = "kirchhoff",
                   ngspice_mode: str = "shared") -> DeckSolution:
     """Conductance and source current of a parsed deck.
 
@@ -135,12 +137,15 @@ def solve_netlist(nl: Netlist, backend: str = "kirchhoff", *,
     referenced to one of its nodes), and the ngspice backend runs a deck
     regenerated from the parsed elements.
     """
-    sol = solve(nl.network, backend=backend, bias=nl.voltage, ngspice_mode=ngspice_mode)
+    if args:
+        if len(args) > 1:
+            raise TypeError("solve_netlist() takes 1 positional argument")
+        warn_deprecated("solve_netlist(nl, backend)", "solve_netlist(nl, backend=...)")
+        backend = args[0]
+    sol = solve(nl.network, backend=backend, bias_voltage=nl.voltage, ngspice_mode=ngspice_mode)
     current = sol.current
     if nl.current_sources:
         if backend == "ngspice":
-            from ._spice import run_deck
-
             vec = run_deck(_deck_text_with_sources(nl), mode=ngspice_mode)
             current = 0.0 - float(vec["i(vbias)"][-1])  # no -0.0
         else:

@@ -13,7 +13,7 @@ The pipeline (each step exact):
    Cholesky with an AMD or nested-dissection ordering, by spectral PCG for
    nearly complete lattices, or by AMG-CG when very large (:mod:`._linalg`);
    when the block's conductances span more than
-   :data:`._exact.SPREAD_LIMIT`, where Cholesky's pivots and the potential
+   ``SolverOptions.spread_limit``, where Cholesky's pivots and the potential
    differences next to the electrodes lose every digit, steps 3-6 are
    replaced by a star-mesh elimination in positive arithmetic
    (:mod:`._exact`), accurate at any ratio of resistances;
@@ -31,12 +31,14 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .._errors import CondpercError, ConvergenceError
-from ._exact import SPREAD_LIMIT, positive_elimination
-from ._linalg import METHODS, spd_solve
+from .._errors import ConvergenceError
+from ._compat import warn_deprecated
+from ._exact import positive_elimination
+from ._linalg import spd_solve
 from ._network import ResistorNetwork
+from ._options import SolverOptions, bias_voltage_of, resolve_options
 from ._reduce import current_block, merge_parallel, series_parallel, undo_series
-from ._solution import KCL_TOLERANCE, CircuitSolution, kcl_check
+from ._solution import CircuitSolution, kcl_check
 
 __all__ = ["kirchhoff_solve", "reduced_size"]
 
@@ -87,7 +89,7 @@ def _assemble(m, lu, lv, g, pu, pv):  # pragma: no cover (jit)
     return indptr, indices, data, b
 
 
-def _dirichlet_solve(n, u, v, g, known, phi, method, coords):
+def _dirichlet_solve(n, u, v, g, known, phi, options, coords):
     """Fill ``phi`` on the nodes of ``u, v`` not in ``known`` (bool mask).
 
     Solves ``L_UU x = -L_UK phi_K`` for the unknown nodes U of the graph.
@@ -105,7 +107,7 @@ def _dirichlet_solve(n, u, v, g, known, phi, method, coords):
     indptr, indices, data, b = _assemble(idx.size, local[u], local[v], g, pk[u], pk[v])
     a = sp.csc_matrix((data, indices, indptr), shape=(idx.size, idx.size))
     a.has_canonical_format = False
-    x, used = spd_solve(a, b, method=method,
+    x, used = spd_solve(a, b, options=options,
                         coords=None if coords is None else coords[idx])
     phi[idx] = x
     return idx.size, used
@@ -187,7 +189,8 @@ def _fill_hanging(phi, r, n, s, k) -> None:
     phi[hang] = lab_phi[lab[hang]]
 
 
-def _exact_solve(net: ResistorNetwork, r: dict, voltage: float) -> CircuitSolution:
+def _exact_solve(net: ResistorNetwork, r: dict, voltage: float,
+                 tolerance: float) -> CircuitSolution:
     """Steps 4-6 by positive elimination (:mod:`._exact`), for widely spread conductances.
 
     The conductance is the ``s-k`` conductance left after eliminating the
@@ -213,41 +216,70 @@ def _exact_solve(net: ResistorNetwork, r: dict, voltage: float) -> CircuitSoluti
     net_out[[s, k]] = 0.0
     residual = float(np.abs(net_out).max())
     scale = float(np.abs(currents).max())
-    if not residual <= KCL_TOLERANCE * scale:
+    if not residual <= tolerance * scale:
         raise ConvergenceError(
             f"Kirchhoff current law residual {residual:.3g} A exceeds "
-            f"{KCL_TOLERANCE:g} of the largest branch current {scale:.3g} A")
+            f"{tolerance:g} of the largest branch current {scale:.3g} A")
     return CircuitSolution(conductance, conductance * voltage, voltage, phi, currents, residual,
                            "kirchhoff", "positive-elimination", int(nodes.size) - 2)
 
 
-def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
-                    method: str = "auto") -> CircuitSolution:
+def kirchhoff_solve(net: ResistorNetwork, *args, bias_voltage: float | None = None,
+                    options: SolverOptions | None = None,
+                    method: str | None = None) -> CircuitSolution:
     """Solve ``net`` with condperc's sparse Kirchhoff solver.
 
     Parameters
     ----------
     net : ResistorNetwork
-    voltage : float
-        Potential of the source electrode (V); the sink is at 0.
-    method : {"auto", "cholmod", "splu", "amg", "spectral"}
-        Linear solver for the reduced Laplacian (see :mod:`._linalg`).
-        ``"auto"`` takes spectral PCG for nearly complete lattices, AMG-CG
-        above :data:`condperc.circuit._linalg.AMG_THRESHOLD` unknowns,
-        else CHOLMOD when scikit-sparse is installed, else SuperLU.
+    bias_voltage : float, optional
+        Potential of the source electrode (V); the sink is at 0.  Default
+        ``Params.bias_voltage`` (0.1 V).
+    options : SolverOptions, optional
+        ``options.method`` picks the linear solver for the reduced
+        Laplacian (see :class:`SolverOptions`); ``"auto"`` takes spectral
+        PCG for nearly complete lattices, AMG-CG above
+        ``options.amg_threshold`` unknowns, else CHOLMOD, qdldl or SuperLU,
+        the first installed.
+    method : str, optional
+        Shorthand for ``options.replace(method=...)``.
 
     Returns
     -------
     CircuitSolution
 
+    Raises
+    ------
+    BackendUnavailableError
+        When the method asked for is not installed.
+    ConvergenceError
+        When the solution fails its Kirchhoff-current-law check.
+
+    See Also
+    --------
+    solve : the dispatcher over both backends.
+
     Notes
     -----
     Complexity: O(n + M) for the reductions; the factorisation of the
     reduced Laplacian costs O(n_r^{3/2}) for a planar network of n_r
-    unknowns with nested dissection (George 1973).
+    unknowns with nested dissection (George 1973).  ``kirchhoff_solve(net,
+    voltage)`` with the bias positional is the deprecated form.
+
+    Examples
+    --------
+    >>> from condperc.circuit import ResistorNetwork, kirchhoff_solve
+    >>> net = ResistorNetwork.from_edges([(0, 1), (1, 2), (0, 2)], 1.0, 0, 2)
+    >>> kirchhoff_solve(net).conductance
+    1.5
     """
-    if method not in METHODS:
-        raise CondpercError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
+    if args:
+        if len(args) > 1:
+            raise TypeError("kirchhoff_solve() takes 1 positional argument")
+        warn_deprecated("kirchhoff_solve(net, voltage)", "kirchhoff_solve(net, bias_voltage=...)")
+        bias_voltage = args[0]
+    voltage = bias_voltage_of(bias_voltage)
+    options = resolve_options(options, method=method)
     n, s, k = net.n_nodes, net.source, net.sink
     r = _reduce(net)
     phi = np.full(n, np.nan)
@@ -255,21 +287,22 @@ def kirchhoff_solve(net: ResistorNetwork, voltage: float = 1.0, *,
     if not r["connected"]:
         phi[comp == comp[s]] = voltage
         phi[comp == comp[k]] = 0.0
-        currents, _, residual, _ = kcl_check(net, phi, voltage)
+        currents, _, residual, _ = kcl_check(net, phi, voltage,
+                                             tolerance=options.kcl_tolerance)
         return CircuitSolution(0.0, 0.0, voltage, phi, currents, residual,
                                "kirchhoff", "no path", 0)
     gb = r["block"][2]
-    if gb.size and float(gb.max()) > SPREAD_LIMIT * float(gb.min()):
-        return _exact_solve(net, r, voltage)
+    if gb.size and float(gb.max()) > options.spread_limit * float(gb.min()):
+        return _exact_solve(net, r, voltage, options.kcl_tolerance)
     known = np.zeros(n, dtype=bool)
     known[[s, k]] = True
     phi[s], phi[k] = voltage, 0.0
     ur, vr, gr = r["reduced"]
     coords = _lattice_coords(net, ur, vr)
-    n_unknowns, used = _dirichlet_solve(n, ur, vr, gr, known, phi, method, coords)
+    n_unknowns, used = _dirichlet_solve(n, ur, vr, gr, known, phi, options, coords)
     undo_series(phi, r["steps"])
     _fill_hanging(phi, r, n, s, k)
-    currents, _, residual, _ = kcl_check(net, phi, voltage)
+    currents, _, residual, _ = kcl_check(net, phi, voltage, tolerance=options.kcl_tolerance)
     # the current into the sink, summed over the reduced resistors that reach it: each
     # term is g * (phi - 0) with phi between 0 and V, so nothing cancels (at the source,
     # g * (V - phi) loses every digit when phi is within eps * V of V)

@@ -36,13 +36,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .._errors import CondpercError
+from .._history import ContactHistory
+from ._dispatch import solve
+from ._netlist import _node_names, deck_text
 from ._network import (
     ResistorNetwork,
     _default_params,
     _wire_resistance,
     build_network,
+    contact_resistances,
     tunnel_pairs,
 )
 
@@ -85,8 +90,6 @@ def van_der_pauw_sheet_resistance(r1: float, r2: float) -> float:
     ``r1 = r2 = R`` gives ``pi R / ln 2`` exactly (van der Pauw 1958).
     Both resistances must be positive.
     """
-    from scipy.optimize import brentq
-
     r1, r2 = float(r1), float(r2)
     if not (r1 > 0 and r2 > 0 and math.isfinite(r1) and math.isfinite(r2)):
         raise CondpercError(f"van der Pauw: both resistances must be positive and finite, "
@@ -180,8 +183,6 @@ def _corner_network(history, t, params, resistances, wires_in, wires_out):
 
 
 def _check_history(history) -> None:
-    from .._history import ContactHistory
-
     if not isinstance(history, ContactHistory):
         raise CondpercError("history: expected a condperc ContactHistory")
     if history.boundary == "periodic":
@@ -214,7 +215,7 @@ def _block_mean(potentials, net, wires) -> float:
 
 
 def measure(history, t: float, params=None, *, resistances=None, rng=None,
-            backend: str = "kirchhoff", method: str = "auto") -> Measurement:
+            backend: str = "kirchhoff", options=None, method: str | None = None) -> Measurement:
     """Measure the network of etch time ``t`` with ``params.electrodes``.
 
     Parameters
@@ -227,7 +228,7 @@ def measure(history, t: float, params=None, *, resistances=None, rng=None,
     resistances : ndarray, optional
         Every contact's resistance (:func:`contact_resistances`).
     rng : seed of the contact-resistance draws when ``resistances`` is not given.
-    backend, method
+    backend, options, method
         As for :func:`solve`.
 
     Returns
@@ -244,9 +245,6 @@ def measure(history, t: float, params=None, *, resistances=None, rng=None,
     uniform lattice), and elsewhere only through the way the bus bars'
     resistances share the current among the edge wires.
     """
-    from ._network import contact_resistances
-    from ._solution import solve
-
     params = _default_params(history, params)
     _check_history(history)
     if resistances is None:
@@ -256,7 +254,7 @@ def measure(history, t: float, params=None, *, resistances=None, rng=None,
     layout = params.electrodes
     if layout in ("edges", "four_point"):
         net = build_network(history, t, params, resistances=resistances)
-        sol = solve(net, backend=backend, bias=bias, method=method)
+        sol = solve(net, backend=backend, bias_voltage=bias, options=options, method=method)
         if layout == "edges":
             g = sol.conductance
             return Measurement(layout, g, g * sheet_factor(params), sol.current)
@@ -275,8 +273,8 @@ def measure(history, t: float, params=None, *, resistances=None, rng=None,
     a, b, c, d = corner_blocks(rows, cols, params.corner_contact_size)
     net1 = _corner_network(history, t, params, resistances, a, b)
     net2 = _corner_network(history, t, params, resistances, b, c)
-    first = solve(net1, backend=backend, bias=bias, method=method)
-    second = solve(net2, backend=backend, bias=bias, method=method)
+    first = solve(net1, backend=backend, bias_voltage=bias, options=options, method=method)
+    second = solve(net2, backend=backend, bias_voltage=bias, options=options, method=method)
     if first.current == 0 or second.current == 0:
         return Measurement(layout, 0.0, 0.0, first.current, (math.inf, math.inf))
     # the probes are ideal voltmeters: the mean potential of their wires
@@ -303,9 +301,6 @@ def layout_decks(history, t: float, params=None, *, resistances=None, rng=None,
     probes are the corner wires themselves).  Comments name the sense nodes
     and say how the layout's conductance follows from their voltages.
     """
-    from ._netlist import _node_names, deck_text
-    from ._network import contact_resistances
-
     params = _default_params(history, params)
     _check_history(history)
     if resistances is None:

@@ -1,15 +1,22 @@
 """Symmetric positive-definite sparse solves for reduced Laplacians.
 
-Three methods, chosen by size and by what is installed:
+The methods, chosen by size and by what is installed
+(:class:`~condperc.circuit.SolverOptions` holds the thresholds):
 
 ``"cholmod"``
     Supernodal Cholesky from SuiteSparse CHOLMOD through scikit-sparse
-    (optional, the ``fast`` extra).  With node coordinates (lattice
-    networks) the matrix is first permuted by a geometric nested
-    dissection; otherwise CHOLMOD's AMD ordering is used.
+    (optional, the ``cholmod`` extra: a source build against Debian's
+    libsuitesparse-dev).  With node coordinates (lattice networks) the
+    matrix is first permuted by a geometric nested dissection; otherwise
+    CHOLMOD's AMD ordering is used.
+``"qdldl"``
+    The LDL^T factorisation of the ``qdldl`` package (a default
+    dependency, installed from wheels) with its AMD ordering: the
+    factorisation used when scikit-sparse is not installed.
 ``"splu"``
     SciPy's SuperLU in symmetric mode (no pivoting, minimum degree on
-    ``A + A^T``), always available.
+    ``A + A^T``), always available; the fallback when neither of the
+    above is installed.
 ``"amg"``
     Conjugate gradients preconditioned by smoothed-aggregation algebraic
     multigrid (pyamg), for networks too large to factorise.
@@ -31,28 +38,22 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._errors import BackendUnavailableError, ConvergenceError
+from ._options import DEFAULT_OPTIONS, SolverOptions
 
-__all__ = ["METHODS", "default_method", "nested_dissection", "spd_solve"]
-
-METHODS = ("auto", "cholmod", "splu", "amg", "spectral")
-
-#: Above this many unknowns "auto" switches from a factorisation to AMG-CG.
-AMG_THRESHOLD = 3_000_000
-#: Below this many unknowns AMD orders as well as the geometric nested dissection.
-_ND_MIN = 200_000
-#: Below this many unknowns a factorisation is as fast as spectral PCG.
-_SPECTRAL_MIN = 20_000
+__all__ = ["default_method", "nested_dissection", "spd_solve"]
 
 
 def _have(module: str) -> bool:
     return importlib.util.find_spec(module) is not None
 
 
-def default_method(n_unknowns: int) -> str:
-    """The method ``"auto"`` picks for a system of this size."""
-    if n_unknowns > AMG_THRESHOLD and _have("pyamg"):
+def default_method(n_unknowns: int, options: SolverOptions = DEFAULT_OPTIONS) -> str:
+    """The factorisation (or AMG) ``"auto"`` picks for a system of this size."""
+    if n_unknowns > options.amg_threshold and _have("pyamg"):
         return "amg"
-    return "cholmod" if _have("sksparse") else "splu"
+    if _have("sksparse"):
+        return "cholmod"
+    return "qdldl" if _have("qdldl") else "splu"
 
 
 def nested_dissection(coords: np.ndarray, leaf: int = 64) -> np.ndarray:
@@ -175,17 +176,25 @@ def _spectral_pcg(a, b, coords, box, tol: float, maxiter: int):
     return x, False
 
 
+def _qdldl(a, b):
+    """LDL^T of qdldl (AMD ordering) on the upper triangle of ``a``."""
+    import qdldl  # a default dependency, imported on first use: its import costs 0.1 s
+
+    upper = sp.triu(sp.csc_matrix(a), format="csc")
+    return qdldl.Solver(upper, upper=True).solve(b)
+
+
 class _NoFactor(Exception):
     """CHOLMOD could not factorise (problem too large, out of memory, ...)."""
 
 
-def _cholmod(a, b, coords):
+def _cholmod(a, b, coords, nd_min: int):
     """CHOLMOD with nested dissection (large lattices) or AMD; its errors as _NoFactor."""
     from sksparse.cholmod import CholmodError, analyze
 
     n = a.shape[0]
     try:
-        if coords is not None and n >= _ND_MIN:
+        if coords is not None and n >= nd_min:
             perm = nested_dissection(coords)
             ap = a[perm][:, perm].tocsc()
             factor = analyze(ap, ordering_method="natural")
@@ -200,22 +209,24 @@ def _cholmod(a, b, coords):
         raise _NoFactor(str(exc)) from None
 
 
-def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
-              coords: np.ndarray | None = None, tol: float = 1e-13) -> tuple[np.ndarray, str]:
+def spd_solve(a: sp.spmatrix, b: np.ndarray, *, options: SolverOptions = DEFAULT_OPTIONS,
+              coords: np.ndarray | None = None,
+              method: str | None = None) -> tuple[np.ndarray, str]:
     """Solve ``a x = b`` for a symmetric positive-definite sparse ``a``.
 
     Parameters
     ----------
     a : sparse matrix, shape (n, n)
     b : ndarray, shape (n,)
-    method : {"auto", "cholmod", "splu", "amg", "spectral"}
-        ``"spectral"`` falls back to the default factorisation when the
-        unknowns are not a nearly complete lattice or PCG does not converge.
+    options : SolverOptions
+        ``options.method`` (``"spectral"`` falls back to the default
+        factorisation when the unknowns are not a nearly complete lattice or
+        PCG does not converge), the thresholds and ``iterative_tol``.
     coords : ndarray of int, shape (n, 2), optional
         Lattice coordinates of the unknowns, for the nested-dissection
-        ordering.
-    tol : float
-        Relative residual tolerance of the iterative method.
+        ordering and spectral PCG.
+    method : str, optional
+        Overrides ``options.method``.
 
     Returns
     -------
@@ -228,17 +239,21 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
     BackendUnavailableError
         When the method asked for is not installed.
     ConvergenceError
-        When AMG-CG does not reach ``tol``.
+        When AMG-CG does not reach ``options.iterative_tol``.
     """
+    if method is None:
+        method = options.method
+    tol = options.iterative_tol
     n = a.shape[0]
-    if coords is not None and (method == "spectral" or (method == "auto" and n >= _SPECTRAL_MIN)):
+    if coords is not None and (method == "spectral"
+                               or (method == "auto" and n >= options.spectral_min)):
         box = _lattice_box(coords, int(np.count_nonzero(a.data < 0)))
         if box is not None:
-            x, ok = _spectral_pcg(a, b, coords, box, tol, maxiter=60)
+            x, ok = _spectral_pcg(a, b, coords, box, tol, maxiter=options.spectral_maxiter)
             if ok:
                 return x, "spectral-pcg"
     if method in ("auto", "spectral"):
-        method = default_method(n)
+        method = default_method(n, options)
     if method == "cholmod":
         if not _have("sksparse"):
             raise BackendUnavailableError(
@@ -246,13 +261,17 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, method: str = "auto",
                 "pip install 'condperc[cholmod]'"
             )
         try:
-            return _cholmod(sp.csc_matrix(a), b, coords)
+            return _cholmod(sp.csc_matrix(a), b, coords, options.nested_dissection_min)
         except (_NoFactor, MemoryError) as exc:
             if _have("pyamg"):  # no factorisation: the iterative method needs O(n) memory
-                return spd_solve(a, b, method="amg", tol=tol)
+                return spd_solve(a, b, options=options, method="amg")
             raise ConvergenceError(
                 f"CHOLMOD cannot factorise the {n}-unknown system ({' '.join(str(exc).split())});"
                 " install pyamg for AMG-CG (pip install pyamg)") from None
+    if method == "qdldl":
+        if not _have("qdldl"):
+            raise BackendUnavailableError("method 'qdldl' needs qdldl: pip install qdldl")
+        return _qdldl(a, b), "qdldl"
     if method == "splu":
         a = sp.csc_matrix(a)
         lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,

@@ -1,4 +1,8 @@
-"""The result of a circuit solve, and the dispatcher over backends."""
+"""The result of a circuit solve, and its Kirchhoff-current-law check.
+
+Shared by both backends (:mod:`._kirchhoff`, :mod:`._spice`); the dispatcher
+over them is :mod:`._dispatch`.
+"""
 
 from __future__ import annotations
 
@@ -7,16 +11,14 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+import pandas as pd
 
 from .._errors import CondpercError, ConvergenceError
+from ..units import format_si
 from ._network import ResistorNetwork
+from ._options import DEFAULT_OPTIONS
 
-__all__ = ["BACKENDS", "CircuitSolution", "kcl_check", "solve"]
-
-BACKENDS = ("kirchhoff", "ngspice")
-
-#: Largest relative KCL residual a solution may have (relative to the largest branch current).
-KCL_TOLERANCE = 1e-8
+__all__ = ["CircuitSolution", "kcl_check"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,8 +74,6 @@ class CircuitSolution:
 
     def __repr__(self) -> str:
         """One line: G, I at the bias, size, how it was solved, the KCL residual."""
-        from ..units import format_si
-
         return (f"CircuitSolution(G = {format_si(self.conductance, 'S')}, "
                 f"I = {format_si(self.current, 'A')} at {format_si(self.voltage, 'V')}, "
                 f"{self.currents.size} resistors, {self.backend}/{self.method}, "
@@ -86,8 +86,6 @@ class CircuitSolution:
         conductance (S) and, for networks built from a contact history, the
         (row, col) of the wire at each end (-1 for an electrode).
         """
-        import pandas as pd
-
         cols = {"current_A": np.asarray(self.currents)}
         if network is not None:
             if network.n_resistors != self.currents.size:
@@ -124,7 +122,8 @@ def _branch_currents(n, u, v, g, phi):  # pragma: no cover (jit)
     return currents, out
 
 
-def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
+def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float, *,
+              tolerance: float = DEFAULT_OPTIONS.kcl_tolerance):
     """Branch currents, source current and KCL residual from node potentials.
 
     Returns ``(currents, current, residual, scale)`` where ``scale`` is the
@@ -132,7 +131,7 @@ def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
     resistor would carry across the full bias (so that round-off in a
     network that carries no current, e.g. ngspice's 1e-18 A when no path
     joins the electrodes, is not taken for a violation).  Raises
-    :class:`ConvergenceError` if the residual exceeds ``KCL_TOLERANCE * scale``.
+    :class:`ConvergenceError` if the residual exceeds ``tolerance * scale``.
     """
     currents, net_out = _branch_currents(net.n_nodes, net.edges[:, 0], net.edges[:, 1],
                                          net.conductance, potentials)
@@ -142,67 +141,9 @@ def kcl_check(net: ResistorNetwork, potentials: np.ndarray, voltage: float):
     scale = float(np.abs(currents).max()) if currents.size else 0.0
     if net.conductance.size:
         scale = max(scale, abs(float(voltage)) * float(net.conductance.max()))
-    if residual > KCL_TOLERANCE * scale:
+    if residual > tolerance * scale:
         raise ConvergenceError(
             f"Kirchhoff current law residual {residual:.3g} A exceeds "
-            f"{KCL_TOLERANCE:g} of the largest branch current {scale:.3g} A"
+            f"{tolerance:g} of the largest branch current {scale:.3g} A"
         )
     return currents, current, residual, scale
-
-
-def solve(net: ResistorNetwork, backend: str = "kirchhoff", bias: float | None = None,
-          *, method: str = "auto", ngspice_mode: str = "shared") -> CircuitSolution:
-    """Solve a resistor network under a DC bias between its electrodes.
-
-    Parameters
-    ----------
-    net : ResistorNetwork
-    backend : {"kirchhoff", "ngspice"}
-        condperc's sparse solver, or ngspice (PySpice shared library or the
-        ``ngspice -b`` batch program) on a deck regenerated from ``net``.
-    bias : float, optional
-        Source potential in volts (default 1 V; conductance does not depend
-        on it).
-    method : {"auto", "cholmod", "splu", "amg"}
-        Linear solver of the Kirchhoff backend (see
-        :func:`condperc.circuit.kirchhoff_solve`).
-    ngspice_mode : {"shared", "batch"}
-        How the ngspice backend runs ngspice.
-
-    Returns
-    -------
-    CircuitSolution
-
-    Raises
-    ------
-    CondpercError
-        For an unknown backend or a zero or non-finite bias.
-    BackendUnavailableError
-        When ngspice (or PySpice, in shared mode) is not installed.
-    ConvergenceError
-        When the solution fails its Kirchhoff-current-law check.
-
-    Examples
-    --------
-    A Wheatstone bridge of unit resistors (the bridge carries no current):
-
-    >>> from condperc.circuit import ResistorNetwork, solve
-    >>> net = ResistorNetwork.from_edges(
-    ...     [(0, 1), (0, 2), (1, 3), (2, 3), (1, 2)], 1.0, source=0, sink=3)
-    >>> solve(net).conductance
-    1.0
-    """
-    if not isinstance(net, ResistorNetwork):
-        raise CondpercError("net: expected a condperc ResistorNetwork")
-    voltage = 1.0 if bias is None else float(bias)
-    if not math.isfinite(voltage) or voltage == 0:
-        raise CondpercError(f"bias: must be finite and non-zero, got {bias!r}")
-    if backend == "kirchhoff":
-        from ._kirchhoff import kirchhoff_solve
-
-        return kirchhoff_solve(net, voltage, method=method)
-    if backend == "ngspice":
-        from ._spice import ngspice_solve
-
-        return ngspice_solve(net, voltage, mode=ngspice_mode)
-    raise CondpercError(f"backend: must be one of {', '.join(BACKENDS)}, got {backend!r}")

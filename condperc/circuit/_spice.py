@@ -44,6 +44,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -51,22 +52,54 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .._errors import BackendUnavailableError, CondpercError, ConvergenceError
+from ..units import format_si
+from ._compat import warn_deprecated
 from ._netlist import _live_nodes, _node_names, deck_text, transient_deck_text
-from ._network import ResistorNetwork
+from ._network import ResistorNetwork, _default_params
+from ._options import DEFAULT_OPTIONS, NGSPICE_MODES, SolverOptions, bias_voltage_of
 from ._solution import CircuitSolution, kcl_check
 
-__all__ = ["MODES", "ngspice_available", "ngspice_solve", "ngspice_transient", "run_deck"]
+__all__ = ["MODES", "TransientCurrent", "ngspice_available", "ngspice_solve",
+           "ngspice_transient", "run_deck"]
 
-MODES = ("shared", "batch")
+MODES = NGSPICE_MODES
 
 _INSTALL = ("install ngspice (Debian: apt-get install ngspice libngspice0-dev) "
             "and PySpice (pip install 'condperc[spice]')")
 _LOCK = threading.Lock()
 
 
-def ngspice_available(mode: str = "shared") -> bool:
-    """Whether ngspice can be run in ``mode`` here."""
-    if mode == "batch":
+_UNSET = object()
+
+
+def ngspice_available(ngspice_mode: str = "shared", *, mode=_UNSET) -> bool:
+    """Whether ngspice can be run in ``ngspice_mode`` here.
+
+    Parameters
+    ----------
+    ngspice_mode : {"shared", "batch"}
+        The PySpice shared library, or the ``ngspice -b`` program.
+    mode : str
+        Deprecated name of ``ngspice_mode``.
+
+    Returns
+    -------
+    bool
+
+    See Also
+    --------
+    solve : ``backend="ngspice"`` runs ngspice.
+
+    Examples
+    --------
+    >>> from condperc.circuit import ngspice_available
+    >>> isinstance(ngspice_available("batch"), bool)
+    True
+    """
+    if mode is not _UNSET:
+        warn_deprecated("ngspice_available(mode=...)", "ngspice_mode=...")
+        ngspice_mode = mode
+    if ngspice_mode == "batch":
         return shutil.which("ngspice") is not None
     try:
         _shared_ngspice()
@@ -232,14 +265,17 @@ def _joined(net: ResistorNetwork) -> bool:
     return bool(lab[net.source] == lab[net.sink])
 
 
-def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
-                  mode: str = "shared") -> CircuitSolution:
+def ngspice_solve(net: ResistorNetwork, *, bias_voltage: float | None = None,
+                  ngspice_mode: str = "shared",
+                  options: SolverOptions = DEFAULT_OPTIONS) -> CircuitSolution:
     """Solve ``net`` with ngspice on a deck regenerated from it.
 
     Returns a :class:`CircuitSolution` with ``backend="ngspice"``; nodes
     joined to neither electrode (left out of the deck) get NaN potentials,
     and the conductance is exactly 0 when no path joins the electrodes.
     """
+    voltage = bias_voltage_of(bias_voltage)
+    mode = ngspice_mode
     text = deck_text(net, bias=voltage, comments=False)
     vectors = run_deck(text, mode=mode)
     names = _node_names(net)
@@ -252,22 +288,118 @@ def ngspice_solve(net: ResistorNetwork, voltage: float = 1.0, *,
     delivered = 0.0 - float(vectors["i(vbias)"][-1])  # 0.0 - x: no -0.0
     if not _joined(net):
         delivered = 0.0  # ngspice reports round-off (e.g. -7.3e-16 A) for an open circuit
-    currents, _, residual, _ = kcl_check(net, phi, voltage)
+    currents, _, residual, _ = kcl_check(net, phi, voltage, tolerance=options.kcl_tolerance)
     n_unknowns = int(np.count_nonzero(live)) - 1
     return CircuitSolution(delivered / voltage, delivered, voltage, phi, currents, residual,
                            "ngspice", f"ngspice-{mode}", n_unknowns)
 
 
-def ngspice_transient(history, params=None, times=None, *, mode: str = "shared",
-                      bias: float | None = None, rng=None) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True, eq=False)
+class TransientCurrent:
     """I(t) of a whole etch from one ngspice transient run.
 
-    Returns ``(times, current)``: the snapshot times (etch-time units) and
-    the current (A) the bias source delivers at each, read at the time
-    points ngspice computes exactly there (the clock's PWL corners).
+    Attributes
+    ----------
+    times : ndarray of float64
+        Snapshot etch times (etch-time units).
+    current : ndarray of float64
+        Current (A) the bias source delivers at each time.
+    bias_voltage : float
+        The bias (V).
+    ngspice_mode : str
+        ``"shared"`` or ``"batch"``.
     """
-    text, snap, offset = transient_deck_text(history, params, times=times, bias=bias, rng=rng)
-    vectors = run_deck(text, mode=mode)
+
+    times: np.ndarray
+    current: np.ndarray
+    bias_voltage: float
+    ngspice_mode: str
+
+    @property
+    def conductance(self) -> np.ndarray:
+        """G(t) = I(t) / V (S)."""
+        return self.current / self.bias_voltage
+
+    def __repr__(self) -> str:
+        last = format_si(float(self.current[-1]), "A") if self.current.size else "-"
+        return (f"TransientCurrent({self.times.size} times, I(t_last) = {last} at "
+                f"{format_si(self.bias_voltage, 'V')}, ngspice-{self.ngspice_mode})")
+
+    def __iter__(self):
+        """``times, current = result``: the deprecated tuple form."""
+        warn_deprecated("unpacking ngspice_transient() as (times, current)",
+                        "its .times and .current")
+        return iter((self.times, self.current))
+
+    def to_dataframe(self):
+        """A :class:`pandas.DataFrame` indexed by ``time``: current (A), conductance (S)."""
+        import pandas as pd  # pandas only for this conversion; importing it costs 0.3 s
+
+        return pd.DataFrame({"current_A": self.current, "conductance_S": self.conductance},
+                            index=pd.Index(self.times, name="time"))
+
+
+def ngspice_transient(history, *args, params=None, times=None, ngspice_mode: str = "shared",
+                      bias_voltage: float | None = None, rng=None, mode=_UNSET,
+                      bias=_UNSET) -> TransientCurrent:
+    """I(t) of a whole etch from one ngspice transient run.
+
+    Parameters
+    ----------
+    history : ContactHistory
+    params : Params, optional
+        Electrical parameters (default ``history.params``, else the paper
+        preset).
+    times : array_like, optional
+        Snapshot times (default the history's snapshots, else every contact
+        formation time).
+    ngspice_mode : {"shared", "batch"}
+    bias_voltage : float, optional
+        Default ``params.bias_voltage``.
+    rng : int or numpy.random.Generator, optional
+        Seed of the contact-resistance draws.
+
+    Returns
+    -------
+    TransientCurrent
+        The current at each snapshot time, read at the time points ngspice
+        computes exactly there (the clock's PWL corners).
+
+    Raises
+    ------
+    BackendUnavailableError
+        When ngspice (or PySpice in shared mode) is not installed.
+    ConvergenceError
+        When ngspice fails or skips a snapshot time.
+
+    See Also
+    --------
+    conductance_history : the same curve from the Kirchhoff solver.
+
+    Notes
+    -----
+    ``ngspice_transient(history, params, times)`` with positional options,
+    ``mode=``, ``bias=`` and unpacking the result as a tuple are the
+    deprecated forms of condperc 0.1.
+    """
+    if args:
+        if len(args) > 2:
+            raise TypeError("ngspice_transient() takes at most 3 positional arguments")
+        warn_deprecated("ngspice_transient(history, params, times) with positional options",
+                        "ngspice_transient(history, params=..., times=...)")
+        params = args[0]
+        if len(args) == 2:
+            times = args[1]
+    if mode is not _UNSET:
+        warn_deprecated("ngspice_transient(mode=...)", "ngspice_mode=...")
+        ngspice_mode = mode
+    if bias is not _UNSET:
+        warn_deprecated("ngspice_transient(bias=...)", "bias_voltage=...")
+        bias_voltage = bias
+    text, snap, offset = transient_deck_text(history, params, times=times, bias=bias_voltage,
+                                             rng=rng)
+    v = bias_voltage_of(bias_voltage, _default_params(history, params))
+    vectors = run_deck(text, mode=ngspice_mode)
     time = vectors.get("time")
     if time is None:
         raise ConvergenceError("ngspice returned no time vector")
@@ -286,4 +418,4 @@ def ngspice_transient(history, params=None, times=None, *, mode: str = "shared",
         while j + 1 < time.size and time[j + 1] == t:
             j += 1
         out[q] = current[j]
-    return snap, out
+    return TransientCurrent(snap, out, v, ngspice_mode)

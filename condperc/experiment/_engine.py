@@ -144,9 +144,9 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()
-    conductance = np.asarray(conductance_history(run, times, params, backend=backend,
-                                                 rng=np.random.default_rng(circuit_seed(seed))),
-                             dtype=float)
+    conductance = np.asarray(conductance_history(run, times=times, params=params, backend=backend,
+                                                 rng=np.random.default_rng(circuit_seed(seed))
+                                                 ).conductance, dtype=float)
     t3 = time.perf_counter()
     values = {
         "spans": np.asarray(stats.spans, dtype=np.int8),

@@ -348,7 +348,7 @@ def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float
         if grid is None:
             grid = _grid(times, params, snapshots)
         curves.append(params.bias_voltage * np.asarray(
-            conductance_history(run, grid, params, rng=rng), dtype=float))
+            conductance_history(run, times=grid, params=params, rng=rng).conductance, dtype=float))
     currents = np.stack(curves)
     n = currents.shape[0]
     mean = currents.mean(axis=0)

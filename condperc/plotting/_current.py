@@ -42,7 +42,7 @@ def contact_currents(run, t: float, *, params=None, rng=None, network=None, solu
         network = build_network(run, t, params, rng=rng)
     if solution is None:
         p = params if params is not None else getattr(run, "params", None)
-        solution = solve(network, bias=None if p is None else p.bias_voltage)
+        solution = solve(network, bias_voltage=None if p is None else p.bias_voltage)
     e = run.edges(t)
     nodes = network.node_of_wire[e] if len(e) else np.empty((0, 2), np.int64)
     live = nodes[:, 0] != nodes[:, 1]

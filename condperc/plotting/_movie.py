@@ -25,7 +25,8 @@ def _run_conductance(data, run, index, times):
             return np.interp(times, ds["t"].values, g.values)
     from ..circuit import conductance_history
 
-    return np.asarray(conductance_history(run, times, run.params), dtype=float)
+    return np.asarray(conductance_history(run, times=times, params=run.params).conductance,
+                      dtype=float)
 
 
 def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=None, fps: float = 2.0,
