@@ -65,6 +65,7 @@ from ._network import (
 from ._options import METHODS, SolverOptions
 from ._solution import CircuitSolution
 from ._spice import TransientCurrent, ngspice_available, ngspice_transient
+from ._warmup import warm_up
 
 __all__ = [
     "BACKENDS",
@@ -104,3 +105,5 @@ __all__ = [
     "write_netlist",
     "write_transient_netlist",
 ]
+
+warm_up()  # the first solve of a process costs what every later one does

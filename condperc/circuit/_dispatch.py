@@ -85,6 +85,8 @@ def solve(net: ResistorNetwork, *args, backend: str = "kirchhoff", bias_voltage=
         backend = args[0]
         if len(args) == 2:
             bias = args[1]
+        elif bias is _UNSET and bias_voltage is None:
+            bias_voltage = 1.0  # condperc 0.1 applied 1 V when no bias was given
     if bias is not _UNSET:
         if bias is not None or len(args) < 2:
             warn_deprecated("solve(bias=...)", "bias_voltage=...")

@@ -78,7 +78,7 @@ class SolverOptions:
     spread_limit: float = 1e6
     amg_threshold: int = 3_000_000
     nested_dissection_min: int = 200_000
-    spectral_min: int = 20_000
+    spectral_min: int = 1_000
     spectral_maxiter: int = 60
     iterative_tol: float = 1e-13
 
