@@ -107,9 +107,9 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()
-    conductance = np.asarray(conductance_history(run, times, params, backend=backend,
-                                                 rng=np.random.default_rng(circuit_seed(seq))),
-                             dtype=float)
+    conductance = np.asarray(conductance_history(run, times=times, params=params, backend=backend,
+                                                 rng=np.random.default_rng(circuit_seed(seq))
+                                                 ).conductance, dtype=float)
     t3 = time.perf_counter()
     values = {
         "spans": np.asarray(stats.spans, dtype=np.int8),
