@@ -233,6 +233,15 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (0 if it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _running(pid: int) -> bool:
     try:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
@@ -258,7 +267,11 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
             time.sleep(0.2)
             workers = _children(parent.pid)
         assert len(workers) >= 3
-        time.sleep(3)  # inside their etches
+        # inside their etches: past the import of condperc (about 2 s of CPU,
+        # which a loaded machine can stretch far beyond 2 s of wall time)
+        while (sorted(_cpu_seconds(w) for w in workers)[-2] < 4.0
+               and time.monotonic() < deadline):
+            time.sleep(0.2)
         assert all(_running(w) for w in workers)
     finally:
         parent.send_signal(signal.SIGKILL)

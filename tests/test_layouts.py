@@ -214,10 +214,15 @@ def test_exported_decks_give_the_measurement(layout, size):
 def test_netlist_cli_writes_one_deck_per_configuration(tmp_path, capsys, monkeypatch):
     hist = uniform_bond_history(6, 6, rng=4, t_scale=13.0)
     p = params("van_der_pauw", 6, 6)
-    monkeypatch.setattr(cp.mechanics, "load_run", lambda path: _WithParams(hist, p))
+    from condperc.cli import netlist as netlist_cli
+
+    monkeypatch.setattr(netlist_cli, "load_run", lambda path: _WithParams(hist, p))
+    (tmp_path / "src").mkdir()
+    monkeypatch.chdir(tmp_path / "src")
+    (tmp_path / "src" / "run.nc").touch()  # the CLI checks the file exists before loading
     assert main(["netlist", "run.nc", "--t", "10", "-o", str(tmp_path / "vdp.cir")]) == 0
     assert "van_der_pauw deck" in capsys.readouterr().out
-    assert sorted(x.name for x in tmp_path.iterdir()) == ["vdp_AB.cir", "vdp_BC.cir"]
+    assert sorted(x.name for x in tmp_path.glob("*.cir")) == ["vdp_AB.cir", "vdp_BC.cir"]
     assert main(["netlist", "run.nc", "--transient", "-o", str(tmp_path / "t.cir")]) == 2
     assert "bus bars" in capsys.readouterr().err
 
