@@ -9,9 +9,17 @@ as a ratio:
 * plain ``scipy.sparse.linalg.spsolve`` on the reduced Laplacian, written
   as a user would (build the Laplacian, keep the electrodes' component,
   spsolve), against ``condperc.circuit.solve``: a 1000 x 1000 full lattice
-  and bond percolation at p = 0.6 on 700 x 700;
-* G(t) at 13 etch times of a 300 x 300 history: the same user loop
-  against ``conductance_history``.
+  and bond percolation at p = 0.6 on 700 x 700, the latter also for the
+  first solve of a new Python process (``import condperc``, build the
+  network, solve once);
+* G(t) at 100 times of a 300 x 301 random bond history
+  (``conductance_history``) against one solve at the last time, and each
+  value against a fresh solve;
+* with ``--solvers``: the sparse factorisations that install from wheels
+  (qdldl, cholespy, sksparse-minimal, pypardiso, whichever are installed)
+  against SuperLU and CHOLMOD on the reduced Laplacian of the 700 x 700
+  network, each in its own process (two bundled CHOLMODs in one process
+  crash).
 
 condperc's times are the best of 3 runs; the alternative's are the best
 of 3 when one run takes under 3 s, else one run (ngspice: one run).
@@ -23,8 +31,10 @@ Run from the repository root: ``python benchmarks/circuits.py [--quick]``
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -99,13 +109,13 @@ def bench_ngspice(size: int) -> dict:
     net = full_lattice(size, size)
     with tempfile.TemporaryDirectory() as tmp:
         deck = Path(tmp, "lattice.cir")
-        write_netlist(net, deck, bias=0.1)
+        write_netlist(net, deck, bias_voltage=0.1)
         t_ng, proc = _timed(subprocess.run, ["ngspice", "-b", str(deck)], capture_output=True,
                             text=True, check=True, cwd=tmp)
         parsed = read_netlist(deck).network
         solve(parsed)  # warm the JIT caches
         t_cp, sol = _timed(lambda: solve(read_netlist(deck).network, bias_voltage=0.1), repeat=3)
-        t_solve, _ = _timed(solve, parsed, bias=0.1, repeat=3)
+        t_solve, _ = _timed(solve, parsed, bias_voltage=0.1, repeat=3)
     line = next(x for x in proc.stdout.splitlines() if "vbias#branch" in x)
     g_ng = -float(line.split()[-1]) / 0.1
     return dict(case=f"{size}x{size} lattice, bus bars: ngspice -b vs read_netlist+solve",
@@ -119,26 +129,141 @@ def bench_spsolve(label: str, net) -> dict:
     t_user, g_user = _timed_cheap(user_spsolve, net)
     t_cp, sol = _timed(solve, net, repeat=3)
     return dict(case=f"{label}: spsolve (user) vs solve [{sol.method}]", other=t_user,
-                ours=t_cp, ratio=t_user / t_cp,
+                ours=t_cp, ratio=t_user / t_cp, g_user=g_user,
                 check=f"rel. diff {abs(sol.conductance - g_user) / g_user:.1e}")
 
 
-def bench_history(size: int = 300) -> dict:
-    hist = uniform_bond_history(size, size, rng=5, t_scale=13.0)
-    params = condperc.preset("paper", rows=size, cols=size)
-    times = np.arange(1.0, 14.0)
+FIRST_CALL = """
+import json, sys, time
+import condperc
+from condperc.circuit import SolverOptions, build_network, solve
+from condperc.circuit._bonds import uniform_bond_history
+size, method = int(sys.argv[1]), sys.argv[2]
+hist = uniform_bond_history(size, size, rng=3)
+params = condperc.preset("paper", rows=size, cols=size, electrode_resistance=0.0)
+net = build_network(hist, 0.6, params)
+t0 = time.perf_counter()
+sol = solve(net, options=SolverOptions(method=method))
+print(json.dumps(dict(t=time.perf_counter() - t0, g=sol.conductance, method=sol.method)))
+"""
 
-    def user_loop():
-        return np.array([user_spsolve(build_network(hist, t, params)) for t in times])
 
-    conductance_history(hist, times[-2:], params)  # warm the JIT caches
-    t_user, g_user = _timed_cheap(user_loop)
-    t_cp, g = _timed(conductance_history, hist, times, params, repeat=3)
-    nz = g_user > 0
-    return dict(case=f"G(t), 13 times, {size}x{size} history: user loop vs "
-                     "conductance_history", other=t_user, ours=t_cp, ratio=t_user / t_cp,
-                check=f"max rel. diff {np.max(np.abs(g[nz] / g_user[nz] - 1)):.1e}, "
-                      f"{int(np.count_nonzero(~nz))} times G = 0")
+def bench_first_call(size: int, t_user: float, g_user: float, method: str) -> dict:
+    """The first solve of a new process (after import condperc) against spsolve."""
+    out = subprocess.run([sys.executable, "-c", FIRST_CALL, str(size), method],
+                         capture_output=True, text=True, check=True)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    return dict(case=f"{size}x{size} at p = 0.6, first solve of a new process: spsolve (user) "
+                     f"vs solve [{r['method']}]", other=t_user, ours=r["t"],
+                ratio=t_user / r["t"],
+                check=f"rel. diff {abs(r['g'] - g_user) / g_user:.1e}")
+
+
+def bench_history(size: int = 300, n_times: int = 100) -> dict:
+    hist = uniform_bond_history(size, size + 1, rng=5, t_scale=13.0)
+    params = condperc.preset("paper", rows=size, cols=size + 1)
+    times = np.linspace(0.0, 13.0, n_times + 1)[1:]
+    last = build_network(hist, times[-1], params)
+    solve(last)  # warm
+    t_last, _ = _timed(solve, last, repeat=3)
+    t_cp, curve = _timed(conductance_history, hist, times=times, params=params, repeat=2)
+    check = times[::9]
+    ref = np.array([solve(build_network(hist, t, params)).conductance for t in check])
+    g = curve.conductance[::9]
+    nz = ref > 0
+    return dict(case=f"G(t), {n_times} times, {size}x{size + 1} history: one solve at the last "
+                     "time vs conductance_history", other=t_last, ours=t_cp,
+                ratio=t_last / t_cp,
+                check=f"cost {t_cp / t_last:.1f} solves; {curve.n_solves} systems solved, "
+                      f"{int(np.count_nonzero(curve.conductance == 0))} times G = 0; max rel. "
+                      f"diff vs fresh solves at {check.size} times "
+                      f"{np.max(np.abs(g[nz] / ref[nz] - 1)):.1e}")
+
+
+SOLVER = """
+import json, sys, time
+import numpy as np, scipy.sparse as sp
+name = sys.argv[1]
+a = sp.load_npz(sys.argv[2]).tocsc(); b = np.load(sys.argv[3])
+n = a.shape[0]
+def run():
+    if name == "spsolve":
+        import scipy.sparse.linalg as spla
+        return spla.spsolve(a, b)
+    if name == "splu":
+        import scipy.sparse.linalg as spla
+        lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options=dict(SymmetricMode=True))
+        return lu.solve(b)
+    if name == "cholmod":
+        from sksparse.cholmod import analyze
+        f = analyze(a, ordering_method="amd"); f.cholesky_inplace(a); return f(b)
+    if name == "qdldl":
+        import qdldl
+        return qdldl.Solver(sp.triu(a, format="csc"), upper=True).solve(b)
+    if name == "cholespy":
+        import cholespy
+        s = cholespy.CholeskySolverD(n, a.indptr.astype(np.int32), a.indices.astype(np.int32),
+                                     a.data.copy(), cholespy.MatrixType.CSC)
+        x = np.zeros(n); s.solve(b.copy(), x); return x
+    if name == "sksparse-minimal":
+        from sksparse_minimal import SparseCholesky
+        return SparseCholesky(a).solve_A(b)
+    if name == "pardiso":
+        import pypardiso
+        return pypardiso.PyPardisoSolver(mtype=2).solve(sp.triu(a, format="csr"), b)
+t0 = time.perf_counter(); x = run(); t1 = time.perf_counter(); x = run(); t2 = time.perf_counter()
+res = float(np.linalg.norm(a @ x - b) / np.linalg.norm(b))
+print(json.dumps(dict(first=t1 - t0, second=t2 - t1, residual=res)))
+"""
+
+_MODULE = {"cholmod": "sksparse", "qdldl": "qdldl", "cholespy": "cholespy",
+           "sksparse-minimal": "sksparse_minimal", "pardiso": "pypardiso"}
+
+
+def bench_solvers(net) -> list[dict]:
+    """Each factorisation on the reduced Laplacian of ``net``, each in a new process."""
+    import importlib.util
+
+    from condperc.circuit._kirchhoff import _assemble, _reduce
+
+    r = _reduce(net)
+    n, s, k = net.n_nodes, net.source, net.sink
+    ur, vr, gr = r["reduced"]
+    touched = np.zeros(n, dtype=bool)
+    touched[ur] = touched[vr] = True
+    touched[[s, k]] = False
+    idx = np.flatnonzero(touched)
+    local = np.full(n, -1, dtype=np.int64)
+    local[idx] = np.arange(idx.size)
+    pk = np.zeros(n)
+    pk[s] = 1.0
+    indptr, indices, data, b = _assemble(idx.size, local[ur], local[vr], gr, pk[ur], pk[vr])
+    a = sp.csc_matrix((data, indices, indptr), shape=(idx.size, idx.size))
+    a.sort_indices()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        sp.save_npz(Path(tmp, "a.npz"), a)
+        np.save(Path(tmp, "b.npy"), b)
+        base = None
+        for name in ("spsolve", "splu", "cholmod", "qdldl", "cholespy", "sksparse-minimal",
+                     "pardiso"):
+            if name in _MODULE and importlib.util.find_spec(_MODULE[name]) is None:
+                continue
+            out = subprocess.run([sys.executable, "-c", SOLVER, name, str(Path(tmp, "a.npz")),
+                                  str(Path(tmp, "b.npy"))], capture_output=True, text=True)
+            if out.returncode != 0:
+                print(f"    {name}: failed ({out.stderr.strip().splitlines()[-1:]})")
+                continue
+            res = json.loads(out.stdout.strip().splitlines()[-1])
+            t = min(res["first"], res["second"])
+            base = t if name == "spsolve" else base
+            rows.append(dict(case=f"reduced Laplacian, {idx.size} unknowns: spsolve vs {name} "
+                                  f"(first call {res['first']:.3f} s)",
+                             other=base, ours=t, ratio=base / t,
+                             check=f"relative residual {res['residual']:.1e}"))
+            _print(rows[-1])
+    return rows
 
 
 def main(argv=None) -> list[dict]:
@@ -147,6 +272,8 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--small", action="store_true",
                         help="every case on small networks: checks the script in seconds, "
                              "measures nothing")
+    parser.add_argument("--solvers", action="store_true",
+                        help="also compare the sparse factorisations on the 700x700 case")
     args = parser.parse_args(argv)
     ng_sizes = (10,) if args.small else (100,) if args.quick else (100, 200)
     full, dilute, history = (40, 40, 30) if args.small else (1000, 700, 300)
@@ -159,9 +286,16 @@ def main(argv=None) -> list[dict]:
     _print(rows[-1])
     hist = uniform_bond_history(dilute, dilute, rng=3)
     params = condperc.preset("paper", rows=dilute, cols=dilute, electrode_resistance=0.0)
-    rows.append(bench_spsolve(f"{dilute}x{dilute} at p = 0.6", build_network(hist, 0.6, params)))
+    net = build_network(hist, 0.6, params)
+    rows.append(bench_spsolve(f"{dilute}x{dilute} at p = 0.6", net))
     _print(rows[-1])
-    rows.append(bench_history(history))
+    t_user, g_user = rows[-1]["other"], rows[-1]["g_user"]
+    for method in ("auto", "qdldl"):  # qdldl: the factorisation without scikit-sparse
+        rows.append(bench_first_call(dilute, t_user, g_user, method))
+        _print(rows[-1])
+    if args.solvers:
+        rows += bench_solvers(net)
+    rows.append(bench_history(history, 20 if args.small else 100))
     _print(rows[-1])
     return rows
 

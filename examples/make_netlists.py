@@ -39,7 +39,7 @@ from condperc.circuit._bonds import uniform_bond_history
 def _op_deck(history, t: float, params, path: Path, title: str) -> dict:
     """Write the .op deck of ``history`` at ``t``; its Kirchhoff values."""
     net = build_network(history, t, params)
-    write_netlist(net, path, bias=params.bias_voltage, title=title)
+    write_netlist(net, path, bias_voltage=params.bias_voltage, title=title)
     sol = solve(net, bias_voltage=params.bias_voltage)
     return dict(conductance_S=sol.conductance, current_A=sol.current, voltage_V=sol.voltage)
 

@@ -55,7 +55,7 @@ def test_etch_both_backends_and_transient(run):
     ref = solve(net, bias_voltage=run.params.bias_voltage)
     ng = solve(net, backend="ngspice", bias_voltage=run.params.bias_voltage)
     assert ng.conductance == pytest.approx(ref.conductance, rel=1e-9)
-    g = conductance_history(run).conductance
+    g = conductance_history(run, times=run.times).conductance
     current = ngspice_transient(run, times=run.times).current
     assert current == pytest.approx(run.params.bias_voltage * g, rel=1e-6, abs=1e-12)
 
@@ -72,3 +72,20 @@ def test_netlist_cli_on_a_saved_run(run, tmp_path, capsys):
     # 17-digit resistances in the deck: the same network to round-off
     assert solve(nl.network).conductance == pytest.approx(ref, rel=1e-13)
     assert "wire (row 0, col 0)" in deck.read_text()
+
+
+def test_steps_of_an_etch_are_every_dt_and_equal_fresh_solves(run):
+    # times="steps": every multiple of dt to the last snapshot, and the snapshots;
+    # each value against a fresh solve of the network of that time
+    curve = conductance_history(run, rng=4)
+    n = int(np.floor(run.times[-1] / run.params.dt + 1e-9))
+    assert curve.times.size == np.union1d(np.round(run.params.dt * np.arange(1, n + 1), 12),
+                                          run.times).size
+    assert set(run.times.tolist()) <= set(curve.times.tolist())
+    r = condperc.circuit.contact_resistances(run, run.params, rng=4)
+    pick = np.linspace(0, curve.times.size - 1, 25).astype(int)
+    ref = np.array([condperc.circuit.solve(condperc.circuit.build_network(
+        run, t, run.params, resistances=r)).conductance for t in curve.times[pick]])
+    nz = ref > 0
+    assert nz.any() and np.all(curve.conductance[pick][~nz] == 0)
+    assert np.max(np.abs(curve.conductance[pick][nz] / ref[nz] - 1)) <= 1e-9

@@ -44,10 +44,18 @@ def test_output_files_follow_the_contract(experiment):
     np.testing.assert_allclose(summary["sheet_conductance_mean_S_sq"],
                                summary["conductance_mean_S"] * 4 / 8, rtol=1e-9, atol=0)
     with xr.open_dataset(out / "runs.nc") as ds:
-        assert dict(ds.sizes) == {"run": RUNS, "t": 16, "size_bin": 6}
+        # t_step: every etch step dt to the last snapshot, and the snapshots
+        steps = cp.circuit.etch_steps(PARAMS.dt, ds["t"].values)
+        assert dict(ds.sizes) == {"run": RUNS, "t": 16, "size_bin": 6, "t_step": steps.size}
         for var in ("spans", "p_contact", "mean_size", "largest", "strength", "conductance_S",
                     "current_A"):
             assert ds[var].dims == ("run", "t")
+        # G sampled at every etch step; at the snapshots it is conductance_S
+        assert ds["conductance_steps_S"].dims == ("run", "t_step")
+        np.testing.assert_array_equal(ds["t_step"].values, steps)
+        at = np.searchsorted(steps, ds["t"].values)
+        np.testing.assert_array_equal(ds["conductance_steps_S"].values[:, at],
+                                      ds["conductance_S"].values)
         np.testing.assert_array_equal(ds["sheet_conductance_S_sq"].values,
                                       ds["conductance_S"].values * 4 / 8)
         assert ds["sheet_conductance_S_sq"].attrs["units"] == "S/sq"

@@ -140,7 +140,7 @@ def test_read_netlist_file_errors(tmp_path):
 def test_round_trip_gives_the_same_network_and_conductance(tmp_path):
     p = condperc.preset("paper", rows=15, cols=15, contact_resistance_model="lognormal")
     net = build_network(uniform_bond_history(15, 15, rng=2), 0.62, p, rng=3)
-    path = write_netlist(net, tmp_path / "net.cir", bias=0.25)
+    path = write_netlist(net, tmp_path / "net.cir", bias_voltage=0.25)
     nl = read_netlist(path)
     assert nl.voltage == 0.25 and nl.source_name == "Vbias"
     ref = solve(net, bias_voltage=0.25)

@@ -40,7 +40,7 @@ Validation
 from ._deck import DeckSolution, solve_netlist
 from ._dispatch import BACKENDS, solve
 from ._exponent import ConductanceExponent, conductance_exponent
-from ._history_solve import ConductanceCurve, conductance_history, step_times
+from ._history_solve import ConductanceCurve, conductance_history, etch_steps, step_times
 from ._kirchhoff import kirchhoff_solve, reduced_size
 from ._layouts import (
     LAYOUTS,
@@ -87,6 +87,7 @@ __all__ = [
     "contact_resistance_quantiles",
     "contact_resistances",
     "corner_blocks",
+    "etch_steps",
     "kirchhoff_solve",
     "layout_decks",
     "measure",

@@ -22,7 +22,7 @@ from ._network import _default_params, build_network, contact_resistances
 from ._options import SolverOptions, bias_voltage_of, resolve_options
 from ._reduce import current_block, merge_parallel, series_parallel
 
-__all__ = ["ConductanceCurve", "conductance_history", "step_times"]
+__all__ = ["ConductanceCurve", "conductance_history", "etch_steps", "step_times"]
 
 
 @numba.njit(cache=True)
@@ -78,18 +78,43 @@ def _layout_history(history, t, params, backend, rng, options) -> tuple[np.ndarr
 
 
 def step_times(history) -> np.ndarray:
-    """Every snapshot time of ``history`` (``history.times``): what ``times="steps"`` means.
+    """Every etch step of ``history``: what ``times="steps"`` means.
+
+    For an etch run (a history with ``params``, e.g. from
+    :func:`condperc.mechanics.simulate_etch`): every multiple of
+    ``params.dt`` up to the last snapshot, and the snapshots (the times the
+    mechanics relaxed the array at; contacts form between them at their
+    bisected times).  For other histories: their snapshot times.
 
     Raises
     ------
     CondpercError
         When the history has no snapshot times (e.g. a random bond history).
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import step_times
+    >>> step_times(condperc.ContactHistory(2, 2, times=[0.5, 1.0])).tolist()
+    [0.5, 1.0]
     """
-    t = np.asarray(getattr(history, "times", ()), dtype=np.float64).ravel()
-    if t.size == 0:
+    snaps = np.asarray(getattr(history, "times", ()), dtype=np.float64).ravel()
+    if snaps.size == 0:
         raise CondpercError('times="steps": the history has no snapshot times; '
                             "pass the etch times as an array")
-    return t
+    params = getattr(history, "params", None)
+    dt = getattr(params, "dt", None)
+    if dt is None:
+        return snaps
+    return etch_steps(float(dt), snaps)
+
+
+def etch_steps(dt: float, snapshots: np.ndarray) -> np.ndarray:
+    """Multiples of ``dt`` up to the last snapshot (rounded to 1e-12), and the snapshots."""
+    snapshots = np.asarray(snapshots, dtype=np.float64).ravel()
+    n = int(np.floor(float(snapshots[-1]) / dt + 1e-9))
+    steps = np.round(dt * np.arange(1, n + 1), 12)
+    return np.union1d(steps, snapshots)
 
 
 @dataclass(frozen=True, eq=False)

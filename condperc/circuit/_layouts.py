@@ -40,6 +40,7 @@ from scipy.optimize import brentq
 
 from .._errors import CondpercError
 from .._history import ContactHistory
+from ._compat import warn_deprecated
 from ._dispatch import solve
 from ._netlist import _node_names, deck_text
 from ._network import (
@@ -50,6 +51,9 @@ from ._network import (
     contact_resistances,
     tunnel_pairs,
 )
+from ._options import bias_voltage_of
+
+_UNSET = object()
 
 __all__ = ["LAYOUTS", "SENSE_RESISTANCE", "Measurement", "corner_blocks", "layout_decks",
            "measure", "sense_columns", "sheet_factor", "van_der_pauw_sheet_resistance"]
@@ -290,7 +294,7 @@ def measure(history, t: float, params=None, *, resistances=None, rng=None,
 
 
 def layout_decks(history, t: float, params=None, *, resistances=None, rng=None,
-                 bias: float | None = None, title: str | None = None
+                 bias_voltage: float | None = None, title: str | None = None, bias=_UNSET
                  ) -> list[tuple[str, str]]:
     """SPICE ``.op`` decks that measure the network of time ``t`` as ``params.electrodes`` does.
 
@@ -305,7 +309,10 @@ def layout_decks(history, t: float, params=None, *, resistances=None, rng=None,
     _check_history(history)
     if resistances is None:
         resistances = contact_resistances(history, params, rng=rng)
-    v = float(params.bias_voltage if bias is None else bias)
+    if bias is not _UNSET:
+        warn_deprecated("layout_decks(bias=...)", "bias_voltage=...")
+        bias_voltage = bias
+    v = bias_voltage_of(bias_voltage, params)
     rows, cols = history.rows, history.cols
     head = title or f"condperc: {rows} x {cols} array at etch time t = {t!r}"
     layout = params.electrodes

@@ -24,7 +24,9 @@ from .._errors import CondpercError, NetlistError
 from .._history import ContactHistory
 from .._io import atomic_write_text
 from .._version import __version__
+from ._compat import warn_deprecated
 from ._network import ResistorNetwork, _default_params, build_network, contact_resistances
+from ._options import bias_voltage_of
 
 __all__ = [
     "Netlist",
@@ -39,6 +41,8 @@ __all__ = [
 
 #: Largest deck :func:`read_netlist` reads (bytes); a deck of 10^6 resistors is about 30 MB.
 MAX_DECK_BYTES = 1 << 30
+
+_UNSET = object()
 
 #: Resistance of an open switch in transient decks (ohm).
 SWITCH_OFF_RESISTANCE = 1e15
@@ -116,8 +120,8 @@ def deck_text(net: ResistorNetwork, *, bias: float = 1.0, title: str | None = No
 
 
 def write_netlist(net, path: str | os.PathLike, analysis: str = "op", *,
-                  bias: float | None = None, title: str | None = None,
-                  params=None, times=None) -> Path:
+                  bias_voltage: float | None = None, title: str | None = None,
+                  params=None, times=None, bias=_UNSET) -> Path:
     """Write a SPICE deck of a resistor network (atomically).
 
     Parameters
@@ -130,13 +134,16 @@ def write_netlist(net, path: str | os.PathLike, analysis: str = "op", *,
     analysis : {"op", "tran"}
         ``"op"``: a DC operating point.  ``"tran"``: one transient run over
         the whole etch, each contact a switch closing at its formation time.
-    bias : float, optional
-        Voltage of the source between the electrodes (default 1 V for a
-        network, ``params.bias_voltage`` for an etch).
+    bias_voltage : float, optional
+        Voltage of the source between the electrodes (default
+        ``Params.bias_voltage``, 0.1 V, for a network; ``params.bias_voltage``
+        for an etch).
     title : str, optional
         Title line of the deck.
     params, times
         For ``analysis="tran"`` only; see :func:`write_transient_netlist`.
+    bias : float, optional
+        Deprecated name of ``bias_voltage``.
 
     Returns
     -------
@@ -151,18 +158,20 @@ def write_netlist(net, path: str | os.PathLike, analysis: str = "op", *,
     are written with 17 significant digits, so the deck reads back to the
     same network.
     """
+    if bias is not _UNSET:
+        warn_deprecated("write_netlist(bias=...)", "bias_voltage=...")
+        bias_voltage = bias
     if analysis == "tran":
         if not isinstance(net, ContactHistory):
             raise CondpercError("write_netlist: analysis 'tran' needs the contact history "
                                 "of the etch (or use write_transient_netlist)")
-        return write_transient_netlist(net, path, params, times=times, bias=bias, title=title)
+        return write_transient_netlist(net, path, params, times=times, bias_voltage=bias_voltage,
+                                       title=title)
     if analysis != "op":
         raise CondpercError(f"analysis: must be 'op' or 'tran', got {analysis!r}")
     if not isinstance(net, ResistorNetwork):
         raise CondpercError("write_netlist: expected a ResistorNetwork")
-    v = 1.0 if bias is None else float(bias)
-    if not math.isfinite(v) or v == 0:
-        raise CondpercError(f"bias: must be finite and non-zero, got {bias!r}")
+    v = bias_voltage_of(bias_voltage)
     path = Path(path)
     atomic_write_text(path, deck_text(net, bias=v, title=title))
     return path
@@ -280,8 +289,8 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
 
 
 def write_transient_netlist(history: ContactHistory, path: str | os.PathLike, params=None,
-                            times=None, *, bias: float | None = None,
-                            title: str | None = None, rng=None) -> Path:
+                            times=None, *, bias_voltage: float | None = None,
+                            title: str | None = None, rng=None, bias=_UNSET) -> Path:
     """Write one transient SPICE deck covering a whole etch (atomically).
 
     Parameters
@@ -302,8 +311,9 @@ def write_transient_netlist(history: ContactHistory, path: str | os.PathLike, pa
         ``history.times``, or every contact time).  The clock's PWL corners
         sit at these times, so the simulator computes a time point exactly
         there.
-    bias : float, optional
-        Bias voltage (default ``params.bias_voltage``).
+    bias_voltage : float, optional
+        Bias voltage (default ``params.bias_voltage``).  ``bias`` is its
+        deprecated name.
     rng : int or numpy.random.Generator, optional
         Seed of the contact-resistance draws (as in
         :func:`~condperc.circuit.build_network`).
@@ -327,7 +337,10 @@ def write_transient_netlist(history: ContactHistory, path: str | os.PathLike, pa
     i(vbias)`` line makes ``ngspice -b deck.cir`` print the clock and the
     source current at every time point (``I(t) = -i(vbias)``).
     """
-    text, _, _ = transient_deck_text(history, params, times=times, bias=bias, title=title,
+    if bias is not _UNSET:
+        warn_deprecated("write_transient_netlist(bias=...)", "bias_voltage=...")
+        bias_voltage = bias
+    text, _, _ = transient_deck_text(history, params, times=times, bias=bias_voltage, title=title,
                                      rng=rng)
     path = Path(path)
     atomic_write_text(path, text)

@@ -66,7 +66,7 @@ def run(args) -> int:
         if params.electrodes != "edges":
             raise CondpercError(f"--transient: transient decks use the bus bars; the run's "
                                 f"electrodes are {params.electrodes!r} (write .op decks with --t)")
-        path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)
+        path = write_transient_netlist(history, args.output, params, bias_voltage=bias, rng=rng)
         print(f"wrote {path}: transient deck of {len(history.contacts)} contacts")
     elif params.electrodes != "edges":
         from .._io import atomic_write_text
@@ -74,13 +74,13 @@ def run(args) -> int:
 
         # one deck per current configuration, each with its sense nodes
         out = Path(args.output)
-        for suffix, text in layout_decks(history, args.t, params, rng=rng, bias=bias):
+        for suffix, text in layout_decks(history, args.t, params, rng=rng, bias_voltage=bias):
             path = out.with_name(out.stem + suffix + out.suffix)
             atomic_write_text(path, text)
             print(f"wrote {path}: {params.electrodes} deck at t = {args.t!r}")
     else:
         net = build_network(history, args.t, params, rng=rng)
-        path = write_netlist(net, args.output, bias=bias,
+        path = write_netlist(net, args.output, bias_voltage=bias,
                              title=f"condperc: {history.rows} x {history.cols} array "
                                    f"at etch time t = {args.t!r}")
         print(f"wrote {path}: {net.n_resistors} resistors at t = {args.t!r}")

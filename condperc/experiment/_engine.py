@@ -47,6 +47,21 @@ VARIABLES = {
     "current_A": ("A", "current at the bias voltage, I = V G"),
 }
 
+#: Per-run variables at every etch step: dims (run, t_step), the steps of
+#: :func:`step_grid`.
+STEP_VARIABLES = {
+    "conductance_steps_S": ("S", "conductance between the electrodes at every etch step dt "
+                                 "and snapshot"),
+}
+
+
+def step_grid(params: Params, times: np.ndarray) -> np.ndarray:
+    """Every etch step ``dt`` up to the last snapshot, and the snapshots: coordinate t_step."""
+    from ..circuit import etch_steps
+
+    return etch_steps(params.dt, times)
+
+
 #: Per-run, per-time, per-size-bin variables: dims (run, t, size_bin).
 SIZE_VARIABLES = {
     "size_fraction": ("1", "fraction of wires in clusters whose size s has "
@@ -144,9 +159,13 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()
-    conductance = np.asarray(conductance_history(run, times=times, params=params, backend=backend,
-                                                 rng=np.random.default_rng(circuit_seed(seed))
-                                                 ).conductance, dtype=float)
+    # G at every etch step (the snapshots among them): one curve, one draw of the
+    # contact resistances
+    steps = step_grid(params, times)
+    g_steps = np.asarray(conductance_history(
+        run, times=steps, params=params, backend=backend,
+        rng=np.random.default_rng(circuit_seed(seed))).conductance, dtype=float)
+    conductance = g_steps[np.searchsorted(steps, times)]
     t3 = time.perf_counter()
     values = {
         "spans": np.asarray(stats.spans, dtype=np.int8),
@@ -160,6 +179,7 @@ def run_one(params: Params, seed: np.random.SeedSequence, times: np.ndarray, k: 
         "conductance_S": conductance,
         "current_A": params.bias_voltage * conductance,
         "size_fraction": size_fractions(stats, params.n_wires),
+        "conductance_steps_S": g_steps,
     }
     return RunRecord(k, values, run, dict(mechanics=t1 - t0, statistics=t2 - t1,
                                           circuits=t3 - t2))

@@ -52,7 +52,7 @@ from ._checkpoints import (
     read_checkpoint,
     run_seed_text,
 )
-from ._engine import SIZE_VARIABLES, VARIABLES, RunRecord, size_bins
+from ._engine import SIZE_VARIABLES, STEP_VARIABLES, VARIABLES, RunRecord, size_bins, step_grid
 
 _LOG = logging.getLogger("condperc")
 
@@ -103,8 +103,10 @@ class RunStore:
             # again: another process may have written before the lock was ours
             cls._check(path, identity, runs, force, locked=True)
             bins = size_bins(params.n_wires)
+            n_steps = step_grid(params, np.asarray(times, dtype=float)).size
             shapes = {**{name: (len(times),) for name in VARIABLES},
-                      **{name: (len(times), bins) for name in SIZE_VARIABLES}}
+                      **{name: (len(times), bins) for name in SIZE_VARIABLES},
+                      **{name: (n_steps,) for name in STEP_VARIABLES}}
             store = cls(path, identity, runs, root, shapes)
             store._lock = lock
             # under the lock, every temporary file is one of a process that has ended
@@ -280,6 +282,9 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     for name, (unit, doc) in SIZE_VARIABLES.items():
         arr = np.stack([records[k][name] for k in ks])
         data_vars[name] = (("run", "t", "size_bin"), arr, {"units": unit, "long_name": doc})
+    for name, (unit, doc) in STEP_VARIABLES.items():
+        arr = np.stack([records[k][name] for k in ks])
+        data_vars[name] = (("run", "t_step"), arr, {"units": unit, "long_name": doc})
     from ..circuit import sheet_factor
 
     # G per square: G (cols - 1) / rows for the bus bars (circuit.sheet_factor)
@@ -305,7 +310,10 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
               "exposed_length": ("t", params.v0 * t,
                                  {"long_name": "exposed length of the longest wire, v0 t",
                                   "units": "m"}),
-              "size_bin": np.arange(size_bins(params.n_wires))}
+              "size_bin": np.arange(size_bins(params.n_wires)),
+              "t_step": ("t_step", step_grid(params, t),
+                         {"long_name": "etch time of every etch step dt and snapshot",
+                          "units": "1"})}
     if params.etch_rate > 0:
         coords["time"] = ("t", t * (params.v0 / params.etch_rate),
                           {"long_name": "time since the etch began, t v0 / etch_rate",

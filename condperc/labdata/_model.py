@@ -332,12 +332,23 @@ def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float
         ks = [int(k) for k in dataset["run"].values]
     else:
         ks = sorted(int(p.stem.split("-")[1]) for p in (folder / "contacts").glob("run-*.npz"))
-    if not ks:
+    stored = (isinstance(times, str) and times == "steps" and dataset is not None
+              and "conductance_steps_S" in dataset and (folder / "params.toml").is_file())
+    if not ks and not stored:
         raise InputFileError(f"{folder}: no contact histories (contacts/run-K.npz) to "
                              "re-solve at finer times")
     grid = None
     curves = []
     params = None
+    if stored:
+        # the experiment sampled G at every etch step: its curves, without a re-solve
+        from .._params import load_params
+
+        params = load_params(folder / "params.toml")
+        grid = np.asarray(dataset["t_step"].values, dtype=float)
+        curves = list(params.bias_voltage * np.asarray(dataset["conductance_steps_S"].values,
+                                                       dtype=float))
+        ks = []
     for k in ks:
         try:
             run, params, rng = open_result_run(folder, k)
@@ -359,10 +370,11 @@ def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float
         low, high = np.percentile(currents, [10.0, 90.0], axis=0)
         label = "10-90 % of runs"
     what = "every etch step" if isinstance(times, str) else "the given times"
+    how = "sampled" if stored else "re-solved"
     return ModelCurve.from_summary(
         {"t": grid, "current_mean_A": mean, "current_std_A": std}, low_A=low, high_A=high,
         band_k=band_k, runs=n, v0=params.v0, bias_voltage=params.bias_voltage,
-        source=f"{folder} ({n} runs re-solved at {what}, {grid.size} etch times)",
+        source=f"{folder} ({n} runs {how} at {what}, {grid.size} etch times)",
         band_label=label, rows=params.rows, cols=params.cols, etch_rate=params.etch_rate)
 
 
