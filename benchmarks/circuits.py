@@ -149,10 +149,16 @@ print(json.dumps(dict(t=time.perf_counter() - t0, g=sol.conductance, method=sol.
 
 
 def bench_first_call(size: int, t_user: float, g_user: float, method: str) -> dict:
-    """The first solve of a new process (after import condperc) against spsolve."""
-    out = subprocess.run([sys.executable, "-c", FIRST_CALL, str(size), method],
-                         capture_output=True, text=True, check=True)
-    r = json.loads(out.stdout.strip().splitlines()[-1])
+    """The first solve of a new process (after import condperc) against spsolve.
+
+    Best of 3 new processes, as condperc's other times are the best of 3 calls.
+    """
+    runs = []
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", FIRST_CALL, str(size), method],
+                             capture_output=True, text=True, check=True)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    r = min(runs, key=lambda x: x["t"])
     return dict(case=f"{size}x{size} at p = 0.6, first solve of a new process: spsolve (user) "
                      f"vs solve [{r['method']}]", other=t_user, ours=r["t"],
                 ratio=t_user / r["t"],
@@ -165,8 +171,11 @@ def bench_history(size: int = 300, n_times: int = 100) -> dict:
     times = np.linspace(0.0, 13.0, n_times + 1)[1:]
     last = build_network(hist, times[-1], params)
     solve(last)  # warm
+    # the one solve timed before and after the history, the best of both (the load of a
+    # shared machine changes over the history's seconds)
     t_last, _ = _timed(solve, last, repeat=3)
     t_cp, curve = _timed(conductance_history, hist, times=times, params=params, repeat=2)
+    t_last = min(t_last, _timed(solve, last, repeat=3)[0])
     check = times[::9]
     ref = np.array([solve(build_network(hist, t, params)).conductance for t in check])
     g = curve.conductance[::9]

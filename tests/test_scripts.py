@@ -89,7 +89,8 @@ def test_percolation_benchmark(tmp_path):
 
 def test_circuits_benchmark(tmp_path):
     out = run_script("benchmarks/circuits.py", "--small", cwd=tmp_path)
-    assert "40x40 full lattice" in out and "G(t), 13 times, 30x30 history" in out
+    assert "40x40 full lattice" in out and "G(t), 20 times, 30x31 history" in out
+    assert "first solve of a new process" in out
     if shutil.which("ngspice"):
         # full 10 x 10 lattice with bus bars: G = g rows / (cols - 1) = 0.01 * 10 / 9
         assert "G 0.0111111 vs ngspice 0.0111111" in out

@@ -11,8 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from .._errors import CondpercError, IllPosedFitError
+from .._params import preset
+from ..percolation import random_bond_history
 from ._kirchhoff import kirchhoff_solve
 from ._network import build_network
 
@@ -113,16 +116,11 @@ def conductance_exponent(sizes, samples: int, *, rng=None,
         raise CondpercError("sizes: need at least two distinct sizes")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
         raise CondpercError(f"samples: must be an integer >= 2, got {samples!r}")
-    from .._params import preset
-    from ..percolation import random_bond_history
-
     gen = np.random.default_rng(rng)
     logs, errs, n_span = [], [], []
     total = int(sizes.size * samples)
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=total, desc="conductance exponent")
     try:
         for size in sizes:

@@ -24,9 +24,10 @@ The methods, chosen by size and by what is installed
     Conjugate gradients preconditioned by the exact inverse of the uniform
     lattice Laplacian (free top and bottom edges, electrodes left and
     right), applied with fast cosine and sine transforms in O(n log n).
-    "auto" takes it for nearly complete lattices (late etch times, when
-    almost every contact has formed), where it converges in a few
-    iterations; it falls back to a factorisation if it does not converge.
+    "auto" takes it for complete lattices (the last etch times, when every
+    contact has formed; ``SolverOptions.spectral_fill``), where it converges
+    in one or two iterations; it falls back to a factorisation if it does
+    not converge.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import importlib.util
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy import fft
 
 from .._errors import BackendUnavailableError, ConvergenceError
 from ._options import DEFAULT_OPTIONS, SolverOptions
@@ -110,15 +112,15 @@ def nested_dissection(coords: np.ndarray, leaf: int = 64) -> np.ndarray:
     return np.concatenate(out) if out else np.empty(0, np.int64)
 
 
-def _lattice_box(coords: np.ndarray, nnz_offdiag: int):
-    """Bounding box of the unknowns if they fill a nearly complete lattice, else None."""
+def _lattice_box(coords: np.ndarray, nnz_offdiag: int, fill: float):
+    """Bounding box of the unknowns if they fill at least ``fill`` of a lattice, else None."""
     r, c = coords[:, 0], coords[:, 1]
     if r.min() < 0 or c.min() < 0:
         return None
     rows, cols = int(r.max() - r.min() + 1), int(c.max() - c.min() + 1)
     sites = rows * cols
     bonds = rows * (cols - 1) + (rows - 1) * cols
-    if coords.shape[0] < 0.98 * sites or nnz_offdiag < 0.98 * 2 * bonds \
+    if coords.shape[0] < fill * sites or nnz_offdiag < fill * 2 * bonds \
             or nnz_offdiag > 2 * bonds:
         return None
     return int(r.min()), int(c.min()), rows, cols
@@ -133,8 +135,6 @@ def _spectral_pcg(a, b, coords, box, tol: float, maxiter: int):
     fixed potentials beyond both ends (the electrodes; DST-I), ``g0`` the
     median conductance.  Returns ``(x, converged)``.
     """
-    from scipy import fft
-
     r0, c0, rows, cols = box
     ri, ci = coords[:, 0] - r0, coords[:, 1] - c0
     off = -a.data[a.data < 0]
@@ -178,7 +178,7 @@ def _spectral_pcg(a, b, coords, box, tol: float, maxiter: int):
 
 def _qdldl(a, b):
     """LDL^T of qdldl (AMD ordering) on the upper triangle of ``a``."""
-    import qdldl  # a default dependency, imported on first use: its import costs 0.1 s
+    import qdldl  # optional at run time: without it "auto" uses SuperLU
 
     upper = sp.triu(sp.csc_matrix(a), format="csc")
     return qdldl.Solver(upper, upper=True).solve(b)
@@ -190,7 +190,7 @@ class _NoFactor(Exception):
 
 def _cholmod(a, b, coords, nd_min: int):
     """CHOLMOD with nested dissection (large lattices) or AMD; its errors as _NoFactor."""
-    from sksparse.cholmod import CholmodError, analyze
+    from sksparse.cholmod import CholmodError, analyze  # optional: scikit-sparse
 
     n = a.shape[0]
     try:
@@ -247,7 +247,7 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, options: SolverOptions = DEFAULT
     n = a.shape[0]
     if coords is not None and (method == "spectral"
                                or (method == "auto" and n >= options.spectral_min)):
-        box = _lattice_box(coords, int(np.count_nonzero(a.data < 0)))
+        box = _lattice_box(coords, int(np.count_nonzero(a.data < 0)), options.spectral_fill)
         if box is not None:
             x, ok = _spectral_pcg(a, b, coords, box, tol, maxiter=options.spectral_maxiter)
             if ok:
@@ -280,7 +280,7 @@ def spd_solve(a: sp.spmatrix, b: np.ndarray, *, options: SolverOptions = DEFAULT
     if method == "amg":
         if not _have("pyamg"):
             raise BackendUnavailableError("method 'amg' needs pyamg: pip install pyamg")
-        import pyamg
+        import pyamg  # optional: the fast extra
 
         a = sp.csr_matrix(a)
         ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric")

@@ -19,13 +19,21 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .._errors import CondpercError, NetlistError
 from .._history import ContactHistory
 from .._io import atomic_write_text
 from .._version import __version__
 from ._compat import warn_deprecated
-from ._network import ResistorNetwork, _default_params, build_network, contact_resistances
+from ._network import (
+    ResistorNetwork,
+    _default_params,
+    _wire_resistance,
+    build_network,
+    contact_resistances,
+)
 from ._options import bias_voltage_of
 
 __all__ = [
@@ -80,9 +88,6 @@ def _describe_node(net: ResistorNetwork, k: int) -> str:
 
 def _live_nodes(net: ResistorNetwork) -> np.ndarray:
     """Mask of nodes in the electrodes' components (islands dropped)."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-
     n = net.n_nodes
     u, v = net.edges[:, 0], net.edges[:, 1]
     adj = sp.coo_matrix((np.ones(u.size), (u, v)), shape=(n, n))
@@ -223,8 +228,6 @@ def transient_deck_text(history: ContactHistory, params=None, *, times=None,
         # the edge wires' resistance grows with the exposed length, v0 t s_k:
         # resistance = electrode_resistance + slope_k * t, written as a
         # behavioural source whose resistance follows the clock (time)
-        from ._network import _wire_resistance
-
         wire_slope = _wire_resistance(history, params, 1.0)
         if not np.allclose(_wire_resistance(history, params, 2.0), 2.0 * wire_slope,
                            rtol=1e-12, atol=0):

@@ -12,9 +12,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
+from scipy.special import ndtri
 
 from .._errors import CondpercError, ParameterError
 from .._history import ContactHistory
+from .._params import preset
+from ..conduction import (
+    adhesive_contact,
+    mayadas_shatzkes_resistivity,
+    simmons_pair_conductance,
+)
 
 __all__ = ["ResistorNetwork", "build_network", "contact_resistance_quantiles",
            "contact_resistances", "wire_resistivity"]
@@ -169,8 +177,6 @@ def _default_params(history, params):
     p = getattr(history, "params", None)
     if p is not None:
         return p
-    from .._params import preset
-
     return preset("paper")
 
 
@@ -211,8 +217,6 @@ def contact_resistances(history: ContactHistory, params=None, *, rng=None) -> np
     params = _default_params(history, params)
     m = len(history.contacts)
     if getattr(params, "junction", "specified") == "physical":
-        from ..conduction import adhesive_contact
-
         return np.full(m, adhesive_contact(params).resistance)
     model = params.contact_resistance_model
     r0 = float(params.contact_resistance)
@@ -239,16 +243,12 @@ def contact_resistance_quantiles(params, q=(0.05, 0.5, 0.95)) -> np.ndarray:
     if np.any((q < 0) | (q > 1)):
         raise CondpercError("q: quantiles must lie in [0, 1]")
     if params.junction == "physical":
-        from ..conduction import adhesive_contact
-
         return np.full(q.shape, adhesive_contact(params).resistance)
     r0 = float(params.contact_resistance)
     model = params.contact_resistance_model
     if model == "fixed":
         return np.full(q.shape, r0)
     if model == "lognormal":
-        from scipy.special import ndtri
-
         with np.errstate(over="ignore"):
             return r0 * np.exp(params.contact_resistance_sigma * ndtri(q))
     f, r_poor = float(params.poor_contact_fraction), float(params.poor_contact_resistance)
@@ -266,8 +266,6 @@ def wire_resistivity(params) -> float:
     rho = float(params.wire_resistivity)
     if getattr(params, "size_effect", "none") != "mayadas_shatzkes":
         return rho
-    from ..conduction import mayadas_shatzkes_resistivity
-
     grain = params.grain_size or 2.0 * params.radius
     return float(mayadas_shatzkes_resistivity(rho, params.electron_mean_free_path, grain,
                                               params.grain_boundary_reflection))
@@ -294,10 +292,6 @@ def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
     conductance is :func:`condperc.conduction.simmons_pair_conductance`.
     Returns ``(pairs (K, 2), conductance (K,))``.
     """
-    from scipy.spatial import cKDTree
-
-    from ..conduction import simmons_pair_conductance
-
     none = np.empty((0, 2), np.int64), np.empty(0)
     times = np.asarray(getattr(history, "times", ()), dtype=np.float64)
     if not hasattr(history, "tip_positions") or times.size == 0:

@@ -60,6 +60,13 @@ class SolverOptions:
     spectral_min : int
         Unknowns from which ``"auto"`` tries spectral PCG on a nearly
         complete lattice.
+    spectral_fill : float
+        Spectral PCG is tried only when the unknowns hold at least this
+        fraction of the sites and of the bonds of their bounding box.  Each
+        missing bond adds an outlying eigenvalue for CG to resolve: a
+        complete lattice converges in one or two iterations, but with 0.08 %
+        of the bonds of a 300 x 301 lattice missing spectral PCG took 1.8 s
+        against 0.5 s for CHOLMOD (measured on the same networks).
     spectral_maxiter : int
         Iterations of spectral PCG before it gives up and factorises.
     iterative_tol : float
@@ -79,6 +86,7 @@ class SolverOptions:
     amg_threshold: int = 3_000_000
     nested_dissection_min: int = 200_000
     spectral_min: int = 1_000
+    spectral_fill: float = 0.9999
     spectral_maxiter: int = 60
     iterative_tol: float = 1e-13
 
@@ -93,6 +101,9 @@ class SolverOptions:
             x = getattr(self, name)
             if not (isinstance(x, (int, float)) and math.isfinite(x) and 0 < x < 1):
                 raise ParameterError(f"{name}: must be a number in (0, 1), got {x!r}")
+        if not (isinstance(self.spectral_fill, (int, float)) and 0 < self.spectral_fill <= 1):
+            raise ParameterError(f"spectral_fill: must be a number in (0, 1], got "
+                                 f"{self.spectral_fill!r}")
         if not (isinstance(self.spread_limit, (int, float)) and self.spread_limit > 1):
             raise ParameterError(f"spread_limit: must be a number > 1, got "
                                  f"{self.spread_limit!r}")

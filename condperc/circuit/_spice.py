@@ -48,6 +48,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -118,7 +119,7 @@ class _DropVersionWarning(logging.Filter):
 def _shared_ngspice():
     """PySpice's one ngspice instance of this process."""
     try:
-        from PySpice.Spice.NgSpice.Shared import NgSpiceShared
+        from PySpice.Spice.NgSpice.Shared import NgSpiceShared  # optional: the spice extra
     except ImportError:
         raise BackendUnavailableError(f"the ngspice backend needs PySpice: {_INSTALL}") from None
     logger = logging.getLogger("PySpice.Spice.NgSpice.Shared.NgSpiceShared")
@@ -161,7 +162,7 @@ def _run_shared(text: str) -> dict[str, np.ndarray]:
 
 
 def _run_shared_locked(ng, text: str) -> dict[str, np.ndarray]:
-    from PySpice.Spice.NgSpice.Shared import NgSpiceCircuitError
+    from PySpice.Spice.NgSpice.Shared import NgSpiceCircuitError  # optional, as above
 
     with _LOCK:
         try:
@@ -333,8 +334,6 @@ class TransientCurrent:
 
     def to_dataframe(self):
         """A :class:`pandas.DataFrame` indexed by ``time``: current (A), conductance (S)."""
-        import pandas as pd  # pandas only for this conversion; importing it costs 0.3 s
-
         return pd.DataFrame({"current_A": self.current, "conductance_S": self.conductance},
                             index=pd.Index(self.times, name="time"))
 
