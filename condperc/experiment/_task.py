@@ -12,7 +12,7 @@ import numpy as np
 from .._deprecation import warn_deprecated
 from .._errors import ParameterError
 from .._params import Params
-from .._record import RunRecord, check_times, size_fractions
+from .._record import RunRecord, check_times, size_fractions, step_grid
 from .._seeds import as_seed_sequence, circuit_seed
 from ..circuit import conductance_history
 from ..mechanics import simulate_etch
@@ -107,9 +107,13 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()
-    conductance = np.asarray(conductance_history(run, times=times, params=params, backend=backend,
-                                                 rng=np.random.default_rng(circuit_seed(seq))
-                                                 ).conductance, dtype=float)
+    # G at every etch step (the snapshots among them): one curve, one draw of the
+    # contact resistances
+    steps = step_grid(params, times)
+    g_steps = np.asarray(conductance_history(
+        run, times=steps, params=params, backend=backend,
+        rng=np.random.default_rng(circuit_seed(seq))).conductance, dtype=float)
+    conductance = g_steps[np.searchsorted(steps, times)]
     t3 = time.perf_counter()
     values = {
         "spans": np.asarray(stats.spans, dtype=np.int8),
@@ -123,6 +127,7 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
         "conductance_S": conductance,
         "current_A": params.bias_voltage * conductance,
         "size_fraction": size_fractions(stats, params.n_wires),
+        "conductance_steps_S": g_steps,
     }
     return RunRecord(int(k), values, run, dict(mechanics=t1 - t0, statistics=t2 - t1,
                                                circuits=t3 - t2))
