@@ -353,8 +353,6 @@ def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float
     params = None
     if stored:
         # the experiment sampled G at every etch step: its curves, without a re-solve
-        from .._params import load_params
-
         params = load_params(folder / "params.toml")
         grid = np.asarray(dataset["t_step"].values, dtype=float)
         curves = list(params.bias_voltage * np.asarray(dataset["conductance_steps_S"].values,
