@@ -59,6 +59,12 @@ class Contacts:
     j: np.ndarray
     t_on: np.ndarray
 
+    def __repr__(self) -> str:
+        """One line: the number of contacts and the span of their formation times."""
+        if not len(self):
+            return "Contacts(0 contacts)"
+        return f"Contacts({len(self)} contacts, t_on = {self.t_on[0]:g}..{self.t_on[-1]:g})"
+
     def __post_init__(self):
         i = np.asarray(self.i, dtype=np.int64).ravel()
         j = np.asarray(self.j, dtype=np.int64).ravel()

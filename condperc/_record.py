@@ -172,6 +172,12 @@ class RunRecord:
     run: Any
     timings: dict[str, float]
 
+    def __repr__(self) -> str:
+        """One line: the run, its times and how many contacts it ends with."""
+        n = self.values.get("n_contacts")
+        tail = f", {int(n[-1])} contacts at the end" if n is not None and len(n) else ""
+        return f"RunRecord(run {self.k}, {len(next(iter(self.values.values()), []))} times{tail})"
+
 
 @dataclass(frozen=True, init=False)
 class ExperimentResult:

@@ -97,6 +97,10 @@ class PaperStudy:
     size_onsets: dict
     numbers: dict
 
+    def __repr__(self) -> str:
+        """One line: the folder and the contact models studied."""
+        return f"PaperStudy({', '.join(self.analyses)}, out={str(self.out)!r})"
+
 
 def _binomial_sigma(p, n):
     p = np.asarray(p, dtype=float)

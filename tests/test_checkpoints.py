@@ -174,7 +174,7 @@ def test_an_array_declaring_more_than_it_holds_is_refused_before_reading(tmp_pat
 
 
 def test_netlist_of_a_damaged_run_is_one_line(clean, tmp_path, capsys):
-    # before: a truncated contacts file was accepted on resume and broke netlist later
+    # a truncated contacts file is never taken for a finished run: netlist says so in one line
     folder = tmp_path / "out"
     shutil.copytree(clean, folder)
     _truncate(folder / "contacts" / "run-00003.npz", folder)

@@ -71,7 +71,7 @@ SERIES = "c\nV1 a 0 DC 1\nR1 a b 1u\nR2 b 0 1T\n"
     ("c\nV1 a 0 DC 1\nR1 a b 1u\nR2 b c 1T\nR3 c 0 1u\nR4 b c 1T\n", 5e11 + 2e-6),
 ])
 def test_series_deck_with_tiny_and_huge_resistors(tmp_path, capsys, deck, resistance):
-    # before: conductance_S 0.0 for the first and third deck (true 1e-12 and 2e-12 S)
+    # resistances of 1e12 ohm and more in series must not round the conductance to 0
     path = tmp_path / "c.cir"
     path.write_text(deck)
     assert main(["solve", str(path), "--json"]) == 0

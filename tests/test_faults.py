@@ -71,7 +71,7 @@ def test_closed_stdout_pipe_is_not_a_traceback():
     ["run", "--set", "rows=4"], ["sweep", "--set", "rows=4,5"], ["paper"],
 ])
 def test_empty_out_is_refused_before_any_work(tmp_path, monkeypatch, capsys, command):
-    # before: run computed the whole ensemble, then failed on Path(None) / "summary.csv"
+    # an empty --out is refused at once, not after the whole ensemble has been computed
     monkeypatch.chdir(tmp_path)
     assert _status([*command, "--out", ""]) == 2
     assert "--out: expected a path, got ''" in _one_line(capsys)
@@ -172,8 +172,8 @@ def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
 ])
 def test_netlist_refuses_times_and_biases_the_run_cannot_have(tmp_path, capsys, saved_run,
                                                               extra, message):
-    # before: --t 50 on a t_max = 20 run wrote the t = 20 network labelled t = 50, and
-    # --bias nan wrote "DC nan"
+    # a time beyond the run's t_max would export the network at t_max under the wrong label,
+    # and a NaN bias a deck no simulator reads: both are refused
     deck = tmp_path / "deck.cir"
     assert _status(["netlist", str(saved_run), *extra, "-o", str(deck)]) == 2
     assert message in _one_line(capsys)
@@ -242,8 +242,8 @@ def _running(pid: int) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 def test_pool_workers_end_with_a_killed_parent(tmp_path):
-    # before: after kill -9 of the parent both workers ran on (measured: still running
-    # 7.5 s later, each inside an 8 x 8 etch)
+    # a worker deep in an etch must end with its parent, even after kill -9, or it runs
+    # on with no one to take its result (_scheduler._exit_with_parent)
     import signal
     import time
 
@@ -274,8 +274,8 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
 
 @pytest.mark.ngspice
 def test_ctrl_c_during_a_long_shared_ngspice_run_is_honoured_at_once():
-    # before: SIGINT waited for ngspice's run to return (10 minutes on a large transient
-    # deck); this deck takes about 3.5 s (1e6 forced time steps, measured)
+    # Ctrl-C must stop a shared-library ngspice run at once rather than wait for it to
+    # return; this deck takes about 3.5 s (1e6 forced time steps)
     import signal
     import threading
     import time
@@ -311,7 +311,7 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
 
 
 def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
-    # before: a kill during the figures left figures/sliding/.fss.png.*.tmp.png forever
+    # temporaries left by a process killed while drawing are removed under the lock
     import fcntl
 
     out = tmp_path / "report"
@@ -337,7 +337,7 @@ def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
 
 
 def test_script_without_main_guard_is_told_why_the_pool_broke(tmp_path):
-    # before: BrokenProcessPool, "terminated abruptly", with no word of the cause
+    # a pool broken by a script without a main guard is explained in one line
     script = tmp_path / "noguard.py"
     script.write_text("import condperc as cp\n"
                       "p = cp.preset('paper', rows=4, cols=4, t_max=2)\n"
@@ -376,8 +376,8 @@ def test_a_write_error_is_one_line_and_still_an_oserror(tmp_path):
 
 
 def test_mathtext_in_user_labels_is_drawn_as_text(tmp_path):
-    # before: a material label or a lab file name with "$x_^$" in it raised a mathtext
-    # ParseError when the figure was drawn (after the data were written)
+    # user text (a material label, a lab file name) is drawn literally: "$x_^$" must not
+    # be parsed as mathtext, which would fail after the data were written
     from pathlib import Path
 
     import numpy as np

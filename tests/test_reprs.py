@@ -66,3 +66,35 @@ def test_experiment_result_repr_and_tables(tmp_path):
     assert df.index.names == ["run", "t"] and len(df) == 2 * 4
     assert "conductance_S" in df.columns
     assert res.to_xarray() is res.dataset
+
+
+def test_result_reprs_are_one_short_line_and_tables_have_named_axes():
+    # docs/api-conventions.md, section 5: a repr never prints a whole array
+    from condperc import labdata
+
+    model = labdata.demo_model()
+    curve = labdata.synthetic_curve(model, time_scale_s=120.0, time_offset_s=60.0,
+                                    noise_A=5e-5, rng=1, times_s=np.linspace(0, 1800, 120))
+    fit = labdata.fit(curve, model)
+    h = random_bond_history(4, 5, rng=0)
+    for obj in (h.contacts, model, curve, fit, labdata.fit_background(curve, model),
+                labdata.predict(model, etch_rate="2 nm/s", v0="50 nm")):
+        text = repr(obj)
+        assert "\n" not in text and len(text) < 200 and "array(" not in text, text
+    assert repr(curve) == "LabCurve(no file, 120 points, t = 0..1800 s)"
+    assert repr(cp.Contacts.empty()) == "Contacts(0 contacts)"
+    assert curve.to_dataframe().columns.tolist() == ["time_s", "current_A"]
+    table = model.to_dataframe()
+    assert table.index.name == "t" and len(table) == 13
+    np.testing.assert_array_equal(table["mean_A"].to_numpy(), model.mean_A)
+
+
+def test_fit_reprs_give_the_estimates_with_their_errors():
+    from condperc import scaling
+
+    t = np.arange(1.0, 14.0)
+    fit = scaling.fit_onset(t, 0.01 * np.clip(t - 4, 0, None) ** 2.8)
+    assert repr(fit).startswith("OnsetFit(t_c = 4 ± ") and "x = 2.8 ± " in repr(fit)
+    assert repr(scaling.scaling_relations(2.1, 0.57)) == (
+        "ScalingRelations(beta = 2.1, gamma = 0.57: Delta = 2.67, alpha = -2.77, nu = 2.385, "
+        "delta = 1.271)")

@@ -147,7 +147,7 @@ def test_fewer_runs_than_stored_needs_force(study, tmp_path, capsys, monkeypatch
 
 @pytest.mark.parametrize("name", ["notes.txt", "report.md"])
 def test_a_folder_with_the_users_own_files_is_refused(tmp_path, capsys, name):
-    # before: the study wrote its report.md, figures/ and ensembles into any folder
+    # the study writes only into a new folder or one of its own, never among the user's files
     out = tmp_path / "mine"
     out.mkdir()
     (out / name).write_text("the user's own file")

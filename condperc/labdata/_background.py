@@ -67,6 +67,11 @@ class BackgroundFit:
     background_S: float | None
     background_S_err: float | None
 
+    def __repr__(self) -> str:
+        """One line: the background current and the fit's scales."""
+        return (f"BackgroundFit(I_bg = {self.background_A:.3g} ± {self.background_A_err:.2g} A, "
+                f"{self.fit!r})")
+
     @property
     def ok(self) -> bool:
         return self.fit.ok

@@ -128,6 +128,23 @@ class LabCurve:
     voltage_column: str | None = None
     notes: tuple[str, ...] = field(default=(), repr=False)
 
+    def __repr__(self) -> str:
+        """One line: the source, the points and the time range."""
+        source = self.source or "no file"
+        if not self.time_s.size:
+            return f"LabCurve({source}, 0 points)"
+        return (f"LabCurve({source}, {self.time_s.size} points, "
+                f"t = {self.time_s[0]:g}..{self.time_s[-1]:g} s)")
+
+    def to_dataframe(self):
+        """The curve as a :class:`pandas.DataFrame`: ``time_s``, ``current_A`` (and ``voltage_V``)."""
+        import pandas as pd  # lazy: keeps `import condperc` fast
+
+        columns = {"time_s": self.time_s, "current_A": self.current_A}
+        if self.voltage_V is not None:
+            columns["voltage_V"] = self.voltage_V
+        return pd.DataFrame(columns)
+
     def __post_init__(self):
         try:
             t = np.array(self.time_s, dtype=float)

@@ -184,6 +184,12 @@ class LabFit:
     model_bias_V: float | None = None
     failure: str | None = None
 
+    def __repr__(self) -> str:
+        """One line: fitted or predicted, the scales and R²."""
+        kind = "fitted" if self.fitted else "predicted"
+        return (f"LabFit({kind}, tau = {self.time_scale_s:.4g} s, t0 = {self.time_offset_s:.4g} s, "
+                f"a = {self.current_scale:.4g}, R² = {self.r_squared:.3f}, {self.n_points} points)")
+
     @property
     def ok(self) -> bool:
         """True when the fit passes the quality checks (``failure`` is None)."""

@@ -120,6 +120,18 @@ class ModelCurve:
     etch_rate: float | None = None
     _interp: tuple = field(init=False, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        """One line: the source, the etch times and the last mean current."""
+        return (f"ModelCurve({self.source}, t = {self.t[0]:g}..{self.t[-1]:g}, "
+                f"{self.band} band, mean I({self.t[-1]:g}) = {self.mean_A[-1]:.3g} A)")
+
+    def to_dataframe(self):
+        """The curve as a :class:`pandas.DataFrame` indexed by etch time ``t``."""
+        import pandas as pd  # lazy: keeps `import condperc` fast
+
+        return pd.DataFrame({"mean_A": self.mean_A, "std_A": self.std_A, "low_A": self.low_A,
+                             "high_A": self.high_A}, index=pd.Index(self.t, name="t"))
+
     def __post_init__(self):
         where = self.source
         arrays = {}
@@ -488,6 +500,11 @@ class ScaledModel:
     time_scale_s: float
     time_offset_s: float = 0.0
     current_scale: float = 1.0
+
+    def __repr__(self) -> str:
+        """One line: the three scales."""
+        return (f"ScaledModel(tau = {self.time_scale_s:.4g} s, t0 = {self.time_offset_s:.4g} s, "
+                f"a = {self.current_scale:.4g})")
 
     def __post_init__(self):
         for name in ("time_scale_s", "time_offset_s", "current_scale"):

@@ -128,6 +128,12 @@ class BondPercolationValidation:
     seconds: float
     exact: dict = field(default_factory=lambda: dict(EXACT_2D))
 
+    def __repr__(self) -> str:
+        """One line: the sizes, samples and the headline estimates."""
+        return (f"BondPercolationValidation(L = {', '.join(map(str, self.sizes))}, "
+                f"{self.samples} samples, p_c = {self.p_c:.4f} ± {self.p_c_err:.2g}, "
+                f"nu = {self.nu:.3g} ± {self.nu_err:.2g})")
+
     def deviations(self) -> dict:
         """(estimate - exact) / error for every estimated quantity."""
         out = {}

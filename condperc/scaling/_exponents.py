@@ -58,6 +58,11 @@ class ExponentFit:
     chi2: float
     quantity: str
 
+    def __repr__(self) -> str:
+        """One line: the exponent with its error, p_c and the points."""
+        return (f"ExponentFit({self.quantity} = {self.exponent:.4g} ± {self.exponent_err:.2g}, "
+                f"p_c = {self.p_c:.4g}, {self.n_points} points)")
+
 
 def fit_beta(
     p,
@@ -344,6 +349,13 @@ class PowerLawFit:
     correction_exponent: float | None = None
     correction_amplitude: float = 0.0
     correction_amplitude_err: float = 0.0
+
+    def __repr__(self) -> str:
+        """One line: the exponent with its error, the amplitude and the points."""
+        corr = ("" if self.correction_exponent is None
+                else f", correction x^-{self.correction_exponent:g}")
+        return (f"PowerLawFit(exponent = {self.exponent:.4g} ± {self.exponent_err:.2g}, "
+                f"a = {self.amplitude:.4g}{corr}, {self.n_points} points)")
 
 
 def fit_power_law(x, y, *, sigma=None, correction: float | None = None) -> PowerLawFit:

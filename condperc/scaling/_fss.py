@@ -68,6 +68,11 @@ class CollapseFit:
     sizes: tuple
     order: int
 
+    def __repr__(self) -> str:
+        """One line: p_c and ν with their errors and the sizes."""
+        return (f"CollapseFit(p_c = {self.p_c:.4g} ± {self.p_c_err:.2g}, nu = {self.nu:.4g} ± "
+                f"{self.nu_err:.2g}, L = {', '.join(f'{s:g}' for s in self.sizes)})")
+
     def scaled(self, p, L) -> np.ndarray:
         """The scaling variable ``(p - p_c) L^(1/ν)``."""
         return (np.asarray(p, dtype=np.float64) - self.p_c) * float(L) ** (1.0 / self.nu)

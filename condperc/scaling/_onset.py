@@ -60,6 +60,11 @@ class OnsetFit:
     n_points: int
     chi2: float
 
+    def __repr__(self) -> str:
+        """One line: t_c and x with their errors, the amplitude and the points."""
+        return (f"OnsetFit(t_c = {self.t_c:.4g} ± {self.t_c_err:.2g}, x = {self.exponent:.4g} ± "
+                f"{self.exponent_err:.2g}, a = {self.amplitude:.4g}, {self.n_points} points)")
+
     def __call__(self, t) -> np.ndarray:
         """The fitted curve at ``t`` (zero at and below ``t_c``)."""
         return _model(np.asarray(t, dtype=np.float64), self.t_c, self.exponent, self.amplitude)

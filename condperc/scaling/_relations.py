@@ -61,6 +61,12 @@ class ScalingRelations:
     nu_err: float = 0.0
     delta_err: float = 0.0
 
+    def __repr__(self) -> str:
+        """One line: β, γ and the four exponents they give."""
+        return (f"ScalingRelations(beta = {self.beta:.4g}, gamma = {self.gamma:.4g}: "
+                f"Delta = {self.gap:.4g}, alpha = {self.alpha:.4g}, nu = {self.nu:.4g}, "
+                f"delta = {self.delta:.4g})")
+
 
 def scaling_relations(
     beta: float, gamma: float, *, beta_err: float = 0.0, gamma_err: float = 0.0, d: int = 2
