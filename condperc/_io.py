@@ -122,8 +122,6 @@ def npz_headers(path: str | os.PathLike, *,
         member does not hold (truncated, damaged) or above ``max_bytes``.
     """
 
-
-
     path = Path(path)
     out = {}
     try:
@@ -221,7 +219,6 @@ class FolderLock:
             os.close(fd)
 
     def _open(self, *, create: bool) -> int | None:
-
         try:
             import fcntl  # lazy: POSIX only
         except ImportError:  # pragma: no cover (not POSIX)

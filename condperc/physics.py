@@ -508,7 +508,6 @@ def pair_snap_in_length(radius, wall_gap, youngs_modulus, hamaker):
     Examples
     --------
     The paper's constants (R = 20 nm, g0 = 10 nm, E = 7.8e7 Pa, A = 1e-20 J):
-
     >>> from condperc import physics
     >>> f"{physics.pair_snap_in_length(20e-9, 10e-9, 7.8e7, 1e-20) * 1e9:.0f} nm"
     '213 nm'

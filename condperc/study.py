@@ -180,7 +180,6 @@ def _check_study_folder(out: Path) -> None:
     name, and is refused too.
     """
 
-
     if not out.is_dir():
         return
     try:
@@ -359,7 +358,6 @@ def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
                     label=f"fit {sym} = {fit.exponent:.2f} ± {fit.exponent_err:.2f}, "
                           f"p_c = {fit.p_c:.3f}")
         elif sym == "β" and not np.any(s["p_span"] > 0):
-
             note(ax, f"no run spans by t = {s['t'].iloc[-1]:g}: nothing to fit")
         ax.set_xlabel("contact probability p (fraction of neighbour pairs)")
         ax.set_ylabel(ylabel)
@@ -543,8 +541,6 @@ def _side_by_side(analyses) -> tuple[list[str], list[list[str]]]:
 
 def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: str,
                   fss_t_max: float) -> None:
-
-
     models = list(study.analyses)
     rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
     rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset and contact model "

@@ -171,12 +171,12 @@ def test_the_library_never_imports_the_command_line():
     assert upward == []
 
 
-def test_library_functions_import_only_optional_or_heavy_modules():
+def test_functions_import_only_optional_or_heavy_modules():
     # a condperc module imported inside a function hides a cycle; a third-party
     # one is allowed when optional or heavy, and says so in a comment
     bad = []
     for module in MODULES:
-        if not _library(module) or any(_in(module, p) for p in OWNED_ELSEWHERE):
+        if any(_in(module, p) for p in OWNED_ELSEWHERE):
             continue
         for name, text, local in _imports(module):
             if not local:

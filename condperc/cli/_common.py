@@ -73,7 +73,6 @@ MAX_CONFIG_BYTES = 1 << 20
 def _check_config_file(path: str) -> None:
     """Refuse a --config that is not a regular file of reasonable size (``/dev/zero``)."""
 
-
     try:
         info = os.stat(path)
     except FileNotFoundError:
@@ -91,7 +90,6 @@ def _int_at_least(minimum: int, name: str):
     """An argparse type: an integer >= ``minimum``."""
 
     def convert(text: str) -> int:
-
         try:
             value = int(text)
         except ValueError:
@@ -117,7 +115,6 @@ def non_empty_path(text: str) -> str:
 def memory_size(text: str) -> float:
     """An argparse type: a memory size such as ``16GiB`` or ``500MB``, in bytes."""
 
-
     try:
         return parse_bytes(text)
     except ParameterError as exc:
@@ -135,7 +132,6 @@ def etch_times(text: str):
     (to 1e-9 of a step).  The items are merged, sorted, and equal times kept
     once.  Returns a float64 array.
     """
-
 
     def number(item: str) -> float:
         try:

@@ -14,7 +14,6 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-
     if args.json:
         print(json.dumps(audit_dict(), indent=2))
     else:

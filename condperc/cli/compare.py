@@ -128,7 +128,6 @@ def _pm(v, e, unit):
 
 
 def _table(result, etch_rate_nm_s=None) -> str:
-
     g = result.quantity == "conductance"
     sym = "G" if g else "I"
     lines = [f"model fitted: {sym}_lab(t) = a * {sym}_model((t - t0) / tau)"
@@ -212,8 +211,6 @@ def _parallel_line(result) -> str:
 
 
 def run(args) -> int:
-
-
     # everything that can fail on the user's input happens before anything is written
     if args.columns is not None and (args.time_col or args.current_col):
         raise ParameterError("--columns: give either --columns or --time-col/--current-col, "
@@ -299,7 +296,6 @@ MIN_LEVELS = 10
 
 def _model(folder, band: str, choice: str):
     """The model curve for ``--model-times``, and a note when ``finest`` fell back."""
-
 
     if choice != "finest":
         return ModelCurve.from_folder(folder, band=band, times=choice), None

@@ -2,9 +2,11 @@
 
 Each subcommand lives in its own module ``condperc.cli.<name>`` that defines
 ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
-Modules import their heavy dependencies inside ``run``, so ``condperc
---help`` stays fast.  Any :class:`~condperc.CondpercError` is printed as one
-line on stderr with exit status 2, unless ``--traceback`` is given.
+The library imports its heavy dependencies (matplotlib, pandas, xarray,
+pint) only when they are used, so ``condperc --help`` stays fast.  Any
+:class:`~condperc.CondpercError` is printed as one line on stderr with exit
+status 2 (argument names in it turned into this command's flags by
+:func:`as_flags`), unless ``--traceback`` is given.
 """
 
 from __future__ import annotations

@@ -37,8 +37,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-
-
     if not args.transient and args.t is None:
         raise CondpercError("--t: an etch time is needed (or give --transient)")
     if args.t is not None and not math.isfinite(args.t):
@@ -47,7 +45,6 @@ def run(args) -> int:
         raise CondpercError(f"--bias: must be finite and non-zero, got {args.bias}")
     rng = None
     if Path(args.run_file).is_dir():
-
         if args.run is None:
             raise CondpercError("--run: give the run index K of the experiment folder")
         history, params, rng = open_result_run(args.run_file, args.run)

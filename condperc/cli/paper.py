@@ -14,7 +14,6 @@ HELP = "reproduce the paper's study (Figs. 4-8, exponents) and write a report"
 
 
 def _sizes(text: str):
-
     try:
         sizes = tuple(int(s) for s in text.split(",") if s.strip())
     except ValueError:
@@ -54,7 +53,6 @@ def _clean_temporaries(out) -> None:
     ``figures/`` and one subfolder per contact model.
     """
 
-
     figures = out / "figures"
     models = [d for d in figures.iterdir() if d.is_dir() and not d.is_symlink()]
     for folder in (out, figures, *models):
@@ -64,8 +62,6 @@ def _clean_temporaries(out) -> None:
 
 
 def run(args) -> int:
-
-
     out = Path(args.out)
     # a report folder the study wrote before (it has figures/): one process at a time,
     # and its stale temporaries go; anything else is left to the study, which creates

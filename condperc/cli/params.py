@@ -38,7 +38,6 @@ _PREFIXED = ("m", "Pa", "ohm", "V")
 
 
 def _value(value, unit: str) -> str:
-
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
@@ -108,7 +107,6 @@ def derived_rows(params) -> list[tuple[str, str]]:
 
 def _electrical_rows(params) -> list[tuple[str, str]]:
     """The per-contact resistance distribution and the wires' resistance."""
-
 
     q05, q50, q95 = contact_resistance_quantiles(params)
     if params.junction == "physical":

@@ -15,7 +15,6 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-
     path = write_report(args.folder, out=args.out, redraw=args.redraw)
     print(f"report: {path}")
     return 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .._errors import BackendUnavailableError, ParameterError
+from .._errors import BackendUnavailableError, CondpercError, ParameterError
 from ..experiment import run_experiment
 from ..units import format_si
 from ._common import (
@@ -90,13 +90,10 @@ def _client(address):
     try:
         return Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError, TypeError) as exc:  # ValueError: a bad address
-        from .._errors import CondpercError
-
         raise CondpercError(f"--scheduler: cannot reach {address} ({exc})") from None
 
 
 def run(args) -> int:
-
     params = params_from_args(args)
     if args.times is not None and args.times[-1] > params.t_max:
 

@@ -21,7 +21,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-
     deck = read_netlist(args.file)
     sol = solve_netlist(deck, backend=args.backend, ngspice_mode=args.ngspice_mode)
     out = {"conductance_S": sol.conductance, "current_A": sol.current,

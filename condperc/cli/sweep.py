@@ -49,7 +49,6 @@ def parse_grid(items):
 
 
 def run(args) -> int:
-
     base = base_from_args(args)
     grid = parse_grid(args.grid)
 

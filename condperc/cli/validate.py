@@ -249,7 +249,6 @@ def _mechanics(args) -> int:
 
 
 def _circuits(args) -> int:
-
     return _checks("circuits", validate_circuits(), args)
 
 

@@ -204,7 +204,6 @@ def _factor(unit: str, si: str, column: str, where: str) -> float:
     """Multiplier from ``unit`` to the SI unit ``si``, or InputFileError."""
     import pint  # lazy: pint takes 0.5 s to import
 
-
     ureg = registry()
     text = unit.strip().replace("μ", "u").replace("µ", "u")  # Greek mu, micro sign
     what = {"s": "time", "A": "current", "V": "voltage"}[si]

@@ -469,7 +469,6 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     True
 
     With τ known (50 nm per etch-time unit at 50/120 nm/s), t0 and a are fitted:
-
     >>> held = labdata.fit(curve, model, time_scale_s=120.0)
     >>> held.fixed, abs(held.current_scale - 2.5) < 3 * held.current_scale_err
     (('time_scale_s',), True)
@@ -480,7 +479,6 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     fit_background : The same with a leakage current.
     """
     from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
-
 
     _check_common(curve, noise_k, min_run)
     if loss not in LOSSES:

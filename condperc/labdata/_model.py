@@ -298,7 +298,6 @@ class ModelCurve:
         params = None
         toml = folder / "params.toml"
         if toml.is_file():
-
             params = load_params(toml)
         if isinstance(times, str) and times == "snapshots":
             return cls._with_dataset(summary, dataset, params, band=band, band_k=band_k,

@@ -157,7 +157,6 @@ def _names_columns(cells: list[str], wanted: list[str]) -> bool:
 
 
 def _read_text(path: Path) -> str:
-
     try:
         info = path.stat()
         if stat.S_ISDIR(info.st_mode):

@@ -240,13 +240,11 @@ def validate_bond_percolation(
     Examples
     --------
     Small arrays and few samples (a real validation takes minutes):
-
     >>> import condperc as cp
     >>> v = cp.percolation.validate_bond_percolation((6, 8, 10, 12), 40, rng=1, n_bootstrap=10)
     >>> 0.3 < v.p_c < 0.7
     True
     """
-
 
     sizes = _check_sizes(sizes)
     for name, v, lo in (("samples", samples, 2), ("n_points", n_points, 5)):

@@ -294,7 +294,6 @@ def onset_fit_problem(fit, t, P) -> str | None:
 
 
 def _fit_onset(t, P, runs):
-
     sigma = np.sqrt(np.maximum(P * (1 - P), 1.0 / runs) / runs)
     try:
         return fit_onset(t, P, sigma=sigma, absolute_sigma=True)

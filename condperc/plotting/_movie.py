@@ -84,7 +84,6 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     """
     import matplotlib.animation as animation  # lazy: matplotlib loads with the first figure
 
-
     r, index = as_run(data, run)
     times = np.asarray(r.times if times is None else times, dtype=float)
     g = _run_conductance(data, r, index, times)

@@ -36,7 +36,6 @@ def _summary_rows(summary):
 
 
 def _param_rows(params):
-
     units = {"radius": "m", "wall_gap": "m", "youngs_modulus": "Pa", "hamaker": "J",
              "contact_distance": "m", "v0": "m", "contact_resistance": "Ω",
              "electrode_resistance": "Ω", "bias_voltage": "V", "poor_contact_resistance": "Ω",
