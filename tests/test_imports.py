@@ -12,8 +12,6 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "condperc"
 
@@ -24,10 +22,12 @@ LAZY_ALLOWED = ("PySpice", "dask", "distributed", "pyamg", "sksparse", "matplotl
                 "PIL", "pint", "pandas", "xarray", "fcntl", "scipy.optimize", "scipy.stats",
                 "scipy.interpolate", "scipy.integrate", "scipy.special", "scipy.linalg")
 
-#: Packages whose function-local imports belong to another branch of issue 19.
+#: Packages not yet held to the function-local rule (their own branches move
+#: the imports): the circuit (scipy, tqdm and condperc modules inside
+#: functions) and the mechanics (scipy, tqdm).
 OWNED_ELSEWHERE = {
-    "condperc.circuit": "the circuit part of issue 19 (branch circuit)",
-    "condperc.mechanics": "the mechanics (the coordinator's branch)",
+    "condperc.circuit": "the circuit branch",
+    "condperc.mechanics": "the mechanics branch",
 }
 
 
@@ -154,15 +154,7 @@ def test_the_walker_finds_the_modules_and_a_cycle():
 
 
 def test_no_import_cycle_between_files():
-    cycles = [c for c in _cycles(_graph()) if not all(_in(m, "condperc.circuit") for m in c)]
-    assert cycles == [], f"import cycles: {cycles}"
-
-
-@pytest.mark.xfail(reason="circuit/_kirchhoff and _spice import _solution and back: the circuit "
-                          "part of issue 19, branch circuit", strict=False)
-def test_no_import_cycle_in_the_circuit_package():
-    cycles = [c for c in _cycles(_graph()) if all(_in(m, "condperc.circuit") for m in c)]
-    assert cycles == [], f"import cycles: {cycles}"
+    assert _cycles(_graph()) == []
 
 
 def test_the_library_never_imports_the_command_line():
