@@ -97,6 +97,10 @@ class PaperStudy:
     size_onsets: dict
     numbers: dict
 
+    def __repr__(self) -> str:
+        """One line: the folder and the contact models studied."""
+        return f"PaperStudy({', '.join(self.analyses)}, out={str(self.out)!r})"
+
 
 def _binomial_sigma(p, n):
     p = np.asarray(p, dtype=float)
@@ -175,7 +179,6 @@ def _check_study_folder(out: Path) -> None:
     ``<model>/gold/`` with their manifest) is a user's file of the same
     name, and is refused too.
     """
-
 
     if not out.is_dir():
         return
@@ -356,7 +359,6 @@ def _fig_p(name, a, col, fit, ylabel, paper_val, sym):
                     label=f"fit {sym} = {fit.exponent:.2f} ± {fit.exponent_err:.2f}, "
                           f"p_c = {fit.p_c:.3f}")
         elif sym == "β" and not np.any(s["p_span"] > 0):
-
             note(ax, f"no run spans by t = {s['t'].iloc[-1]:g}: nothing to fit")
         ax.set_xlabel("contact probability p (fraction of neighbour pairs)")
         ax.set_ylabel(ylabel)
@@ -542,8 +544,6 @@ def _side_by_side(analyses) -> tuple[list[str], list[list[str]]]:
 
 def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: str,
                   fss_t_max: float) -> None:
-
-
     models = list(study.analyses)
     rep = Report("condperc: the paper's numerical study (Silverberg 2008, arXiv:0810.3048)")
     rep.paragraph(f"{runs} etch runs of a {size} x {size} array per preset and contact model "

@@ -128,6 +128,12 @@ class BondPercolationValidation:
     seconds: float
     exact: dict = field(default_factory=lambda: dict(EXACT_2D))
 
+    def __repr__(self) -> str:
+        """One line: the sizes, samples and the headline estimates."""
+        return (f"BondPercolationValidation(L = {', '.join(map(str, self.sizes))}, "
+                f"{self.samples} samples, p_c = {self.p_c:.4f} ± {self.p_c_err:.2g}, "
+                f"nu = {self.nu:.3g} ± {self.nu_err:.2g})")
+
     def deviations(self) -> dict:
         """(estimate - exact) / error for every estimated quantity."""
         out = {}
@@ -234,13 +240,11 @@ def validate_bond_percolation(
     Examples
     --------
     Small arrays and few samples (a real validation takes minutes):
-
     >>> import condperc as cp
     >>> v = cp.percolation.validate_bond_percolation((6, 8, 10, 12), 40, rng=1, n_bootstrap=10)
     >>> 0.3 < v.p_c < 0.7
     True
     """
-
 
     sizes = _check_sizes(sizes)
     for name, v, lo in (("samples", samples, 2), ("n_points", n_points, 5)):
