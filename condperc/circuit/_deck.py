@@ -34,6 +34,17 @@ class DeckSolution:
     voltage : float
         The source's DC value (V).
     backend, method : str
+
+    See Also
+    --------
+    solve_netlist : makes one.
+    read_netlist : the deck it solves.
+
+    Examples
+    --------
+    >>> from condperc.circuit import DeckSolution
+    >>> DeckSolution(0.5, 0.05, 0.1, "kirchhoff", "exact").current
+    0.05
     """
 
     conductance: float
@@ -136,6 +147,44 @@ def solve_netlist(nl: Netlist, *args, backend: str = "kirchhoff",
     a nodal analysis of the whole deck (each part floating from ground is
     referenced to one of its nodes), and the ngspice backend runs a deck
     regenerated from the parsed elements.
+
+    Parameters
+    ----------
+    nl : Netlist
+        A deck parsed by :func:`read_netlist`.
+    backend : {"kirchhoff", "ngspice"}
+    ngspice_mode : {"shared", "batch"}
+        How the ngspice backend runs ngspice.
+
+    Returns
+    -------
+    DeckSolution
+
+    Raises
+    ------
+    NetlistError
+        When a current source has no DC path, or the deck has no unique DC
+        solution.
+    BackendUnavailableError
+        When ngspice is asked for and not installed.
+
+    See Also
+    --------
+    read_netlist : parse a deck safely.
+    solve : the network alone.
+
+    Examples
+    --------
+    Two 100-ohm resistors in series under 0.1 V:
+
+    >>> import tempfile, pathlib
+    >>> from condperc.circuit import ResistorNetwork, read_netlist, solve_netlist, write_netlist
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> path = write_netlist(ResistorNetwork.from_edges([(0, 1), (1, 2)], 0.01, 0, 2),
+    ...                      folder / "two.cir")
+    >>> sol = solve_netlist(read_netlist(path))
+    >>> sol.conductance, sol.current
+    (0.005, 0.0005)
     """
     if args:
         if len(args) > 1:

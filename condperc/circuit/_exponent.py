@@ -42,6 +42,17 @@ class ConductanceExponent:
         Spanning samples and samples drawn, per size.
     reference : tuple of float
         Grassberger's value and error, for comparison.
+
+    See Also
+    --------
+    conductance_exponent : makes one.
+
+    Examples
+    --------
+    >>> from condperc.circuit import conductance_exponent
+    >>> r = conductance_exponent([4, 6], 8, rng=1)
+    >>> r.sizes.tolist(), r.n_samples.tolist()
+    ([4, 6], [8, 8])
     """
 
     t_over_nu: float
@@ -105,6 +116,18 @@ def conductance_exponent(sizes, samples: int, *, rng=None,
 
     Complexity: ``samples`` Kirchhoff solves per size, each O(L^3) at
     worst (nested dissection) and much less after the reductions at p_c.
+
+    See Also
+    --------
+    ConductanceExponent : the fit, with the reference value it is checked against.
+    condperc.percolation.validate_bond_percolation : the same lattices' geometry.
+
+    Examples
+    --------
+    >>> from condperc.circuit import conductance_exponent
+    >>> r = conductance_exponent([4, 6], 8, rng=1)
+    >>> bool(r.n_spanning.min() >= 2)  # about half of the samples span at p_c
+    True
     """
     sizes = np.asarray(sizes)
     if sizes.dtype == object:

@@ -86,10 +86,25 @@ def step_times(history) -> np.ndarray:
     mechanics relaxed the array at; contacts form between them at their
     bisected times).  For other histories: their snapshot times.
 
+    Parameters
+    ----------
+    history : ContactHistory
+        An etch run, or any history with snapshot times.
+
+    Returns
+    -------
+    ndarray of float64
+        The etch times, increasing.
+
     Raises
     ------
     CondpercError
         When the history has no snapshot times (e.g. a random bond history).
+
+    See Also
+    --------
+    conductance_history : ``times="steps"`` solves at these times.
+    etch_steps : the grid of an etch run.
 
     Examples
     --------
@@ -110,8 +125,40 @@ def step_times(history) -> np.ndarray:
 
 
 def etch_steps(dt: float, snapshots: np.ndarray) -> np.ndarray:
-    """Multiples of ``dt`` up to the last snapshot (rounded to 1e-12), and the snapshots."""
+    """Multiples of ``dt`` up to the last snapshot (rounded to 1e-12), and the snapshots.
+
+    Parameters
+    ----------
+    dt : float
+        The etch step.
+    snapshots : array_like of float
+        Snapshot times, increasing; the last one ends the grid.
+
+    Returns
+    -------
+    ndarray of float64
+        The sorted union of the steps and the snapshots.
+
+    Raises
+    ------
+    CondpercError
+        For no snapshot, a non-finite one, or a step that is not positive.
+
+    See Also
+    --------
+    step_times : the grid of a history.
+
+    Examples
+    --------
+    >>> from condperc.circuit import etch_steps
+    >>> etch_steps(0.5, [1.0, 1.75]).tolist()
+    [0.5, 1.0, 1.5, 1.75]
+    """
     snapshots = np.asarray(snapshots, dtype=np.float64).ravel()
+    if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
+        raise CondpercError("snapshots: at least one finite snapshot time is needed")
+    if not (np.isfinite(dt) and dt > 0):
+        raise CondpercError(f"dt: must be a positive etch step, got {dt!r}")
     n = int(np.floor(float(snapshots[-1]) / dt + 1e-9))
     steps = np.round(dt * np.arange(1, n + 1), 12)
     return np.union1d(steps, snapshots)
@@ -136,6 +183,22 @@ class ConductanceCurve:
         Linear systems solved; the other times were known without a solve
         (no path yet, the same contacts, or no new contact on the
         current-carrying block).
+
+    See Also
+    --------
+    conductance_history : makes one.
+    TransientCurrent : the same curve from one ngspice transient run.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import conductance_history
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+    ...                     wire_resistance=False)
+    >>> curve = conductance_history(hist, times=[1.5, 2.5], params=p)
+    >>> curve.conductance.tolist(), curve.current.tolist(), curve.n_solves
+    ([0.0, 0.005], [0.0, 0.0005], 1)
     """
 
     times: np.ndarray

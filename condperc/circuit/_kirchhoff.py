@@ -158,6 +158,36 @@ def reduced_size(net: ResistorNetwork) -> dict[str, int]:
 
     Returns a dict with ``nodes``, ``resistors``, ``block_resistors``,
     ``reduced_resistors`` and ``unknowns`` (size of the linear system).
+
+    Parameters
+    ----------
+    net : ResistorNetwork
+
+    Returns
+    -------
+    dict of str to int
+        ``nodes``, ``resistors``, ``block_resistors`` (on some path between
+        the electrodes), ``reduced_resistors`` (after series and parallel
+        reduction) and ``unknowns`` (size of the linear system).
+
+    Raises
+    ------
+    CondpercError
+        Never for a ResistorNetwork: its arrays are checked when it is made.
+
+    See Also
+    --------
+    kirchhoff_solve : solves the reduced system.
+
+    Examples
+    --------
+    A chain of three unit resistors with a dead end at node 1: the dead end
+    goes, the chain becomes one resistor, nothing is left to solve:
+
+    >>> from condperc.circuit import ResistorNetwork, reduced_size
+    >>> net = ResistorNetwork.from_edges([(0, 1), (1, 2), (2, 3), (1, 4)], 1.0, 0, 3)
+    >>> reduced_size(net)
+    {'nodes': 5, 'resistors': 4, 'block_resistors': 3, 'reduced_resistors': 1, 'unknowns': 0}
     """
     r = _reduce(net)
     out = dict(nodes=net.n_nodes, resistors=net.n_resistors)

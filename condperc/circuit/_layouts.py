@@ -71,6 +71,32 @@ def sense_columns(cols: int) -> tuple[int, int]:
 
     ``c1 = max(1, round((cols - 1) / 4))`` and ``c2 = cols - 1 - c1``; needs
     ``cols >= 4`` so that both lie strictly inside and ``c2 > c1``.
+
+    Parameters
+    ----------
+    cols : int
+        Columns of the array.
+
+    Returns
+    -------
+    (int, int)
+        The two sense columns ``c1 < c2``.
+
+    Raises
+    ------
+    CondpercError
+        For fewer than 4 columns.
+
+    See Also
+    --------
+    measure : the four-point measurement that reads these columns.
+    sheet_factor : the squares between them.
+
+    Examples
+    --------
+    >>> from condperc.circuit import sense_columns
+    >>> sense_columns(9)
+    (2, 6)
     """
     if cols < 4:
         raise CondpercError(f"four_point: needs at least 4 columns, got {cols}")
@@ -79,7 +105,35 @@ def sense_columns(cols: int) -> tuple[int, int]:
 
 
 def sheet_factor(params) -> float:
-    """Squares per unit conductance: G_sheet = G * sheet_factor (S/sq)."""
+    """Squares per unit conductance: G_sheet = G * sheet_factor (S/sq).
+
+    Parameters
+    ----------
+    params : Params
+        ``electrodes``, ``rows`` and ``cols``.
+
+    Returns
+    -------
+    float
+        ``(cols - 1) / rows`` for the bus bars, ``(c2 - c1) / rows`` between
+        the four-point sense columns, 1 for van der Pauw (it measures R_s).
+
+    Raises
+    ------
+    CondpercError
+        For a four-point layout of fewer than 4 columns.
+
+    See Also
+    --------
+    measure : the layout's conductance and sheet conductance.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import sheet_factor
+    >>> sheet_factor(condperc.preset("paper", rows=10, cols=11))  # 10 squares over 10 rows
+    1.0
+    """
     if params.electrodes == "edges":
         return (params.cols - 1) / params.rows
     if params.electrodes == "four_point":
@@ -93,6 +147,35 @@ def van_der_pauw_sheet_resistance(r1: float, r2: float) -> float:
 
     ``r1 = r2 = R`` gives ``pi R / ln 2`` exactly (van der Pauw 1958).
     Both resistances must be positive.
+
+    Parameters
+    ----------
+    r1, r2 : float
+        The two four-terminal resistances (ohm), ``V_CD / I_AB`` and
+        ``V_DA / I_BC``.
+
+    Returns
+    -------
+    float
+        The sheet resistance R_s (ohm per square).
+
+    Raises
+    ------
+    CondpercError
+        When a resistance is not positive and finite.
+
+    See Also
+    --------
+    measure : the van der Pauw measurement of a contact history.
+
+    Examples
+    --------
+    Equal resistances give ``pi R / ln 2``:
+
+    >>> import math
+    >>> from condperc.circuit import van_der_pauw_sheet_resistance
+    >>> math.isclose(van_der_pauw_sheet_resistance(1.0, 1.0), math.pi / math.log(2), rel_tol=1e-14)
+    True
     """
     r1, r2 = float(r1), float(r2)
     if not (r1 > 0 and r2 > 0 and math.isfinite(r1) and math.isfinite(r2)):
@@ -134,6 +217,22 @@ class Measurement:
     sense_voltages : tuple of float
         Four-point: ``(V_c1, V_c2)``; van der Pauw: ``(R1, R2)`` in ohm; the
         bus bars: ``()``.
+
+    See Also
+    --------
+    measure : makes one.
+    sheet_factor : from conductance to sheet conductance.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import measure
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+    ...                     wire_resistance=False)
+    >>> m = measure(hist, 2.0, p)  # two 100-ohm contacts in series
+    >>> m.layout, m.conductance, m.sheet_conductance
+    ('edges', 0.005, 0.01)
     """
 
     layout: str
@@ -199,6 +298,33 @@ def corner_blocks(rows: int, cols: int, size: int = 1) -> tuple[np.ndarray, ...]
 
     Clockwise from the origin: A at (0, 0), B at (0, cols-1), C at
     (rows-1, cols-1), D at (rows-1, 0).  Needs ``2 size <= min(rows, cols)``.
+
+    Parameters
+    ----------
+    rows, cols : int
+        Shape of the array.
+    size : int
+        Side of each corner block, in wires.
+
+    Returns
+    -------
+    tuple of 4 ndarray of int64
+        The wire indices ``r * cols + c`` of blocks A, B, C and D.
+
+    Raises
+    ------
+    CondpercError
+        When the four blocks do not fit: ``2 size > min(rows, cols)``.
+
+    See Also
+    --------
+    measure : the van der Pauw measurement through these contacts.
+
+    Examples
+    --------
+    >>> from condperc.circuit import corner_blocks
+    >>> [b.tolist() for b in corner_blocks(4, 4)]
+    [[0], [3], [15], [12]]
     """
     if 2 * size > min(rows, cols):
         raise CondpercError(f"corner_contact_size: {size} x {size} corner contacts need at "
@@ -248,6 +374,28 @@ def measure(history, t: float, params=None, *, resistances=None, rng=None,
     measurement does not where every column is an equipotential (e.g. a
     uniform lattice), and elsewhere only through the way the bus bars'
     resistances share the current among the edge wires.
+
+    Raises
+    ------
+    CondpercError
+        For a periodic history, or a layout that does not fit the array (too
+        few columns for the sense lines, corner blocks too large).
+
+    See Also
+    --------
+    Measurement : what it returns.
+    layout_decks : the same measurement as SPICE decks.
+    conductance_history : the layout's conductance over the etch.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import measure
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+    ...                     wire_resistance=False)
+    >>> measure(hist, 1.5, p).conductance  # only 0-1 has formed: no path
+    0.0
     """
     params = _default_params(history, params)
     _check_history(history)
@@ -304,6 +452,50 @@ def layout_decks(history, t: float, params=None, *, resistances=None, rng=None,
     (suffixes ``"_AB"``: current A -> B, and ``"_BC"``: current B -> C; the
     probes are the corner wires themselves).  Comments name the sense nodes
     and say how the layout's conductance follows from their voltages.
+
+    Parameters
+    ----------
+    history : ContactHistory
+    t : float
+        Etch time.
+    params : Params, optional
+        Default ``history.params`` or the paper preset; ``electrodes`` picks
+        the layout.
+    resistances : ndarray, optional
+        Every contact's resistance (:func:`contact_resistances`).
+    rng : int or numpy.random.Generator, optional
+        Seed of the contact-resistance draws when ``resistances`` is not given.
+    bias_voltage : float, optional
+        Default ``params.bias_voltage``.
+    title : str, optional
+        Title line of each deck.
+    bias : float, optional
+        Deprecated name of ``bias_voltage``.
+
+    Returns
+    -------
+    list of (str, str)
+        ``(suffix, deck text)`` of each deck.
+
+    Raises
+    ------
+    CondpercError
+        For a periodic history, or a layout that does not fit the array.
+
+    See Also
+    --------
+    measure : the same measurement by the Kirchhoff solver.
+    write_netlist : one ``.op`` deck of a network.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import layout_decks
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+    ...                     wire_resistance=False)
+    >>> [(suffix, text.splitlines()[0]) for suffix, text in layout_decks(hist, 2.0, p)]
+    [('', 'condperc: 1 x 3 array at etch time t = 2.0')]
     """
     params = _default_params(history, params)
     _check_history(history)

@@ -162,6 +162,28 @@ def write_netlist(net, path: str | os.PathLike, analysis: str = "op", *,
     singular; they are left out (and counted in a comment).  Resistances
     are written with 17 significant digits, so the deck reads back to the
     same network.
+
+    Raises
+    ------
+    CondpercError
+        For an unknown analysis, a network that is not a ResistorNetwork (or,
+        for ``"tran"``, not a ContactHistory), or a zero or non-finite bias.
+    OutputFileError
+        When the file cannot be written.
+
+    See Also
+    --------
+    read_netlist : reads it back to the same network.
+    write_transient_netlist : one deck for a whole etch.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from condperc.circuit import ResistorNetwork, write_netlist
+    >>> path = write_netlist(ResistorNetwork.from_edges([(0, 1)], 0.01, 0, 1),
+    ...                      pathlib.Path(tempfile.mkdtemp()) / "one.cir")
+    >>> [line for line in path.read_text().splitlines() if not line.startswith("*")][1:]
+    ['Vbias n0 0 DC 0.1', 'R1 n0 0 100.0', '.op', '.end']
     """
     if bias is not _UNSET:
         warn_deprecated("write_netlist(bias=...)", "bias_voltage=...")
@@ -339,6 +361,31 @@ def write_transient_netlist(history: ContactHistory, path: str | os.PathLike, pa
     leakage ``bias / roff`` of each open switch.  A ``.print tran v(clk)
     i(vbias)`` line makes ``ngspice -b deck.cir`` print the clock and the
     source current at every time point (``I(t) = -i(vbias)``).
+
+    Raises
+    ------
+    CondpercError
+        For tunnelling (its gaps change with every snapshot), exposed lengths
+        not proportional to the etch time, or no finite snapshot time.
+    OutputFileError
+        When the file cannot be written.
+
+    See Also
+    --------
+    ngspice_transient : runs such a deck and returns I(t).
+    conductance_history : the same curve from the Kirchhoff solver.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import condperc
+    >>> from condperc.circuit import write_transient_netlist
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, wire_resistance=False)
+    >>> path = write_transient_netlist(hist, pathlib.Path(tempfile.mkdtemp()) / "etch.cir", p,
+    ...                                times=[1.0, 2.0])
+    >>> ".tran" in path.read_text()
+    True
     """
     if bias is not _UNSET:
         warn_deprecated("write_transient_netlist(bias=...)", "bias_voltage=...")
@@ -376,6 +423,21 @@ class Netlist:
         current flows from the + node through the source to the - node.
     ground : int or None
         Node index of ground (``0`` or ``gnd``), if the deck uses it.
+
+    See Also
+    --------
+    read_netlist : makes one from a file.
+    solve_netlist : its conductance and source current.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from condperc.circuit import ResistorNetwork, read_netlist, write_netlist
+    >>> path = write_netlist(ResistorNetwork.from_edges([(0, 1)], 0.01, 0, 1),
+    ...                      pathlib.Path(tempfile.mkdtemp()) / "one.cir")
+    >>> nl = read_netlist(path)
+    >>> nl.source_name, nl.voltage, nl.resistor_names
+    ('Vbias', 0.1, ('R1',))
     """
 
     network: ResistorNetwork
@@ -614,6 +676,21 @@ def read_netlist(path: str | os.PathLike) -> Netlist:
         shell commands, resistances that are not positive and finite,
         duplicate element names, and a deck without exactly one voltage
         source.
+
+    See Also
+    --------
+    write_netlist : the decks condperc writes.
+    solve_netlist : solve the parsed deck.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from condperc.circuit import read_netlist
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "divider.cir"
+    >>> _ = path.write_text("divider\\nV1 a 0 DC 2\\nR1 a b 1k\\nR2 b 0 1k\\n.op\\n.end\\n")
+    >>> nl = read_netlist(path)
+    >>> nl.voltage, nl.network.conductance.tolist()
+    (2.0, [0.001, 0.001])
     """
     path = Path(path)
     try:

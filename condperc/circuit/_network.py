@@ -60,6 +60,20 @@ class ResistorNetwork:
         The node that carries each wire's potential.  It is the wire's own
         node except for wires merged into an electrode (zero electrode
         resistance), whose node is that electrode.
+
+    See Also
+    --------
+    build_network : the network of a contact history at one etch time.
+    solve : its conductance, potentials and currents.
+
+    Examples
+    --------
+    Two unit resistors in series between nodes 0 and 2:
+
+    >>> from condperc.circuit import ResistorNetwork
+    >>> net = ResistorNetwork.from_edges([(0, 1), (1, 2)], 1.0, source=0, sink=2)
+    >>> net.n_nodes, net.n_resistors
+    (3, 2)
     """
 
     n_nodes: int
@@ -213,6 +227,24 @@ def contact_resistances(history: ContactHistory, params=None, *, rng=None) -> np
     Returns
     -------
     ndarray of float64, shape (len(history.contacts),)
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``contact_resistance_model``.
+
+    See Also
+    --------
+    contact_resistance_quantiles : the distribution these are drawn from.
+    build_network : takes them as ``resistances=`` for many times.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import contact_resistances
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> contact_resistances(hist, condperc.preset("paper", rows=1, cols=3))  # "fixed": 100 ohm
+    array([100., 100.])
     """
     params = _default_params(history, params)
     m = len(history.contacts)
@@ -238,6 +270,38 @@ def contact_resistance_quantiles(params, q=(0.05, 0.5, 0.95)) -> np.ndarray:
     give one value for every contact; ``"lognormal"`` ``R exp(sigma
     Phi^-1(q))``; ``"two_population"`` the lower of the two resistances for
     ``q`` below its population's fraction, else the higher.
+
+    Parameters
+    ----------
+    params : Params
+        The contact-resistance model (``contact_resistance_model`` and its
+        parameters, or ``junction="physical"``).
+    q : sequence of float
+        Quantiles in (0, 1).
+
+    Returns
+    -------
+    ndarray of float64, shape (len(q),)
+        Resistance (ohm) at each quantile.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``contact_resistance_model``.
+
+    See Also
+    --------
+    contact_resistances : one draw per contact of a history.
+
+    Examples
+    --------
+    The median of the log-normal model is ``contact_resistance``:
+
+    >>> import condperc
+    >>> from condperc.circuit import contact_resistance_quantiles
+    >>> p = condperc.preset("paper", contact_resistance_model="lognormal")
+    >>> contact_resistance_quantiles(p, q=(0.5,))
+    array([100.])
     """
     q = np.asarray(q, dtype=np.float64)
     if np.any((q < 0) | (q > 1)):
@@ -262,6 +326,36 @@ def wire_resistivity(params) -> float:
     With ``size_effect="mayadas_shatzkes"`` the grains are ``grain_size``
     large (0: the wire diameter ``2 R``, as in wires electrodeposited in a
     template), see :func:`condperc.conduction.mayadas_shatzkes_resistivity`.
+
+    Parameters
+    ----------
+    params : Params
+        The metal (``resistivity``), ``radius``, ``size_effect`` and
+        ``grain_size``.
+
+    Returns
+    -------
+    float
+        Resistivity in ohm m.
+
+    Raises
+    ------
+    ParameterError
+        From :func:`condperc.conduction.mayadas_shatzkes_resistivity`, for
+        a grain size or specularity it cannot use (``Params`` validates
+        them first).
+
+    See Also
+    --------
+    condperc.conduction.mayadas_shatzkes_resistivity : the size effect.
+    build_network : uses it for the edge wires' resistance.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import wire_resistivity
+    >>> f"{wire_resistivity(condperc.preset('paper')):.4g} ohm m"
+    '4.126e-08 ohm m'
     """
     rho = float(params.wire_resistivity)
     if getattr(params, "size_effect", "none") != "mayadas_shatzkes":
@@ -291,6 +385,45 @@ def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
     ``t`` are left out; a gap is floored at ``contact_distance``.  The
     conductance is :func:`condperc.conduction.simmons_pair_conductance`.
     Returns ``(pairs (K, 2), conductance (K,))``.
+
+    Parameters
+    ----------
+    history : ContactHistory
+        With ``tip_positions`` and snapshot ``times`` (an etch run).
+    t : float
+        Etch time.
+    params : Params
+        ``radius``, ``contact_distance``, ``tunnelling_cutoff`` and
+        ``barrier_height``.
+
+    Returns
+    -------
+    pairs : ndarray of int64, shape (K, 2)
+        The two wires of each open pair.
+    conductance : ndarray of float64, shape (K,)
+        Its tunnelling conductance (S).
+
+    Raises
+    ------
+    CondpercError
+        Never for the inputs :func:`build_network` accepts (it checks the
+        history and calls this); a history without tip positions has no
+        pairs.
+
+    See Also
+    --------
+    build_network : adds these pairs with ``tunnelling=True``.
+
+    Examples
+    --------
+    A history without tip positions has no tunnelling pairs:
+
+    >>> import condperc
+    >>> from condperc.circuit import tunnel_pairs
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0], [1], [1.0]))
+    >>> pairs, g = tunnel_pairs(hist, 1.0, condperc.preset("paper", rows=1, cols=3))
+    >>> pairs.shape, g.size
+    ((0, 2), 0)
     """
     none = np.empty((0, 2), np.int64), np.empty(0)
     times = np.asarray(getattr(history, "times", ()), dtype=np.float64)
@@ -382,6 +515,25 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
     exposed length, so G(t) may fall slowly between new contacts.
 
     Complexity: O(M) for M contacts.
+
+    See Also
+    --------
+    solve : the network's conductance.
+    conductance_history : G at many times, reusing work between them.
+    write_netlist : the network as a SPICE deck.
+
+    Examples
+    --------
+    A row of three wires, touching 0-1 from t = 1 and 1-2 from t = 2, the edge
+    columns merged into the electrodes (zero electrode resistance):
+
+    >>> import condperc
+    >>> from condperc.circuit import build_network
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+    ...                     wire_resistance=False)
+    >>> build_network(hist, 2.0, p).edges.tolist()  # source 3 - wire 1 - sink 4
+    [[3, 1], [1, 4]]
     """
     if not isinstance(history, ContactHistory):
         raise CondpercError("history: expected a condperc ContactHistory")

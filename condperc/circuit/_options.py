@@ -72,6 +72,11 @@ class SolverOptions:
     iterative_tol : float
         Relative residual at which AMG-CG and spectral PCG stop.
 
+    See Also
+    --------
+    solve : takes ``options=``.
+    conductance_history : takes ``options=``.
+
     Examples
     --------
     >>> from condperc.circuit import SolverOptions

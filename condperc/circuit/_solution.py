@@ -55,6 +55,18 @@ class CircuitSolution:
     n_unknowns : int
         Size of the linear system that was solved (after reductions for
         the Kirchhoff backend).
+
+    See Also
+    --------
+    solve : makes one.
+    ResistorNetwork : what was solved.
+
+    Examples
+    --------
+    >>> from condperc.circuit import ResistorNetwork, solve
+    >>> sol = solve(ResistorNetwork.from_edges([(0, 1), (1, 2)], 1.0, 0, 2), bias_voltage=1.0)
+    >>> sol.conductance, sol.resistance, sol.potentials.tolist()
+    (0.5, 2.0, [1.0, 0.5, 0.0])
     """
 
     conductance: float

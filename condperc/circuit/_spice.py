@@ -87,6 +87,11 @@ def ngspice_available(ngspice_mode: str = "shared", *, mode=_UNSET) -> bool:
     -------
     bool
 
+    Raises
+    ------
+    CondpercError
+        Never: a missing program or library is ``False``.
+
     See Also
     --------
     solve : ``backend="ngspice"`` runs ngspice.
@@ -309,6 +314,19 @@ class TransientCurrent:
         The bias (V).
     ngspice_mode : str
         ``"shared"`` or ``"batch"``.
+
+    See Also
+    --------
+    ngspice_transient : makes one.
+    ConductanceCurve : the same curve from the Kirchhoff solver.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from condperc.circuit import TransientCurrent
+    >>> tr = TransientCurrent(np.array([1.0, 2.0]), np.array([0.0, 5e-4]), 0.1, "batch")
+    >>> tr.conductance.tolist()
+    [0.0, 0.005]
     """
 
     times: np.ndarray
@@ -380,6 +398,20 @@ def ngspice_transient(history, *args, params=None, times=None, ngspice_mode: str
     ``ngspice_transient(history, params, times)`` with positional options,
     ``mode=``, ``bias=`` and unpacking the result as a tuple are the
     deprecated forms of condperc 0.1.
+
+    Examples
+    --------
+    >>> import condperc
+    >>> from condperc.circuit import ngspice_available, ngspice_transient
+    >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0, 1], [1, 2], [1.0, 2.0]))
+    >>> p = condperc.preset("paper", rows=1, cols=3, electrode_resistance=0.0,
+    ...                     wire_resistance=False)
+    >>> if ngspice_available("batch"):  # two 100-ohm contacts in series at 0.1 V from t = 2
+    ...     tr = ngspice_transient(hist, params=p, times=[1.0, 2.0], ngspice_mode="batch")
+    ...     print(abs(tr.current[0]) < 1e-9, abs(tr.current[1] / 5e-4 - 1) < 1e-6)
+    ... else:
+    ...     print(True, True)
+    True True
     """
     if args:
         if len(args) > 2:
