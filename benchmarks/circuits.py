@@ -181,9 +181,9 @@ def bench_history(size: int = 300, n_times: int = 100) -> dict:
     g = curve.conductance[::9]
     nz = ref > 0
     return dict(case=f"G(t), {n_times} times, {size}x{size + 1} history: one solve at the last "
-                     "time vs conductance_history", other=t_last, ours=t_cp,
-                ratio=t_last / t_cp,
-                check=f"cost {t_cp / t_last:.1f} solves; {curve.n_solves} systems solved, "
+                     "time vs conductance_history (ratio: the history's cost in solves)",
+                other=t_last, ours=t_cp, ratio=t_cp / t_last,
+                check=f"{curve.n_solves} systems solved, "
                       f"{int(np.count_nonzero(curve.conductance == 0))} times G = 0; max rel. "
                       f"diff vs fresh solves at {check.size} times "
                       f"{np.max(np.abs(g[nz] / ref[nz] - 1)):.1e}")
