@@ -78,7 +78,7 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     >>> rec = cp.experiment.run_one(cp.preset("paper", rows=4, cols=4, t_max=2),
     ...                             k=0, rng=1, times=[1, 2])
     >>> sorted(rec.values)[:3], rec.values["spans"].shape
-    (['conductance_S', 'current_A', 'largest'], (2,))
+    (['conductance_S', 'conductance_steps_S', 'current_A'], (2,))
     """
     if args:
         if len(args) > len(_OLD_POSITIONAL):
