@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from .._errors import CondpercError, ParameterError
 from .._params import Params
+from ._exact import SPREAD_LIMIT
 
 __all__ = ["DEFAULT_BIAS_VOLTAGE", "DEFAULT_OPTIONS", "METHODS", "NGSPICE_MODES", "SolverOptions",
            "bias_voltage_of", "resolve_options"]
@@ -87,7 +88,7 @@ class SolverOptions:
     method: str = "auto"
     ngspice_mode: str = "shared"
     kcl_tolerance: float = 1e-8
-    spread_limit: float = 1e6
+    spread_limit: float = SPREAD_LIMIT
     amg_threshold: int = 3_000_000
     nested_dissection_min: int = 200_000
     spectral_min: int = 1_000
