@@ -46,3 +46,40 @@ def test_spring_terms_match_numpy():
     # reference: the NumPy expressions of the linear cantilever energy it replaces
     assert energy == 0.5 * float(np.sum(kappa * np.einsum("ij,ij->i", uu, uu)))
     np.testing.assert_array_equal(grad, kappa[:, None] * uu)
+
+
+def test_contact_normal_equations_equal_the_sparse_products():
+    # J J^T and J g built by hand with scipy.sparse from the definition (row a
+    # of J: +n_a on the first tip's row, -n_a on the second's, none if held)
+    import scipy.sparse as sp
+
+    from condperc.mechanics._kernels import add_contact_forces, contact_normal_equations
+
+    rng = np.random.default_rng(3)
+    nrow, m = 9, 14
+    pairs = set()
+    while len(pairs) < m:
+        i, j = sorted(rng.choice(nrow + 3, 2, replace=False))
+        pairs.add((int(i), int(j)))
+    ends = np.array(sorted(pairs))
+    ri = np.where(ends[:, 0] < nrow, ends[:, 0], -1)  # rows >= nrow: held tips
+    rj = np.where(ends[:, 1] < nrow, ends[:, 1], -1)
+    ang = rng.uniform(0, 2 * np.pi, m)
+    n = np.column_stack([np.cos(ang), np.sin(ang)])
+    grad = rng.standard_normal((nrow, 2))
+    r, c, v = [], [], []
+    for a in range(m):
+        for row, s in ((ri[a], 1.0), (rj[a], -1.0)):
+            if row >= 0:
+                r += [a, a]
+                c += [2 * row, 2 * row + 1]
+                v += [s * n[a, 0], s * n[a, 1]]
+    jac = sp.csr_matrix((v, (r, c)), shape=(m, 2 * nrow))
+    rows, cols, vals, rhs = contact_normal_equations(ri, rj, n, grad, nrow)
+    got = sp.csr_matrix((vals, (rows, cols)), shape=(m, m)).toarray()
+    assert len(set(zip(rows.tolist(), cols.tolist(), strict=True))) == rows.size  # no duplicates
+    np.testing.assert_allclose(got, (jac @ jac.T).toarray(), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(rhs, jac @ grad.ravel(), rtol=0, atol=1e-14)
+    force = rng.standard_normal(m)
+    np.testing.assert_allclose(add_contact_forces(ri, rj, n, force, grad).ravel(),
+                               grad.ravel() + jac.T @ force, rtol=0, atol=1e-14)

@@ -1023,3 +1023,78 @@ def project_contacts(ci, cj, row, sites, u, box_x, box_y, rest, tol, maxit):
         if worst <= tol:
             break
     return worst, moved
+
+
+@njit(cache=True)
+def contact_normal_equations(ri, rj, n, grad, nrow):
+    """The normal equations ``J J^T x = J g`` of the contacts' centre distances.
+
+    Row ``a`` of ``J`` is the gradient of contact ``a``'s centre distance:
+    ``+n[a]`` on the row ``ri[a]`` of its first tip, ``-n[a]`` on the row
+    ``rj[a]`` of its second (``< 0``: a held tip, no entry).  Two contacts
+    share at most one tip, so every off-diagonal entry of ``J J^T`` is one
+    product ``s_a s_b n_a . n_b``; the diagonal counts the moving tips.
+
+    Returns ``rows, cols, vals`` of ``J J^T`` (no duplicates) and ``J g``.
+    """
+    m = ri.shape[0]
+    # the contacts touching each row, with the sign of their gradient there
+    count = np.zeros(nrow + 1, np.int64)
+    for a in range(m):
+        if ri[a] >= 0:
+            count[ri[a] + 1] += 1
+        if rj[a] >= 0:
+            count[rj[a] + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    who = np.empty(start[-1], np.int64)
+    sign = np.empty(start[-1])
+    for a in range(m):
+        if ri[a] >= 0:
+            who[fill[ri[a]]] = a
+            sign[fill[ri[a]]] = 1.0
+            fill[ri[a]] += 1
+        if rj[a] >= 0:
+            who[fill[rj[a]]] = a
+            sign[fill[rj[a]]] = -1.0
+            fill[rj[a]] += 1
+    size = m
+    for w in range(nrow):
+        k = start[w + 1] - start[w]
+        size += k * (k - 1)
+    rows = np.empty(size, np.int64)
+    cols = np.empty(size, np.int64)
+    vals = np.empty(size)
+    rhs = np.zeros(m)
+    for a in range(m):
+        rows[a] = a
+        cols[a] = a
+        vals[a] = 0.0
+    e = m
+    for w in range(nrow):
+        for p in range(start[w], start[w + 1]):
+            a = who[p]
+            vals[a] += 1.0
+            rhs[a] += sign[p] * (n[a, 0] * grad[w, 0] + n[a, 1] * grad[w, 1])
+            for q in range(start[w], start[w + 1]):
+                b = who[q]
+                if b != a:
+                    rows[e] = a
+                    cols[e] = b
+                    vals[e] = sign[p] * sign[q] * (n[a, 0] * n[b, 0] + n[a, 1] * n[b, 1])
+                    e += 1
+    return rows, cols, vals, rhs
+
+
+@njit(cache=True)
+def add_contact_forces(ri, rj, n, force, grad):
+    """``grad + J^T force`` (rows, 2) for contacts as in :func:`contact_normal_equations`."""
+    out = grad.copy()
+    for a in range(ri.shape[0]):
+        if ri[a] >= 0:
+            out[ri[a], 0] += force[a] * n[a, 0]
+            out[ri[a], 1] += force[a] * n[a, 1]
+        if rj[a] >= 0:
+            out[rj[a], 0] -= force[a] * n[a, 0]
+            out[rj[a], 1] -= force[a] * n[a, 1]
+    return out

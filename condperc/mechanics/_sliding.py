@@ -54,7 +54,9 @@ from scipy.linalg import cho_factor, cho_solve
 
 from .._errors import ConvergenceError
 from ._kernels import (
+    add_contact_forces,
     assemble_hessian,
+    contact_normal_equations,
     project_contacts,
     select_pairs,
     sliding_fractions,
@@ -207,9 +209,6 @@ class _System:
             want_hessian, self.row, self.active.size)
         return e_s + e_p, g_s + g_p, h_s, h_p, gap
 
-    def energy(self, model: ArrayModel, u: np.ndarray) -> float:
-        return self.evaluate(model, u, want_hessian=False)[0]
-
 
 class _Pattern:
     """Sparsity of one system's Hessian, with its symbolic factorisation.
@@ -235,8 +234,12 @@ class _Pattern:
         self.dense = m <= DENSE_MAX
         if self.dense:
             self.flat = rows * m + cols
-        self.indices = (uniq % m).astype(np.int32)
-        self.indptr = np.searchsorted(uniq // m, np.arange(m + 1)).astype(np.int32)
+        self.qi = np.ascontiguousarray(qi[self.keep])
+        self.qj = np.ascontiguousarray(qj[self.keep])
+        indices = (uniq % m).astype(np.int32)
+        indptr = np.searchsorted(uniq // m, np.arange(m + 1)).astype(np.int32)
+        if not self.dense:
+            self.matrix = sp.csc_matrix((np.zeros(self.nnz), indices, indptr), shape=(m, m))
         self.analysis = None
 
 
@@ -244,13 +247,12 @@ class _Hessian:
     """``H + sigma I`` of one evaluation, factorised on demand."""
 
     def __init__(self, system: _System, h_s: np.ndarray, h_p: np.ndarray):
-        qi, qj = system.row[system.pi], system.row[system.pj]
         pattern = system.pattern
         if pattern is None:
-            pattern = system.pattern = _Pattern(system, qi, qj)
-        keep = pattern.keep
-        _, _, vals = assemble_hessian(np.ascontiguousarray(h_s), qi[keep], qj[keep],
-                                      np.ascontiguousarray(h_p[keep]))
+            pattern = system.pattern = _Pattern(system, system.row[system.pi],
+                                                system.row[system.pj])
+        _, _, vals = assemble_hessian(np.ascontiguousarray(h_s), pattern.qi, pattern.qj,
+                                      np.ascontiguousarray(h_p[pattern.keep]))
         m = pattern.m
         self.m = m
         self.pattern = pattern
@@ -258,8 +260,10 @@ class _Hessian:
         if self.dense:
             self.a = np.bincount(pattern.flat, vals, minlength=m * m).reshape(m, m)
         else:
-            data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
-            self.a = sp.csc_matrix((data, pattern.indices, pattern.indptr), shape=(m, m))
+            # one matrix per pattern, its values replaced: building a checked
+            # csc_matrix per iteration cost as much as factorising it
+            self.a = pattern.matrix
+            self.a.data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
         # the damping is measured against the cantilevers, not the contacts
         self.scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0 if m else 1.0
 
@@ -346,21 +350,23 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     n = sep / r[:, None]
     ri, rj = system.row[ci], system.row[cj]
     m = idx.size
-    rows, cols, vals = [], [], []
-    for rr, sign in ((ri, 1.0), (rj, -1.0)):
-        ok = np.flatnonzero(rr >= 0)
-        for c in range(2):
-            rows.append(ok)
-            cols.append(2 * rr[ok] + c)
-            vals.append(sign * n[ok, c])
-    jac = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                        shape=(m, 2 * system.active.size))
     ext = r - system.rest
-    g_total = grad.ravel()
-    normal = (jac @ jac.T).tocsc()
-    normal = normal + sp.identity(m, format="csc") * (1e-12 * float(normal.diagonal().max()))
-    delta = -sp.linalg.spsolve(normal, jac @ g_total)
-    left = float(np.max(np.abs(g_total + jac.T @ delta)))
+    rows, cols, vals, rhs = contact_normal_equations(ri, rj, n, grad, system.active.size)
+    # a small shift makes redundant contacts share their load by minimum norm
+    vals[:m] += 1e-12 * float(vals[:m].max())
+    delta = None
+    if m <= DENSE_MAX:
+        normal = np.zeros((m, m))
+        normal[rows, cols] = vals
+        try:
+            delta = -cho_solve(cho_factor(normal, lower=True, check_finite=False), rhs,
+                               check_finite=False)
+        except np.linalg.LinAlgError:  # round-off below the shift: LU copes
+            delta = None
+    if delta is None:
+        normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
+        delta = -sp.linalg.spsolve(normal, rhs)
+    left = float(np.max(np.abs(add_contact_forces(ri, rj, n, delta, grad))))
     if not update:
         return left
     current = system.tension[idx]
@@ -428,7 +434,9 @@ class _Path:
         length = self.r0 + np.minimum(steps[end], 1.0) * self.dr
         project_contacts(self.ci, self.cj, row, model.sites, u, model.box[0], model.box[1],
                          length, PROJECT_TOL, PROJECT_SWEEPS)
-        return self.system.evaluate(model, u, want_hessian=False)[4]
+        out = self.system.evaluate(model, u, want_hessian=False)
+        self.energy = out[0]  # the energy at this trial point, from the same evaluation
+        return out[4]
 
 
 def _cluster_stops(model: ArrayModel, system: _System, label: np.ndarray,
@@ -616,7 +624,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                     steps = lo * steps
                 hit = True
                 gap_t = path.at(steps)
-            e_t = system.energy(model, u)
+            e_t = path.energy
             closed = is_open & (gap_t < model.d0 + CONTACT_EPS)
             hit = hit or bool(closed.any())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
