@@ -31,6 +31,7 @@ from ._deprecation import warn_deprecated
 from ._errors import InputFileError, ParameterError
 from ._params import Params, load_params, params_from_dict
 from ._seeds import circuit_seed, run_seeds
+from .circuit import etch_steps
 from .mechanics import load_run
 from .units import format_si
 
@@ -65,6 +66,19 @@ VARIABLES = {
     "conductance_S": ("S", "conductance between the electrodes"),
     "current_A": ("A", "current at the bias voltage, I = V G"),
 }
+
+#: Per-run variables at every etch step: dims (run, t_step), the steps of
+#: :func:`step_grid`.
+STEP_VARIABLES = {
+    "conductance_steps_S": ("S", "conductance between the electrodes at every etch step dt "
+                                 "and snapshot"),
+}
+
+
+def step_grid(params: Params, times: np.ndarray) -> np.ndarray:
+    """Every etch step ``dt`` up to the last snapshot, and the snapshots: coordinate t_step."""
+    return etch_steps(params.dt, times)
+
 
 #: Per-run, per-time, per-size-bin variables: dims (run, t, size_bin).
 SIZE_VARIABLES = {
@@ -171,6 +185,12 @@ class RunRecord:
     values: dict[str, np.ndarray]
     run: Any
     timings: dict[str, float]
+
+    def __repr__(self) -> str:
+        """One line: the run, its times and how many contacts it ends with."""
+        n = self.values.get("n_contacts")
+        tail = f", {int(n[-1])} contacts at the end" if n is not None and len(n) else ""
+        return f"RunRecord(run {self.k}, {len(next(iter(self.values.values()), []))} times{tail})"
 
 
 @dataclass(frozen=True, init=False)

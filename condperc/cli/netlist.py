@@ -37,8 +37,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-
-
     if not args.transient and args.t is None:
         raise CondpercError("--t: an etch time is needed (or give --transient)")
     if args.t is not None and not math.isfinite(args.t):
@@ -47,7 +45,6 @@ def run(args) -> int:
         raise CondpercError(f"--bias: must be finite and non-zero, got {args.bias}")
     rng = None
     if Path(args.run_file).is_dir():
-
         if args.run is None:
             raise CondpercError("--run: give the run index K of the experiment folder")
         history, params, rng = open_result_run(args.run_file, args.run)
@@ -68,19 +65,19 @@ def run(args) -> int:
         if params.electrodes != "edges":
             raise CondpercError(f"--transient: transient decks use the bus bars; the run's "
                                 f"electrodes are {params.electrodes!r} (write .op decks with --t)")
-        path = write_transient_netlist(history, args.output, params, bias=bias, rng=rng)
+        path = write_transient_netlist(history, args.output, params, bias_voltage=bias, rng=rng)
         print(f"wrote {path}: transient deck of {len(history.contacts)} contacts")
     elif params.electrodes != "edges":
 
         # one deck per current configuration, each with its sense nodes
         out = Path(args.output)
-        for suffix, text in layout_decks(history, args.t, params, rng=rng, bias=bias):
+        for suffix, text in layout_decks(history, args.t, params, rng=rng, bias_voltage=bias):
             path = out.with_name(out.stem + suffix + out.suffix)
             atomic_write_text(path, text)
             print(f"wrote {path}: {params.electrodes} deck at t = {args.t!r}")
     else:
         net = build_network(history, args.t, params, rng=rng)
-        path = write_netlist(net, args.output, bias=bias,
+        path = write_netlist(net, args.output, bias_voltage=bias,
                              title=f"condperc: {history.rows} x {history.cols} array "
                                    f"at etch time t = {args.t!r}")
         print(f"wrote {path}: {net.n_resistors} resistors at t = {args.t!r}")

@@ -184,6 +184,12 @@ class LabFit:
     model_bias_V: float | None = None
     failure: str | None = None
 
+    def __repr__(self) -> str:
+        """One line: fitted or predicted, the scales and R²."""
+        kind = "fitted" if self.fitted else "predicted"
+        return (f"LabFit({kind}, tau = {self.time_scale_s:.4g} s, t0 = {self.time_offset_s:.4g} s, "
+                f"a = {self.current_scale:.4g}, R² = {self.r_squared:.3f}, {self.n_points} points)")
+
     @property
     def ok(self) -> bool:
         """True when the fit passes the quality checks (``failure`` is None)."""
@@ -463,7 +469,6 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     True
 
     With τ known (50 nm per etch-time unit at 50/120 nm/s), t0 and a are fitted:
-
     >>> held = labdata.fit(curve, model, time_scale_s=120.0)
     >>> held.fixed, abs(held.current_scale - 2.5) < 3 * held.current_scale_err
     (('time_scale_s',), True)
@@ -474,7 +479,6 @@ def fit(curve: LabCurve, model, *, loss: str = "soft_l1", band: str = "auto",
     fit_background : The same with a leakage current.
     """
     from scipy.optimize import least_squares  # lazy: keeps `import condperc` fast
-
 
     _check_common(curve, noise_k, min_run)
     if loss not in LOSSES:

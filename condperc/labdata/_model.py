@@ -120,6 +120,18 @@ class ModelCurve:
     etch_rate: float | None = None
     _interp: tuple = field(init=False, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        """One line: the source, the etch times and the last mean current."""
+        return (f"ModelCurve({self.source}, t = {self.t[0]:g}..{self.t[-1]:g}, "
+                f"{self.band} band, mean I({self.t[-1]:g}) = {self.mean_A[-1]:.3g} A)")
+
+    def to_dataframe(self):
+        """The curve as a :class:`pandas.DataFrame` indexed by etch time ``t``."""
+        import pandas as pd  # lazy: keeps `import condperc` fast
+
+        return pd.DataFrame({"mean_A": self.mean_A, "std_A": self.std_A, "low_A": self.low_A,
+                             "high_A": self.high_A}, index=pd.Index(self.t, name="t"))
+
     def __post_init__(self):
         where = self.source
         arrays = {}
@@ -286,7 +298,6 @@ class ModelCurve:
         params = None
         toml = folder / "params.toml"
         if toml.is_file():
-
             params = load_params(toml)
         if isinstance(times, str) and times == "snapshots":
             return cls._with_dataset(summary, dataset, params, band=band, band_k=band_k,
@@ -343,12 +354,21 @@ def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float
         ks = [int(k) for k in dataset["run"].values]
     else:
         ks = sorted(int(p.stem.split("-")[1]) for p in (folder / "contacts").glob("run-*.npz"))
-    if not ks:
+    stored = (isinstance(times, str) and times == "steps" and dataset is not None
+              and "conductance_steps_S" in dataset and (folder / "params.toml").is_file())
+    if not ks and not stored:
         raise InputFileError(f"{folder}: no contact histories (contacts/run-K.npz) to "
                              "re-solve at finer times")
     grid = None
     curves = []
     params = None
+    if stored:
+        # the experiment sampled G at every etch step: its curves, without a re-solve
+        params = load_params(folder / "params.toml")
+        grid = np.asarray(dataset["t_step"].values, dtype=float)
+        curves = list(params.bias_voltage * np.asarray(dataset["conductance_steps_S"].values,
+                                                       dtype=float))
+        ks = []
     for k in ks:
         try:
             run, params, rng = open_result_run(folder, k)
@@ -370,10 +390,11 @@ def _resolved(folder: Path, summary, dataset, times, *, band: str, band_k: float
         low, high = np.percentile(currents, [10.0, 90.0], axis=0)
         label = "10-90 % of runs"
     what = "every etch step" if isinstance(times, str) else "the given times"
+    how = "sampled" if stored else "re-solved"
     return ModelCurve.from_summary(
         {"t": grid, "current_mean_A": mean, "current_std_A": std}, low_A=low, high_A=high,
         band_k=band_k, runs=n, v0=params.v0, bias_voltage=params.bias_voltage,
-        source=f"{folder} ({n} runs re-solved at {what}, {grid.size} etch times)",
+        source=f"{folder} ({n} runs {how} at {what}, {grid.size} etch times)",
         band_label=label, rows=params.rows, cols=params.cols, etch_rate=params.etch_rate)
 
 
@@ -488,6 +509,11 @@ class ScaledModel:
     time_scale_s: float
     time_offset_s: float = 0.0
     current_scale: float = 1.0
+
+    def __repr__(self) -> str:
+        """One line: the three scales."""
+        return (f"ScaledModel(tau = {self.time_scale_s:.4g} s, t0 = {self.time_offset_s:.4g} s, "
+                f"a = {self.current_scale:.4g})")
 
     def __post_init__(self):
         for name in ("time_scale_s", "time_offset_s", "current_scale"):
