@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import condperc as cp
+import condperc.cli.netlist
 from condperc.circuit import (
     conductance_history,
     layout_decks,
@@ -214,7 +215,7 @@ def test_exported_decks_give_the_measurement(layout, size):
 def test_netlist_cli_writes_one_deck_per_configuration(tmp_path, capsys, monkeypatch):
     hist = uniform_bond_history(6, 6, rng=4, t_scale=13.0)
     p = params("van_der_pauw", 6, 6)
-    monkeypatch.setattr(cp.mechanics, "load_run", lambda path: _WithParams(hist, p))
+    monkeypatch.setattr(condperc.cli.netlist, "load_run", lambda path: _WithParams(hist, p))
     assert main(["netlist", "run.nc", "--t", "10", "-o", str(tmp_path / "vdp.cir")]) == 0
     assert "van_der_pauw deck" in capsys.readouterr().out
     assert sorted(x.name for x in tmp_path.iterdir()) == ["vdp_AB.cir", "vdp_BC.cir"]
