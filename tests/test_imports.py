@@ -10,9 +10,13 @@ an import of a module of another subpackage is an edge to that subpackage's
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+
+#: A command-line flag in a message: ``--out``, ``--max-memory``.
+FLAG = re.compile(r"(?<![\w-])--[a-z][a-z-]+")
 PACKAGE = ROOT / "condperc"
 
 #: Third-party modules that a library function may import inside its body,
@@ -177,3 +181,29 @@ def test_functions_import_only_optional_or_heavy_modules():
             if not allowed or "#" not in text:
                 bad.append(f"{module}: {text.splitlines()[-1].strip()}")
     assert bad == []
+
+
+def test_library_errors_and_log_lines_never_name_a_command_line_flag():
+    # the library names its arguments (out, force=True); condperc.cli.main.as_flags
+    # turns them into flags at the command line
+    found = []
+    for module, (path, _) in MODULES.items():
+        if not _library(module):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                where = node.exc
+            elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                  and node.func.attr in ("warning", "warn", "info", "error")):
+                where = node
+            else:
+                continue
+            for const in ast.walk(where):
+                if (isinstance(const, ast.Constant) and isinstance(const.value, str)
+                        and FLAG.search(const.value)):
+                    found.append(f"{module}:{node.lineno}: {FLAG.findall(const.value)}")
+    assert found == []
+
+
+def test_the_flag_check_sees_a_flag():
+    assert FLAG.findall("choose another --out folder; x--y stays") == ["--out"]
