@@ -31,6 +31,7 @@ from ._deprecation import warn_deprecated
 from ._errors import InputFileError, ParameterError
 from ._params import Params, load_params, params_from_dict
 from ._seeds import circuit_seed, run_seeds
+from .circuit import etch_steps
 from .mechanics import load_run
 from .units import format_si
 
@@ -65,6 +66,19 @@ VARIABLES = {
     "conductance_S": ("S", "conductance between the electrodes"),
     "current_A": ("A", "current at the bias voltage, I = V G"),
 }
+
+#: Per-run variables at every etch step: dims (run, t_step), the steps of
+#: :func:`step_grid`.
+STEP_VARIABLES = {
+    "conductance_steps_S": ("S", "conductance between the electrodes at every etch step dt "
+                                 "and snapshot"),
+}
+
+
+def step_grid(params: Params, times: np.ndarray) -> np.ndarray:
+    """Every etch step ``dt`` up to the last snapshot, and the snapshots: coordinate t_step."""
+    return etch_steps(params.dt, times)
+
 
 #: Per-run, per-time, per-size-bin variables: dims (run, t, size_bin).
 SIZE_VARIABLES = {
