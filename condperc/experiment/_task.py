@@ -77,8 +77,8 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     >>> import condperc as cp
     >>> rec = cp.experiment.run_one(cp.preset("paper", rows=4, cols=4, t_max=2),
     ...                             k=0, rng=1, times=[1, 2])
-    >>> sorted(rec.values)[:3], rec.values["spans"].shape
-    (['conductance_S', 'current_A', 'largest'], (2,))
+    >>> rec.k, rec.values["spans"].shape, rec.values["conductance_S"].shape
+    (0, (2,), (2,))
     """
     if args:
         if len(args) > len(_OLD_POSITIONAL):
