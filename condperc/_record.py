@@ -256,8 +256,8 @@ class ExperimentResult:
     >>> res = cp.run_experiment(cp.preset("paper", rows=4, cols=4, t_max=2), runs=2, rng=1)
     >>> res
     ExperimentResult(2 runs of 4x4 rigid, t = 1..2, rng 1, P_span(2) = 0.00, mean G = 0 S)
-    >>> res.to_dataframe().index.names
-    FrozenList(['run', 't'])
+    >>> list(res.to_dataframe().index.names)
+    ['run', 't']
     """
 
     params: Params
