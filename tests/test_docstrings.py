@@ -24,10 +24,10 @@ PUBLIC = ("condperc", "condperc.mechanics", "condperc.percolation", "condperc.ci
           "condperc.physics", "condperc.conduction", "condperc.units", "condperc.audit",
           "condperc.study", "condperc.validation")
 
-#: Where the docstrings of some exports are written by another branch of issue 19.
+#: Packages whose exports' docstrings are completed on their own branches.
 OWNED_ELSEWHERE = {
-    "condperc.circuit": "circuit docstrings: the circuit part of issue 19, branch circuit",
-    "condperc.mechanics": "mechanics docstrings: the coordinator's branch",
+    "condperc.circuit": "circuit docstrings: completed on the circuit branch",
+    "condperc.mechanics": "mechanics docstrings: completed on the mechanics branch",
 }
 
 def _exports():
