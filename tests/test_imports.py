@@ -22,15 +22,14 @@ PACKAGE = ROOT / "condperc"
 #: Third-party modules that a library function may import inside its body,
 #: because they are optional (``condperc[spice]``, ``[distributed]``, ``[fast]``,
 #: ``[cholmod]``) or heavy enough that ``import condperc`` should not load them.
-LAZY_ALLOWED = ("PySpice", "dask", "distributed", "pyamg", "sksparse", "matplotlib", "cycler",
-                "PIL", "pint", "pandas", "xarray", "fcntl", "scipy.optimize", "scipy.stats",
-                "scipy.interpolate", "scipy.integrate", "scipy.special", "scipy.linalg")
+LAZY_ALLOWED = ("PySpice", "dask", "distributed", "pyamg", "sksparse", "qdldl", "matplotlib",
+                "cycler", "PIL", "pint", "pandas", "xarray", "fcntl", "scipy.optimize",
+                "scipy.stats", "scipy.interpolate", "scipy.integrate", "scipy.special",
+                "scipy.linalg")
 
-#: Packages not yet held to the function-local rule (their own branches move
-#: the imports): the circuit (scipy, tqdm and condperc modules inside
-#: functions) and the mechanics (scipy, tqdm).
+#: Packages not yet held to the function-local rule (their own branch moves
+#: the imports): the mechanics (scipy and tqdm inside functions).
 OWNED_ELSEWHERE = {
-    "condperc.circuit": "the circuit branch",
     "condperc.mechanics": "the mechanics branch",
 }
 
