@@ -365,3 +365,13 @@ def test_run_one_takes_keywords_and_warns_for_the_old_positional_form():
         np.testing.assert_array_equal(aliased.values[name], new.values[name])
     with pytest.raises(cp.ParameterError, match="k: must be a non-negative run index"):
         cp.experiment.run_one(params, rng=1, times=[2.0])
+
+
+def test_library_calls_are_silent_and_draw_nothing_by_default(tmp_path, capfd):
+    # progress=False and figures=False unless asked (the CLI asks for both)
+    params = PARAMS.replace(t_max=2.0)
+    cp.run_experiment(params, runs=1, rng=1, out=tmp_path / "out")
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+    assert list((tmp_path / "out" / "figures").iterdir()) == []
+    assert (tmp_path / "out" / "summary.csv").is_file()
