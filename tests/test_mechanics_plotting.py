@@ -11,7 +11,7 @@ import pytest
 
 import condperc as cp
 from condperc.plotting import plot_array, plot_snapshots
-from condperc.plotting._array import LARGEST
+from condperc.plotting._array import LARGEST, SPANNING
 
 
 @pytest.fixture(scope="module")
@@ -26,14 +26,19 @@ def test_plot_array_draws_every_tip_and_contact(run):
     # tips drawn at their displaced positions, in nm
     np.testing.assert_allclose(circles.get_offsets(), run.tip_positions(13) * 1e9)
     assert len(segments.get_segments()) == run.contacts.count_at(13)
-    # nothing spans this rigid array: the largest cluster is coloured, as many
-    # orange circles as its size
-    g = run.graph(13)
+    # the spanning clusters are coloured blue if there are any, else the largest
+    # cluster orange: as many coloured circles as those clusters hold wires
+    # (spanning: a cluster with a wire in the first and one in the last column)
     import networkx as nx
-    biggest = max(len(c) for c in nx.connected_components(g))
-    orange = np.all(np.isclose(circles.get_facecolors()[:, :3],
-                               matplotlib.colors.to_rgb(LARGEST)), axis=1)
-    assert orange.sum() == biggest
+
+    cols = run.params.cols
+    clusters = list(nx.connected_components(run.graph(13)))
+    spanning = [c for c in clusters if {w % cols for w in c} >= {0, cols - 1}]
+    expect, colour = ((sum(map(len, spanning)), SPANNING) if spanning
+                      else (max(map(len, clusters)), LARGEST))
+    coloured = np.all(np.isclose(circles.get_facecolors()[:, :3],
+                                 matplotlib.colors.to_rgb(colour)), axis=1)
+    assert coloured.sum() == expect > 1
 
 
 def test_plot_snapshots_one_panel_per_time(run, tmp_path):
