@@ -24,9 +24,9 @@ PUBLIC = ("condperc", "condperc.mechanics", "condperc.percolation", "condperc.ci
           "condperc.physics", "condperc.conduction", "condperc.units", "condperc.audit",
           "condperc.study", "condperc.validation")
 
-#: Where the docstrings of some exports are written by another branch of issue 19.
+#: Packages whose exports' docstrings are completed on their own branches.
 OWNED_ELSEWHERE = {
-    "condperc.mechanics": "mechanics docstrings: the coordinator's branch",
+    "condperc.mechanics": "mechanics docstrings: completed on the mechanics branch",
 }
 
 def _exports():
