@@ -344,3 +344,21 @@ def test_conductance_exponent_refuses_bad_input():
         conductance_exponent([8], 10)
     with pytest.raises(condperc.CondpercError, match="samples"):
         conductance_exponent([8, 16], 1)
+
+
+def test_the_solver_kernels_are_loaded_at_import():
+    # a new process's first solve runs no numba compilation or cache load: importing
+    # condperc.circuit has run every kernel once (CONDPERC_JIT_WARMUP=0 skips it)
+    import os
+    import subprocess
+    import sys
+
+    code = ("import condperc.circuit._reduce as r, condperc.circuit._kirchhoff as k, "
+            "condperc.circuit._solution as s\n"
+            "print(all(f.signatures for f in (r._merge_sorted, r._csr, r._block_of_virtual_edge, "
+            "r._reduce_sequential, r._undo, k._assemble, s._branch_currents)))")
+    for flag, expected in (("1", "True"), ("0", "False")):
+        env = {**os.environ, "CONDPERC_JIT_WARMUP": flag}
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             env=env, check=True)
+        assert out.stdout.strip() == expected
