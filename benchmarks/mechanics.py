@@ -37,7 +37,7 @@ import networkx as nx
 import numpy as np
 
 import condperc as cp
-from condperc.mechanics import _model, _relax
+from condperc.mechanics import MechanicsOptions
 
 _BINS = ((1, 1), (2, 2), (3, 3), (4, 4), (5, 8), (9, 16), (17, 64), (65, 10**9))
 
@@ -66,12 +66,12 @@ def _report(preset: str, size: int, seed: int, zipping: bool = True) -> None:
         print(f"{t:4g} {p:6.3f} {sizes.max():7d} {spans!s:>5}  {hist}")
 
 
-#: Module settings of each alternative method (see :func:`_one`).
+#: The solver options of each alternative method (see :func:`_one`).
 _MODES = {
-    "default": {},
-    "lu": {(_relax, "DIRECT_MAX"): 10**9, (_relax, "DENSE_MAX"): 0},
-    "views": {(_relax, "EXTRACT_MIN"): 10**12, (_relax, "MEMBER_LISTS_MIN"): 10**12,
-              (_model, "ADJACENCY_MIN"): 10**12},
+    "default": MechanicsOptions(),
+    "lu": MechanicsOptions(welded_direct_max=10**9, welded_dense_max=0),
+    "views": MechanicsOptions(extract_min=10**12, member_lists_min=10**12,
+                              adjacency_min=10**12),
 }
 
 
@@ -86,17 +86,9 @@ def _one(size: int, seed: int, mode: str = "default", resolution: float = 0.0,
     """
     params = cp.preset("paper", rows=size, cols=size, contact_time_resolution=resolution,
                        contact_model=model)
-    knobs = _MODES[mode]
-    saved = {key: getattr(*key) for key in knobs}
-    for (mod, name), value in knobs.items():
-        setattr(mod, name, value)
-    try:
-        t0 = time.perf_counter()
-        run = cp.simulate_etch(params, rng=seed)
-        wall = time.perf_counter() - t0
-    finally:
-        for (mod, name), value in saved.items():
-            setattr(mod, name, value)
+    t0 = time.perf_counter()
+    run = cp.simulate_etch(params, rng=seed, options=_MODES[mode])
+    wall = time.perf_counter() - t0
     steps = round(params.t_max / params.dt)
     return wall, steps, int(run.iterations.sum()), len(run.contacts)
 
@@ -137,7 +129,8 @@ def main(argv=None) -> int:
                 lu_wall = _one(size, seed, "lu")[0]
                 lu = f"{lu_wall:9.2f} {lu_wall / wall:6.2f}"
             views = ""
-            if _relax.EXTRACT_MIN <= size * size and size <= args.compare_views_up_to:
+            if (MechanicsOptions().extract_min <= size * size
+                    and size <= args.compare_views_up_to):
                 views_wall = _one(size, seed, "views")[0]
                 views = f" {views_wall:8.2f} {views_wall / wall:11.2f}"
             if args.timed:

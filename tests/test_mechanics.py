@@ -16,13 +16,13 @@ from _geometry import all_gaps
 
 import condperc as cp
 from condperc import physics
-from condperc.mechanics import _relax
+from condperc.mechanics import MechanicsOptions
 
 PAPER = cp.preset("paper", contact_model="welded")
 #: Stated tolerance on gaps: no gap below the contact distance by more than
 #: this, and every contact at the contact distance within it (metres).
-#: It is _relax.CONTACT_EPS (1e-4 wall gaps = 0.001 nm), far below 0.05 nm.
-GAP_TOL = _relax.CONTACT_EPS * PAPER.wall_gap
+#: It is MechanicsOptions.contact_eps (1e-4 wall gaps = 0.001 nm), far below 0.05 nm.
+GAP_TOL = MechanicsOptions().contact_eps * PAPER.wall_gap
 
 
 def _pair(params: cp.Params, dt: float = 0.001) -> cp.Params:
@@ -65,15 +65,12 @@ def test_pair_snap_timed_within_a_coarse_step(material):
     assert coarse.contacts.t_on[0] == pytest.approx(1.05, abs=1e-12)
 
 
-def test_snap_timing_falls_back_to_the_step_when_probes_do_not_converge(monkeypatch):
+def test_snap_timing_falls_back_to_the_step_when_probes_do_not_converge():
     # every bisection probe exhausts its budget (as just past a fold): each counts
     # as "snapped by then", and the snap stays at the converged state of the step
-    from condperc.mechanics import _run
-
-    monkeypatch.setattr(_run, "MIDPOINT_ITERATIONS", 1)
-    monkeypatch.setattr(_run, "ITERATIONS_PER_WIRE", 0)
+    options = MechanicsOptions(midpoint_iterations=1, iterations_per_wire=0)
     params = _pair(PAPER, dt=0.05).replace(contact_time_resolution=1e-6)
-    run = cp.simulate_etch(params, rng=0, times=[1.05])
+    run = cp.simulate_etch(params, rng=0, times=[1.05], options=options)
     assert len(run.contacts) == 1 and run.converged.all()
     assert run.contacts.t_on[0] == pytest.approx(1.05, abs=1e-12)
     gap = all_gaps(run, 1.05)[0, 1]
@@ -176,15 +173,13 @@ def test_elastica_agrees_with_linear_for_small_loads():
                                         "periodic-parts", "rigid-timed"])
 def array_run(request):
     """10 x 10 runs; "-parts": every snap relaxed on a cut-out model of its region,
-    the method of arrays of 4096 wires and more (_relax.EXTRACT_MIN); "-timed":
-    each snap timed within its etch step to 1e-3 (contact_time_resolution)."""
+    the method of arrays of 4096 wires and more (MechanicsOptions.extract_min);
+    "-timed": each snap timed within its etch step to 1e-3 (contact_time_resolution)."""
     boundary, _, variant = request.param.partition("-")
     params = PAPER.replace(rows=10, cols=10, boundary=boundary,
                            contact_time_resolution=1e-3 if variant == "timed" else 0.0)
-    with pytest.MonkeyPatch.context() as mp:
-        if variant == "parts":
-            mp.setattr(_relax, "EXTRACT_MIN", 0)
-        return cp.simulate_etch(params, rng=11)
+    options = MechanicsOptions(extract_min=0) if variant == "parts" else None
+    return cp.simulate_etch(params, rng=11, options=options)
 
 
 def test_snapshot_invariants(array_run):
@@ -330,11 +325,25 @@ def test_bad_input_is_one_clear_error():
         PAPER.replace(relax_tolerance=0.0)
 
 
-def test_non_convergence_is_reported(monkeypatch):
-    monkeypatch.setattr(_relax, "MAX_ITERATIONS", 1)
-    monkeypatch.setattr(_relax, "ITERATIONS_PER_WIRE", 0)
+def test_non_convergence_is_reported():
+    options = MechanicsOptions(max_iterations=1, iterations_per_wire=0)
     with pytest.raises(cp.ConvergenceError, match="etch time"):
-        cp.simulate_etch(PAPER.replace(rows=4, cols=4, boundary="free", t_max=2.0))
+        cp.simulate_etch(PAPER.replace(rows=4, cols=4, boundary="free", t_max=2.0),
+                         options=options)
+
+
+def test_options_are_checked():
+    with pytest.raises(cp.ParameterError, match="options"):
+        cp.simulate_etch(PAPER.replace(rows=3, cols=3), options={"sliding_trust": 0.1})
+    with pytest.raises(cp.ParameterError, match="welded_trust"):
+        MechanicsOptions(welded_trust=0.0)
+    with pytest.raises(cp.ParameterError, match="local_max"):
+        MechanicsOptions(local_max=1.5)
+    with pytest.raises(cp.ParameterError, match="max_iterations"):
+        MechanicsOptions(max_iterations=2.5)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        MechanicsOptions().kick = 1.0  # frozen: change a field with replace
+    assert repr(MechanicsOptions()) == "MechanicsOptions()"
 
 
 def test_zipping_closes_a_two_by_two_bundle():

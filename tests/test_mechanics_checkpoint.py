@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import condperc as cp
-from condperc.mechanics import _model, _relax, _run
+from condperc.mechanics import MechanicsOptions, _run
 
 PARAMS = cp.preset("paper", rows=10, cols=10, t_max=9.0)
 
@@ -39,23 +39,24 @@ def _same(a: cp.EtchRun, b: cp.EtchRun) -> None:
 
 @pytest.mark.parametrize("large", [False, True])  # label scans / member lists and parts
 def test_resumed_etch_is_bit_identical(tmp_path, monkeypatch, large):
-    if large:  # the bookkeeping of arrays of 4096 wires and more, on 10 x 10
-        monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
-        monkeypatch.setattr(_relax, "MEMBER_LISTS_MIN", 0)
-        monkeypatch.setattr(_model, "ADJACENCY_MIN", 0)
-    whole = cp.simulate_etch(PARAMS, rng=4)
+    # large: the bookkeeping of arrays of 4096 wires and more, on 10 x 10
+    options = (MechanicsOptions(extract_min=0, member_lists_min=0, adjacency_min=0)
+               if large else None)
+    whole = cp.simulate_etch(PARAMS, rng=4, options=options)
     path = tmp_path / "etch.ckpt.npz"
     with monkeypatch.context() as mp:
         # stop in the middle of the clumping (t = 6.5: steps 130 of 180)
         _interrupt_after(mp, 130)
         with pytest.raises(Interrupted):
-            cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=0.0)
+            cp.simulate_etch(PARAMS, rng=4, options=options, checkpoint=path,
+                             checkpoint_interval=0.0)
     assert path.exists()
     with np.load(path, allow_pickle=False) as z:
         assert int(z["done"]) == 130 and len(z["contact_i"]) > 0
     original, calls = _run._advance, []
     monkeypatch.setattr(_run, "_advance", lambda *a, **k: calls.append(1) or original(*a, **k))
-    resumed = cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=0.0)
+    resumed = cp.simulate_etch(PARAMS, rng=4, options=options, checkpoint=path,
+                               checkpoint_interval=0.0)
     assert len(calls) == 180 - 130  # it went on from the checkpoint
     _same(whole, resumed)
     assert not path.exists()  # removed once the etch is complete
@@ -73,6 +74,9 @@ def test_a_checkpoint_of_another_etch_is_refused(tmp_path, monkeypatch):
         cp.simulate_etch(PARAMS, rng=5, checkpoint=path)  # other length factors
     with pytest.raises(cp.CondpercError, match="another etch"):
         cp.simulate_etch(PARAMS.replace(hamaker=2e-20), rng=4, checkpoint=path)
+    with pytest.raises(cp.CondpercError, match="another etch"):  # other solver options
+        cp.simulate_etch(PARAMS, rng=4, checkpoint=path,
+                         options=MechanicsOptions(sliding_trust=0.25))
     assert path.read_bytes() == before  # left as it was
     path.write_bytes(b"not a zip")
     with pytest.raises(cp.CondpercError, match="not a readable etch checkpoint"):

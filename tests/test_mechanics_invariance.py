@@ -18,28 +18,31 @@ import numpy as np
 import pytest
 
 import condperc as cp
-from condperc.mechanics import _model, _relax, _sliding
+from condperc.mechanics import MechanicsOptions
 
 #: Paired seeds per model: the sliding model's cascades vary more from seed to
 #: seed (its standard errors of S at t = 8 are twice the welded model's).
 SEEDS = {"welded": range(6), "sliding": range(20)}
 TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
-#: The relaxation of each contact model and its trust radius.
-SOLVER = {"welded": _relax, "sliding": _sliding}
 
 
-def _stats(params, monkeypatch=None, trust=None, parts=False, since=TIMES[0]):
+def _stats(params, trust=None, parts=False, since=TIMES[0]):
+    """p and S at each of TIMES from ``since`` on, one row per seed.
+
+    ``trust``: the trust radius of the contact model times this;
+    ``parts``: every snap relaxed on a model of its region alone.
+    """
+    options = MechanicsOptions()
     if trust is not None:
-        module = SOLVER[params.contact_model]
-        monkeypatch.setattr(module, "TRUST", trust * module.TRUST)
+        name = f"{params.contact_model}_trust"
+        options = options.replace(**{name: trust * getattr(options, name)})
     if parts:
-        monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
-        monkeypatch.setattr(_model, "ADJACENCY_MIN", 0)
+        options = options.replace(extract_min=0, adjacency_min=0)
     bonds = 2 * BASE.rows * (BASE.cols - 1)
     out = []
     for seed in SEEDS[params.contact_model]:
-        run = cp.simulate_etch(params, rng=seed, times=TIMES)
+        run = cp.simulate_etch(params, rng=seed, times=TIMES, options=options)
         row = []
         for t in TIMES:
             if t < since:
@@ -76,14 +79,14 @@ def test_half_the_etch_step(reference):
 
 
 @pytest.mark.slow
-def test_half_the_trust_radius(reference, monkeypatch):
+def test_half_the_trust_radius(reference):
     params, stats = reference
     # the sliding model's onset cascade (t = 5, where most wires pair up within
     # one etch step) depends on the path of the damped flow: with half the trust
     # radius p(5) is 0.151 against 0.202 and S(5) 1.30 against 1.45 (20 paired
     # seeds, 3.1 and 3.4 standard errors); from t = 6 on the statistics agree
     since = 6.0 if params.contact_model == "sliding" else TIMES[0]
-    _assert_same(_from(stats, since), _stats(params, monkeypatch, trust=0.5, since=since))
+    _assert_same(_from(stats, since), _stats(params, trust=0.5, since=since))
 
 
 def test_tighter_force_tolerance(reference):
@@ -91,10 +94,10 @@ def test_tighter_force_tolerance(reference):
     _assert_same(stats, _stats(params.replace(relax_tolerance=params.relax_tolerance / 100)))
 
 
-def test_snaps_relaxed_on_cut_out_regions(monkeypatch):
+def test_snaps_relaxed_on_cut_out_regions():
     # the welded model's method for large arrays (the sliding model localises in place)
     params = BASE.replace(contact_model="welded")
-    _assert_same(_stats(params), _stats(params, monkeypatch, parts=True))
+    _assert_same(_stats(params), _stats(params, parts=True))
 
 
 def test_snaps_timed_within_the_etch_step(reference):

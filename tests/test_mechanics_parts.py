@@ -14,7 +14,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import condperc as cp
-from condperc.mechanics import _model, _relax
+from condperc.mechanics import MechanicsOptions, _relax
 from condperc.mechanics._kernels import select_pairs
 from condperc.mechanics._model import ArrayModel
 
@@ -31,7 +31,7 @@ def _model_with_list(rows, cols, seed, boundary="rigid"):
 @pytest.mark.parametrize("boundary", ["rigid", "periodic"])
 def test_pairs_touching_by_adjacency_equals_one_pass_selection(monkeypatch, boundary):
     model, rng = _model_with_list(70, 60, 3, boundary)
-    assert model.n >= _model.ADJACENCY_MIN
+    assert model.n >= MechanicsOptions().adjacency_min
     for size in (1, 7, 100, 2000):
         wires = np.sort(rng.choice(model.n, size, replace=False))
         mask = np.zeros(model.n, bool)
@@ -49,10 +49,10 @@ def test_pairs_touching_by_adjacency_equals_one_pass_selection(monkeypatch, boun
                                   np.union1d(w, np.r_[model.pi[k], model.pj[k]]))
 
 
-@pytest.mark.parametrize("n", [300, 5000])  # label scans, member lists (MEMBER_LISTS_MIN)
+@pytest.mark.parametrize("n", [300, 5000])  # label scans, member lists (member_lists_min)
 def test_bundle_members_follow_the_unions(n):
     rng = np.random.default_rng(5)
-    assert (n >= _relax.MEMBER_LISTS_MIN) == (_relax.Bundles(np.zeros(n, bool))._members
+    assert (n >= MechanicsOptions().member_lists_min) == (_relax.Bundles(np.zeros(n, bool))._members
                                               is not None)
     fixed = rng.random(n) < 0.05
     b = _relax.Bundles(fixed)
@@ -68,7 +68,7 @@ def test_bundle_members_follow_the_unions(n):
         assert b.label[r] == r  # a root belongs to its own bundle
 
 
-@pytest.mark.parametrize("n", [300, 5000])  # label scans, member lists (MEMBER_LISTS_MIN)
+@pytest.mark.parametrize("n", [300, 5000])  # label scans, member lists (member_lists_min)
 def test_bundles_and_contacts_return_to_a_saved_state(n):
     # the time refinement (_run._advance) goes back to an earlier state
     rng = np.random.default_rng(9)
@@ -103,12 +103,12 @@ def test_bundles_and_contacts_return_to_a_saved_state(n):
 
 
 @pytest.mark.parametrize("lists", [False, True])
-def test_part_bundles_restrict_the_array_bundles(monkeypatch, lists):
-    if lists:
-        monkeypatch.setattr(_relax, "MEMBER_LISTS_MIN", 0)
+def test_part_bundles_restrict_the_array_bundles(lists):
+    options = MechanicsOptions(member_lists_min=0 if lists else 10**9)
     label = np.array([7, 3, 7, 9, 3, 7])
     fixed = np.array([False, False, False, True, False, True])
-    b = _relax._part_bundles(fixed, label)
+    b = _relax._part_bundles(fixed, label, options)
+    assert (b._members is not None) == lists
     for r in np.unique(b.label):
         np.testing.assert_array_equal(np.sort(b.members(r)), np.flatnonzero(b.label == r))
     groups = {tuple(np.flatnonzero(b.label == r)) for r in np.unique(b.label)}
@@ -135,7 +135,7 @@ def test_subset_keeps_units_and_freezes_the_halo():
 
 def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
     params = cp.preset("paper", contact_model="welded", rows=64, cols=64, t_max=5.5)
-    assert params.n_wires >= _relax.EXTRACT_MIN
+    assert params.n_wires >= MechanicsOptions().extract_min
     calls = []
     original = _relax._relax_part
 
@@ -153,7 +153,7 @@ def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
         pairs = cKDTree(x).query_pairs(2 * params.radius + params.wall_gap,
                                        output_type="ndarray")
         gaps = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - 2 * params.radius
-        tol = _relax.CONTACT_EPS * params.wall_gap
+        tol = MechanicsOptions().contact_eps * params.wall_gap
         assert gaps.min() >= params.contact_distance - tol
         e = run.edges(t)
         ge = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - 2 * params.radius
@@ -164,9 +164,7 @@ def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch
     # Found at 1000 x 1000 (t = 10.45): one part of 332 wires, its halo
     # frozen, did not reach the tolerance within its budget and stopped the
     # etch.  Now the state it reached is kept and the whole array goes on.
-    monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
-    monkeypatch.setattr(_relax, "PART_ITERATIONS", 1)
-    monkeypatch.setattr(_relax, "ITERATIONS_PER_WIRE", 0)
+    options = MechanicsOptions(extract_min=0, part_iterations=1, iterations_per_wire=0)
     failed = []
     original = _relax._relax_part
 
@@ -179,7 +177,7 @@ def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch
 
     monkeypatch.setattr(_relax, "_relax_part", spy)
     params = cp.preset("paper", contact_model="welded", rows=10, cols=10, t_max=8.0)
-    run = cp.simulate_etch(params, rng=3)
+    run = cp.simulate_etch(params, rng=3, options=options)
     assert failed, "no part ran out of iterations"
     # the array clumps regardless: p(8) is about 0.45 in 10 x 10 paper-preset
     # arrays (test_mechanics_invariance: p(8) > 0.3), i.e. 80 of 180 bonds
@@ -188,7 +186,7 @@ def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch
         x = run.tip_positions(t)
         d = np.linalg.norm(x[:, None] - x[None], axis=-1) - 2 * params.radius
         np.fill_diagonal(d, np.inf)
-        assert d.min() >= params.contact_distance - _relax.CONTACT_EPS * params.wall_gap
+        assert d.min() >= params.contact_distance - options.contact_eps * params.wall_gap
         unit = (cp.physics.cantilever_stiffness(params.v0 * t * run.length_factors.max(),
                                                 params.radius, params.youngs_modulus)
                 * params.wall_gap)
@@ -199,7 +197,6 @@ def test_a_failed_part_leaves_the_other_regions_to_parts(monkeypatch):
     # At 1000 x 1000 (t = 11.3) two failed parts used to switch every other
     # region of the relaxation to whole-array views (8-20 minutes per step).
     # Now only the failed regions are: parts elsewhere go on in the same step.
-    monkeypatch.setattr(_relax, "EXTRACT_MIN", 0)
     original = _relax._relax_part
     attempts = {}  # etch time -> "F" (failed) / "." (relaxed), in order
     bad = {26, 33, 100, 117}  # four wires apart in a 12 x 12 array
@@ -212,7 +209,8 @@ def test_a_failed_part_leaves_the_other_regions_to_parts(monkeypatch):
         return original(model, u, bundles, t, contacts, rng, tol, region, info)
 
     monkeypatch.setattr(_relax, "_relax_part", flaky)
-    run = cp.simulate_etch(cp.preset("paper", contact_model="welded", rows=12, cols=12, t_max=8.0), rng=3)
+    run = cp.simulate_etch(cp.preset("paper", contact_model="welded", rows=12, cols=12,
+                                     t_max=8.0), rng=3, options=MechanicsOptions(extract_min=0))
     assert run.converged.all() and len(run.contacts) > 50
     # some step (one relaxation) cut out a part after two had failed
     assert any(len(a.split("F", 2)) == 3 and a.split("F", 2)[2] for a in attempts.values()), \

@@ -1,5 +1,6 @@
 """Regressions found by running the pipeline: each one a seed that once failed."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -7,6 +8,9 @@ import pytest
 
 import condperc as cp
 from condperc.experiment._seeds import root_seed_sequence, run_seeds
+from condperc.mechanics import MechanicsOptions, _relax
+from condperc.mechanics._model import ArrayModel
+from condperc.mechanics._relax import ContactLog, _part_bundles, relax
 
 
 def test_localised_relaxation_with_every_bundle_fixed():
@@ -25,10 +29,6 @@ def test_regions_already_at_equilibrium_do_not_stall_the_relaxation(monkeypatch)
     # three wires of the fixed ring) used to be chosen again and again until
     # the iteration budget ran out.  Now such a batch marks the relaxation
     # stalled and the next damped step is taken on the whole array.
-    import numpy as np
-
-    from condperc.mechanics import _relax
-
     chosen = []
 
     def quiet_region(model, dw, dmax):
@@ -36,10 +36,9 @@ def test_regions_already_at_equilibrium_do_not_stall_the_relaxation(monkeypatch)
         return np.array([0, 1, 2])  # corner of the rigid ring: nothing to relax
 
     monkeypatch.setattr(_relax, "_region", quiet_region)
-    monkeypatch.setattr(_relax, "MAX_ITERATIONS", 400)
-    monkeypatch.setattr(_relax, "ITERATIONS_PER_WIRE", 0)
+    options = MechanicsOptions(max_iterations=400, iterations_per_wire=0)
     params = cp.preset("paper", contact_model="welded", rows=10, cols=10, t_max=7.0)
-    run = cp.simulate_etch(params, rng=4)
+    run = cp.simulate_etch(params, rng=4, options=options)
     assert chosen, "no damped step chose a region"
     assert run.converged.all() and len(run.contacts) > 20  # p(7) ~ 0.4 (README)
 
@@ -59,11 +58,6 @@ def test_newton_steps_below_the_energy_noise_are_taken(tag):
     # that nearly cancel), so the Armijo test refused every trial, 40
     # halvings per iteration.  Now such a step is taken; both reach the
     # tolerance in a few iterations, at residuals of ~1e-11.
-    import json
-
-    from condperc.mechanics._model import ArrayModel
-    from condperc.mechanics._relax import ContactLog, _part_bundles, relax
-
     params = cp.preset("paper", contact_model="welded", rows=1000, cols=1000)
     s = np.random.default_rng(1).uniform(1.0 - params.length_spread, 1.0, params.n_wires)
     with np.load(STALLED_PARTS, allow_pickle=False) as z:

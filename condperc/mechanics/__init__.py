@@ -20,6 +20,9 @@ Public functions and classes
         length factors and per-snapshot diagnostics.
     :func:`load_run`
         Read a run written by :meth:`EtchRun.save` (npz, no pickle).
+    :class:`MechanicsOptions`
+        The solver's knobs (trust radii, tolerances, iteration budgets,
+        size thresholds), passed as ``simulate_etch(..., options=...)``.
 
 Private modules
     ``_model``
@@ -31,10 +34,13 @@ Private modules
     ``_sliding``
         The sliding relaxation: one unknown per tip, contacts as
         augmented-Lagrangian constraints, damped Newton, contact events.
+    ``_options``
+        :class:`MechanicsOptions`.
     ``_run``
         The etch loop, :class:`EtchRun` and its file format.
 """
 
+from ._options import MechanicsOptions
 from ._run import EtchRun, load_run, simulate_etch
 
-__all__ = ["EtchRun", "load_run", "simulate_etch"]
+__all__ = ["EtchRun", "MechanicsOptions", "load_run", "simulate_etch"]

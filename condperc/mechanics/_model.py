@@ -34,6 +34,7 @@ from ._kernels import (
     select_pairs,
     touching_pairs,
 )
+from ._options import MechanicsOptions, resolve_options
 
 __all__ = ["ArrayModel"]
 
@@ -42,17 +43,6 @@ __all__ = ["ArrayModel"]
 #: switching window for the default cut-off (25 nm = 2.5 g0).
 SWITCH_FRACTION = 0.2
 
-#: Verlet skin of the neighbour list, in units of g0: the list holds pairs
-#: within cut-off + skin and is rebuilt once any tip has moved skin/2.  A
-#: wide skin (2 g0: the list then also holds the diagonal neighbours) makes
-#: rebuilds rare during cascades, when the relaxation is local and an O(N)
-#: rebuild would dominate its cost.
-SKIN = 2.0
-
-#: Arrays of at least this many wires find the pairs touching a set of wires
-#: through a per-wire adjacency of the neighbour list (cost proportional to
-#: the set) instead of one pass over every pair; the result is the same.
-ADJACENCY_MIN = 4096
 
 
 class _Elastica:
@@ -64,6 +54,7 @@ class _Elastica:
     """
 
     def __init__(self):
+        # scipy.interpolate is slow to import and only the elastica needs it
         from scipy.interpolate import PchipInterpolator
 
         _, dmax = 0.0, float(physics.elastica_deflection(physics._ALPHA_MAX))
@@ -83,10 +74,24 @@ class ArrayModel:
     params : Params
     length_factors : ndarray (N,)
         ``s_k``; wire k is exposed by ``v0 t s_k``.
+    options : MechanicsOptions, optional
+        The solver's knobs (default :data:`._options.DEFAULT_OPTIONS`); the
+        relaxations read them from the model (``model.options``), and a
+        :meth:`subset` inherits them.
+
+    Notes
+    -----
+    The Verlet skin (``options.skin``, 2 g0 by default) is wide: the list
+    then also holds the diagonal neighbours, so rebuilds are rare during
+    cascades, when the relaxation is local and an O(N) rebuild would
+    dominate its cost.
     """
 
-    def __init__(self, params: Params, length_factors: np.ndarray):
+    def __init__(self, params: Params, length_factors: np.ndarray,
+                 options: MechanicsOptions | None = None):
         p = params
+        self.options = options = resolve_options(options)
+        self.skin = skin = options.skin
         g0 = p.wall_gap
         self.params = p
         self.g0 = g0
@@ -106,14 +111,14 @@ class ArrayModel:
             self.fixed = (r == 0) | (r == p.rows - 1) | (c == 0) | (c == p.cols - 1)
         else:
             self.fixed = np.zeros(self.n, bool)
-        self.list_radius = self.two_r + cut + SKIN
+        self.list_radius = self.two_r + cut + skin
         if p.boundary == "periodic":
             self.box = (p.cols * self.pitch, p.rows * self.pitch)
-            if min(self.box) <= 2.0 * (self.list_radius + SKIN):
+            if min(self.box) <= 2.0 * (self.list_radius + skin):
                 raise ParameterError(
                     f"rows, cols: a periodic array of {p.rows} x {p.cols} wires is smaller "
                     f"than twice the interaction range; use at least "
-                    f"{int(np.ceil(2 * (self.list_radius + SKIN) / self.pitch)) + 1} per side"
+                    f"{int(np.ceil(2 * (self.list_radius + skin) / self.pitch)) + 1} per side"
                 )
         else:
             self.box = (0.0, 0.0)
@@ -150,13 +155,13 @@ class ArrayModel:
         return self.sites + u
 
     def update_list(self, u: np.ndarray, force: bool = False, wires=None) -> bool:
-        """Rebuild the neighbour list if a tip moved more than SKIN/2; True if rebuilt.
+        """Rebuild the neighbour list if a tip moved more than half the skin; True if rebuilt.
 
         ``wires``: only these can have moved since the last check.
         """
         if not force and self._list_u is not None:
             moved = max_moved(u, self._list_u, self.all_wires if wires is None else wires)
-            if moved < 0.5 * SKIN / np.sqrt(2.0):
+            if moved < 0.5 * self.skin / np.sqrt(2.0):
                 return False
         x = self.positions(u)
         box = np.array(self.box)
@@ -181,11 +186,12 @@ class ArrayModel:
     def pairs_touching(self, wires: np.ndarray, both: bool = False) -> np.ndarray:
         """Sorted indices of the listed pairs with either (or ``both``) ends in ``wires``.
 
-        ``wires`` must not repeat.  Large arrays use the per-wire adjacency of
-        the list (:data:`ADJACENCY_MIN`), small ones one pass over the pairs.
+        ``wires`` must not repeat.  Arrays of ``options.adjacency_min`` wires
+        or more use the per-wire adjacency of the list (cost proportional to
+        the set), smaller ones one pass over the pairs; the result is the same.
         """
         wires = np.asarray(wires, dtype=np.int64)
-        if self.n < ADJACENCY_MIN:
+        if self.n < self.options.adjacency_min:
             mask = np.zeros(self.n, bool)
             mask[wires] = True
             return select_pairs(self.pi, self.pj, mask, both)
@@ -217,12 +223,12 @@ class ArrayModel:
             box = np.array(self.box)
             d = sites - sites[0]
             d -= box * np.rint(d / box)
-            if np.any(np.ptp(d, axis=0) > box - 2.0 * (self.list_radius + SKIN)):
+            if np.any(np.ptp(d, axis=0) > box - 2.0 * (self.list_radius + self.skin)):
                 return None
             sites = sites[0] + d
         sub = object.__new__(ArrayModel)
         sub.__dict__.update({k: v for k, v in self.__dict__.items()
-                             if k in ("params", "g0", "two_r", "pitch", "d0", "width", "g_on",
+                             if k in ("params", "options", "skin", "g0", "two_r", "pitch", "d0", "width", "g_on",
                                       "list_radius", "elastica", "t", "l_ref", "lam_ref",
                                       "k_ref", "q")})
         sub.rows, sub.cols = 1, wires.size

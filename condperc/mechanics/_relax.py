@@ -1,14 +1,17 @@
 """Quasi-static relaxation of the array: rigid bundles, damped Newton, contact events.
 
-The method, and why (measured on the paper preset; see BENCHMARKS.md):
+The method, and why (measured on the paper preset; see BENCHMARKS.md and
+docs/mechanics.md).  Its knobs are fields of
+:class:`~condperc.mechanics.MechanicsOptions`, read from ``model.options``:
 
 * **Rigid bundles.**  Each connected component of the contact graph moves as
   one rigid body (translation only), frozen in the geometry at which its
   contacts formed.  Contacts therefore sit exactly at the contact distance
   forever, no stiff contact springs exist, and no stress can be frozen into
-  over-constrained clusters (the throwaway FIRE prototype, with contacts as
-  springs, let tips overlap by 0.34 nm and needed ~1,700 iterations per
-  step; here a quiet etch step costs one Newton iteration).  A bundle that
+  over-constrained clusters (contacts as springs in a first-order minimiser
+  let such clusters push tips into each other by tenths of a nanometre and
+  cost of order a thousand iterations per step; here a quiet etch step
+  costs one Newton iteration).  A bundle that
   contains a rigid boundary wire is fixed.  Rotation is not a degree of
   freedom: adhesive, cold-welded tips do not roll on each other, and the
   wires of a bundle resist its rotation (which moves their tips in
@@ -28,17 +31,17 @@ The method, and why (measured on the paper preset; see BENCHMARKS.md):
   the previous etch steps.  When ``H`` is not positive definite (a snap) or
   a step does not lower the energy, ``sigma`` grows: a backward-Euler step
   of the overdamped motion ``M du/dtau = -grad``, stepped to the trust
-  radius ``TRUST`` so that a snap takes a few steps and a cascade follows
-  the overdamped path from pair to pair instead of jumping over a
+  radius ``welded_trust`` so that a snap takes a few steps and a cascade
+  follows the overdamped path from pair to pair instead of jumping over a
   neighbour.  Small systems (a few bundles) are solved by a compiled
   dense Cholesky, whose pivots decide positive definiteness exactly;
-  above ``DIRECT_MAX`` unknowns by matrix-free block-Jacobi preconditioned CG, which stops on negative
-  curvature (SuperLU costs 105 ms per factorisation at 100 x 100 and 1.3 s
-  at 300 x 300, measured).
+  above ``welded_direct_max`` unknowns by matrix-free block-Jacobi
+  preconditioned CG, which stops on negative curvature (SuperLU costs
+  105 ms per factorisation at 100 x 100 and 1.3 s at 300 x 300).
 * **Localisation.**  When a Newton step fails somewhere in a large array,
   only the wires that the damped step moves appreciably, and their
   neighbours, are iterated until they settle; then the whole array is
-  checked again.  In arrays of ``EXTRACT_MIN`` wires or more each such
+  checked again.  In arrays of ``extract_min`` wires or more each such
   region is cut out with its neighbours (frozen) as a model of its own
   (:func:`_relax_part`), so that relaxing a snap costs what its region
   costs, not ``O(N)``: bundles keep member lists, the pairs of a set of
@@ -56,15 +59,15 @@ The method, and why (measured on the paper preset; see BENCHMARKS.md):
   merge.  Bundles whose contacts are far apart stop independently, so
   simultaneous snaps in different places cost one iteration (if the separate
   stops would make any other pair cross, all stop at the first contact).  A
-  gap within ``CONTACT_EPS`` of contact is closed exactly (the lighter
+  gap within ``contact_eps`` of contact is closed exactly (the lighter
   bundle moves by the remainder), so every contact sits at the contact
   distance and no gap ever falls below it.
 * A stationary point that is not a minimum (a perfectly symmetric array at
-  a pitchfork) is left by a random kick of ``KICK`` wall gaps from the
+  a pitchfork) is left by a random kick of ``kick`` wall gaps from the
   run's own generator, so runs stay reproducible.
 
 Invariance (tests/test_mechanics_invariance.py): halving ``dt`` or
-``TRUST`` and tightening the force tolerance 100-fold leave p(t) and the
+``welded_trust`` and tightening the force tolerance 100-fold leave p(t) and the
 mean bundle size unchanged within statistical error.
 """
 
@@ -74,6 +77,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from .._errors import ConvergenceError
@@ -89,31 +93,10 @@ from ._kernels import (
     spring_terms,
     trial_step,
 )
-from ._model import SKIN, ArrayModel
+from ._model import ArrayModel
+from ._options import DEFAULT_OPTIONS, MechanicsOptions
 
 __all__ = ["Bundles", "ContactLog", "RelaxInfo", "relax"]
-
-#: Largest translation of a bundle in one step (wall gaps).  Halving it
-#: leaves the contact statistics unchanged (tests/test_mechanics_invariance.py).
-TRUST = 0.2
-#: A Newton step (positive-definite Hessian) that moves no tip by more than
-#: this (wall gaps) is taken without the energy test: the energy it gains is
-#: below the rounding noise of the energy sum (parts of the 1000 x 1000 etch
-#: stalled on such steps, tests/test_mechanics_regressions.py).
-NOISE_STEP = 1e-6
-#: A gap within this distance of contact (wall gaps) becomes a contact
-#: (1e-4 g0 = 0.001 nm for the paper's 10 nm wall gap).
-CONTACT_EPS = 1e-4
-#: Random kick (wall gaps) off a stationary point that is not a minimum.
-KICK = 1e-6
-#: Iteration budget of one relaxation: a cascade may form O(N) contacts at once.
-MAX_ITERATIONS = 5000
-ITERATIONS_PER_WIRE = 20
-
-
-#: Bundles of arrays of at least this many wires keep member lists (a union
-#: then costs the smaller bundle's size); smaller ones scan their labels.
-MEMBER_LISTS_MIN = 4096
 
 
 class Bundles:
@@ -121,19 +104,20 @@ class Bundles:
 
     ``label[k]`` is the bundle of wire k (a wire index, the root, which is
     itself a member); ``size`` and ``fixed`` are indexed by label.  A union
-    relabels the smaller bundle.  In arrays of ``MEMBER_LISTS_MIN`` wires or
-    more each bundle keeps a member list, so that a union costs the size of
-    the smaller bundle (``O(N log N)`` over a whole etch); smaller arrays
-    scan the labels (``O(N)`` vectorised, cheaper at their size).
+    relabels the smaller bundle.  In arrays of ``options.member_lists_min``
+    wires or more each bundle keeps a member list, so that a union costs the
+    size of the smaller bundle (``O(N log N)`` over a whole etch); smaller
+    arrays scan the labels (``O(N)`` vectorised, cheaper at their size).
     """
 
-    def __init__(self, fixed: np.ndarray):
+    def __init__(self, fixed: np.ndarray, options: MechanicsOptions = DEFAULT_OPTIONS):
         n = fixed.size
         self.label = np.arange(n, dtype=np.int64)
         self.size = np.ones(n, np.int64)
         self.fixed = fixed.copy()
         # roots of bundles of two or more -> members; None: scan the labels
-        self._members: dict[int, list[int]] | None = {} if n >= MEMBER_LISTS_MIN else None
+        self._members: dict[int, list[int]] | None = (
+            {} if n >= options.member_lists_min else None)
         self._dof = None
 
     def members(self, root: int) -> np.ndarray:
@@ -269,32 +253,23 @@ def _factor(a):
     return lu
 
 
-#: Largest number of bundle unknowns solved by sparse LU; above it, CG.
-#: SuperLU costs 2 ms at 20 x 20 but 105 ms at 100 x 100 and 1.3 s at
-#: 300 x 300 per factorisation (measured), and even for the small local
-#: regions of a cascade scipy's sparse overhead makes it slower: a 20 x 20
-#: etch takes 0.9 s with CG above 16 unknowns, 2.2-2.6 s with LU up to 200.
-DIRECT_MAX = 16
-#: Up to this many unknowns the direct solve is a dense Cholesky (compiled;
-#: its pivots decide positive definiteness as SuperLU's do), not SuperLU.
-DENSE_MAX = 16
-#: Relative residual of the CG solves: Newton steps, and damped (flow) steps.
-CG_RTOL_NEWTON = 1e-6
-CG_RTOL_FLOW = 1e-3
-CG_MAXIT = 2000
-
-
 class _Linear:
     """The bundle Hessian at one point, and solves with ``H + sigma M``.
 
-    Small systems use a dense Cholesky (up to ``DENSE_MAX`` unknowns) or
-    SuperLU in symmetric mode, whose pivots decide positive definiteness
-    exactly; large ones use matrix-free block-Jacobi preconditioned
-    CG, which meets negative curvature when ``H + sigma M`` is not positive
-    definite.
+    Small systems use a dense Cholesky (up to ``options.welded_dense_max``
+    unknowns) or SuperLU in symmetric mode (up to
+    ``options.welded_direct_max``), whose pivots decide positive
+    definiteness exactly; large ones use matrix-free block-Jacobi
+    preconditioned CG, which meets negative curvature when ``H + sigma M``
+    is not positive definite.  SuperLU costs 2 ms per factorisation at
+    20 x 20, 105 ms at 100 x 100 and 1.3 s at 300 x 300, and scipy's sparse
+    overhead makes it slower than CG even for the small regions of a
+    cascade, so by default the direct and dense limits are equal and
+    SuperLU is not used (``benchmarks/mechanics.py`` times it).
     """
 
-    def __init__(self, view, gw, h_s, h_p, lab):
+    def __init__(self, view, gw, h_s, h_p, lab, options: MechanicsOptions):
+        self.options = options
         nb = self.nb = view.nb
         self.mdiag = view.mdiag
         (self.grad, self.dspring, self.ddiag, self.qi, self.qj,
@@ -302,8 +277,8 @@ class _Linear:
                                   h_p, nb)
         ddiag = self.ddiag
         self.scale = float(np.mean(np.abs(ddiag[:, 0] + ddiag[:, 2]) / (2 * self.mdiag)))
-        self.direct = 2 * nb <= DIRECT_MAX
-        self.dense = 2 * nb <= DENSE_MAX
+        self.direct = 2 * nb <= options.welded_direct_max
+        self.dense = 2 * nb <= options.welded_dense_max
         self.cg_iterations = 0
         if self.direct and not self.dense:
             rows, cols, vals = assemble_hessian(self.dspring, self.qi, self.qj, self.qh)
@@ -321,9 +296,10 @@ class _Linear:
                 a = a + sp.diags(np.repeat(sigma * self.mdiag, 2), format="csc")
             lu = _factor(a)
             return None if lu is None else lu.solve(rhs.ravel()).reshape(self.nb, 2)
-        rtol = CG_RTOL_NEWTON if sigma == 0.0 else CG_RTOL_FLOW
+        opts = self.options
+        rtol = opts.cg_rtol_newton if sigma == 0.0 else opts.cg_rtol_flow
         x, status, self.cg_iterations = pcg(rhs, self.dspring, self.ddiag, self.qi, self.qj,
-                                            self.qh, sigma * self.mdiag, rtol, CG_MAXIT)
+                                            self.qh, sigma * self.mdiag, rtol, opts.cg_maxit)
         return x if status == 0 else None
 
     def positive_definite(self, rng: np.random.Generator) -> bool:
@@ -334,12 +310,6 @@ class _Linear:
             return _factor(self.hess) is not None
         probe = rng.standard_normal((self.nb, 2))
         return self.solve(probe, 0.0) is not None
-
-
-#: Zipping: after a merge, the wires of this many contacts around a pair
-#: that closes inside the new bundle may adjust to close it.
-ZIP_HOPS = 2
-ZIP_ROUNDS = 64
 
 
 def _project(model: ArrayModel, u: np.ndarray, movable: np.ndarray, cons: np.ndarray):
@@ -397,14 +367,15 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
     ``2.5 a / g^3.5`` exceeds the series stiffness of their two
     cantilevers (the same tangency that sets the pair snap-in; fixed
     boundary wires count as infinitely stiff), so such a pair is closed:
-    the tips within ``ZIP_HOPS`` contacts of it take the smallest
+    the tips within ``options.zip_hops`` contacts of it take the smallest
     displacement that puts it, and every contact among them, at the contact
     distance.  A closure that would need more than half a wall gap, or
     bring any other pair below contact, is not made.
     """
     formed = 0
     rejected: set[tuple[int, int]] = set()
-    for _ in range(ZIP_ROUNDS):
+    opts = model.options
+    for _ in range(opts.zip_rounds):
         both = model.pairs_touching(bundles.members(root), True)
         gap = model.gaps(u, both)[0]
         idx = both[gap < model.g_on]
@@ -424,7 +395,7 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
         if pick is None:
             return formed
         a, b = pick
-        movable = np.array(sorted(k for k in contacts.near((a, b), ZIP_HOPS)
+        movable = np.array(sorted(k for k in contacts.near((a, b), opts.zip_hops)
                                   if not model.fixed[k]), dtype=np.int64)
         ms = set(movable.tolist())
         cons = [(x, y) for x in ms for y in contacts.neighbours.get(x, ()) if x < y or y not in ms]
@@ -440,14 +411,6 @@ def _zip(model: ArrayModel, u: np.ndarray, bundles: Bundles, root: int, t: float
         u[:] = trial
         formed += contacts.add(a, b, t)
     return formed
-
-
-#: A failed Newton step localises the relaxation to the wires whose damped
-#: step exceeds this fraction of the largest, plus LOCAL_HOPS neighbours.
-LOCAL_FRACTION = 1e-2
-LOCAL_HOPS = 2
-#: Localise only if the region holds at most this fraction of the wires.
-LOCAL_MAX = 0.5
 
 
 class _View:
@@ -549,18 +512,19 @@ class _View:
 
 def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
                     contacts: ContactLog, subset=None) -> int:
-    """Turn gaps within CONTACT_EPS of contact into contacts; returns how many formed.
+    """Turn gaps within ``contact_eps`` of contact into contacts; returns how many formed.
 
     Only the pairs in ``subset`` (indices into the neighbour list; default
     all) can be new contacts: those touching the wires that moved.
     """
     formed = 0
+    eps = model.options.contact_eps
     pool = np.arange(model.pi.size) if subset is None else np.asarray(subset)
     while True:
         lab = bundles.label
         pool = pool[lab[model.pi[pool]] != lab[model.pj[pool]]]
         gap, dvec = model.gaps(u, pool)
-        near = gap < model.d0 + CONTACT_EPS
+        near = gap < model.d0 + eps
         pool, gap, dvec = pool[near], gap[near], dvec[near]
         if pool.size == 0:
             return formed
@@ -580,13 +544,13 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
             u[members_i] -= excess * dvec_k
         bundles.union(i, j)
         formed += contacts.add(i, j, t)
-        # other pairs of the two bundles that touch too (within CONTACT_EPS)
+        # other pairs of the two bundles that touch too (within contact_eps)
         members = np.concatenate((members_i, members_j))
         touching = model.pairs_touching(members)
         both = touching[np.isin(model.pi[touching], members)
                         & np.isin(model.pj[touching], members)]
         g_b = model.gaps(u, both)[0]
-        for q in both[g_b < model.d0 + CONTACT_EPS]:
+        for q in both[g_b < model.d0 + eps]:
             formed += contacts.add(int(model.pi[q]), int(model.pj[q]), t)
         if model.params.zipping:
             formed += _zip(model, u, bundles, int(bundles.label[i]), t, contacts)
@@ -595,9 +559,10 @@ def _merge_contacts(model: ArrayModel, u, bundles: Bundles, t: float,
 
 
 def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
-    """Wires moving by more than LOCAL_FRACTION of the largest move, plus neighbours."""
-    inside = np.sqrt((dw * dw).sum(1)) > LOCAL_FRACTION * dmax
-    for _ in range(LOCAL_HOPS):
+    """Wires moving by more than ``local_fraction`` of the largest move, plus neighbours."""
+    opts = model.options
+    inside = np.sqrt((dw * dw).sum(1)) > opts.local_fraction * dmax
+    for _ in range(opts.local_hops):
         grow = select_pairs(model.pi, model.pj, inside, False)
         inside[model.pi[grow]] = True
         inside[model.pj[grow]] = True
@@ -606,8 +571,6 @@ def _region(model: ArrayModel, dw: np.ndarray, dmax: float) -> np.ndarray:
 
 def _components(model: ArrayModel, region: np.ndarray) -> list[np.ndarray]:
     """The region split into groups of wires linked by listed pairs."""
-    from scipy.sparse.csgraph import connected_components
-
     inside = np.zeros(model.n, bool)
     inside[region] = True
     both = select_pairs(model.pi, model.pj, inside, True)
@@ -620,29 +583,8 @@ def _components(model: ArrayModel, region: np.ndarray) -> list[np.ndarray]:
     return [np.sort(g) for g in np.split(region[order], cuts)]
 
 
-#: Arrays of at least this many wires relax each snap region on a model of
-#: that region alone (:func:`_relax_part`), so that its cost does not grow
-#: with the array; smaller arrays iterate a local view of the whole model.
-EXTRACT_MIN = 4096
-#: A region grows (to the bundles its snap reaches) at most this many times.
-GROW_ROUNDS = 32
-
-
-#: Iteration budget of one part's relaxation (at least ITERATIONS_PER_WIRE
-#: per wire of the part); a part that exhausts it hands its region back to
-#: the whole array (:class:`_PartFailed`).
-PART_ITERATIONS = 5000
-#: A region whose part failed is relaxed as a view of the whole array from
-#: then on (in that relaxation), the other regions still by parts; after this
-#: many failed parts in one relaxation, every region is.  (With the limit at
-#: 2 for every region, the 1000 x 1000 etch spent 8-20 minutes per step from
-#: t = 11.3: thousands of regions relaxed as views, each line-search trial
-#: copying all 10^6 displacements.)
-PART_FAILURES = 16
-
-
 class _PartFailed(Exception):
-    """A part did not reach equilibrium within ``PART_ITERATIONS``."""
+    """A part did not reach equilibrium within its budget (``options.part_iterations``)."""
 
 
 def _bundle_closure(bundles: Bundles, wires: np.ndarray) -> np.ndarray:
@@ -692,12 +634,13 @@ class _PartContacts:
         return True
 
 
-def _part_bundles(fixed: np.ndarray, label: np.ndarray) -> Bundles:
+def _part_bundles(fixed: np.ndarray, label: np.ndarray,
+                  options: MechanicsOptions = DEFAULT_OPTIONS) -> Bundles:
     """:class:`Bundles` of a part: wires with equal ``label`` (the array's) form one.
 
     Each bundle's root is its first wire in the part's numbering.
     """
-    out = Bundles(fixed)
+    out = Bundles(fixed, options)
     order = np.argsort(label, kind="stable")
     ordered = label[order]
     first = np.r_[True, ordered[1:] != ordered[:-1]]
@@ -727,10 +670,14 @@ def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     bundles; when a contact reaches a halo wire, that wire's bundle joins
     the core and the part is relaxed again.  False (and nothing done) if
     the part cannot be cut out of a periodic array (:meth:`ArrayModel.subset`
-    returns None).
+    returns None).  Raises :class:`_PartFailed` if the part does not reach
+    equilibrium within ``options.part_iterations`` (at least
+    ``options.iterations_per_wire`` per wire of the part), after copying
+    back the valid state it reached.
     """
+    opts = model.options
     core = _bundle_closure(bundles, region)
-    for _ in range(GROW_ROUNDS):
+    for _ in range(opts.grow_rounds):
         wires = model.neighbours_of(core)
         frozen = _position(core, wires) < 0
         u_sub = u[wires]
@@ -738,9 +685,9 @@ def _relax_part(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if sub is None:  # wraps around too much of a periodic box
             return False
         part_log = _PartContacts(contacts, bundles, wires, frozen)
-        budget = max(PART_ITERATIONS, ITERATIONS_PER_WIRE * sub.n)
+        budget = max(opts.part_iterations, opts.iterations_per_wire * sub.n)
         try:
-            part = relax(sub, u_sub, _part_bundles(sub.fixed, bundles.label[wires]), t,
+            part = relax(sub, u_sub, _part_bundles(sub.fixed, bundles.label[wires], opts), t,
                          part_log, rng, tol, budget=budget)
         except ConvergenceError as exc:
             part, failure = None, exc
@@ -781,7 +728,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     tol : float
         Largest net force on a free bundle at equilibrium (force units).
     budget : int, optional
-        Iterations allowed (default ``max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * N)``).
+        Iterations allowed (default ``max(max_iterations, iterations_per_wire * N)``
+        of ``model.options``).
     stop_at_contact : bool
         Return (not converged) as soon as a contact has formed.
 
@@ -792,16 +740,16 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     Raises
     ------
     ConvergenceError
-        If no equilibrium is reached in ``max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * N)``
-        iterations.
+        If no equilibrium is reached within ``budget`` iterations.
 
     Notes
     -----
     One iteration costs one or two linear solves with the ``2 n_b x 2 n_b``
     bundle Hessian (``n_b`` free bundles in the array or the local region):
-    SuperLU up to ``DIRECT_MAX`` unknowns, else preconditioned CG, ``O(n_b)``
+    direct up to ``options.welded_direct_max`` unknowns, else preconditioned CG, ``O(n_b)``
     per CG iteration; plus ``O(N)`` vectorised bookkeeping.
     """
+    opts = model.options
     info = RelaxInfo()
     sigma = sigma_mem = 0.0
     pd_here = False  # a positive-definite Hessian was factorised at (almost) this point
@@ -810,7 +758,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     pending: list[np.ndarray] = []  # further regions to relax before the global check
     stalled = False  # the last extracted regions did not move: take a global step
     if budget is None:
-        budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
+        budget = max(opts.max_iterations, opts.iterations_per_wire * model.n)
     failures = 0  # parts that did not reach equilibrium
     failed = None  # wires of the parts that failed (relaxed as views from then on)
     batch = -1  # iteration count when the current batch of local views began
@@ -829,7 +777,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         lab = bundles.label
         nb, dof = view.nb, view.dof
         energy, gw, h_s, h_p, _ = view.evaluate(model, u, lab)
-        lin = _Linear(view, gw, h_s, h_p, lab)
+        lin = _Linear(view, gw, h_s, h_p, lab, opts)
         grad = lin.grad.ravel()
         res = float(np.max(np.abs(grad)))
         info.residual = res
@@ -848,7 +796,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                 return info
             # a stationary point that is not a minimum: kick off it
             free = dof >= 0
-            u[free] += KICK * rng.standard_normal((int(free.sum()), 2))
+            u[free] += opts.kick * rng.standard_normal((int(free.sum()), 2))
             info.kicks += 1
             continue
         info.iterations += 1
@@ -876,11 +824,16 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             dw = np.zeros_like(u)
             dw[fw] = d[dof[fw]]
             region = _region(model, dw, dmax)
-            if region.size <= LOCAL_MAX * model.n and not stalled:
+            if region.size <= opts.local_max * model.n and not stalled:
                 # separate snaps are relaxed one at a time, each at its own pace
                 pending = _components(model, region)
-                if (model.n >= EXTRACT_MIN and model.parent is None
-                        and failures < PART_FAILURES):
+                # arrays of extract_min wires or more relax each region on a
+                # model of that region alone (_relax_part), so that its cost does
+                # not grow with the array.  A region whose part failed is relaxed
+                # as a view from then on (in this relaxation), the others still
+                # by parts; after part_failures failed parts, every region is
+                if (model.n >= opts.extract_min and model.parent is None
+                        and failures < opts.part_failures):
                     before = info.iterations
                     rest = []
                     for c in pending:
@@ -911,8 +864,9 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
         # Newton: the full step, or less within the trust radius.  Damped (a
         # snap): the direction of the implicit overdamped flow, stepped to
         # the trust radius, so a snap takes a few steps whatever sigma is.
-        alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
-        alpha = min(alpha, 0.25 * SKIN / dmax)
+        trust = opts.welded_trust
+        alpha = min(1.0, trust / dmax) if newton else trust / dmax
+        alpha = min(alpha, 0.25 * model.skin / dmax)
         cross_gap = model.d0 * (1.0 - 1e-9)
         u0 = u[fw]  # the free wires at the start of the line search (a copy)
         for _ in range(40):  # backtracking line search, trial points written into u
@@ -924,7 +878,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
             slope = float(grad @ (step[:, None] * d).ravel())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
             if (e_t <= energy + 1e-4 * slope or tiny or (n_hit and e_t <= energy)
-                    or (newton and max_move < NOISE_STEP)):
+                    or (newton and max_move < opts.noise_step)):
                 break
             alpha *= 0.5
         else:
@@ -941,7 +895,7 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
                    and (lin.direct or lin.cg_iterations > 0)
                    and max_move < 1e-6)
         if not newton:
-            sigma *= 0.25
+            sigma *= opts.welded_sigma_decrease
         if n_hit:
             n_new = _merge_contacts(model, u, bundles, t, contacts, view.sel)
             if n_new:

@@ -11,13 +11,15 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
+from tqdm.auto import tqdm
 
 from .._errors import CondpercError, ConvergenceError, InputFileError, ParameterError
 from .._history import ContactHistory, Contacts, _readonly
 from .._io import atomic_write_npz, npz_headers
 from .._params import Params, params_from_dict
 from ._model import ArrayModel
-from ._relax import ITERATIONS_PER_WIRE, Bundles, ContactLog, RelaxInfo, relax
+from ._options import DEFAULT_OPTIONS, MechanicsOptions, resolve_options
+from ._relax import Bundles, ContactLog, RelaxInfo, relax
 from ._sliding import contact_keys, relax_sliding
 
 #: The relaxation of each contact model (``Params.contact_model``).
@@ -58,6 +60,26 @@ class EtchRun(ContactHistory):
         Whether every relaxation up to that snapshot reached its tolerance
         (a run that fails raises :class:`ConvergenceError` instead, so this
         is all True for a run that exists).
+
+    See Also
+    --------
+    simulate_etch : Makes one.
+    load_run : Reads one written by :meth:`save`.
+    condperc.ContactHistory : The contacts alone, which the circuit and the
+        percolation analysis take.
+
+    Examples
+    --------
+    >>> import condperc as cp
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=6, cols=6, t_max=6), rng=1)
+    >>> run
+    EtchRun(6x6, 16 contacts, t = 1..6, rigid, converged)
+    >>> run.displacements.shape  # (snapshot, wire, x/y), metres
+    (6, 36, 2)
+    >>> run.contacts.count_at(5), run.contacts.count_at(6)
+    (0, 16)
+    >>> print(f"{run.min_gap[-1]:.3e}")  # the contact distance, 0.165 nm
+    1.650e-10
     """
 
     params: Params | None = None
@@ -172,10 +194,40 @@ def _log_arrays(contacts: ContactLog) -> tuple[np.ndarray, np.ndarray, np.ndarra
 def load_run(path: str | os.PathLike) -> EtchRun:
     """Read an :class:`EtchRun` written by :meth:`EtchRun.save`.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.npz`` file.  It is read without pickle, and only after its
+        arrays' headers have been checked against the run's size, so a
+        damaged or foreign file cannot make it allocate more than a run of
+        that size holds.
+
+    Returns
+    -------
+    EtchRun
+        Equal, array for array and bit for bit, to the run that was saved.
+
     Raises
     ------
     InputFileError
         If the file is missing, not an npz written by condperc, or malformed.
+
+    See Also
+    --------
+    EtchRun.save : Writes the file.
+    simulate_etch : Makes a run.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import condperc as cp
+    >>> run = cp.simulate_etch(cp.preset("paper", rows=4, cols=4, t_max=3), rng=0)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.npz"
+    >>> run.save(path)
+    >>> back = cp.load_run(path)
+    >>> np.array_equal(back.displacements, run.displacements), back.params == run.params
+    (True, True)
     """
     path = Path(path)
     try:
@@ -249,7 +301,8 @@ def _step_times(params: Params, snapshots: np.ndarray) -> np.ndarray:
     return grid[grid <= snapshots[-1] + 1e-12]
 
 
-def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = False,
+def simulate_etch(params: Params, *, rng=None, times=None,
+                  options: MechanicsOptions | None = None, progress: bool = False,
                   checkpoint: str | os.PathLike | None = None,
                   checkpoint_interval: float = 600.0) -> EtchRun:
     """Simulate the etch of one array and return its contact history.
@@ -275,6 +328,10 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     times : array_like, optional
         Snapshot times in ``(0, t_max]``, increasing; default every integer
         ``1..floor(t_max)``.  The etch stops at the last one.
+    options : MechanicsOptions, optional
+        The solver's knobs (trust radii, tolerances, iteration budgets,
+        size thresholds); default ``MechanicsOptions()``.  They change how
+        the equilibria are found, not the model.
     progress : bool
         Show a tqdm progress bar over the etch steps.
     checkpoint : path-like, optional
@@ -294,9 +351,20 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     Raises
     ------
     ParameterError
-        For bad ``times`` or a periodic array smaller than the interaction range.
+        For bad ``times`` or ``options``, or a periodic array smaller than
+        the interaction range.
     ConvergenceError
         If a relaxation does not reach equilibrium.
+    InputFileError
+        If ``checkpoint`` exists but is not a checkpoint of this etch (other
+        parameters, seed, snapshot times or options) or is unreadable.
+
+    See Also
+    --------
+    EtchRun : The result.
+    MechanicsOptions : The solver's knobs.
+    condperc.circuit.conductance_history : The conductance of the contacts.
+    condperc.cluster_stats : Their clusters and spanning.
 
     Notes
     -----
@@ -321,17 +389,28 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     array([1., 2., 3., 4., 5., 6.])
     >>> run.tip_positions(6).shape
     (36, 2)
+    >>> len(run.contacts), bool(run.converged.all())
+    (16, True)
+
+    The solver's knobs change the path of the relaxation, not the model:
+
+    >>> from condperc.mechanics import MechanicsOptions
+    >>> params = cp.preset("paper", rows=6, cols=6, t_max=6)
+    >>> half = cp.simulate_etch(params, rng=1, options=MechanicsOptions(sliding_trust=0.25))
+    >>> bool(half.converged.all())
+    True
     """
     if not isinstance(params, Params):
         raise ParameterError(f"params: expected a condperc Params, got {type(params).__name__}")
+    options = resolve_options(options)
     snapshots = _snapshot_times(params, times)
     steps = _step_times(params, snapshots)
     gen = np.random.default_rng(rng)
     n = params.n_wires
     s = gen.uniform(1.0 - params.length_spread, 1.0, n)
-    model = ArrayModel(params, s)
+    model = ArrayModel(params, s, options)
     u = np.zeros((n, 2))
-    bundles = Bundles(model.fixed)
+    bundles = Bundles(model.fixed, options)
     contacts = ContactLog()
     nt = snapshots.size
     disp = np.zeros((nt, n, 2))
@@ -351,13 +430,11 @@ def simulate_etch(params: Params, *, rng=None, times=None, progress: bool = Fals
     outputs = dict(disp=disp, residual=residual, min_gap=min_gap, iterations=iterations,
                    converged=converged)  # the snapshot records, filled in place
     if checkpoint is not None:
-        saver = _EtchCheckpoint(Path(checkpoint), params, s, snapshots)
+        saver = _EtchCheckpoint(Path(checkpoint), params, s, snapshots, options)
         resumed = saver.resume(model, u, bundles, contacts, gen, outputs)
         if resumed is not None:
             done, t_done, iters, ok, history = resumed
     if progress:
-        from tqdm.auto import tqdm
-
         bar = tqdm(total=steps.size, initial=done, desc="etch", unit="step")
     for t in steps[done:]:
         model.set_time(t)
@@ -423,12 +500,6 @@ def _interrupted(exc: BaseException) -> bool:
     return False
 
 
-#: Iteration budget of a relaxation at a bisection midpoint (at least a fifth
-#: of a full relaxation's per-wire budget): one that does not converge counts
-#: as snapping (critical slowing down just past a fold), and costs no more.
-MIDPOINT_ITERATIONS = 1000
-
-
 class _SavedState:
     """The state of the etch at one etch time, in memory, to return to.
 
@@ -485,6 +556,10 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
     midpoint where it does not converge counts as "snapped by then", and
     the snap is taken at the earliest time that converged, so near such
     points ``t_on`` can be later than the fold by more than ``resolution``.
+    A midpoint's budget is ``options.midpoint_iterations`` (at least a
+    fifth of a full relaxation's per-wire budget): one that does not
+    converge counts as snapping (critical slowing down just past a fold),
+    and costs no more.
     """
     total = RelaxInfo(converged=True)
 
@@ -512,7 +587,8 @@ def _advance(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
         # contact forms (the relaxation stops at the first one).
         lo, hi, bound = t_prev, t, t
         after = _SavedState(t, u, bundles, contacts, gen, base)  # converged at t
-        budget = max(MIDPOINT_ITERATIONS, ITERATIONS_PER_WIRE * model.n // 5)
+        opts = model.options
+        budget = max(opts.midpoint_iterations, opts.iterations_per_wire * model.n // 5)
         while bound - lo > resolution:
             mid = 0.5 * (lo + bound)
             before.restore(model, u, bundles, contacts, gen)
@@ -543,8 +619,10 @@ class _EtchCheckpoint:
 
     FORMAT = "condperc.etch-checkpoint"
 
-    def __init__(self, path: Path, params: Params, s: np.ndarray, snapshots: np.ndarray):
+    def __init__(self, path: Path, params: Params, s: np.ndarray, snapshots: np.ndarray,
+                 options: MechanicsOptions = DEFAULT_OPTIONS):
         self.path, self.params, self.s, self.snapshots = path, params, s, snapshots
+        self.options = options
         self._last = time.monotonic()
 
     def due(self, interval: float) -> bool:
@@ -561,13 +639,16 @@ class _EtchCheckpoint:
             raise InputFileError(f"{self.path}: not a readable etch checkpoint ({exc})") from None
         if str(state.get("format", "")) != self.FORMAT:
             raise InputFileError(f"{self.path}: not an etch checkpoint")
+        # a checkpoint without options was written with the defaults
+        options = str(state.get("options_json", DEFAULT_OPTIONS.to_json()))
         same = (json.loads(str(state["params_json"])) == self.params.to_dict()
                 and np.array_equal(state["length_factors"], self.s)
-                and np.array_equal(state["snapshots"], self.snapshots))
+                and np.array_equal(state["snapshots"], self.snapshots)
+                and json.loads(options) == json.loads(self.options.to_json()))
         if not same:
             raise InputFileError(f"{self.path}: a checkpoint of another etch (parameters, "
-                                 "seed or snapshot times differ); remove it or choose "
-                                 "another file")
+                                 "seed, snapshot times or solver options differ); remove "
+                                 "it or choose another file")
         return state
 
     def save(self, done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
@@ -579,6 +660,7 @@ class _EtchCheckpoint:
         arrays = dict(
             format=np.array(self.FORMAT), params_json=np.array(json.dumps(
                 self.params.to_dict(), sort_keys=True)),
+            options_json=np.array(self.options.to_json()),
             length_factors=self.s, snapshots=self.snapshots,
             done=np.array(done), t_done=np.array(t_done), iters=np.array(iters),
             ok=np.array(ok), u=u, label=label, size=size, fixed=fixed,

@@ -8,14 +8,15 @@ anything the cantilevers can pull with) but may slide around each other
 without friction, so a bundle can shear from square into close packing,
 rotate, deform, and one of its wires can bridge to the next bundle.
 
-The method, and why:
+The method, and why (docs/mechanics.md).  Its knobs are fields of
+:class:`~condperc.mechanics.MechanicsOptions`, read from ``model.options``:
 
 * **Contacts as stiff central springs.**  A contact is a spring
   ``k_c (r - 2R - D0)^2 / 2`` plus a multiplier term (augmented
   Lagrangian) on the centre distance of its two tips
   (:func:`condperc.mechanics._kernels.sliding_terms`).  A central spring
   at its rest length has no tangential stiffness, so the tips slide freely;
-  its radial stiffness ``k_c`` (:data:`CONTACT_STIFFNESS` times the
+  its radial stiffness ``k_c`` (``contact_stiffness`` times the
   stiffest van der Waals scale of the step) holds the distance to
   ``F / k_c`` of the contact distance under a load ``F``, far below the
   1e-3 nm that the model promises (measured in the tests).  The pair's own
@@ -28,7 +29,7 @@ The method, and why:
   installed, else SuperLU in symmetric mode; a dense Cholesky for small
   systems), whose pivots decide positive definiteness.  ``sigma = 0`` is
   Newton's method; a snap (not positive definite, or no decrease) raises
-  ``sigma`` and steps the flow to the trust radius :data:`TRUST`.  Newton
+  ``sigma`` and steps the flow to the trust radius ``sliding_trust``.  Newton
   copes with the stiff contacts that throttle first-order methods: the
   contact directions are solved exactly in every step.
 * **Contact events.**  Tips move on straight lines during a step, so the
@@ -36,11 +37,11 @@ The method, and why:
   root; each cluster of touching tips stops at its first one and the pair
   becomes a contact at D0 (all stop together if the separate stops would
   close another pair).  No open gap ever falls below D0.
-* **Localisation.**  A damped step in an array of :data:`LOCAL_MIN` wires
+* **Localisation.**  A damped step in an array of ``local_min`` wires
   or more relaxes only the wires that move appreciably, and their
   neighbours, until they settle; then the whole array is checked again.
 * A stationary point that is not a minimum (an exactly symmetric array) is
-  left by a random kick of :data:`KICK` wall gaps from the run's generator.
+  left by a random kick of ``kick`` wall gaps from the run's generator.
 """
 
 from __future__ import annotations
@@ -62,71 +63,11 @@ from ._kernels import (
     sliding_fractions,
     sliding_terms,
 )
-from ._model import SKIN, ArrayModel
-from ._relax import (
-    CONTACT_EPS,
-    ITERATIONS_PER_WIRE,
-    KICK,
-    MAX_ITERATIONS,
-    NOISE_STEP,
-    Bundles,
-    ContactLog,
-    RelaxInfo,
-    _factor,
-)
+from ._model import ArrayModel
+from ._options import MechanicsOptions
+from ._relax import Bundles, ContactLog, RelaxInfo, _factor
 
 __all__ = ["relax_sliding"]
-
-#: Largest move of a tip in one damped step (wall gaps).  With SIGMA_DECREASE
-#: it sets the cost of a snap: (0.5, 0.05) takes 11.8k iterations for two
-#: 20 x 20 etches to t = 13 where (0.2, 0.25) takes 17.7k (23.7 s against
-#: 46.3 s), and leaves the statistics unchanged (12 x 12, 8 seeds, t = 16:
-#: p 0.567 +- 0.003 against 0.568 +- 0.004, S 18.4 +- 2.7 against 18.3 +- 1.1).
-TRUST = 0.5
-#: After a damped step the damping is multiplied by this: Newton is tried
-#: again soon, and a snap still under way costs one failed factorisation.
-SIGMA_DECREASE = 0.05
-#: Radial stiffness of a contact over the largest of 1 (the stiffest
-#: cantilever) and the van der Waals coefficient ``lambda_ref / 3``.  The
-#: multipliers carry the contact forces, but within one relaxation a
-#: contact is compressed or stretched by the change of its load over k_c,
-#: and a pair that closes meanwhile closes against the deformed contacts:
-#: with 1e6 a cluster held by the rigid ring could close a set of contacts
-#: that cannot all sit at D0 (0.028 nm off in 6 of 20 paper-preset runs by
-#: t = 20); with 1e8 every contact of those runs sits at D0 within 1e-6 nm.
-CONTACT_STIFFNESS = 1e8
-#: The curvature of an open pair's attraction is capped at this fraction of
-#: the contact stiffness (below a gap of 0.13 nm at the paper's scale, inside
-#: the contact distance: the cap bounds the force of a near contact only
-#: where the contacts are softer than the attraction at D0).
-CURVATURE_CAP = 0.1
-#: The projection back onto the contacts stops at this mismatch (wall gaps)
-#: or after this many sweeps.
-PROJECT_TOL = 1e-11
-PROJECT_SWEEPS = 30
-#: A Newton step (positive-definite Hessian) that moves no tip by more than
-#: this (wall gaps) means equilibrium to rounding, whatever the residual.
-ROUNDING_STEP = 1e-9
-#: At equilibrium every contact sits at the contact distance within this
-#: (wall gaps; 1e-7 g0 = 1e-6 nm at the paper's wall gap).
-CONTACT_TOL = 1e-7
-#: Augmented-Lagrangian updates per relaxation at most.
-AL_ROUNDS = 8
-#: Systems of at most this many unknowns are factorised densely (LAPACK; above
-#: about 100 unknowns OpenBLAS goes multi-threaded, 100x slower on a busy machine).
-DENSE_MAX = 96
-#: Up to this many unknowns CHOLMOD factorises simplicially (LDL^T, 0.065 ms
-#: against 0.146 ms supernodal for 286 unknowns), above it supernodally.
-SIMPLICIAL_MAX = 4000
-#: Arrays of at least this many wires relax a snap locally first.
-LOCAL_MIN = 256
-#: A damped step localises to the wires moving by more than this fraction
-#: of the largest move, plus LOCAL_HOPS rings of listed neighbours.
-LOCAL_FRACTION = 1e-2
-LOCAL_HOPS = 2
-#: ...if that region holds at most this fraction of the free wires.
-LOCAL_MAX = 0.5
-
 
 def contact_keys(contacts: ContactLog, n: int) -> np.ndarray:
     """``i * n + j`` of every contact (i < j), to compare with listed pairs."""
@@ -134,8 +75,12 @@ def contact_keys(contacts: ContactLog, n: int) -> np.ndarray:
 
 
 def contact_stiffness(model: ArrayModel) -> float:
-    """The radial stiffness of a contact at the model's current time (k_ref units)."""
-    return CONTACT_STIFFNESS * max(1.0, model.lam_ref / 3.0)
+    """The radial stiffness of a contact at the model's current time (k_ref units).
+
+    ``options.contact_stiffness`` times the larger of 1 (the stiffest
+    cantilever) and the van der Waals coefficient ``lambda_ref / 3``.
+    """
+    return model.options.contact_stiffness * max(1.0, model.lam_ref / 3.0)
 
 
 class _System:
@@ -148,6 +93,7 @@ class _System:
 
     def __init__(self, model: ArrayModel, contacts: ContactLog, active: np.ndarray,
                  local: bool, tension: dict):
+        self.options = model.options
         self.active = active
         self.local = local
         self.row = np.full(model.n, -1, np.int64)
@@ -155,6 +101,7 @@ class _System:
         self.list_id = -1
         self.n_contacts = -1
         self.k_c = contact_stiffness(model)
+        self.curvature_cap = model.options.curvature_cap
         self.rest = model.two_r + model.d0
         self.tensions = tension  # contact key -> its multiplier
         self._kappa = None
@@ -205,7 +152,7 @@ class _System:
         e_p, g_p, h_p, gap = sliding_terms(
             self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
             self.coef, model.two_r, self.rest, self.k_c, self.tension,
-            CURVATURE_CAP * self.k_c, model.g_on, model.width,
+            self.curvature_cap * self.k_c, model.g_on, model.width,
             want_hessian, self.row, self.active.size)
         return e_s + e_p, g_s + g_p, h_s, h_p, gap
 
@@ -231,7 +178,7 @@ class _Pattern:
         lin = cols * m + rows  # CSC order: by column, then by row
         uniq, self.slot = np.unique(lin, return_inverse=True)
         self.nnz = uniq.size
-        self.dense = m <= DENSE_MAX
+        self.dense = m <= system.options.sliding_dense_max
         if self.dense:
             self.flat = rows * m + cols
         self.qi = np.ascontiguousarray(qi[self.keep])
@@ -256,6 +203,7 @@ class _Hessian:
         m = pattern.m
         self.m = m
         self.pattern = pattern
+        self.simplicial_max = system.options.simplicial_max
         self.dense = pattern.dense
         if self.dense:
             self.a = np.bincount(pattern.flat, vals, minlength=m * m).reshape(m, m)
@@ -280,7 +228,7 @@ class _Hessian:
         cholmod = _cholmod()
         if cholmod is not None:
             pattern = self.pattern
-            simplicial = m <= SIMPLICIAL_MAX
+            simplicial = m <= self.simplicial_max
             if pattern.analysis is None:
                 pattern.analysis = cholmod.analyze(
                     self.a, mode="simplicial" if simplicial else "supernodal")
@@ -301,7 +249,7 @@ class _Hessian:
 @functools.cache
 def _cholmod():
     """scikit-sparse's CHOLMOD module if it is installed (optional), else None."""
-    try:
+    try:  # scikit-sparse is optional (condperc[cholmod]); SuperLU stands in for it
         from sksparse import cholmod
     except ImportError:
         return None
@@ -310,9 +258,9 @@ def _cholmod():
 
 def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundles,
               contacts: ContactLog, t: float) -> int:
-    """Make the open pairs of ``system`` within CONTACT_EPS of contact contacts."""
+    """Make the open pairs of ``system`` within ``contact_eps`` of contact contacts."""
     gap = system.evaluate(model, u, want_hessian=False)[4]
-    near = (~system.contact) & (gap < model.d0 + CONTACT_EPS)
+    near = (~system.contact) & (gap < model.d0 + model.options.contact_eps)
     formed = 0
     for k in np.flatnonzero(near):
         i, j = int(system.pi[k]), int(system.pj[k])
@@ -355,7 +303,7 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     # a small shift makes redundant contacts share their load by minimum norm
     vals[:m] += 1e-12 * float(vals[:m].max())
     delta = None
-    if m <= DENSE_MAX:
+    if m <= model.options.sliding_dense_max:
         normal = np.zeros((m, m))
         normal[rows, cols] = vals
         try:
@@ -380,17 +328,19 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
 class _Multipliers:
     """Augmented-Lagrangian updates of the contacts' multipliers at equilibria.
 
-    If a contact is off the contact distance by more than :data:`CONTACT_TOL`,
+    If a contact is off the contact distance by more than ``options.contact_tol``,
     its multiplier takes up the force its spring carries (``tension +=
     k_c (r - rest)``), so that relaxing again puts it at the distance.  For a
     consistent set of contacts the mismatch shrinks by the ratio of the soft
     to the contact stiffness per update; an over-constrained cluster whose
-    contacts cannot all sit at D0 at once (closed at D0 + CONTACT_EPS) stops
+    contacts cannot all sit at D0 at once (closed at D0 + contact_eps) stops
     improving, and then the updates stop (the mismatch stays below
-    CONTACT_EPS), so the multipliers never run away.
+    ``options.contact_eps``), so the multipliers never run away.  At most
+    ``options.al_rounds`` updates are made.
     """
 
-    def __init__(self):
+    def __init__(self, options: MechanicsOptions):
+        self.tol, self.max_rounds = options.contact_tol, options.al_rounds
         self.rounds = 0
         self.last = np.inf
 
@@ -399,7 +349,7 @@ class _Multipliers:
         gap = system.evaluate(model, u, want_hessian=False)[4]
         ext = gap[system.contact] - model.d0
         worst = float(np.max(np.abs(ext))) if ext.size else 0.0
-        if worst <= CONTACT_TOL or self.rounds >= AL_ROUNDS or worst > 0.5 * self.last:
+        if worst <= self.tol or self.rounds >= self.max_rounds or worst > 0.5 * self.last:
             return False
         self.rounds += 1
         self.last = worst
@@ -432,8 +382,9 @@ class _Path:
         # halve the step ten times.
         end = np.where(row[self.ci] >= 0, row[self.ci], row[self.cj])
         length = self.r0 + np.minimum(steps[end], 1.0) * self.dr
+        opts = model.options
         project_contacts(self.ci, self.cj, row, model.sites, u, model.box[0], model.box[1],
-                         length, PROJECT_TOL, PROJECT_SWEEPS)
+                         length, opts.project_tol, opts.project_sweeps)
         out = self.system.evaluate(model, u, want_hessian=False)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
@@ -471,11 +422,12 @@ def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.nda
 
 
 def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray):
-    """The free wires moving by more than LOCAL_FRACTION of the largest move, plus rings."""
+    """The free wires moving by more than ``local_fraction`` of the largest move, plus rings."""
+    opts = model.options
     move = np.zeros(model.n)
     move[system.active] = np.sqrt((d * d).sum(1))
-    inside = move > LOCAL_FRACTION * move.max()
-    for _ in range(LOCAL_HOPS):
+    inside = move > opts.local_fraction * move.max()
+    for _ in range(opts.local_hops):
         grow = select_pairs(model.pi, model.pj, inside, False)
         inside[model.pi[grow]] = True
         inside[model.pj[grow]] = True
@@ -505,17 +457,18 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     damping), an evaluation of the pairs touching them and the contact
     events of the step.
     """
+    opts = model.options
     info = RelaxInfo()
     free_mask = ~model.fixed
     free = np.flatnonzero(free_mask)
     if budget is None:
-        budget = max(MAX_ITERATIONS, ITERATIONS_PER_WIRE * model.n)
+        budget = max(opts.max_iterations, opts.iterations_per_wire * model.n)
     if free.size == 0:
         info.converged = True
         return info
     model.update_list(u)
     tension: dict[int, float] = {}  # augmented-Lagrangian multiplier of each contact
-    multipliers = _Multipliers()
+    multipliers = _Multipliers(opts)
     system = _System(model, contacts, free, False, tension)
     info.contacts += _register(model, u, system, bundles, contacts, t)
     _estimate_tensions(model, u, system)
@@ -540,7 +493,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 info.residual = _estimate_tensions(model, u, system, update=False)
                 info.converged = True
                 return info
-            u[free] += KICK * rng.standard_normal((free.size, 2))  # off a saddle
+            u[free] += opts.kick * rng.standard_normal((free.size, 2))  # off a saddle
             info.kicks += 1
             continue
         info.iterations += 1
@@ -560,7 +513,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
-        if newton and dmax < ROUNDING_STEP:
+        if newton and dmax < opts.rounding_step:
             # at the rounding floor of the gradient (the contacts' stiffness
             # times the rounding of their lengths) with a positive-definite
             # Hessian: an equilibrium to the precision of the arithmetic, once
@@ -575,13 +528,14 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             info.residual = _estimate_tensions(model, u, system, update=False)
             info.converged = True
             return info
-        if not newton and not system.local and free.size >= LOCAL_MIN:
+        if not newton and not system.local and free.size >= opts.local_min:
             region = _region(model, system, d, free_mask)
-            if 0 < region.size <= LOCAL_MAX * free.size:
+            if 0 < region.size <= opts.local_max * free.size:
                 system = _System(model, contacts, region, True, tension)
                 continue
-        alpha = min(1.0, TRUST / dmax) if newton else TRUST / dmax
-        alpha = min(alpha, 0.25 * SKIN / dmax)
+        trust = opts.sliding_trust
+        alpha = min(1.0, trust / dmax) if newton else trust / dmax
+        alpha = min(alpha, 0.25 * model.skin / dmax)
         active = system.active
         u0 = u[active].copy()
         frac = sliding_fractions(system.pi, system.pj, system.contact, model.sites, u, d,
@@ -593,7 +547,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         r0, dr = _contact_rates(model, u, system, ci, cj, d)
         is_open = ~system.contact
         crossing = model.d0 * (1.0 - 1e-9)
-        close = model.d0 + 0.5 * CONTACT_EPS
+        close = model.d0 + 0.5 * opts.contact_eps
 
         path = _Path(model, u, system, active, u0, d, ci, cj, r0, dr)
         label = bundles.label[active]
@@ -625,12 +579,12 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 hit = True
                 gap_t = path.at(steps)
             e_t = path.energy
-            closed = is_open & (gap_t < model.d0 + CONTACT_EPS)
+            closed = is_open & (gap_t < model.d0 + opts.contact_eps)
             hit = hit or bool(closed.any())
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
             largest = float(steps.max())
             if (e_t <= energy + 1e-4 * float(gd @ steps) or tiny or (hit and e_t <= energy)
-                    or (newton and largest * dmax < NOISE_STEP)):
+                    or (newton and largest * dmax < opts.noise_step)):
                 break
             # backtrack to the minimum of the quadratic through the energies at
             # 0 and here with the slope at 0 (the energy along a step is close
@@ -644,7 +598,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
         if not newton:
-            sigma *= SIGMA_DECREASE
+            sigma *= opts.sliding_sigma_decrease
         if hit:
             # the pairs ``closed`` found touch at this very point
             n_new = _register(model, u, system, bundles, contacts, t)

@@ -1,0 +1,280 @@
+"""The knobs of the mechanics' solvers, as one frozen options object.
+
+Physics (materials, geometry, the contact model, the force tolerance of an
+equilibrium) lives in :class:`condperc.Params`; how the equilibria are found
+lives here.  Lengths are in wall gaps ``g0`` and forces in ``k_ref g0``, the
+dimensionless units of :mod:`condperc.mechanics._model`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+
+from .._errors import ParameterError
+
+__all__ = ["DEFAULT_OPTIONS", "MechanicsOptions", "resolve_options"]
+
+#: Fields that are a positive, finite float.
+_POSITIVE = ("contact_eps", "kick", "noise_step", "skin", "welded_trust", "cg_rtol_newton",
+             "cg_rtol_flow", "sliding_trust", "contact_stiffness", "curvature_cap",
+             "project_tol", "rounding_step", "contact_tol")
+#: Fields that are a float in (0, 1].
+_FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_sigma_decrease")
+
+
+@dataclass(frozen=True)
+class MechanicsOptions:
+    """How the mechanics finds its equilibria: trust radii, tolerances, budgets, thresholds.
+
+    Pass one as ``options=`` to :func:`condperc.simulate_etch`;
+    ``MechanicsOptions()`` holds the defaults, with which every etch is the
+    one condperc has always computed.  Change a field with :meth:`replace`.
+    None of these is physics: the model (and the force tolerance of an
+    equilibrium, ``Params.relax_tolerance``) is in :class:`condperc.Params`,
+    and a change here changes the path of the relaxation, not the model
+    (tests/test_mechanics_invariance.py checks that halving a trust radius
+    leaves the statistics alone).  Lengths are in units of the wall gap
+    ``g0``; "welded" and "sliding" fields apply to that contact model only
+    (``Params.contact_model``).
+
+    Attributes
+    ----------
+    contact_eps : float
+        A gap within this distance of the contact distance becomes a contact
+        (g0; 1e-4 g0 is 0.001 nm at the paper's wall gap).  Every contact is
+        then placed at the contact distance, and no gap falls below it.
+    kick : float
+        Size of the random kick off a stationary point that is not a minimum
+        (g0), drawn from the run's own generator.
+    noise_step : float
+        A Newton step (positive-definite Hessian) that moves no tip further
+        than this (g0) is taken without the energy test: the energy it gains
+        is below the rounding noise of the energy sum, which would refuse
+        every trial (tests/test_mechanics_regressions.py).
+    max_iterations : int
+        Iteration budget of one relaxation: at least this many...
+    iterations_per_wire : int
+        ...or this many per wire of the array, whichever is larger (a
+        cascade may form O(N) contacts at once).
+    midpoint_iterations : int
+        Budget of a relaxation at a midpoint of the bisection of an etch
+        step (``Params.contact_time_resolution``): at least this, or a fifth
+        of ``iterations_per_wire`` per wire.  A midpoint that does not
+        converge counts as snapped.
+    skin : float
+        Verlet skin of the neighbour list (g0): the list holds the pairs
+        within the interaction cut-off plus the skin and is rebuilt once a
+        tip has moved half of it; no step moves a tip by more than a
+        quarter of it.
+    local_fraction : float
+        A damped step (a snap) localises to the wires that it moves by more
+        than this fraction of its largest move...
+    local_hops : int
+        ...plus this many rings of listed neighbours...
+    local_max : float
+        ...if that region holds at most this fraction of the (free) wires;
+        else the whole array takes the step.
+    member_lists_min : int
+        Arrays of at least this many wires keep a member list per bundle
+        (a union costs the smaller bundle's size); smaller ones scan labels.
+    adjacency_min : int
+        Arrays of at least this many wires find the pairs of a set of wires
+        through a per-wire adjacency of the neighbour list instead of one
+        pass over every pair.
+    extract_min : int
+        Welded: arrays of at least this many wires relax each snap region on
+        a model of that region and its frozen neighbours alone, so that its
+        cost does not grow with the array; smaller ones iterate a view of
+        the whole model.  Both give the same statistics.
+    grow_rounds : int
+        Welded: a cut-out region grows (to the bundles its snap reaches) at
+        most this many times.
+    part_iterations : int
+        Welded: iteration budget of a cut-out region (at least
+        ``iterations_per_wire`` per wire of it); a region that exhausts it
+        keeps the valid state it reached and is handed back to the array.
+    part_failures : int
+        Welded: a region whose part failed is relaxed as a view of the
+        whole array from then on (in that relaxation), the others still by
+        parts; after this many failed parts, every region is.  Views of a
+        10^6-wire array copy every displacement at each line-search trial,
+        so they are kept to the regions that need them.
+    welded_trust : float
+        Welded: largest translation of a bundle in one step (g0).
+    welded_sigma_decrease : float
+        Welded: after a damped step the damping is multiplied by this.
+    welded_direct_max : int
+        Welded: bundle unknowns up to which the linear solves are direct
+        (dense Cholesky or SuperLU, whose pivots decide positive
+        definiteness exactly); above it, block-Jacobi preconditioned CG.
+    welded_dense_max : int
+        Welded: up to this many unknowns the direct solve is a compiled
+        dense Cholesky, between it and ``welded_direct_max`` SuperLU in
+        symmetric mode (by default the two are equal: SuperLU is slower
+        than both at every size measured, see BENCHMARKS.md).
+    cg_rtol_newton, cg_rtol_flow : float
+        Welded: relative residual of the CG solves of Newton steps and of
+        damped (flow) steps.
+    cg_maxit : int
+        Welded: CG iterations of one solve at most.
+    zip_hops : int
+        Welded, with ``Params.zipping``: the tips within this many contacts
+        of a pair that closes inside a freshly merged bundle may adjust to
+        close it...
+    zip_rounds : int
+        ...and at most this many pairs are closed per merge.
+    sliding_trust : float
+        Sliding: largest move of a tip in one damped step (g0).
+    sliding_sigma_decrease : float
+        Sliding: after a damped step the damping is multiplied by this, so
+        that Newton is tried again soon and a snap still under way costs
+        one failed factorisation.  With ``sliding_trust`` it sets the cost
+        of a snap: (0.5, 0.05) takes two thirds of the iterations of
+        (0.2, 0.25) on 20 x 20 paper-preset etches, with the same
+        statistics.
+    contact_stiffness : float
+        Sliding: radial stiffness of a contact over the larger of 1 (the
+        stiffest cantilever) and the van der Waals scale ``lambda_ref / 3``.
+        The multipliers carry the contact forces; the stiffness bounds how
+        far a contact strays from the contact distance within one
+        relaxation: with 1e6 a cluster held by the rigid ring could close
+        a set of contacts that cannot all sit at the contact distance
+        (0.028 nm off in 6 of 20 paper-preset runs by t = 20), with 1e8
+        every contact of those runs sits there within 1e-6 nm.
+    curvature_cap : float
+        Sliding: the curvature of an open pair's attraction is capped at
+        this fraction of the contact stiffness, so that the contacts stay
+        much stiffer than any open pair.
+    project_tol : float
+        Sliding: the projection of a trial point back onto the contacts
+        stops at this mismatch (g0)...
+    project_sweeps : int
+        ...or after this many Gauss-Seidel sweeps.
+    rounding_step : float
+        Sliding: a Newton step that moves no tip further than this (g0) is
+        an equilibrium to the precision of the arithmetic.
+    contact_tol : float
+        Sliding: at equilibrium every contact sits at the contact distance
+        within this (g0); the augmented-Lagrangian updates stop there...
+    al_rounds : int
+        ...or after this many updates in one relaxation.
+    sliding_dense_max : int
+        Sliding: systems of at most this many unknowns are factorised
+        densely (LAPACK), larger ones sparsely (CHOLMOD if scikit-sparse is
+        installed, else SuperLU).  Above about 100 unknowns OpenBLAS goes
+        multi-threaded, which is much slower on a busy machine.
+    simplicial_max : int
+        Sliding, with CHOLMOD: up to this many unknowns the factorisation is
+        simplicial (LDL^T; twice as fast as supernodal for a few hundred
+        unknowns), above it supernodal.
+    local_min : int
+        Sliding: arrays of at least this many wires relax a snap locally
+        first (``local_fraction``, ``local_hops``, ``local_max``).
+
+    Raises
+    ------
+    ParameterError
+        For a field of the wrong type or out of its range.
+
+    See Also
+    --------
+    condperc.simulate_etch : Takes ``options=``.
+    condperc.Params : The physics, including the force tolerance ``relax_tolerance``.
+    condperc.circuit.SolverOptions : The same for the circuit solvers.
+
+    Examples
+    --------
+    >>> from condperc.mechanics import MechanicsOptions
+    >>> MechanicsOptions().sliding_trust
+    0.5
+    >>> MechanicsOptions().replace(sliding_trust=0.25)
+    MechanicsOptions(sliding_trust=0.25)
+    """
+
+    # both contact models
+    contact_eps: float = 1e-4
+    kick: float = 1e-6
+    noise_step: float = 1e-6
+    max_iterations: int = 5000
+    iterations_per_wire: int = 20
+    midpoint_iterations: int = 1000
+    skin: float = 2.0
+    local_fraction: float = 1e-2
+    local_hops: int = 2
+    local_max: float = 0.5
+    # the bookkeeping of large arrays
+    member_lists_min: int = 4096
+    adjacency_min: int = 4096
+    extract_min: int = 4096
+    grow_rounds: int = 32
+    part_iterations: int = 5000
+    part_failures: int = 16
+    # welded contacts: rigid bundles
+    welded_trust: float = 0.2
+    welded_sigma_decrease: float = 0.25
+    welded_direct_max: int = 16
+    welded_dense_max: int = 16
+    cg_rtol_newton: float = 1e-6
+    cg_rtol_flow: float = 1e-3
+    cg_maxit: int = 2000
+    zip_hops: int = 2
+    zip_rounds: int = 64
+    # sliding contacts: every wire its own unknown
+    sliding_trust: float = 0.5
+    sliding_sigma_decrease: float = 0.05
+    contact_stiffness: float = 1e8
+    curvature_cap: float = 0.1
+    project_tol: float = 1e-11
+    project_sweeps: int = 30
+    rounding_step: float = 1e-9
+    contact_tol: float = 1e-7
+    al_rounds: int = 8
+    sliding_dense_max: int = 96
+    simplicial_max: int = 4000
+    local_min: int = 256
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            x = getattr(self, f.name)
+            if f.type == "int":
+                if isinstance(x, bool) or not isinstance(x, int) or x < 0:
+                    raise ParameterError(f"{f.name}: must be a non-negative integer, got {x!r}")
+                continue
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise ParameterError(f"{f.name}: must be a finite number, got {x!r}")
+            if f.name in _FRACTION and not 0 < x <= 1:
+                raise ParameterError(f"{f.name}: must be a number in (0, 1], got {x!r}")
+            if f.name in _POSITIVE and not x > 0:
+                raise ParameterError(f"{f.name}: must be a positive number, got {x!r}")
+            object.__setattr__(self, f.name, float(x))
+
+    def replace(self, **changes) -> MechanicsOptions:
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self) -> str:
+        """The fields as a JSON object (sorted keys), to store with a checkpoint."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    def __repr__(self) -> str:
+        """Only the fields that differ from the defaults."""
+        changed = [f"{f.name}={getattr(self, f.name)!r}" for f in dataclasses.fields(self)
+                   if getattr(self, f.name) != f.default]
+        return f"MechanicsOptions({', '.join(changed)})"
+
+
+#: The options of an etch without ``options=``.
+DEFAULT_OPTIONS = MechanicsOptions()
+
+
+def resolve_options(options: MechanicsOptions | None) -> MechanicsOptions:
+    """``options``, or :data:`DEFAULT_OPTIONS` for None; anything else is refused."""
+    if options is None:
+        return DEFAULT_OPTIONS
+    if not isinstance(options, MechanicsOptions):
+        raise ParameterError(f"options: expected a condperc.mechanics.MechanicsOptions, got "
+                             f"{type(options).__name__}")
+    return options
