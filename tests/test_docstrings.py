@@ -27,7 +27,6 @@ PUBLIC = ("condperc", "condperc.mechanics", "condperc.percolation", "condperc.ci
 #: Where the docstrings of some exports are written by another branch of issue 19.
 OWNED_ELSEWHERE = {
     "condperc.circuit": "circuit docstrings: the circuit part of issue 19, branch circuit",
-    "condperc.mechanics": "mechanics docstrings: the coordinator's branch",
 }
 
 def _exports():

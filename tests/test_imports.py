@@ -24,10 +24,9 @@ LAZY_ALLOWED = ("PySpice", "dask", "distributed", "pyamg", "sksparse", "matplotl
 
 #: Packages not yet held to the function-local rule (their own branches move
 #: the imports): the circuit (scipy, tqdm and condperc modules inside
-#: functions) and the mechanics (scipy, tqdm).
+#: functions).
 OWNED_ELSEWHERE = {
     "condperc.circuit": "the circuit branch",
-    "condperc.mechanics": "the mechanics branch",
 }
 
 
