@@ -1,7 +1,8 @@
 """Tests of the etch-driven clumping (condperc.mechanics).
 
 Reference values: the analytic pair snap-in length and lattice instability
-length (shared/design.md, "The physics model"; condperc.physics), the
+length (docs/model.md, "Two analytic results the mechanics reproduces";
+docs/references.md, "Forces and bending"; condperc.physics), the
 lambda = C L^4 / (E I g0^3.5) invariance, and brute-force geometry
 (scipy.spatial.distance) as the independent check of every snapshot.
 """
@@ -21,7 +22,8 @@ from condperc.mechanics import MechanicsOptions
 PAPER = cp.preset("paper", contact_model="welded")
 #: Stated tolerance on gaps: no gap below the contact distance by more than
 #: this, and every contact at the contact distance within it (metres).
-#: It is MechanicsOptions.contact_eps (1e-4 wall gaps = 0.001 nm), far below 0.05 nm.
+#: It is MechanicsOptions.contact_eps (1e-4 wall gaps = 0.001 nm), far below the
+#: 0.05 nm the model needs (docs/mechanics.md, "Guarantees").
 GAP_TOL = MechanicsOptions().contact_eps * PAPER.wall_gap
 
 
@@ -35,15 +37,15 @@ def _pair(params: cp.Params, dt: float = 0.001) -> cp.Params:
 
 @pytest.mark.parametrize("material", [
     dict(),                                             # paper, as printed: L* = 213 nm
-    dict(youngs_modulus=78e9, hamaker=1e-20),           # L* = 1196 nm (design.md)
-    dict(youngs_modulus=78e9, hamaker=2.5e-19),         # gold: L* = 535 nm (design.md)
+    dict(youngs_modulus=78e9, hamaker=1e-20),           # L* = 1196 nm (docs/model.md)
+    dict(youngs_modulus=78e9, hamaker=2.5e-19),         # gold: L* = 535 nm (docs/model.md)
     dict(youngs_modulus=200e9, hamaker=1.5e-19, radius=30e-9, wall_gap=8e-9),  # Ni, own geometry
 ])
 def test_pair_snaps_at_analytic_length(material):
     params = _pair(PAPER.replace(**material))
     run = cp.simulate_etch(params, rng=0, times=[1.05])
     assert len(run.contacts) == 1
-    # analytic: L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7 (design.md); v0 = L*, so t_on = 1
+    # analytic: L*^4 = 3 E I g_s^3.5 / (5 C), g_s = 5 g0 / 7 (docs/model.md); v0 = L*, so t_on = 1
     # up to the etch step 0.001; required within 1 %
     assert run.contacts.t_on[0] == pytest.approx(1.0, abs=1.5e-3)
     assert run.contacts.t_on[0] >= 1.0 - 1e-12  # never before the analytic instability
@@ -51,7 +53,7 @@ def test_pair_snaps_at_analytic_length(material):
 
 @pytest.mark.parametrize("material", [
     dict(),                                             # paper, as printed: L* = 213 nm
-    dict(youngs_modulus=78e9, hamaker=2.5e-19),         # gold: L* = 535 nm (design.md)
+    dict(youngs_modulus=78e9, hamaker=2.5e-19),         # gold: L* = 535 nm (docs/model.md)
     dict(youngs_modulus=200e9, hamaker=1.5e-19, radius=30e-9, wall_gap=8e-9),  # Ni, own geometry
 ])
 def test_pair_snap_timed_within_a_coarse_step(material):
@@ -78,7 +80,7 @@ def test_snap_timing_falls_back_to_the_step_when_probes_do_not_converge():
 
 
 def test_uniform_lattice_snap_timed_within_a_coarse_step():
-    # L_lat = 1.13 L* (design.md) at t = 1; the relaxation slows down critically
+    # L_lat = 1.13 L* (docs/model.md) at t = 1; the relaxation slows down critically
     # just past it, so the snap can be timed later than the fold by a little
     # more than the resolution (_run._advance): within 1e-3 of t = 1 here
     params = PAPER.replace(rows=6, cols=6, boundary="periodic", length_spread=0.0,
@@ -89,7 +91,7 @@ def test_uniform_lattice_snap_timed_within_a_coarse_step():
 
 
 def test_pair_reference_lengths_match_design():
-    # design.md: 213 nm (paper), 1196 nm (E = 78 GPa, A = 1e-20 J), 535 nm (A = 2.5e-19 J)
+    # docs/model.md: 213 nm (paper), 1196 nm (E = 78 GPa, A = 1e-20 J), 535 nm (A = 2.5e-19 J)
     assert PAPER.pair_snap_in_length == pytest.approx(213e-9, rel=3e-3)
     assert PAPER.replace(youngs_modulus=78e9).pair_snap_in_length == pytest.approx(
         1196e-9, rel=1e-3)
@@ -121,7 +123,7 @@ def test_uniform_lattice_loses_stability_at_analytic_length_in_column_pairing_mo
 
     params = PAPER.replace(rows=8, cols=8, boundary="periodic", length_spread=0.0,
                            v0=PAPER.lattice_instability_length)
-    # v0 = L_lat, so the analytic instability is at t = 1: L_lat = 1.13 L* (design.md)
+    # v0 = L_lat, so the analytic instability is at t = 1: L_lat = 1.13 L* (docs/model.md)
     t_c = brentq(lambda t: _uniform_hessian_min(params, t)[0][0], 0.8, 1.2, xtol=1e-6)
     assert t_c == pytest.approx(1.0, rel=0.02)
     assert PAPER.lattice_instability_length / PAPER.pair_snap_in_length == pytest.approx(

@@ -161,9 +161,9 @@ def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
 
 
 def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch):
-    # Found at 1000 x 1000 (t = 10.45): one part of 332 wires, its halo
-    # frozen, did not reach the tolerance within its budget and stopped the
-    # etch.  Now the state it reached is kept and the whole array goes on.
+    # A part whose frozen halo holds it off equilibrium (seen at 1000 x 1000,
+    # t = 10.45: 332 wires) must not stop the etch: the valid state it
+    # reached is kept and the whole array goes on (here every part fails).
     options = MechanicsOptions(extract_min=0, part_iterations=1, iterations_per_wire=0)
     failed = []
     original = _relax._relax_part
@@ -194,9 +194,9 @@ def test_a_part_that_does_not_converge_hands_back_to_the_whole_array(monkeypatch
 
 
 def test_a_failed_part_leaves_the_other_regions_to_parts(monkeypatch):
-    # At 1000 x 1000 (t = 11.3) two failed parts used to switch every other
-    # region of the relaxation to whole-array views (8-20 minutes per step).
-    # Now only the failed regions are: parts elsewhere go on in the same step.
+    # A failed part switches only its own region to whole-array views (which
+    # copy every displacement at each trial: minutes per step at 1000 x 1000);
+    # parts elsewhere go on in the same step (MechanicsOptions.part_failures).
     original = _relax._relax_part
     attempts = {}  # etch time -> "F" (failed) / "." (relaxed), in order
     bad = {26, 33, 100, 117}  # four wires apart in a 12 x 12 array

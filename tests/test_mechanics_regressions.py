@@ -1,4 +1,8 @@
-"""Regressions found by running the pipeline: each one a seed that once failed."""
+"""Regressions found by running the pipeline: seeds and states that exercise a guard.
+
+Each test names the run it comes from and the rule of the relaxation that
+it checks (docs/mechanics.md describes the method).
+"""
 
 import json
 from pathlib import Path
@@ -20,15 +24,16 @@ def test_localised_relaxation_with_every_bundle_fixed():
     seed = run_seeds(root_seed_sequence(1), 3)[2]
     run = cp.simulate_etch(params, rng=np.random.default_rng(seed))
     assert run.converged.all()
-    # no two tips closer than the contact distance (design.md; 0.05 nm tolerance, issue 3)
+    # no two tips closer than the contact distance, within the 0.05 nm that the
+    # model needs (docs/mechanics.md, "Guarantees")
     assert run.min_gap.min() >= params.contact_distance - 0.05e-9
 
 
 def test_regions_already_at_equilibrium_do_not_stall_the_relaxation(monkeypatch):
     # A damped step whose chosen regions are all at equilibrium (here: always
-    # three wires of the fixed ring) used to be chosen again and again until
-    # the iteration budget ran out.  Now such a batch marks the relaxation
-    # stalled and the next damped step is taken on the whole array.
+    # three wires of the fixed ring) must not choose them again and again
+    # until the iteration budget runs out: such a batch marks the relaxation
+    # stalled, and the next damped step is taken on the whole array.
     chosen = []
 
     def quiet_region(model, dw, dmax):
@@ -49,15 +54,17 @@ STALLED_PARTS = Path(__file__).parent / "data" / "stalled_parts_1000x1000.npz"
 @pytest.mark.parametrize("tag", ["t10_65", "t10_90"])
 def test_newton_steps_below_the_energy_noise_are_taken(tag):
     # Two cut-out parts of the 1000 x 1000 etch (paper preset, rigid ring,
-    # seed 1) that exhausted their 5000 iterations at t = 10.65 and 10.9
+    # seed 1) that exhaust their 5000 iterations at t = 10.65 and 10.9
+    # without the noise_step rule
     # (captured by resuming the etch from a checkpoint at step 196 and
     # saving each failing part: wires, frozen halo, displacements, bundles,
     # contacts, generator state).  Their residual sat at 1.6e-9 and 2.2e-7
     # (tolerance 1e-9): the Newton step (7e-9 g0 or less) gains less energy
     # than the rounding noise of the energy sum (~5e-12 on 0.31, terms
-    # that nearly cancel), so the Armijo test refused every trial, 40
-    # halvings per iteration.  Now such a step is taken; both reach the
-    # tolerance in a few iterations, at residuals of ~1e-11.
+    # that nearly cancel), so the Armijo test would refuse every trial.  A
+    # Newton step below MechanicsOptions.noise_step is therefore taken
+    # without it; both reach the tolerance in a few iterations, at
+    # residuals of ~1e-11.
     params = cp.preset("paper", contact_model="welded", rows=1000, cols=1000)
     s = np.random.default_rng(1).uniform(1.0 - params.length_spread, 1.0, params.n_wires)
     with np.load(STALLED_PARTS, allow_pickle=False) as z:
@@ -75,7 +82,7 @@ def test_newton_steps_below_the_energy_noise_are_taken(tag):
     info = relax(part, u, _part_bundles(part.fixed, case["label"]), part.t, log, rng,
                  float(case["tol"]), budget=int(case["budget"]))
     assert info.converged and info.residual < float(case["tol"])
-    assert info.iterations < 50  # 2-3 measured; 5000 (the budget) before
+    assert info.iterations < 50  # 2-3 measured; the Armijo test alone exhausts the budget
     assert len(log) >= n_contacts
     gaps = part.gaps(u)[0]
-    assert gaps.min() >= part.d0 * (1.0 - 1e-9)  # no overlap (design.md)
+    assert gaps.min() >= part.d0 * (1.0 - 1e-9)  # no overlap (docs/mechanics.md)

@@ -138,8 +138,9 @@ def test_snapshot_invariants(sliding_run):
         assert run.residual[k] <= p.relax_tolerance * unit
         gaps = all_gaps(run, t)
         # the model's bound: no gap below D0 by more than 1e-3 nm, every contact
-        # at D0 within 1e-3 nm (1e-4 g0: contacts close at D0 + CONTACT_EPS, and
-        # an over-constrained close-packed cluster keeps that mismatch)
+        # at D0 within 1e-3 nm (1e-4 g0: contacts close at D0 + contact_eps, and
+        # an over-constrained close-packed cluster keeps that mismatch;
+        # docs/mechanics.md, "Guarantees")
         assert gaps.min() >= p.contact_distance - 1e-12
         e = run.edges(t)
         if len(e):
@@ -172,7 +173,7 @@ def test_sliding_clusters_merge_where_welded_bundles_do_not():
     # contact forces at the start of each relaxation and after each new contact,
     # a contact sits 0.1 nm off D0 from t = 11 on (smallest gap 0.061 nm, measured)
     (19, (11.0, 12.0), 400),
-    # run 7: with contacts 100x softer (CONTACT_STIFFNESS 1e6) wires of row 1 that
+    # run 7: with contacts 100x softer (MechanicsOptions.contact_stiffness 1e6) wires of row 1 that
     # touch two ring wires each close contacts with their neighbours while the
     # existing ones are deformed by their changing load, at t = 14 a set that
     # cannot all sit at D0, and one stays 0.028 nm off from t = 15 (measured)
