@@ -11,6 +11,9 @@ every wire keeps its own two tip unknowns and touching tips stay at the
 contact distance but slide around each other, so bundles shear into close
 packing and bridge to their neighbours; with welded contacts the wires in
 contact move together as one rigid bundle (the comparison model).
+The documentation's pages "The physics model" (docs/model.md) and "How the
+mechanics finds its equilibria" (docs/mechanics.md) give the model, the
+method and what it guarantees.
 
 Public functions and classes
     :func:`simulate_etch`
