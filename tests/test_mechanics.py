@@ -327,11 +327,14 @@ def test_bad_input_is_one_clear_error():
         PAPER.replace(relax_tolerance=0.0)
 
 
-def test_non_convergence_is_reported():
+@pytest.mark.parametrize("model", ["welded", "sliding"])
+def test_non_convergence_is_reported(model):
+    # the options reach the relaxation of either contact model
     options = MechanicsOptions(max_iterations=1, iterations_per_wire=0)
-    with pytest.raises(cp.ConvergenceError, match="etch time"):
-        cp.simulate_etch(PAPER.replace(rows=4, cols=4, boundary="free", t_max=2.0),
-                         options=options)
+    params = PAPER.replace(rows=4, cols=4, boundary="free", t_max=2.0, contact_model=model)
+    with pytest.raises(RuntimeError, match="etch time") as failure:
+        cp.simulate_etch(params, options=options)
+    assert isinstance(failure.value, cp.ConvergenceError)
 
 
 def test_options_are_checked():
@@ -343,6 +346,7 @@ def test_options_are_checked():
         MechanicsOptions(local_max=1.5)
     with pytest.raises(cp.ParameterError, match="max_iterations"):
         MechanicsOptions(max_iterations=2.5)
+    assert MechanicsOptions(max_iterations=np.int64(7)).max_iterations == 7
     with pytest.raises(dataclasses.FrozenInstanceError):
         MechanicsOptions().kick = 1.0  # frozen: change a field with replace
     assert repr(MechanicsOptions()) == "MechanicsOptions()"

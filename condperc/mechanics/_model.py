@@ -39,7 +39,8 @@ from ._options import MechanicsOptions, resolve_options
 __all__ = ["ArrayModel"]
 
 #: Fraction of the interaction cut-off over which the attraction is switched
-#: off (C2 quintic).  Nearest neighbours (gap <= g0) are never inside the
+#: off (C2 quintic).  Part of the force law, not a solver knob, so it is not
+#: a field of MechanicsOptions.  Nearest neighbours (gap <= g0) are never inside the
 #: switching window for the default cut-off (25 nm = 2.5 g0).
 SWITCH_FRACTION = 0.2
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 from dataclasses import dataclass
 
 from .._errors import ParameterError
@@ -240,10 +241,12 @@ class MechanicsOptions:
         for f in dataclasses.fields(self):
             x = getattr(self, f.name)
             if f.type == "int":
-                if isinstance(x, bool) or not isinstance(x, int) or x < 0:
+                if isinstance(x, bool) or not isinstance(x, numbers.Integral) or x < 0:
                     raise ParameterError(f"{f.name}: must be a non-negative integer, got {x!r}")
+                object.__setattr__(self, f.name, int(x))
                 continue
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            if (isinstance(x, bool) or not isinstance(x, numbers.Real)
+                    or not math.isfinite(x)):
                 raise ParameterError(f"{f.name}: must be a finite number, got {x!r}")
             if f.name in _FRACTION and not 0 < x <= 1:
                 raise ParameterError(f"{f.name}: must be a number in (0, 1], got {x!r}")
