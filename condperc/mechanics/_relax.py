@@ -714,7 +714,8 @@ def relax(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float, contacts
     Parameters
     ----------
     model : ArrayModel
-        With ``set_time(t)`` already called.
+        With ``set_time(t)`` already called; ``model.options`` (a
+        :class:`~condperc.mechanics.MechanicsOptions`) holds the solver's knobs.
     u : ndarray (N, 2)
         Tip displacements (wall gaps), updated in place.
     bundles : Bundles

@@ -443,7 +443,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     (connected components of the contacts) and ``contacts`` are updated as
     contacts form, ``tol`` is the largest net force on a free tip at
     equilibrium (``k_ref g0`` units), ``stop_at_contact`` returns as soon as
-    a contact has formed.
+    a contact has formed, and the solver's knobs are ``model.options``.
 
     Raises
     ------
