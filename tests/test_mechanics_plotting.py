@@ -6,12 +6,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import networkx as nx
 import numpy as np
 import pytest
 
 import condperc as cp
 from condperc.plotting import plot_array, plot_snapshots
-from condperc.plotting._array import LARGEST
+from condperc.plotting._array import LARGEST, SPANNING
 
 
 @pytest.fixture(scope="module")
@@ -26,14 +27,14 @@ def test_plot_array_draws_every_tip_and_contact(run):
     # tips drawn at their displaced positions, in nm
     np.testing.assert_allclose(circles.get_offsets(), run.tip_positions(13) * 1e9)
     assert len(segments.get_segments()) == run.contacts.count_at(13)
-    # nothing spans this rigid array: the largest cluster is coloured, as many
-    # orange circles as its size
-    g = run.graph(13)
-    import networkx as nx
-    biggest = max(len(c) for c in nx.connected_components(g))
-    orange = np.all(np.isclose(circles.get_facecolors()[:, :3],
-                               matplotlib.colors.to_rgb(LARGEST)), axis=1)
-    assert orange.sum() == biggest
+    # the spanning cluster is coloured if there is one, else the largest: as
+    # many circles of that colour as the cluster has wires
+    stats = cp.cluster_stats(run.edges(13), run.rows, run.cols)
+    biggest = max(len(c) for c in nx.connected_components(run.graph(13)))
+    colour = SPANNING if stats.spans else LARGEST
+    marked = np.all(np.isclose(circles.get_facecolors()[:, :3],
+                               matplotlib.colors.to_rgb(colour)), axis=1)
+    assert marked.sum() == biggest == stats.largest
 
 
 def test_plot_snapshots_one_panel_per_time(run, tmp_path):
