@@ -31,8 +31,8 @@ class MechanicsOptions:
     """How the mechanics finds its equilibria: trust radii, tolerances, budgets, thresholds.
 
     Pass one as ``options=`` to :func:`condperc.simulate_etch`;
-    ``MechanicsOptions()`` holds the defaults, with which every etch is the
-    one condperc has always computed.  Change a field with :meth:`replace`.
+    ``MechanicsOptions()`` holds the defaults, the method the tests and the
+    benchmarks check.  Change a field with :meth:`replace`.
     None of these is physics: the model (and the force tolerance of an
     equilibrium, ``Params.relax_tolerance``) is in :class:`condperc.Params`,
     and a change here changes the path of the relaxation, not the model
