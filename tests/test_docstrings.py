@@ -24,11 +24,6 @@ PUBLIC = ("condperc", "condperc.mechanics", "condperc.percolation", "condperc.ci
           "condperc.physics", "condperc.conduction", "condperc.units", "condperc.audit",
           "condperc.study", "condperc.validation")
 
-#: Where the docstrings of some exports are written by another branch of issue 19.
-OWNED_ELSEWHERE = {
-    "condperc.circuit": "circuit docstrings: the circuit part of issue 19, branch circuit",
-}
-
 def _exports():
     """(public name, object) of every exported class and function, each object once."""
     seen = {}
@@ -63,18 +58,6 @@ def _missing(obj) -> list[str]:
             if not any(doc[section] for section in need.split("|"))]
 
 
-def _owner(obj) -> str | None:
-    for package, reason in OWNED_ELSEWHERE.items():
-        if obj.__module__ == package or obj.__module__.startswith(package + "."):
-            return reason
-    return None
-
-
-def _params(item):
-    name, obj = item
-    owner = _owner(obj)
-    marks = [pytest.mark.xfail(reason=owner, strict=False)] if owner else []
-    return pytest.param(obj, id=name, marks=marks)
 
 
 def test_the_exports_are_found():
@@ -84,7 +67,7 @@ def test_the_exports_are_found():
     assert len(EXPORTS) > 100
 
 
-@pytest.mark.parametrize("obj", [_params(item) for item in EXPORTS])
+@pytest.mark.parametrize("obj", [pytest.param(obj, id=name) for name, obj in EXPORTS])
 def test_export_has_the_numpydoc_sections(obj):
     assert _missing(obj) == []
 

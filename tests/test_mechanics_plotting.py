@@ -27,14 +27,17 @@ def test_plot_array_draws_every_tip_and_contact(run):
     # tips drawn at their displaced positions, in nm
     np.testing.assert_allclose(circles.get_offsets(), run.tip_positions(13) * 1e9)
     assert len(segments.get_segments()) == run.contacts.count_at(13)
-    # the spanning cluster is coloured if there is one, else the largest: as
-    # many circles of that colour as the cluster has wires
-    stats = cp.cluster_stats(run.edges(13), run.rows, run.cols)
-    biggest = max(len(c) for c in nx.connected_components(run.graph(13)))
-    colour = SPANNING if stats.spans else LARGEST
-    marked = np.all(np.isclose(circles.get_facecolors()[:, :3],
-                               matplotlib.colors.to_rgb(colour)), axis=1)
-    assert marked.sum() == biggest == stats.largest
+    # the spanning clusters are coloured blue if there are any, else the largest
+    # cluster orange: as many coloured circles as those clusters hold wires
+    # (spanning: a cluster with a wire in the first and one in the last column)
+    cols = run.params.cols
+    clusters = list(nx.connected_components(run.graph(13)))
+    spanning = [c for c in clusters if {w % cols for w in c} >= {0, cols - 1}]
+    expect, colour = ((sum(map(len, spanning)), SPANNING) if spanning
+                      else (max(map(len, clusters)), LARGEST))
+    coloured = np.all(np.isclose(circles.get_facecolors()[:, :3],
+                                 matplotlib.colors.to_rgb(colour)), axis=1)
+    assert coloured.sum() == expect > 1
 
 
 def test_plot_snapshots_one_panel_per_time(run, tmp_path):
