@@ -27,12 +27,6 @@ LAZY_ALLOWED = ("PySpice", "dask", "distributed", "pyamg", "sksparse", "qdldl", 
                 "scipy.stats", "scipy.interpolate", "scipy.integrate", "scipy.special",
                 "scipy.linalg")
 
-#: Packages not yet held to the function-local rule (their own branch moves
-#: the imports): the mechanics (scipy and tqdm inside functions).
-OWNED_ELSEWHERE = {
-    "condperc.mechanics": "the mechanics branch",
-}
-
 
 def _modules() -> dict[str, tuple[Path, bool]]:
     """Dotted name -> (file, is a package) for every module of condperc."""
@@ -171,8 +165,6 @@ def test_functions_import_only_optional_or_heavy_modules():
     # one is allowed when optional or heavy, and says so in a comment
     bad = []
     for module in MODULES:
-        if any(_in(module, p) for p in OWNED_ELSEWHERE):
-            continue
         for name, text, local in _imports(module):
             if not local:
                 continue

@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import networkx as nx
 import numpy as np
 import pytest
 
@@ -29,8 +30,6 @@ def test_plot_array_draws_every_tip_and_contact(run):
     # the spanning clusters are coloured blue if there are any, else the largest
     # cluster orange: as many coloured circles as those clusters hold wires
     # (spanning: a cluster with a wire in the first and one in the last column)
-    import networkx as nx
-
     cols = run.params.cols
     clusters = list(nx.connected_components(run.graph(13)))
     spanning = [c for c in clusters if {w % cols for w in c} >= {0, cols - 1}]

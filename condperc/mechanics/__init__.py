@@ -11,6 +11,9 @@ every wire keeps its own two tip unknowns and touching tips stay at the
 contact distance but slide around each other, so bundles shear into close
 packing and bridge to their neighbours; with welded contacts the wires in
 contact move together as one rigid bundle (the comparison model).
+The documentation's pages "The physics model" (docs/model.md) and "How the
+mechanics finds its equilibria" (docs/mechanics.md) give the model, the
+method and what it guarantees.
 
 Public functions and classes
     :func:`simulate_etch`
@@ -20,6 +23,9 @@ Public functions and classes
         length factors and per-snapshot diagnostics.
     :func:`load_run`
         Read a run written by :meth:`EtchRun.save` (npz, no pickle).
+    :class:`MechanicsOptions`
+        The solver's knobs (trust radii, tolerances, iteration budgets,
+        size thresholds), passed as ``simulate_etch(..., options=...)``.
 
 Private modules
     ``_model``
@@ -31,10 +37,13 @@ Private modules
     ``_sliding``
         The sliding relaxation: one unknown per tip, contacts as
         augmented-Lagrangian constraints, damped Newton, contact events.
+    ``_options``
+        :class:`MechanicsOptions`.
     ``_run``
         The etch loop, :class:`EtchRun` and its file format.
 """
 
+from ._options import MechanicsOptions
 from ._run import EtchRun, load_run, simulate_etch
 
-__all__ = ["EtchRun", "load_run", "simulate_etch"]
+__all__ = ["EtchRun", "MechanicsOptions", "load_run", "simulate_etch"]
