@@ -115,11 +115,19 @@ def test_size_fractions_sum_to_one(experiment):
 
 def test_wilson_interval_textbook_values():
     # 5 successes in 10 trials, 95 %: (0.2366, 0.7634) (Wilson 1927; e.g. Agresti & Coull 1998)
-    lo, hi = wilson_interval(5, 10)
-    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
+    ci = wilson_interval(5, 10)
+    assert ci.low == pytest.approx(0.2366, abs=1e-4)
+    assert ci.high == pytest.approx(0.7634, abs=1e-4)
+    assert ci.level == pytest.approx(0.95, abs=1e-9)  # erf(1.96 / sqrt 2)
     # 0 of 4: the upper bound is z^2 / (n + z^2) = 0.4899
-    lo, hi = wilson_interval(0, 4)
-    assert lo == pytest.approx(0.0, abs=1e-15) and hi == pytest.approx(0.48989, abs=1e-4)
+    ci = wilson_interval(0, 4)
+    assert ci.low == pytest.approx(0.0, abs=1e-15) and ci.high == pytest.approx(0.48989, abs=1e-4)
+    # the result was a (low, high) tuple: unpacking it works for one release, and warns
+    with pytest.warns(DeprecationWarning, match=r"unpacking wilson_interval\(\)"):
+        lo, hi = wilson_interval(5, 10)
+    assert (lo, hi) == (pytest.approx(0.2366, abs=1e-4), pytest.approx(0.7634, abs=1e-4))
+    with pytest.warns(DeprecationWarning, match=r"indexing wilson_interval\(\)"):
+        assert wilson_interval(0, 4)[1] == pytest.approx(0.48989, abs=1e-4)
 
 
 def test_summary_is_the_mean_of_the_runs(experiment):
@@ -128,9 +136,9 @@ def test_summary_is_the_mean_of_the_runs(experiment):
     np.testing.assert_allclose(s["p_span"], ds["spans"].values.mean(axis=0))
     np.testing.assert_allclose(s["conductance_std_S"], ds["conductance_S"].values.std(axis=0,
                                                                                       ddof=1))
-    lo, hi = wilson_interval(ds["spans"].values.sum(axis=0), RUNS)
-    np.testing.assert_allclose(s["p_span_low"], lo)
-    np.testing.assert_allclose(s["p_span_high"], hi)
+    ci = wilson_interval(ds["spans"].values.sum(axis=0), RUNS)
+    np.testing.assert_allclose(s["p_span_low"], ci.low)
+    np.testing.assert_allclose(s["p_span_high"], ci.high)
 
 
 def test_run_k_depends_only_on_seed_and_k(experiment):

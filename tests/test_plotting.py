@@ -114,7 +114,7 @@ def test_nothing_conducting_is_said_on_the_figure(still):
     assert "no run conducts by t = 13" in _texts(ax)
     ax = plotting.plot_spanning(still)
     assert "no run spans by t = 13" in _texts(ax)
-    high = wilson_interval(0, 2)[1]
+    high = wilson_interval(0, 2).high
     assert f"P_span < {high:.2g} at 95 %" in _texts(ax)
 
 
@@ -124,8 +124,8 @@ def test_spanning_band_is_the_wilson_interval(experiment):
     ax = plotting.plot_spanning(result, fit=None)
     (band,) = ax.collections
     v = band.get_paths()[0].vertices
-    lo, hi = wilson_interval(result.dataset["spans"].values.sum(axis=0), 4)
-    for t, a, b in zip(s["t"], lo, hi, strict=True):
+    ci = wilson_interval(result.dataset["spans"].values.sum(axis=0), 4)
+    for t, a, b in zip(s["t"], ci.low, ci.high, strict=True):
         ys = v[np.isclose(v[:, 0], t), 1]
         assert ys.min() == pytest.approx(a) and ys.max() == pytest.approx(b)
     np.testing.assert_array_equal(_line(ax, "P_span").get_ydata(), s["p_span"])
@@ -133,9 +133,9 @@ def test_spanning_band_is_the_wilson_interval(experiment):
 
 
 def _summary(t, P, runs=100):
-    lo, hi = wilson_interval(np.asarray(P) * runs, runs)
+    ci = wilson_interval(np.asarray(P) * runs, runs)
     return SimpleNamespace(params=None, dataset=None, summary=pd.DataFrame(dict(
-        t=t, p_span=P, p_span_low=lo, p_span_high=hi, runs=np.full(len(t), runs))))
+        t=t, p_span=P, p_span_low=ci.low, p_span_high=ci.high, runs=np.full(len(t), runs))))
 
 
 def test_an_onset_fit_on_the_last_zero_sample_is_not_drawn():

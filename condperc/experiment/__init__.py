@@ -8,9 +8,19 @@ pandas ``summary`` per etch time.
 
 from .._record import VARIABLES, ExperimentResult, RunRecord, default_times
 from ._engine import run_experiment
-from ._output import wilson_interval
+from ._output import ProportionInterval, wilson_interval
 from ._sweep import run_sweep, sweep_points
 from ._task import run_one
 
-__all__ = ["VARIABLES", "ExperimentResult", "RunRecord", "default_times", "run_experiment",
-           "run_one", "run_sweep", "sweep_points", "wilson_interval"]
+__all__ = [
+           "VARIABLES",
+           "ExperimentResult",
+           "ProportionInterval",
+           "RunRecord",
+           "default_times",
+           "run_experiment",
+           "run_one",
+           "run_sweep",
+           "sweep_points",
+           "wilson_interval",
+]

@@ -26,7 +26,9 @@ import contextlib
 import fnmatch
 import json
 import logging
+import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +40,7 @@ from .._checkpoints import (
     read_checkpoint,
     run_seed_text,
 )
-from .._deprecation import keyword_only
+from .._deprecation import keyword_only, warn_deprecated
 from .._errors import CondpercError, InputFileError
 from .._io import (
     LOCK_NAME,
@@ -323,6 +325,48 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
+@dataclass(frozen=True, repr=False)
+class ProportionInterval:
+    """A confidence interval of a binomial proportion, as :func:`wilson_interval` gives it.
+
+    Attributes
+    ----------
+    low, high : ndarray
+        The interval's bounds, within [0, 1], one per point.
+    level : float
+        Its confidence level (0.95 for z = 1.96).
+
+    See Also
+    --------
+    wilson_interval : Computes it.
+
+    Examples
+    --------
+    >>> from condperc.experiment import wilson_interval
+    >>> wilson_interval([0, 5, 10], 10)
+    ProportionInterval(3 points, 95%, low 0..0.722, high 0.278..1)
+    """
+
+    low: np.ndarray
+    high: np.ndarray
+    level: float
+
+    def __repr__(self) -> str:
+        lo, hi = np.atleast_1d(self.low), np.atleast_1d(self.high)
+        return (f"ProportionInterval({lo.size} point{'s' if lo.size != 1 else ''}, "
+                f"{self.level:.0%}, low {lo.min():.3g}..{lo.max():.3g}, "
+                f"high {hi.min():.3g}..{hi.max():.3g})")
+
+    def __iter__(self):
+        warn_deprecated("unpacking wilson_interval() as (low, high)",
+                        "its .low and .high")
+        return iter((self.low, self.high))
+
+    def __getitem__(self, index):
+        warn_deprecated("indexing wilson_interval() as (low, high)", "its .low and .high")
+        return (self.low, self.high)[index]
+
+
 @keyword_only("z")
 def wilson_interval(successes, n, *, z: float = 1.959963984540054):
     """Wilson score interval of a binomial proportion (default 95 %).
@@ -338,8 +382,10 @@ def wilson_interval(successes, n, *, z: float = 1.959963984540054):
 
     Returns
     -------
-    low, high : ndarray
-        The interval's bounds, within [0, 1].
+    ProportionInterval
+        ``.low`` and ``.high``: the interval's bounds, within [0, 1]
+        (unpacking it as ``low, high`` still works for one release, with a
+        warning).
 
     Raises
     ------
@@ -353,8 +399,8 @@ def wilson_interval(successes, n, *, z: float = 1.959963984540054):
     Examples
     --------
     >>> from condperc.experiment import wilson_interval
-    >>> low, high = wilson_interval(0, 20)
-    >>> round(float(low), 3), round(float(high), 3)
+    >>> ci = wilson_interval(0, 20)
+    >>> round(float(ci.low), 3), round(float(ci.high), 3)
     (0.0, 0.161)
     """
     successes = np.asarray(successes, dtype=float)
@@ -362,7 +408,8 @@ def wilson_interval(successes, n, *, z: float = 1.959963984540054):
     denom = 1.0 + z**2 / n
     centre = (p + z**2 / (2 * n)) / denom
     half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / denom
-    return centre - half, centre + half
+    level = float(math.erf(z / math.sqrt(2.0)))
+    return ProportionInterval(centre - half, centre + half, level)
 
 
 def make_summary(ds, params: Params):
@@ -376,7 +423,8 @@ def make_summary(ds, params: Params):
 
     n = ds.sizes["run"]
     spans = ds["spans"].values.astype(float)
-    lo, hi = wilson_interval(spans.sum(axis=0), n)
+    ci = wilson_interval(spans.sum(axis=0), n)
+    lo, hi = ci.low, ci.high
     g = ds["conductance_S"].values
     sheet = sheet_factor(params)
     cur = ds["current_A"].values
