@@ -80,8 +80,13 @@ def test_two_tips_half_a_nanometre_apart():
     tips = np.array([[0.0, 0.0], [2 * p.radius + gap, 0.0]])
     hist = Tips(1, 2, cp.Contacts([], [], []), times=np.array([0.0, 10.0]), tips=tips, params=p)
     g_t = conduction.simmons_pair_conductance(gap, p.radius, p.barrier_height)
-    pairs, g = tunnel_pairs(hist, 10.0, p)
+    found = tunnel_pairs(hist, 10.0, p)
+    pairs, g = found.pairs, found.conductance
     assert pairs.tolist() == [[0, 1]] and g == pytest.approx([g_t], rel=1e-14)
+    # the result was a (pairs, conductance) tuple: unpacking it works and warns
+    with pytest.warns(DeprecationWarning, match=r"unpacking tunnel_pairs\(\)"):
+        old_pairs, old_g = found
+    assert old_pairs is found.pairs and old_g is found.conductance
     r_w = cp.circuit.wire_resistivity(p) * 1e-6 / (math.pi * p.radius**2)
     expected = 1 / (2 * (p.electrode_resistance + r_w) + 1 / g_t)
     assert solve(build_network(hist, 10.0, p)).conductance == pytest.approx(expected,
@@ -90,7 +95,7 @@ def test_two_tips_half_a_nanometre_apart():
     # off by default, and nothing beyond the cut-off
     assert conductance_history(hist, times=[10.0],
                                params=p.replace(tunnelling=False)).conductance[0] == 0.0
-    assert tunnel_pairs(hist, 10.0, p.replace(tunnelling_cutoff="0.4 nm"))[0].size == 0
+    assert tunnel_pairs(hist, 10.0, p.replace(tunnelling_cutoff="0.4 nm")).pairs.size == 0
     assert cp.preset("paper").tunnelling is False
 
 
@@ -99,7 +104,7 @@ def test_no_tunnelling_across_a_contact():
     tips = np.array([[0.0, 0.0], [2 * p.radius + p.contact_distance, 0.0]])
     hist = Tips(1, 2, cp.Contacts([0], [1], [5.0]), times=np.array([0.0, 10.0]), tips=tips,
                 params=p)
-    assert tunnel_pairs(hist, 10.0, p)[0].size == 0
+    assert tunnel_pairs(hist, 10.0, p).pairs.size == 0
     expected_contact = 1 / (2 * p.electrode_resistance + p.contact_resistance
                             + 2 * cp.circuit.wire_resistivity(p) * 1e-6
                             / (math.pi * p.radius**2))

@@ -56,6 +56,7 @@ from ._layouts import (
 from ._netlist import Netlist, read_netlist, write_netlist, write_transient_netlist
 from ._network import (
     ResistorNetwork,
+    TunnelPairs,
     build_network,
     contact_resistance_quantiles,
     contact_resistances,
@@ -81,6 +82,7 @@ __all__ = [
     "ResistorNetwork",
     "SolverOptions",
     "TransientCurrent",
+    "TunnelPairs",
     "build_network",
     "conductance_exponent",
     "conductance_history",

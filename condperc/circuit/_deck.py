@@ -9,8 +9,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
+from .._deprecation import warn_deprecated
 from .._errors import NetlistError
-from ._compat import warn_deprecated
 from ._dispatch import solve
 from ._netlist import Netlist, _fmt
 from ._spice import run_deck

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from .._deprecation import warn_deprecated
 from .._errors import CondpercError
-from ._compat import warn_deprecated
 from ._kirchhoff import kirchhoff_solve
 from ._network import ResistorNetwork
 from ._options import SolverOptions, bias_voltage_of, resolve_options

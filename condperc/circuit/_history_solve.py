@@ -11,9 +11,9 @@ import pandas as pd
 import scipy.sparse as sp
 import xarray as xr
 
+from .._deprecation import warn_deprecated
 from .._errors import CondpercError
 from ..units import format_si
-from ._compat import warn_deprecated
 from ._dispatch import BACKENDS, solve
 from ._kirchhoff import _assemble, _lattice_coords
 from ._layouts import measure

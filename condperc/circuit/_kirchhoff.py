@@ -31,8 +31,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from .._deprecation import warn_deprecated
 from .._errors import ConvergenceError
-from ._compat import warn_deprecated
 from ._exact import positive_elimination
 from ._linalg import spd_solve
 from ._network import ResistorNetwork

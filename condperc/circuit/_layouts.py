@@ -38,9 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from .._deprecation import warn_deprecated
 from .._errors import CondpercError
 from .._history import ContactHistory
-from ._compat import warn_deprecated
 from ._dispatch import solve
 from ._netlist import _node_names, deck_text
 from ._network import (
@@ -273,7 +273,8 @@ def _corner_network(history, t, params, resistances, wires_in, wires_out):
     e = node_map[np.column_stack((history.contacts.i[:m], history.contacts.j[:m]))]
     g = 1.0 / np.asarray(resistances[:m], dtype=np.float64)
     if params.tunnelling:
-        pairs, g_tunnel = tunnel_pairs(history, t, params)
+        found = tunnel_pairs(history, t, params)
+        pairs, g_tunnel = found.pairs, found.conductance
         e = np.concatenate((e, node_map[pairs] if pairs.size else np.empty((0, 2), np.int64)))
         g = np.concatenate((g, g_tunnel))
     live = e[:, 0] != e[:, 1]

@@ -22,11 +22,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from .._deprecation import warn_deprecated
 from .._errors import CondpercError, NetlistError
 from .._history import ContactHistory
 from .._io import atomic_write_text
 from .._version import __version__
-from ._compat import warn_deprecated
 from ._network import (
     ResistorNetwork,
     _default_params,

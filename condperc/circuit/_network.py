@@ -15,6 +15,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.special import ndtri
 
+from .._deprecation import warn_deprecated
 from .._errors import CondpercError, ParameterError
 from .._history import ContactHistory
 from .._params import preset
@@ -377,14 +378,54 @@ def _wire_resistance(history, params, t) -> np.ndarray:
     return wire_resistivity(params) * lengths / (math.pi * params.radius**2)
 
 
-def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True, repr=False)
+class TunnelPairs:
+    """Open pairs of tips close enough to tunnel, as :func:`tunnel_pairs` gives them.
+
+    Attributes
+    ----------
+    pairs : ndarray of int64, shape (K, 2)
+        The two wires of each open pair.
+    conductance : ndarray of float64, shape (K,)
+        Its tunnelling conductance (S).
+
+    See Also
+    --------
+    tunnel_pairs : Finds them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> TunnelPairs(np.array([[0, 1]]), np.array([2e-9]))
+    TunnelPairs(1 pair, 2e-09 S in all)
+    """
+
+    pairs: np.ndarray
+    conductance: np.ndarray
+
+    def __repr__(self) -> str:
+        k = len(self.pairs)
+        return (f"TunnelPairs({k} pair{'s' if k != 1 else ''}, "
+                f"{float(np.sum(self.conductance)):.3g} S in all)")
+
+    def __iter__(self):
+        warn_deprecated("unpacking tunnel_pairs() as (pairs, conductance)",
+                        "its .pairs and .conductance")
+        return iter((self.pairs, self.conductance))
+
+    def __getitem__(self, index):
+        warn_deprecated("indexing tunnel_pairs() as (pairs, conductance)",
+                        "its .pairs and .conductance")
+        return (self.pairs, self.conductance)[index]
+
+
+def tunnel_pairs(history, t, params) -> TunnelPairs:
     """Open pairs of tips closer than ``tunnelling_cutoff`` at ``t``, and their conductance.
 
     Gaps come from the tip positions of the latest snapshot at or before
     ``t`` (a history without tip positions has none); pairs in contact at
     ``t`` are left out; a gap is floored at ``contact_distance``.  The
     conductance is :func:`condperc.conduction.simmons_pair_conductance`.
-    Returns ``(pairs (K, 2), conductance (K,))``.
 
     Parameters
     ----------
@@ -398,10 +439,9 @@ def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    pairs : ndarray of int64, shape (K, 2)
-        The two wires of each open pair.
-    conductance : ndarray of float64, shape (K,)
-        Its tunnelling conductance (S).
+    TunnelPairs
+        ``.pairs`` (K, 2) and their ``.conductance`` (K,) in S (unpacking
+        it as ``pairs, conductance`` works for one release, with a warning).
 
     Raises
     ------
@@ -421,11 +461,11 @@ def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
     >>> import condperc
     >>> from condperc.circuit import tunnel_pairs
     >>> hist = condperc.ContactHistory(1, 3, condperc.Contacts([0], [1], [1.0]))
-    >>> pairs, g = tunnel_pairs(hist, 1.0, condperc.preset("paper", rows=1, cols=3))
-    >>> pairs.shape, g.size
+    >>> found = tunnel_pairs(hist, 1.0, condperc.preset("paper", rows=1, cols=3))
+    >>> found.pairs.shape, found.conductance.size
     ((0, 2), 0)
     """
-    none = np.empty((0, 2), np.int64), np.empty(0)
+    none = TunnelPairs(np.empty((0, 2), np.int64), np.empty(0))
     times = np.asarray(getattr(history, "times", ()), dtype=np.float64)
     if not hasattr(history, "tip_positions") or times.size == 0:
         return none
@@ -445,7 +485,7 @@ def tunnel_pairs(history, t, params) -> tuple[np.ndarray, np.ndarray]:
     key = np.minimum(pairs[:, 0], pairs[:, 1]) * n + np.maximum(pairs[:, 0], pairs[:, 1])
     keep = (gap < params.tunnelling_cutoff) & ~np.isin(key, list(touching))
     pairs, gap = pairs[keep].astype(np.int64), np.maximum(gap[keep], params.contact_distance)
-    return pairs, simmons_pair_conductance(gap, params.radius, params.barrier_height)
+    return TunnelPairs(pairs, simmons_pair_conductance(gap, params.radius, params.barrier_height))
 
 
 def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
@@ -591,7 +631,8 @@ def build_network(history: ContactHistory, t: float, params=None, *, rng=None,
         e, g = e[live], g[live]
     if params.tunnelling:
         # open sub-nanometre gaps conduct by tunnelling (Simmons)
-        pairs, g_tunnel = tunnel_pairs(history, t, params)
+        found = tunnel_pairs(history, t, params)
+        pairs, g_tunnel = found.pairs, found.conductance
         te = node_map[pairs] if pairs.size else np.empty((0, 2), np.int64)
         live = te[:, 0] != te[:, 1]
         el_edges.append(te[live])

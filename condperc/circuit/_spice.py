@@ -52,9 +52,9 @@ import pandas as pd
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .._deprecation import warn_deprecated
 from .._errors import BackendUnavailableError, CondpercError, ConvergenceError
 from ..units import format_si
-from ._compat import warn_deprecated
 from ._netlist import _live_nodes, _node_names, deck_text, transient_deck_text
 from ._network import ResistorNetwork, _default_params
 from ._options import DEFAULT_OPTIONS, NGSPICE_MODES, SolverOptions, bias_voltage_of
