@@ -437,7 +437,7 @@ def test_ctrl_c_keeps_the_finished_runs_and_says_so(tmp_path, caplog):
     kept = sorted(p.name for p in (out / "runs").glob("run-[0-9][0-9][0-9][0-9][0-9].npz"))
     m = re.fullmatch(r"condperc run: interrupted; (\d) of 3 runs are saved in (.*); the same "
                      r"command resumes from them", err)
-    assert m and int(m.group(1)) == len(kept) and m.group(2) == str(out)
+    assert m and int(m.group(1)) == len(kept) and m.group(2) == str(out), err
     assert not list(out.rglob(".*.tmp*")) and not (out / "summary.csv").exists()
     saved = {name: (out / "runs" / name).read_bytes() for name in kept}
     with caplog.at_level("WARNING", logger="condperc"):

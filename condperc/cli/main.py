@@ -20,6 +20,7 @@ import sys
 
 from .._errors import CondpercError, ParameterError
 from .._version import __version__
+from ._common import caused_by_interrupt
 
 # Subcommands, in the order ``--help`` lists them.
 COMMANDS = (
@@ -98,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         return _interrupted(args.command, exc)
     except SystemError as exc:  # Ctrl-C met inside a compiled (numba) kernel
-        if not _caused_by_interrupt(exc):
+        if not caused_by_interrupt(exc):
             raise
         return _interrupted(args.command, None)
 
@@ -136,17 +137,6 @@ def as_flags(message: str, parser: argparse.ArgumentParser, *, leading: bool = T
         if head and head.group(1) in options:
             message = flag(options[head.group(1)]) + message[head.end(1):]
     return _ASSIGNMENT.sub(assignment, message)
-
-
-def _caused_by_interrupt(exc: BaseException) -> bool:
-    """Whether a KeyboardInterrupt is in the cause or context chain of ``exc``."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
 
 
 def _interrupted(command: str, exc: KeyboardInterrupt | None) -> int:

@@ -10,6 +10,7 @@ from ..experiment import run_experiment
 from ..units import format_si
 from ._common import (
     add_param_arguments,
+    caused_by_interrupt,
     etch_times,
     memory_size,
     non_empty_path,
@@ -107,7 +108,10 @@ def run(args) -> int:
                                 workers=args.workers, client=client, out=args.out,
                                 progress=not args.quiet, figures=not args.no_figures,
                                 force=args.force, max_memory=args.max_memory)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as exc:
+        # Ctrl-C in a compiled kernel arrives as a SystemError: it too keeps the runs
+        if isinstance(exc, SystemError) and not caused_by_interrupt(exc):
+            raise
         raise KeyboardInterrupt(kept_runs(args.out, args.runs)) from None
     finally:
         if client is not None:
