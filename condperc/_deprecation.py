@@ -11,7 +11,7 @@ import functools
 import inspect
 import warnings
 
-__all__ = ["DEPRECATED_SINCE", "REMOVED_IN", "keyword_only", "warn_deprecated"]
+__all__ = ["DEPRECATED_SINCE", "REMOVED_IN", "TupleCompat", "keyword_only", "warn_deprecated"]
 
 #: The release that deprecates the names of :doc:`api-conventions`' table of renames.
 DEPRECATED_SINCE = "0.2"
@@ -56,3 +56,28 @@ def keyword_only(*names: str):
         return wrapper
 
     return decorate
+
+
+class TupleCompat:
+    """Mixin of a result that a function used to return as a tuple.
+
+    Unpacking or indexing the result as that tuple still works for one
+    release and warns.  A class sets ``_tuple_fields`` (the attributes, in
+    the old tuple's order) and ``_tuple_origin`` (the call that returned it,
+    e.g. ``"tunnel_pairs()"``).
+    """
+
+    _tuple_fields: tuple = ()
+    _tuple_origin = ""
+
+    def _old_tuple(self, verb: str) -> tuple:
+        names = self._tuple_fields
+        warn_deprecated(f"{verb} {self._tuple_origin} as ({', '.join(names)})",
+                        "its " + " and ".join(f".{n}" for n in names), stacklevel=4)
+        return tuple(getattr(self, n) for n in names)
+
+    def __iter__(self):
+        return iter(self._old_tuple("unpacking"))
+
+    def __getitem__(self, index):
+        return self._old_tuple("indexing")[index]

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.special import ndtri
 
-from .._deprecation import warn_deprecated
+from .._deprecation import TupleCompat
 from .._errors import CondpercError, ParameterError
 from .._history import ContactHistory
 from .._params import preset
@@ -379,7 +379,7 @@ def _wire_resistance(history, params, t) -> np.ndarray:
 
 
 @dataclass(frozen=True, repr=False)
-class TunnelPairs:
+class TunnelPairs(TupleCompat):
     """Open pairs of tips close enough to tunnel, as :func:`tunnel_pairs` gives them.
 
     Attributes
@@ -403,20 +403,14 @@ class TunnelPairs:
     pairs: np.ndarray
     conductance: np.ndarray
 
+    _tuple_fields = ("pairs", "conductance")
+    _tuple_origin = "tunnel_pairs()"
+
     def __repr__(self) -> str:
         k = len(self.pairs)
         return (f"TunnelPairs({k} pair{'s' if k != 1 else ''}, "
                 f"{float(np.sum(self.conductance)):.3g} S in all)")
 
-    def __iter__(self):
-        warn_deprecated("unpacking tunnel_pairs() as (pairs, conductance)",
-                        "its .pairs and .conductance")
-        return iter((self.pairs, self.conductance))
-
-    def __getitem__(self, index):
-        warn_deprecated("indexing tunnel_pairs() as (pairs, conductance)",
-                        "its .pairs and .conductance")
-        return (self.pairs, self.conductance)[index]
 
 
 def tunnel_pairs(history, t, params) -> TunnelPairs:

@@ -52,7 +52,7 @@ import pandas as pd
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .._deprecation import warn_deprecated
+from .._deprecation import TupleCompat, warn_deprecated
 from .._errors import BackendUnavailableError, CondpercError, ConvergenceError
 from ..units import format_si
 from ._netlist import _live_nodes, _node_names, deck_text, transient_deck_text
@@ -301,7 +301,7 @@ def ngspice_solve(net: ResistorNetwork, *, bias_voltage: float | None = None,
 
 
 @dataclass(frozen=True, eq=False)
-class TransientCurrent:
+class TransientCurrent(TupleCompat):
     """I(t) of a whole etch from one ngspice transient run.
 
     Attributes
@@ -334,6 +334,9 @@ class TransientCurrent:
     bias_voltage: float
     ngspice_mode: str
 
+    _tuple_fields = ("times", "current")
+    _tuple_origin = "ngspice_transient()"
+
     @property
     def conductance(self) -> np.ndarray:
         """G(t) = I(t) / V (S)."""
@@ -344,11 +347,6 @@ class TransientCurrent:
         return (f"TransientCurrent({self.times.size} times, I(t_last) = {last} at "
                 f"{format_si(self.bias_voltage, 'V')}, ngspice-{self.ngspice_mode})")
 
-    def __iter__(self):
-        """``times, current = result``: the deprecated tuple form."""
-        warn_deprecated("unpacking ngspice_transient() as (times, current)",
-                        "its .times and .current")
-        return iter((self.times, self.current))
 
     def to_dataframe(self):
         """A :class:`pandas.DataFrame` indexed by ``time``: current (A), conductance (S)."""

@@ -40,7 +40,7 @@ from .._checkpoints import (
     read_checkpoint,
     run_seed_text,
 )
-from .._deprecation import keyword_only, warn_deprecated
+from .._deprecation import TupleCompat, keyword_only
 from .._errors import CondpercError, InputFileError
 from .._io import (
     LOCK_NAME,
@@ -326,7 +326,7 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
 
 
 @dataclass(frozen=True, repr=False)
-class ProportionInterval:
+class ProportionInterval(TupleCompat):
     """A confidence interval of a binomial proportion, as :func:`wilson_interval` gives it.
 
     Attributes
@@ -351,20 +351,15 @@ class ProportionInterval:
     high: np.ndarray
     level: float
 
+    _tuple_fields = ("low", "high")
+    _tuple_origin = "wilson_interval()"
+
     def __repr__(self) -> str:
         lo, hi = np.atleast_1d(self.low), np.atleast_1d(self.high)
         return (f"ProportionInterval({lo.size} point{'s' if lo.size != 1 else ''}, "
                 f"{self.level:.0%}, low {lo.min():.3g}..{lo.max():.3g}, "
                 f"high {hi.min():.3g}..{hi.max():.3g})")
 
-    def __iter__(self):
-        warn_deprecated("unpacking wilson_interval() as (low, high)",
-                        "its .low and .high")
-        return iter((self.low, self.high))
-
-    def __getitem__(self, index):
-        warn_deprecated("indexing wilson_interval() as (low, high)", "its .low and .high")
-        return (self.low, self.high)[index]
 
 
 @keyword_only("z")
