@@ -69,11 +69,6 @@ from ._relax import Bundles, ContactLog, RelaxInfo, _factor
 
 __all__ = ["relax_sliding"]
 
-def contact_keys(contacts: ContactLog, n: int) -> np.ndarray:
-    """``i * n + j`` of every contact (i < j), to compare with listed pairs."""
-    return contacts.keys(n)
-
-
 def contact_stiffness(model: ArrayModel) -> float:
     """The radial stiffness of a contact at the model's current time (k_ref units).
 
@@ -122,7 +117,7 @@ class _System:
             self.list_id = model.list_id
             self.pattern = None
         key = self.pi * model.n + self.pj
-        self.contact = np.isin(key, contact_keys(contacts, model.n))
+        self.contact = np.isin(key, contacts.keys(model.n))
         self.key = key
         self.n_contacts = len(contacts)
         self.set_tensions()
