@@ -1,7 +1,7 @@
 """Tests of resistor networks and the Kirchhoff backend.
 
 Reference values are exact circuit results (series, parallel, Wheatstone
-bridge, the full lattice of shared/references.md) or an independent dense
+bridge, the full lattice of docs/references.md) or an independent dense
 solve (pseudo-inverse of the Laplacian).
 """
 
@@ -87,7 +87,7 @@ def test_wheatstone_bridge(method):
 
 @pytest.mark.parametrize(("rows", "cols"), [(3, 4), (20, 20), (37, 61)])
 def test_full_lattice_with_bus_bars(rows, cols):
-    # shared/references.md: full rows x cols lattice of equal g, bus bars on the
+    # docs/references.md: full rows x cols lattice of equal g, bus bars on the
     # first and last columns: G = g rows / (cols - 1)
     params = condperc.preset("paper", rows=rows, cols=cols, electrode_resistance=0.0)
     sol = solve(build_network(full_history(rows, cols), 0.0, params))

@@ -3,7 +3,7 @@
 At the bond percolation threshold p_c = 1/2 of the square lattice, the
 conductance between bus bars on opposite sides of an ``L x (L+1)`` array of
 unit resistors falls as ``G(L) ∝ L^(-t/nu)`` with ``t/nu = 0.9826(8)``
-(Grassberger, Physica A 262, 251 (1999); shared/references.md).
+(Grassberger, Physica A 262, 251 (1999); docs/references.md).
 """
 
 from __future__ import annotations
