@@ -11,7 +11,16 @@ from .._io import atomic_path
 from ..circuit import conductance_history
 from ._array import plot_array
 from ._data import as_result, as_run
-from ._style import OKABE_ITO, new_figure, note, si_axis, style, time_label
+from ._style import (
+    DRAFT_DPI,
+    OKABE_ITO,
+    draft_figures,
+    new_figure,
+    note,
+    si_axis,
+    style,
+    time_label,
+)
 
 __all__ = ["save_movie"]
 
@@ -60,7 +69,9 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
 
     Notes
     -----
-    Files are written to a temporary name and renamed into place.
+    Files are written to a temporary name and renamed into place.  With
+    ``CONDPERC_FIGURES=draft`` in the environment the frames are drawn at
+    40 dpi whatever ``width_px`` (as the test suite does).
 
     Raises
     ------
@@ -92,7 +103,7 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     path = Path(path)
     with style():
         fig = new_figure(2.0, 0.95)
-        dpi = width_px / fig.get_figwidth()
+        dpi = DRAFT_DPI if draft_figures() else width_px / fig.get_figwidth()
         left, right = fig.subplots(1, 2, width_ratios=[1.0, 1.1])
         right.plot(times, g, "-", color=OKABE_ITO["blue"], lw=1.4, marker="o", ms=2.5)
         right.set_xlim(times.min(), times.max())

@@ -19,8 +19,8 @@ import numpy as np
 from .._io import atomic_path
 from .._version import __version__
 
-__all__ = ["COLUMN_WIDTH", "OKABE_ITO", "PNG_DPI", "SEQUENTIAL", "save_figure", "si_format",
-           "time_label"]
+__all__ = ["COLUMN_WIDTH", "DRAFT_DPI", "FIGURES_ENV", "OKABE_ITO", "PNG_DPI", "SEQUENTIAL",
+           "draft_figures", "save_figure", "si_format", "time_label"]
 
 #: Okabe & Ito (2008), "Color universal design": black, orange, sky blue,
 #: bluish green, yellow, blue, vermillion, reddish purple.
@@ -32,6 +32,14 @@ SEQUENTIAL = "cividis"
 COLUMN_WIDTH = 8.5 / 2.54
 #: Resolution of the PNG files.
 PNG_DPI = 200
+#: Environment variable that selects draft figures when set to ``draft``:
+#: :func:`save_figure` writes the PNG alone at :data:`DRAFT_DPI`, without the
+#: vector copy, and :func:`save_movie` draws its frames at that resolution.
+#: Drawing is unchanged; only the files are smaller and quicker to write
+#: (the test suite sets it; unset, every figure is written in full).
+FIGURES_ENV = "CONDPERC_FIGURES"
+#: Resolution of draft figures.
+DRAFT_DPI = 40
 
 _CYCLE = [OKABE_ITO[k] for k in ("blue", "orange", "green", "vermillion", "purple", "sky",
                                  "black", "yellow")]
@@ -188,6 +196,11 @@ def paper_window(ax, t, t_end: float = 13.0) -> None:
                     color="0.35")
 
 
+def draft_figures() -> bool:
+    """Whether figures are written as drafts (``CONDPERC_FIGURES=draft``, see :data:`FIGURES_ENV`)."""
+    return os.environ.get(FIGURES_ENV, "").strip().lower() == "draft"
+
+
 def save_figure(fig, path: str | os.PathLike, *, caption: str,
                 vector: str | None = "pdf", dpi: int = PNG_DPI) -> dict[str, Path]:
     """Write ``fig`` as a PNG (and a vector copy beside it), atomically.
@@ -215,7 +228,8 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     -----
     Each file is written under a temporary name in its folder and renamed
     into place (:func:`condperc._io.atomic_path`), so a reader never sees
-    half a figure.
+    half a figure.  With ``CONDPERC_FIGURES=draft`` in the environment the
+    PNG alone is written, at ``min(dpi, 40)`` (as the test suite does).
 
     Raises
     ------
@@ -240,6 +254,8 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     """
 
     path = Path(path)
+    if draft_figures():
+        vector, dpi = None, min(dpi, DRAFT_DPI)
     caption = " ".join(str(caption).split())
     software = f"condperc {__version__}"
     out = {}
