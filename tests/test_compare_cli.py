@@ -34,7 +34,8 @@ def lab_csv(run_dir, tmp_path_factory):
     return labdata.write_curve(curve, path, time_unit="min", current_unit="nA")
 
 
-def test_compare_json_recovers_scales_and_writes_figures(run_dir, lab_csv, tmp_path, capsys):
+def test_compare_json_recovers_scales_and_writes_figures(run_dir, lab_csv, tmp_path, capsys,
+                                                         full_figures):
     out = tmp_path / "cmp"
     assert main(["compare", str(lab_csv), "--run", str(run_dir), "--json",
                  "--out", str(out)]) == 0
@@ -176,7 +177,7 @@ def test_bad_etch_rate_is_a_usage_error(run_dir, lab_csv, tmp_path, capsys, rate
 
 
 @pytest.mark.slow
-def test_run_then_compare_end_to_end(tmp_path, capsys):
+def test_run_then_compare_end_to_end(tmp_path, capsys, full_figures):
     # The real pipeline: `condperc run` (mechanics, percolation, circuits) writes a
     # folder; a SYNTHETIC lab curve is made from that folder's model curve (the
     # snapshots: 3 runs are too few for `--model-times finest` to re-solve) with known

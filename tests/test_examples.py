@@ -23,11 +23,11 @@ def test_virtual_etch_experiment(tmp_path, capsys):
     assert (tmp_path / "o" / "summary.csv").exists()
 
 
-def test_paper_study_example(tmp_path, capsys):
-    _load("paper_study").main(["--runs", "2", "--size", "6", "--sizes", "5,6",
-                               "--fss-runs", "2", "--workers", "1",
-                               "--out", str(tmp_path / "p")])
-    assert "Exponents, side by side" in capsys.readouterr().out
+def test_paper_study_example(paper_study):
+    # the session's study is this example's run (tests/conftest.py): what it printed
+    printed = paper_study.with_suffix(".out").read_text(encoding="utf-8")
+    assert "Exponents, side by side" in printed
+    assert printed == (paper_study / "report.md").read_text(encoding="utf-8") + "\n"
 
 
 def test_html_report_is_well_formed(tmp_path):

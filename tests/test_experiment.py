@@ -23,7 +23,9 @@ RUNS, SEED = 4, 3
 @pytest.fixture(scope="module")
 def experiment(tmp_path_factory):
     out = tmp_path_factory.mktemp("exp") / "out"
-    result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, figures=True)
+    with pytest.MonkeyPatch.context() as mp:  # the files users get (tests/conftest.py)
+        mp.delenv("CONDPERC_FIGURES", raising=False)
+        result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, figures=True)
     return result, out
 
 

@@ -324,18 +324,23 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
     assert "deck.cir: 24 bytes; the limit is 20" in _one_line(capsys)
 
 
-def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys):
-    # temporaries left by a process killed while drawing are removed under the lock
+def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, paper_study):
+    # temporaries left by a process killed while drawing are removed under the lock;
+    # the report folder is a copy of the session's study (tests/conftest.py), whose
+    # ensembles are resumed, so the study redraws its figures without etching again
     import fcntl
 
+    from _shared import PAPER_STUDY_ARGS
+
     out = tmp_path / "report"
-    (out / "figures" / "sliding").mkdir(parents=True)
+    shutil.copytree(paper_study, out)
+    (out / "figures" / "sliding" / "fss.png").unlink()
     stale = out / "figures" / "sliding" / ".fss.png.4242.0badcafe.tmp.png"
     stale.write_bytes(b"half a png")
     top = out / "figures" / ".models.png.4242.0badcafe.tmp.png"
     top.write_bytes(b"half a png")
-    small = ["paper", "--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
-             "--contact-model", "sliding", "--out", str(out), "--quiet"]
+    small = ["paper", *PAPER_STUDY_ARGS, "--contact-model", "sliding", "--out", str(out),
+             "--quiet"]
     fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
     try:  # another process (here: another open file) is writing the report
         fcntl.flock(fd, fcntl.LOCK_EX)

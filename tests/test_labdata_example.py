@@ -14,7 +14,7 @@ def load_example():
     return module
 
 
-def test_example_with_demo_model(tmp_path, capsys):
+def test_example_with_demo_model(tmp_path, capsys, full_figures):
     example = load_example()
     assert example.main(["--demo-model", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

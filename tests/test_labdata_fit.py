@@ -378,7 +378,7 @@ def test_fit_result_json(model):
 
 # ---------------------------------------------------------------- figures
 
-def test_figures_render(tmp_path, model):
+def test_figures_render(tmp_path, model, full_figures):
     from matplotlib.image import imread
 
     result = labdata.fit(synth(model, 0.02, 1), model)

@@ -34,7 +34,9 @@ STILL = cp.preset("paper", rows=5, cols=5)
 @pytest.fixture(scope="module")
 def experiment(tmp_path_factory):
     out = tmp_path_factory.mktemp("plot") / "free"
-    result = cp.run_experiment(CONDUCTS, runs=4, rng=3, out=out, figures=True)
+    with pytest.MonkeyPatch.context() as mp:  # the files users get (tests/conftest.py)
+        mp.delenv("CONDPERC_FIGURES", raising=False)
+        result = cp.run_experiment(CONDUCTS, runs=4, rng=3, out=out, figures=True)
     return result, out
 
 
@@ -325,7 +327,7 @@ def test_conductance_fit_is_drawn_as_conductance():
 
 # -------------------------------------------------------------------- files
 
-def test_save_figure_writes_png_and_pdf_with_the_caption(tmp_path, experiment):
+def test_save_figure_writes_png_and_pdf_with_the_caption(tmp_path, experiment, full_figures):
     from matplotlib.image import imread
 
     ax = plotting.plot_spanning(experiment[0])
@@ -373,7 +375,8 @@ def test_the_experiment_folder_gets_every_figure(experiment):
         assert gif.n_frames == len(result.times)
 
 
-def test_movie_without_ffmpeg_says_so_in_one_line(tmp_path, experiment, monkeypatch):
+def test_movie_without_ffmpeg_says_so_in_one_line(tmp_path, experiment, monkeypatch,
+                                                 full_figures):
     import matplotlib.animation as animation
 
     monkeypatch.setattr(animation.writers, "is_available", lambda name: False)
@@ -388,7 +391,7 @@ def test_movie_without_ffmpeg_says_so_in_one_line(tmp_path, experiment, monkeypa
 
 @pytest.mark.skipif(shutil.which("ffmpeg") is None,
                     reason="ffmpeg is not installed (apt-get install ffmpeg)")
-def test_movie_is_also_an_mp4_with_ffmpeg(tmp_path, experiment):
+def test_movie_is_also_an_mp4_with_ffmpeg(tmp_path, experiment, full_figures):
     run = experiment[0].example_run
     out = plotting.save_movie(run, tmp_path / "m.gif", times=run.times[-3:])
     assert set(out) == {"gif", "mp4"}

@@ -12,12 +12,14 @@ MODELS = ("sliding", "welded")
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper") / "report"
-    status = main(["paper", "--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
-                   "--out", str(out), "--quiet"])
-    assert status == 0
-    return out
+def study(paper_study):
+    """The study ``condperc paper --runs 3 --size 6 --sizes 5,6 --fss-runs 3`` writes.
+
+    (tests/conftest.py: written once per session through examples/paper_study.py,
+    the same ``run_paper_study`` call; tests/test_faults.py runs ``condperc paper``
+    itself on a copy.)
+    """
+    return paper_study
 
 
 def test_report_files(study):

@@ -1,0 +1,29 @@
+"""Expensive results computed once per test session and shared by the tests that read them."""
+
+from __future__ import annotations
+
+import fcntl
+import os
+
+#: The small paper study that tests/test_study.py, test_faults.py and
+#: test_examples.py read: ``condperc paper`` with these arguments, both models.
+PAPER_STUDY_ARGS = ("--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3")
+
+
+def once_per_session(tmp_path_factory, name, make):
+    """``make(folder)`` run once per test session, even across xdist workers; the folder.
+
+    The xdist workers share the parent of their base temporary folders; the
+    first worker to ask builds ``name`` there under an ``flock``, the others
+    wait and read it.  ``make`` must leave the folder complete or raise.
+    """
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    folder = root / name
+    done = root / f"{name}.done"
+    with open(root / f"{name}.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            make(folder)
+            done.touch()
+    return folder
