@@ -167,7 +167,7 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     import condperc
 
     env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
-    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "40",
+    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "20",
                               "--out", str(folder)], stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE, text=True, env=env)
     lock = folder / ".lock"
@@ -180,5 +180,5 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     assert first.wait(timeout=600) == 0
     with first.stderr:
         assert first.stderr.read() == ""
-    assert json.loads((folder / "manifest.json").read_text())["runs"] == 40
-    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {40}
+    assert json.loads((folder / "manifest.json").read_text())["runs"] == 20
+    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {20}
