@@ -34,7 +34,7 @@ def _with_full_figures(runtest):
 
 
 def pytest_collection_modifyitems(config, items):
-    """Doctests write full figures; no ``ngspice`` tests where ngspice is not installed.
+    """Doctests write full figures; long tests first; no ``ngspice`` tests without ngspice.
 
     (This hook sees every item, also the doctests in ``condperc/``, which no
     fixture of this folder reaches.)  The ``ngspice`` tests are skipped except in CI.
@@ -48,6 +48,11 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if isinstance(item, pytest.DoctestItem):
             item.runtest = _with_full_figures(item.runtest)
+    # the long tests first (those marked slow and the modules run as one xdist group),
+    # so that the two workers of ``make test`` finish together instead of one waiting
+    # on a long test taken last; otherwise collection order (the sort is stable)
+    items.sort(key=lambda item: not (item.get_closest_marker("slow")
+                                     or item.get_closest_marker("xdist_group")))
     if os.environ.get("CI", "").lower() == "true" or ngspice_available("batch"):
         return
     skip = pytest.mark.skip(reason="ngspice is not installed (apt-get install ngspice "

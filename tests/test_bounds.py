@@ -77,6 +77,7 @@ def test_default_memory_limit_is_16_gib():
     assert MAX_MEMORY == 16 * 2**30
 
 
+@pytest.mark.slow
 def test_workers_above_the_cores_are_capped_with_a_note(tmp_path, caplog, monkeypatch):
     import os
 

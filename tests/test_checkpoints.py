@@ -23,6 +23,10 @@ import condperc
 from condperc._checkpoints import checkpoint_arrays
 from condperc.cli.main import main
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("checkpoints")
+
 # 5 x 5 free arrays to t = 20: every run conducts by the end (mean G 10.8 mS)
 ARGS = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
         "--quiet", "--no-figures", "--runs", "6", "--rng", "11"]

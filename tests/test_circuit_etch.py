@@ -15,6 +15,10 @@ from condperc.circuit import (
 )
 from condperc.cli.main import main
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("circuit-etch")
+
 
 @pytest.fixture(scope="module")
 def run():

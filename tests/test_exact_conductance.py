@@ -70,6 +70,7 @@ SERIES = "c\nV1 a 0 DC 1\nR1 a b 1u\nR2 b 0 1T\n"
     ("c\nV1 a 0 DC 1\nR1 a b 1T\nR2 b 0 1u\n", 1e12 + 1e-6),  # tiny one at the sink
     ("c\nV1 a 0 DC 1\nR1 a b 1u\nR2 b c 1T\nR3 c 0 1u\nR4 b c 1T\n", 5e11 + 2e-6),
 ])
+@pytest.mark.slow
 def test_series_deck_with_tiny_and_huge_resistors(tmp_path, capsys, deck, resistance):
     # resistances of 1e12 ohm and more in series must not round the conductance to 0
     path = tmp_path / "c.cir"

@@ -4,6 +4,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -15,6 +16,7 @@ def _load(name):
     return module
 
 
+@pytest.mark.slow
 def test_virtual_etch_experiment(tmp_path, capsys):
     _load("virtual_etch_experiment").main(["--runs", "2", "--size", "6", "--t-max", "16",
                                            "--workers", "1", "--out", str(tmp_path / "o")])
@@ -23,6 +25,7 @@ def test_virtual_etch_experiment(tmp_path, capsys):
     assert (tmp_path / "o" / "summary.csv").exists()
 
 
+@pytest.mark.xdist_group("paper-study")  # tests/test_study.py
 def test_paper_study_example(paper_study):
     # the session's study is this example's run (tests/conftest.py): what it printed
     printed = paper_study.with_suffix(".out").read_text(encoding="utf-8")
@@ -55,6 +58,7 @@ def test_html_report_is_well_formed(tmp_path):
     assert "&lt;2&gt;" in text and "cap &amp; tion" in text
 
 
+@pytest.mark.slow
 def test_sheet_conductance_fss_example(capsys):
     # two tiny sizes, one run each, etched until free arrays of these sizes span (the
     # sliding model's P_span reaches 1 by t = 15-18 at L = 8..24, README): the table

@@ -11,6 +11,10 @@ import xarray as xr
 import condperc as cp
 from condperc.experiment import wilson_interval
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("experiment")
+
 # A small free-boundary array that spans within the etch (measured: P_span
 # rises from 0 at t = 10 to 1 at t = 14 with seed 3), so both sides of every
 # invariant are exercised.

@@ -251,6 +251,7 @@ def _running(pid: int) -> bool:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+@pytest.mark.slow
 def test_pool_workers_end_with_a_killed_parent(tmp_path):
     # a worker deep in an etch must end with its parent, even after kill -9, or it runs
     # on with no one to take its result (_scheduler._exit_with_parent)
@@ -324,6 +325,7 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
     assert "deck.cir: 24 bytes; the limit is 20" in _one_line(capsys)
 
 
+@pytest.mark.xdist_group("paper-study")  # tests/test_study.py
 def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, paper_study):
     # temporaries left by a process killed while drawing are removed under the lock;
     # the report folder is a copy of the session's study (tests/conftest.py), whose
@@ -355,6 +357,7 @@ def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, p
     assert (out / "figures" / "sliding" / "fss.png").exists()
 
 
+@pytest.mark.slow
 def test_script_without_main_guard_is_told_why_the_pool_broke(tmp_path):
     # a pool broken by a script without a main guard is explained in one line
     script = tmp_path / "noguard.py"

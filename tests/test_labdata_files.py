@@ -326,6 +326,7 @@ def test_bad_column_names_the_keyword_or_the_flag(tmp_path, lab, run_dir, capsys
 
 # ----------------------------------------------------------- fits that are no result
 
+@pytest.mark.slow
 def test_a_fit_that_explains_nothing_fails_with_exit_3(tmp_path, run_dir, capsys, full_figures):
     # a current that rises and falls back (sin^2 over the recording): no monotone
     # model curve follows it; the best fit explains a quarter of the variance

@@ -20,6 +20,10 @@ import pytest
 import condperc as cp
 from condperc.mechanics import MechanicsOptions
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("mechanics-invariance")
+
 #: Paired seeds per model: the sliding model's cascades vary more from seed to
 #: seed (its standard errors of S at t = 8 are twice the welded model's).
 SEEDS = {"welded": range(6), "sliding": range(20)}
@@ -89,17 +93,20 @@ def test_half_the_trust_radius(reference):
     _assert_same(_from(stats, since), _stats(params, trust=0.5, since=since))
 
 
+@pytest.mark.slow
 def test_tighter_force_tolerance(reference):
     params, stats = reference
     _assert_same(stats, _stats(params.replace(relax_tolerance=params.relax_tolerance / 100)))
 
 
+@pytest.mark.slow
 def test_snaps_relaxed_on_cut_out_regions():
     # the welded model's method for large arrays (the sliding model localises in place)
     params = BASE.replace(contact_model="welded")
     _assert_same(_stats(params), _stats(params, parts=True))
 
 
+@pytest.mark.slow
 def test_snaps_timed_within_the_etch_step(reference):
     # each snap taken at its own time (bisection to 1e-3) instead of the next step
     params, stats = reference

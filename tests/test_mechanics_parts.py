@@ -133,6 +133,7 @@ def test_subset_keeps_units_and_freezes_the_halo():
     assert sub.box == (0.0, 0.0) and sub.parent is model
 
 
+@pytest.mark.slow
 def test_large_array_relaxes_by_parts_and_keeps_every_invariant(monkeypatch):
     params = cp.preset("paper", contact_model="welded", rows=64, cols=64, t_max=5.5)
     assert params.n_wires >= MechanicsOptions().extract_min

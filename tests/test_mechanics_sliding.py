@@ -16,6 +16,10 @@ from _geometry import all_gaps
 import condperc as cp
 from condperc import physics
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("mechanics-sliding")
+
 PAPER = cp.preset("paper", contact_model="sliding")
 #: Contacts of these small arrays sit at D0 to the rounding of the positions
 #: (metres); the model's promise is 1e-3 nm.
@@ -151,6 +155,7 @@ def test_snapshot_invariants(sliding_run):
             assert np.all(run.displacements[k][ring] == 0.0)
 
 
+@pytest.mark.slow
 def test_sliding_clusters_merge_where_welded_bundles_do_not():
     # the physics the model is for: at t = 16 (paper preset, 10 x 10, free) the
     # welded bundles stay small squares, the sliding ones merge into larger
@@ -179,6 +184,7 @@ def test_sliding_clusters_merge_where_welded_bundles_do_not():
     # cannot all sit at D0, and one stays 0.028 nm off from t = 15 (measured)
     (7, (15.0,), 450),
 ])
+@pytest.mark.slow
 def test_contacts_of_close_packed_clusters_stay_at_the_contact_distance(k, times,
                                                                         min_contacts):
     # runs of `condperc run --preset paper --rng 1`; the model's bound is 1e-3 nm

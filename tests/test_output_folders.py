@@ -150,6 +150,7 @@ def test_a_locked_folder_is_refused_naming_the_holder(holder, capsys, command):
     assert not live.exists()
 
 
+@pytest.mark.slow
 def test_two_processes_on_one_folder(tmp_path, capsys):
     # the issue: a second process started 7 s later deleted the first's temporary file
     # (the first crashed), and --runs 20 beside --runs 10 left a manifest of 10 beside

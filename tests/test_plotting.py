@@ -24,6 +24,10 @@ from condperc.plotting._array import SPANNING
 from condperc.plotting._current import contact_currents
 from condperc.plotting._style import si_prefix
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("plotting")
+
 # The free-boundary array of test_experiment: P_span rises from 0 at t = 10 to
 # 1 at t = 14 (seed 3), so G > 0 late in the etch.
 CONDUCTS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0)

@@ -8,6 +8,10 @@ from _browser import needs_browser, open_in_browser
 import condperc as cp
 from condperc.cli.main import main
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped results are computed once
+pytestmark = pytest.mark.xdist_group("report")
+
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):

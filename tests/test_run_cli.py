@@ -27,6 +27,7 @@ def test_run_prints_the_table_and_paths(tmp_path, capsys):
     assert (out / "runs.nc").exists() and not (out / "figures" / "p_span.png").exists()
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_gives_the_uninterrupted_files(tmp_path):
     reference = tmp_path / "reference"
     assert main(["run", *SETTINGS, "--runs", "5", "--out", str(reference), "--quiet",

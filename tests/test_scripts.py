@@ -33,6 +33,7 @@ def run_script(path: str, *args: str, cwd: Path) -> str:
 
 # -- examples ------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_make_netlists_reproduces_the_random_bond_decks(tmp_path):
     run_script("examples/make_netlists.py", str(tmp_path / "decks"), cwd=tmp_path)
     stored = json.loads((ROOT / "netlists" / "expected.json").read_text())
@@ -53,6 +54,7 @@ def test_make_netlists_reproduces_the_random_bond_decks(tmp_path):
 
 # -- benchmarks ----------------------------------------------------------------
 
+@pytest.mark.slow
 def test_mechanics_benchmark(tmp_path):
     out = run_script("benchmarks/mechanics.py", "--sizes", "6", "--compare-up-to", "6",
                      "--timed", "1e-3", cwd=tmp_path)
@@ -65,6 +67,7 @@ def test_mechanics_benchmark(tmp_path):
     assert all(float(x) > 0 for x in fields[2:5] + fields[6:])
 
 
+@pytest.mark.slow
 def test_memory_benchmark_saves_the_run(tmp_path):
     out = run_script("benchmarks/memory.py", "--size", "6", "--circuit-only", "6",
                      "--save", "saved", "--checkpoint", "ckpt", cwd=tmp_path)
@@ -87,6 +90,7 @@ def test_percolation_benchmark(tmp_path):
     assert "results identical" in out
 
 
+@pytest.mark.slow
 def test_circuits_benchmark(tmp_path):
     out = run_script("benchmarks/circuits.py", "--small", cwd=tmp_path)
     assert "40x40 full lattice" in out and "G(t), 20 times, 30x31 history" in out
@@ -98,11 +102,13 @@ def test_circuits_benchmark(tmp_path):
     assert diffs and max(diffs) < 1e-9
 
 
+@pytest.mark.slow
 def test_labdata_benchmark(tmp_path):
     out = run_script("benchmarks/bench_labdata.py", cwd=tmp_path)
     assert "labdata.fit" in out and "curve_fit" in out
 
 
+@pytest.mark.slow
 def test_experiment_benchmark(tmp_path):
     out = run_script("benchmarks/experiment.py", "--runs", "2", "--points", "2",
                      "--sweep-runs", "1", "--sweep-size", "4", cwd=tmp_path)

@@ -8,6 +8,10 @@ from _browser import needs_browser, open_in_browser
 import condperc as cp
 from condperc.cli.main import main
 
+# with the other readers of the session's paper study (tests/conftest.py), on one
+# xdist worker (pytest --dist loadgroup): the other worker need not wait for it
+pytestmark = pytest.mark.xdist_group("paper-study")
+
 MODELS = ("sliding", "welded")
 
 

@@ -32,6 +32,7 @@ def _run_json(capsys, *extra):
     return json.loads(out.out)
 
 
+@pytest.mark.slow
 def test_quick_validation_recovers_exact_values(capsys):
     d = _run_json(capsys)
     for key in ("p_c", "p_c_err", "nu", "nu_err", "crossing_at_pc"):

@@ -11,6 +11,7 @@ from condperc.cli.main import main
     ("mechanics", 13),
     pytest.param("circuits", 3, marks=pytest.mark.ngspice),
 ])
+@pytest.mark.slow
 def test_every_check_passes(capsys, target, n_checks):
     assert main(["validate", target, "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
