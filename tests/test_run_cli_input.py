@@ -28,6 +28,10 @@ from condperc.cli.main import main
         (["--times", "nan"], "expected finite etch times"),
         (["--times", "1:1e9:1e-3"], "more than 100000 etch times"),
         (["--times", "1,14"], "--times: 14 is beyond t_max = 13; add --set t_max=14"),
+        (["--mechanics", "trust=1"], "--mechanics trust: not a mechanics option"),
+        (["--mechanics", "sliding_trust=-1"], "--mechanics sliding_trust: must be a positive"),
+        (["--mechanics", "max_iterations=lots"], "--mechanics max_iterations: must be an integer"),
+        (["--mechanics", "kick"], "--mechanics: expected KEY=VALUE"),
     ],
 )
 def test_bad_input(tmp_path, monkeypatch, capsys, argv, message):

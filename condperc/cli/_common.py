@@ -13,6 +13,7 @@ from .._errors import InputFileError, ParameterError
 from .._params import load_params
 from ..experiment._budget import parse_bytes
 from ..experiment._sweep import point_params
+from ..mechanics import MechanicsOptions
 
 
 def add_param_arguments(parser) -> None:
@@ -25,16 +26,34 @@ def add_param_arguments(parser) -> None:
                    default=[], help='override one parameter, e.g. --set radius="25 nm"')
 
 
-def split_assignments(items: list[str], what: str = "KEY=VALUE") -> dict[str, str]:
+def add_mechanics_argument(parser) -> None:
+    """``--mechanics key=value`` (repeatable): a field of MechanicsOptions."""
+    parser.add_argument("--mechanics", dest="mechanics", metavar="KEY=VALUE", action="append",
+                        default=[], help="a solver option of the relaxation (a field of "
+                                         "condperc.mechanics.MechanicsOptions), e.g. "
+                                         "--mechanics sliding_trust=0.25")
+
+
+def mechanics_options_from_args(args):
+    """The :class:`~condperc.mechanics.MechanicsOptions` that ``--mechanics`` describes."""
+    fields = split_assignments(args.mechanics, flag="--mechanics")
+    try:
+        return MechanicsOptions.from_dict(fields)
+    except ParameterError as exc:
+        raise ParameterError(f"--mechanics {exc}") from None
+
+
+def split_assignments(items: list[str], what: str = "KEY=VALUE",
+                      flag: str = "--set") -> dict[str, str]:
     """``["k=v", ...]`` -> ``{"k": "v"}``; a malformed or repeated key is a ParameterError."""
     out: dict[str, str] = {}
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ParameterError(f"--set: expected {what}, got {item!r}")
+            raise ParameterError(f"{flag}: expected {what}, got {item!r}")
         if key in out:
-            raise ParameterError(f"--set: {key} given twice")
+            raise ParameterError(f"{flag}: {key} given twice")
         out[key] = value.strip()
     return out
 

@@ -9,9 +9,11 @@ from .._errors import BackendUnavailableError, CondpercError, ParameterError
 from ..experiment import run_experiment
 from ..units import format_si
 from ._common import (
+    add_mechanics_argument,
     add_param_arguments,
     caused_by_interrupt,
     etch_times,
+    mechanics_options_from_args,
     memory_size,
     non_empty_path,
     non_negative_int,
@@ -41,6 +43,7 @@ def add_arguments(parser):
     parser.add_argument("--force", action="store_true",
                         help="accept fewer --runs than the --out folder holds")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_mechanics_argument(parser)
 
 
 def _sheet(row) -> str:
@@ -96,6 +99,7 @@ def _client(address):
 
 def run(args) -> int:
     params = params_from_args(args)
+    mechanics_options = mechanics_options_from_args(args)
     if args.times is not None and args.times[-1] > params.t_max:
 
         last = f"{args.times[-1]:g}"
@@ -104,7 +108,7 @@ def run(args) -> int:
     client = _client(args.scheduler)
     try:
         result = run_experiment(params, runs=args.runs, rng=args.rng, times=args.times,
-                                backend=args.backend,
+                                backend=args.backend, mechanics_options=mechanics_options,
                                 workers=args.workers, client=client, out=args.out,
                                 progress=not args.quiet, figures=not args.no_figures,
                                 force=args.force, max_memory=args.max_memory)

@@ -6,7 +6,9 @@ from .._errors import ParameterError
 from ..experiment import run_sweep
 from ..experiment._sweep import sweep_points
 from ._common import (
+    add_mechanics_argument,
     base_from_args,
+    mechanics_options_from_args,
     memory_size,
     non_empty_path,
     non_negative_int,
@@ -35,6 +37,7 @@ def add_arguments(parser):
     parser.add_argument("--force", action="store_true",
                         help="accept fewer --runs than the point folders hold")
     parser.add_argument("--quiet", action="store_true")
+    add_mechanics_argument(parser)
 
 
 def parse_grid(items):
@@ -51,6 +54,7 @@ def parse_grid(items):
 def run(args) -> int:
     base = base_from_args(args)
     grid = parse_grid(args.grid)
+    mechanics_options = mechanics_options_from_args(args)
 
     sweep_points(base, grid)  # validate every point before anything is written
     client = _client(args.scheduler)
@@ -58,7 +62,7 @@ def run(args) -> int:
         table = run_sweep(base, grid, runs=args.runs, rng=args.rng, out=args.out,
                           workers=args.workers, client=client, backend=args.backend,
                           progress=not args.quiet, figures=args.figures, force=args.force,
-                          max_memory=args.max_memory)
+                          max_memory=args.max_memory, mechanics_options=mechanics_options)
     finally:
         if client is not None:
             client.close()

@@ -20,6 +20,7 @@ from .._errors import ParameterError
 from .._params import Params
 from .._record import VARIABLES, ExperimentResult, RunRecord, check_times, default_times
 from .._seeds import root_seed_sequence, run_seeds
+from ..mechanics import MechanicsOptions
 from . import _output, _scheduler
 from ._budget import check_budget
 from ._task import run_one
@@ -40,6 +41,7 @@ def run_experiment(
     rng=None,
     times: Sequence[float] | None = None,
     backend: str = "kirchhoff",
+    mechanics_options: MechanicsOptions | None = None,
     workers: int | None = None,
     client=None,
     out: str | os.PathLike | None = None,
@@ -67,6 +69,11 @@ def run_experiment(
         Snapshot etch times; default ``1, 2, ..., floor(t_max)``.
     backend : {"kirchhoff", "ngspice"}
         Circuit solver.
+    mechanics_options : MechanicsOptions, optional
+        Solver options of every run's relaxation (``simulate_etch(options=...)``;
+        default ``MechanicsOptions()``).  Options other than the defaults are
+        part of the experiment's identity in ``out`` and recorded in runs.nc
+        (attribute ``mechanics_options``, JSON).
     workers : int, optional
         Size of a local process pool; ``None`` or 1 runs serially.
     client : dask.distributed.Client, optional
@@ -138,6 +145,11 @@ def run_experiment(
         raise ParameterError("boundary: a periodic array has no electrodes; the experiment "
                              "needs 'rigid' or 'free'")
     times = check_times(times, params)
+    if mechanics_options is None:
+        mechanics_options = MechanicsOptions()
+    elif not isinstance(mechanics_options, MechanicsOptions):
+        raise ParameterError("mechanics_options: expected a condperc.mechanics.MechanicsOptions"
+                             f", got {type(mechanics_options).__name__}")
     cores = os.cpu_count() or 1
     if workers is not None and workers > cores and client is None:
         logging.getLogger("condperc").warning(
@@ -148,18 +160,19 @@ def run_experiment(
     root = root_seed_sequence(rng)
     seeds = run_seeds(root, int(runs))
 
-    store = (_output.RunStore.open(out, params, root, times, int(runs), backend, force=force)
-             if out else None)
+    store = (_output.RunStore.open(out, params, root, times, int(runs), backend, force=force,
+                                   mechanics_options=mechanics_options) if out else None)
     try:
         return _ensemble(params, seeds, times, int(runs), root, store, backend=backend,
-                         workers=workers, client=client, progress=progress, figures=figures)
+                         workers=workers, client=client, progress=progress, figures=figures,
+                         mechanics_options=mechanics_options)
     finally:
         if store:
             store.close()  # the folder's lock
 
 
 def _ensemble(params, seeds, times, runs, root, store, *, backend, workers, client, progress,
-              figures) -> ExperimentResult:
+              figures, mechanics_options) -> ExperimentResult:
     """Run the runs not yet in ``store`` (None: no folder) and assemble the result."""
     done = store.finished() if store else {}
     todo = [k for k in range(runs) if k not in done]
@@ -174,7 +187,8 @@ def _ensemble(params, seeds, times, runs, root, store, *, backend, workers, clie
         store.discard_bad_etch_checkpoints(todo, params)
     for rec in _scheduler.execute(params, seeds, times, todo, backend=backend,
                                   workers=workers, client=client, progress=progress,
-                                  total=int(runs), initial=len(done), checkpoints=ckpt):
+                                  total=int(runs), initial=len(done), checkpoints=ckpt,
+                                  mechanics_options=mechanics_options):
         if store:
             store.save_run(rec)
         records[rec.k] = rec.values
@@ -184,7 +198,7 @@ def _ensemble(params, seeds, times, runs, root, store, *, backend, workers, clie
     if example is None and store:
         example = store.load_run(0)
 
-    dataset = _output.make_dataset(records, params, root, times, backend)
+    dataset = _output.make_dataset(records, params, root, times, backend, mechanics_options)
     summary = _output.make_summary(dataset, params)
     mean_timings = ({key: float(np.mean([t[key] for t in timings])) for key in timings[0]}
                     if timings else {})

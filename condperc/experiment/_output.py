@@ -64,7 +64,7 @@ from .._record import (
 )
 from .._version import __version__
 from ..circuit import contact_resistance_quantiles, sheet_factor, wire_resistivity
-from ..mechanics import load_run
+from ..mechanics import MechanicsOptions, load_run
 from ..plotting._figures import draw_all
 
 _LOG = logging.getLogger("condperc")
@@ -75,10 +75,16 @@ __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_in
 OWN_NAMES = (MANIFEST, "params.toml", "summary.csv", "runs.nc", "contacts", "runs", "figures")
 
 
-def _identity(params: Params, root: np.random.SeedSequence, times, backend) -> dict:
-    return dict(condperc=__version__, params=params.to_dict(), seed=str(root.entropy),
-                spawn_key=list(root.spawn_key), times=[float(t) for t in times],
-                backend=backend)
+def _identity(params: Params, root: np.random.SeedSequence, times, backend,
+              mechanics_options=None) -> dict:
+    identity = dict(condperc=__version__, params=params.to_dict(), seed=str(root.entropy),
+                    spawn_key=list(root.spawn_key), times=[float(t) for t in times],
+                    backend=backend)
+    # only options other than the defaults, so that a folder written without
+    # them (or before there were options) is still the same experiment
+    if mechanics_options is not None and mechanics_options != MechanicsOptions():
+        identity["mechanics_options"] = json.loads(mechanics_options.to_json())
+    return identity
 
 
 class RunStore:
@@ -93,7 +99,8 @@ class RunStore:
         self.shapes = shapes or {}
 
     @classmethod
-    def open(cls, out, params, root, times, runs, backend, *, force: bool = False) -> RunStore:
+    def open(cls, out, params, root, times, runs, backend, *, force: bool = False,
+             mechanics_options=None) -> RunStore:
         """Create ``out`` or reopen it to resume; refuse a folder of another experiment.
 
         Also refused: a folder another condperc process is writing (see
@@ -104,7 +111,7 @@ class RunStore:
         figures by those of fewer runs.
         """
         path = Path(out)
-        identity = _identity(params, root, times, backend)
+        identity = _identity(params, root, times, backend, mechanics_options)
         cls._check(path, identity, runs, force)  # refuse before creating anything
         for sub in ("", "contacts", "runs", "figures"):
             make_folder(path / sub)
@@ -266,19 +273,23 @@ class RunStore:
 
 
 def _first_difference(old: dict, new: dict) -> str:
-    for key in ("condperc", "params", "seed", "spawn_key", "times", "backend"):
+    for key in ("condperc", "params", "seed", "spawn_key", "times", "backend",
+                "mechanics_options"):
         a, b = old.get(key), new.get(key)
-        if key == "params" and isinstance(a, dict) and isinstance(b, dict):
-            for name in b:
-                if a.get(name) != b[name]:
-                    return f"{name} = {a.get(name)!r} there, {b[name]!r} now"
+        if key == "mechanics_options" and (a is None or b is None) and a != b:
+            return (f"mechanics options {'other than the defaults' if a else 'the defaults'} "
+                    f"there, {'other options' if b else 'the defaults'} now")
+        if key in ("params", "mechanics_options") and isinstance(a, dict) and isinstance(b, dict):
+            for name in sorted(set(a) | set(b)):
+                if a.get(name) != b.get(name):
+                    return f"{name} = {a.get(name)!r} there, {b.get(name)!r} now"
         elif a != b:
             return f"{key} differs"
     return "unknown difference"
 
 
 def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root, times,
-                 backend: str):
+                 backend: str, mechanics_options=None):
     """An xarray Dataset over (run, t) from per-run values."""
     import xarray as xr  # lazy: keeps `import condperc` fast
 
@@ -304,6 +315,7 @@ def make_dataset(records: dict[int, dict[str, np.ndarray]], params: Params, root
     q05, q50, q95 = (float(x) for x in contact_resistance_quantiles(params))
     attrs.update(contact_resistance_q05_ohm=q05, contact_resistance_median_ohm=q50,
                  contact_resistance_q95_ohm=q95, wire_resistivity_ohm_m=wire_resistivity(params))
+    attrs.update(mechanics_options=(mechanics_options or MechanicsOptions()).to_json())
     attrs.update(seed=str(root.entropy), condperc_version=__version__, backend=backend,
                  title="condperc virtual etch-conductance experiment",
                  source="condperc (model of Silverberg 2008, arXiv:0810.3048)")

@@ -40,25 +40,28 @@ def _progress_bar(total: int, initial: int, enabled: bool):
 def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
             todo: Sequence[int], *, backend: str, workers: int | None, client,
             progress: bool, total: int, initial: int = 0,
-            checkpoints: dict[int, str] | None = None) -> Iterator[RunRecord]:
+            checkpoints: dict[int, str] | None = None,
+            mechanics_options=None) -> Iterator[RunRecord]:
     """Run ``run_one`` for each index in ``todo``, yielding records as they finish.
 
     ``checkpoints``: the etch checkpoint file of each run (local modes).
     """
     checkpoints = checkpoints or {}
+    # what every run of the ensemble shares
+    common = dict(times=times, backend=backend, mechanics_options=mechanics_options)
     bar = _progress_bar(total, initial, progress)
     try:
         if client is not None:
-            yield from _dask(client, params, seeds, times, todo, backend, bar)
+            yield from _dask(client, params, seeds, todo, common, bar)
         elif workers is None or workers == 1 or len(todo) <= 1:
             steps = progress and params.n_wires >= STEP_PROGRESS_MIN
             for k in todo:
-                rec = run_one(params, k=k, rng=seeds[k], times=times, backend=backend,
-                              progress=steps, checkpoint=checkpoints.get(k))
+                rec = run_one(params, k=k, rng=seeds[k], progress=steps,
+                              checkpoint=checkpoints.get(k), **common)
                 bar.update(1)
                 yield rec
         else:
-            yield from _pool(workers, params, seeds, times, todo, backend, bar, checkpoints)
+            yield from _pool(workers, params, seeds, todo, common, bar, checkpoints)
     finally:
         bar.close()
 
@@ -89,13 +92,13 @@ def _exit_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="condperc-parent-watch", daemon=True).start()
 
 
-def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
+def _pool(workers, params, seeds, todo, common, bar, checkpoints):
     # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent,
                              initargs=(os.getpid(),)) as pool:
-        pending = {pool.submit(run_one, params, k=k, rng=seeds[k], times=times,
-                               backend=backend, checkpoint=checkpoints.get(k))
+        pending = {pool.submit(run_one, params, k=k, rng=seeds[k],
+                               checkpoint=checkpoints.get(k), **common)
                    for k in todo}
         try:
             while pending:
@@ -116,15 +119,15 @@ def _pool(workers, params, seeds, times, todo, backend, bar, checkpoints):
             raise
 
 
-def _dask(client, params, seeds, times, todo, backend, bar):
+def _dask(client, params, seeds, todo, common, bar):
     try:  # dask is an optional extra, imported only for a Dask client
         from dask.distributed import as_completed  # optional dependency
     except ImportError:  # pragma: no cover - dask is an extra
         raise BackendUnavailableError(
             "dask.distributed is not installed: pip install 'condperc[distributed]'"
         ) from None
-    futures = [client.submit(run_one, params, k=k, rng=seeds[k], times=times, backend=backend,
-                             pure=False) for k in todo]
+    futures = [client.submit(run_one, params, k=k, rng=seeds[k], pure=False, **common)
+               for k in todo]
     try:
         for fut in as_completed(futures):
             rec = fut.result()

@@ -23,6 +23,7 @@ from .._io import (
 from .._params import Params, preset
 from .._record import check_times
 from .._seeds import root_seed_sequence
+from ..mechanics import MechanicsOptions
 from ._budget import check_budget
 from ._engine import run_experiment
 
@@ -152,17 +153,21 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
     return False
 
 
-def _sweep_identity(base, grid, rng, backend) -> dict:
+def _sweep_identity(base, grid, rng, backend, mechanics_options=None) -> dict:
     root = root_seed_sequence(rng)
-    return dict(base=base if isinstance(base, str) else base.to_dict(),
-                grid={k: [str(v) for v in vals] for k, vals in grid.items()},
-                seed=str(root.entropy), spawn_key=list(root.spawn_key), backend=backend)
+    identity = dict(base=base if isinstance(base, str) else base.to_dict(),
+                    grid={k: [str(v) for v in vals] for k, vals in grid.items()},
+                    seed=str(root.entropy), spawn_key=list(root.spawn_key), backend=backend)
+    # as in an experiment folder: only options other than the defaults
+    if mechanics_options is not None and mechanics_options != MechanicsOptions():
+        identity["mechanics_options"] = json.loads(mechanics_options.to_json())
+    return identity
 
 
 def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
               out: str | os.PathLike, workers=None, client=None, backend="kirchhoff",
               progress: bool = False, figures: bool = False, force: bool = False,
-              max_memory: float | None = None):
+              max_memory: float | None = None, mechanics_options=None):
     """Run one experiment per grid point; return the combined summary table.
 
     ``base`` is a preset name or a :class:`Params`; each point is built by
@@ -188,7 +193,7 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
         The root seed of every point.
     out : path
         The sweep's folder.
-    workers, client, backend, progress, figures, force, max_memory
+    workers, client, backend, progress, figures, force, max_memory, mechanics_options
         As for :func:`run_experiment`.
 
     Returns
@@ -221,7 +226,7 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
     points = sweep_points(base, grid)
     out = Path(out)
     folders = [_folder_name(index, changes) for index, (changes, _) in enumerate(points)]
-    identity = _sweep_identity(base, grid, rng, backend)
+    identity = _sweep_identity(base, grid, rng, backend, mechanics_options)
     for _, params in points:  # every point within the limits, before anything is written
         check_budget(params, int(runs), len(check_times(None, params)), workers,
                      max_memory=max_memory)
@@ -235,7 +240,8 @@ def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,
                 tmp.unlink()
         table = _run_points(points, folders, out, runs=runs, rng=rng, backend=backend,
                             workers=workers, client=client, progress=progress,
-                            figures=figures, force=force, max_memory=max_memory)
+                            figures=figures, force=force, max_memory=max_memory,
+                            mechanics_options=mechanics_options)
         with atomic_path(out / "sweep.csv") as tmp:
             table.to_csv(tmp, index=False, float_format="%.10g")
     return table

@@ -15,7 +15,7 @@ from .._params import Params
 from .._record import RunRecord, check_times, size_fractions, step_grid
 from .._seeds import as_seed_sequence, circuit_seed
 from ..circuit import conductance_history
-from ..mechanics import simulate_etch
+from ..mechanics import MechanicsOptions, simulate_etch
 from ..percolation import history_stats
 
 __all__ = ["CHECKPOINT_INTERVAL", "run_one"]
@@ -31,8 +31,8 @@ _NOT_GIVEN = object()
 
 
 def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = "kirchhoff",
-            progress: bool = False, checkpoint: str | None = None,
-            seed=_NOT_GIVEN) -> RunRecord:
+            mechanics_options: MechanicsOptions | None = None, progress: bool = False,
+            checkpoint: str | None = None, seed=_NOT_GIVEN) -> RunRecord:
     """Run ``k`` of an ensemble: etch, cluster statistics and conductance at ``times``.
 
     Parameters
@@ -49,6 +49,9 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
         Snapshot etch times; default ``1, 2, ..., floor(t_max)``.
     backend : {"kirchhoff", "ngspice"}
         Circuit solver.
+    mechanics_options : MechanicsOptions, optional
+        The relaxation's solver options (``simulate_etch(options=...)``);
+        default ``MechanicsOptions()``.
     progress : bool
         Show the etch's own progress bar (over its steps) on stderr.
     checkpoint : str, optional
@@ -102,7 +105,7 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     seq = as_seed_sequence(rng)
     t0 = time.perf_counter()
     run = simulate_etch(params, rng=np.random.default_rng(seq), times=times,
-                        progress=progress, checkpoint=checkpoint,
+                        options=mechanics_options, progress=progress, checkpoint=checkpoint,
                         checkpoint_interval=CHECKPOINT_INTERVAL)
     t1 = time.perf_counter()
     stats = history_stats(run, times)

@@ -259,8 +259,51 @@ class MechanicsOptions:
         return dataclasses.replace(self, **changes)
 
     def to_json(self) -> str:
-        """The fields as a JSON object (sorted keys), to store with a checkpoint."""
+        """The fields as a JSON object (sorted keys), to store with a run or checkpoint."""
         return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, fields: dict) -> MechanicsOptions:
+        """Options from a mapping of field names to values (missing: the default).
+
+        Values may be strings, as on a command line (``"0.25"``, ``"4000"``).
+
+        Raises
+        ------
+        ParameterError
+            For a name that is not a field, or a value that is not valid for it.
+
+        Examples
+        --------
+        >>> from condperc.mechanics import MechanicsOptions
+        >>> MechanicsOptions.from_dict({"sliding_trust": "0.25"})
+        MechanicsOptions(sliding_trust=0.25)
+        """
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        values = {}
+        for name, value in dict(fields).items():
+            if name not in names:
+                raise ParameterError(f"{name}: not a mechanics option; the options are "
+                                     f"{', '.join(sorted(names))}")
+            if isinstance(value, str):
+                try:
+                    value = int(value) if names[name].type == "int" else float(value)
+                except ValueError:
+                    kind = "an integer" if names[name].type == "int" else "a number"
+                    raise ParameterError(f"{name}: must be {kind}, got {value!r}") from None
+            values[name] = value
+        return cls(**values)
+
+    @classmethod
+    def from_json(cls, text: str) -> MechanicsOptions:
+        """The inverse of :meth:`to_json` (fields it does not hold take their defaults)."""
+        try:
+            fields = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ParameterError(f"mechanics options: not a JSON object ({exc})") from None
+        if not isinstance(fields, dict):
+            raise ParameterError("mechanics options: not a JSON object")
+        return cls.from_dict(fields)
 
     def __repr__(self) -> str:
         """Only the fields that differ from the defaults."""

@@ -60,6 +60,8 @@ class EtchRun(ContactHistory):
         Whether every relaxation up to that snapshot reached its tolerance
         (a run that fails raises :class:`ConvergenceError` instead, so this
         is all True for a run that exists).
+    options : MechanicsOptions
+        The solver options the run was relaxed with (saved with it).
 
     See Also
     --------
@@ -89,11 +91,14 @@ class EtchRun(ContactHistory):
     min_gap: np.ndarray = field(default_factory=lambda: np.empty(0))
     iterations: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     converged: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    options: MechanicsOptions = DEFAULT_OPTIONS
 
     def __post_init__(self):
         super().__post_init__()
         if not isinstance(self.params, Params):
             raise CondpercError("params: an EtchRun needs its Params")
+        if not isinstance(self.options, MechanicsOptions):
+            raise CondpercError("options: an EtchRun's options must be a MechanicsOptions")
         n, nt = self.rows * self.cols, self.times.size
         arrays = dict(
             length_factors=(np.float64, (n,)),
@@ -168,12 +173,14 @@ class EtchRun(ContactHistory):
 
         Read it back with :func:`condperc.load_run`; the file is a plain zip
         of ``.npy`` arrays plus the parameters as JSON, readable with
-        ``numpy.load(path, allow_pickle=False)``.
+        ``numpy.load(path, allow_pickle=False)``; the solver options are
+        stored as JSON too.
         """
         path = Path(path)
         arrays = dict(
             format=np.array(_FORMAT), format_version=np.array(_FORMAT_VERSION),
             params_json=np.array(json.dumps(self.params.to_dict(), sort_keys=True)),
+            options_json=np.array(self.options.to_json()),
             rows=np.array(self.rows), cols=np.array(self.cols),
             boundary=np.array(self.boundary),
             contact_i=self.contacts.i, contact_j=self.contacts.j,
@@ -239,12 +246,16 @@ def load_run(path: str | os.PathLike) -> EtchRun:
                 raise InputFileError(f"{path}: unsupported etch-run format version "
                                      f"{int(z['format_version'])}")
             params = params_from_dict(json.loads(str(z["params_json"])))
+            # a file without options was written by a version that had only the defaults
+            options = (MechanicsOptions.from_json(str(z["options_json"]))
+                       if "options_json" in z.files else DEFAULT_OPTIONS)
             return EtchRun(
                 rows=int(z["rows"]), cols=int(z["cols"]), boundary=str(z["boundary"]),
                 contacts=Contacts(z["contact_i"], z["contact_j"], z["contact_t_on"]),
                 times=z["times"], params=params, length_factors=z["length_factors"],
                 displacements=z["displacements"], residual=z["residual"],
                 min_gap=z["min_gap"], iterations=z["iterations"], converged=z["converged"],
+                options=options,
             )
     except InputFileError:
         raise
@@ -486,7 +497,8 @@ def simulate_etch(params: Params, *, rng=None, times=None,
     return EtchRun(rows=params.rows, cols=params.cols, boundary=params.boundary,
                    contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
                    length_factors=s, displacements=disp, residual=residual,
-                   min_gap=min_gap, iterations=iterations, converged=converged)
+                   min_gap=min_gap, iterations=iterations, converged=converged,
+                   options=options)
 
 
 def _interrupted(exc: BaseException) -> bool:
