@@ -107,3 +107,28 @@ def test_ctrl_c_in_a_step_checkpoints_the_last_completed_one(tmp_path, monkeypat
         assert int(z["done"]) == 130
     _same(whole, cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=1e9))
     assert not path.exists()
+
+
+def test_failed_relaxation_leaves_the_state_before_its_step(tmp_path):
+    # a budget of 4 iterations: the quiet steps converge in 1-3 (Newton on a
+    # smooth path), the first snap (t = 5.25 for this seed) does not
+    options = MechanicsOptions(max_iterations=4, iterations_per_wire=0)
+    params = cp.preset("paper", rows=6, cols=6, t_max=8)
+    path = tmp_path / "etch.npz"
+    with pytest.raises(cp.ConvergenceError, match=r"saved in .*etch\.npz") as first:
+        cp.simulate_etch(params, rng=1, options=options, checkpoint=path)
+    assert path.exists()
+    # resuming from the file repeats the failing step exactly
+    with pytest.raises(cp.ConvergenceError) as again:
+        cp.simulate_etch(params, rng=1, options=options, checkpoint=path)
+    assert str(again.value) == str(first.value)
+    assert "etch time 5.25" in str(first.value)
+
+
+def test_run_one_names_the_run_that_failed():
+    from condperc.experiment import run_one
+
+    options = MechanicsOptions(max_iterations=4, iterations_per_wire=0)
+    with pytest.raises(cp.ConvergenceError, match=r"^run 3: relaxation: no equilibrium"):
+        run_one(cp.preset("paper", rows=6, cols=6, t_max=8), k=3, rng=1,
+                mechanics_options=options)

@@ -66,7 +66,7 @@ def test_experiment_records_the_options_and_refuses_to_mix_them(tmp_path):
     assert manifest["identity"]["mechanics_options"]["sliding_trust"] == 0.25
     with pytest.raises(cp.CondpercError, match="the defaults now"):
         cp.run_experiment(PARAMS, runs=2, rng=1, out=out)
-    with pytest.raises(cp.CondpercError, match="sliding_trust = 0.25 there, 0.3 now"):
+    with pytest.raises(cp.CondpercError, match=r"sliding_trust = 0\.25 there, 0\.3 now"):
         cp.run_experiment(PARAMS, runs=2, rng=1, out=out,
                           mechanics_options=MechanicsOptions(sliding_trust=0.3))
     cp.run_experiment(PARAMS, runs=2, rng=1, out=out, mechanics_options=HALF)  # resumes

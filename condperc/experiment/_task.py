@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from .._deprecation import warn_deprecated
-from .._errors import ParameterError
+from .._errors import ConvergenceError, ParameterError
 from .._params import Params
 from .._record import RunRecord, check_times, size_fractions, step_grid
 from .._seeds import as_seed_sequence, circuit_seed
@@ -70,6 +70,8 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     ------
     ParameterError
         For a missing or negative ``k``, bad ``times`` or a bad ``rng``.
+    ConvergenceError
+        If a relaxation of the etch fails; the message starts with ``run k:``.
 
     See Also
     --------
@@ -104,9 +106,12 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     times = check_times(times, params)
     seq = as_seed_sequence(rng)
     t0 = time.perf_counter()
-    run = simulate_etch(params, rng=np.random.default_rng(seq), times=times,
-                        options=mechanics_options, progress=progress, checkpoint=checkpoint,
-                        checkpoint_interval=CHECKPOINT_INTERVAL)
+    try:
+        run = simulate_etch(params, rng=np.random.default_rng(seq), times=times,
+                            options=mechanics_options, progress=progress,
+                            checkpoint=checkpoint, checkpoint_interval=CHECKPOINT_INTERVAL)
+    except ConvergenceError as exc:  # which run of an ensemble failed
+        raise ConvergenceError(f"run {int(k)}: {exc}") from None
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()

@@ -351,7 +351,9 @@ def simulate_etch(params: Params, *, rng=None, times=None,
         when the etch starts, the etch resumes from it (it must come from
         the same parameters, length factors and snapshot times) and gives
         the history an uninterrupted etch gives, bit for bit.  Deleted
-        once the etch is complete.  For etches of hours (10^6 wires).
+        once the etch is complete.  For etches of hours (10^6 wires).  It is
+        also written when a relaxation fails (:class:`ConvergenceError`):
+        the state before the failing step, so the same call repeats it.
     checkpoint_interval : float
         Seconds between checkpoints.
 
@@ -465,10 +467,15 @@ def simulate_etch(params: Params, *, rng=None, times=None,
             info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
                             float(t), params.contact_time_resolution, guess)
         except BaseException as exc:
-            if last is not None and _interrupted(exc):
+            failed = isinstance(exc, ConvergenceError)
+            if last is not None and (failed or _interrupted(exc)):
                 last.restore(model, u, bundles, contacts, gen)
                 saver.save(done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
                            outputs)
+                if failed:  # the step can be repeated from the file, to look into it
+                    raise ConvergenceError(
+                        f"{exc}; the state before the step to t = {float(t):g} is saved in "
+                        f"{saver.path} (the same call resumes there)") from None
             raise
         t_done = float(t)
         history = [] if len(contacts) != ncont else [*history[-1:], (float(t), u.copy())]

@@ -309,9 +309,15 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     if delta is None:
         normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
         delta = -sp.linalg.spsolve(normal, rhs)
-    left = float(np.max(np.abs(add_contact_forces(ri, rj, n, delta, grad))))
+    balanced = add_contact_forces(ri, rj, n, delta, grad)
+    left = float(np.max(np.abs(balanced)))
     if not update:
         return left
+    # the least-squares estimate cannot leave more force than no change
+    # (delta = 0); if rounding in a near-singular set of contacts says
+    # otherwise, the estimate is garbage: keep the multipliers as they are
+    if not np.isfinite(left) or np.linalg.norm(balanced) > 2.0 * np.linalg.norm(grad) + 1e-300:
+        return float(np.max(np.abs(grad)))
     current = system.tension[idx]
     new = current + system.k_c * ext + delta
     for k, value in zip(system.key[idx].tolist(), new.tolist(), strict=True):
