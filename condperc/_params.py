@@ -98,6 +98,11 @@ class Params:
         doc="which tips attract: every pair within the cut-off (geometric) or only the four "
             "lattice neighbours (the paper's 'nearest neighbour interactions'); the hard "
             "core applies to every pair")
+    contact_friction: float = _p(
+        0.0, "N/m", lo=0, hi=1e3, lo_open=False,
+        doc="sliding model: tangential stiffness of a contact, resisting the slide of two "
+            "touching tips around each other; 0: frictionless sliding (the default), large: "
+            "the contact's direction is frozen when it forms, as in welded bundles")
     zipping: bool = _p(True, kind=bool,
                        doc="close pairs inside a new bundle that cannot stay open "
                            "(e.g. the fourth side of a 2x2 bundle); false: rigid bundles")
@@ -534,7 +539,7 @@ _ADDED_FIELDS = {"contact_model": "welded", "neighbours": "geometric", "etch_rat
                  "grain_boundary_reflection": 0.4, "background_conductance": 0.0,
                  "electrodes": "edges", "corner_contact_size": 1,
                  "tunnelling": False, "barrier_height": 1.602176634e-19,
-                 "tunnelling_cutoff": 1e-9}
+                 "tunnelling_cutoff": 1e-9, "contact_friction": 0.0}
 
 
 def load_params(path: str | os.PathLike) -> Params:

@@ -874,7 +874,7 @@ def _separation_sliding(sites, u, i, j, box_x, box_y):
 
 @njit(cache=True)
 def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_c, tension,
-                  curv_cap, g_on, width, want_hessian, row, nrow):
+                  curv_cap, g_on, width, want_hessian, row, nrow, k_f, tangent):
     """Energy, gradient rows and 2x2 pair blocks of the pairs of the sliding model.
 
     A pair with ``contact[k]`` is a contact: an augmented-Lagrangian term
@@ -882,7 +882,11 @@ def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_
     ``r``, which holds the two tips at the contact distance ``rest`` (exactly
     once ``tension`` is the contact's force) but lets them slide around
     each other freely, and no van der Waals term (its adhesion is the
-    constraint).  Any
+    constraint).  With ``k_f > 0`` a contact also has contact friction: a
+    spring ``k_f (s . t)^2 / 2`` on the component of the centre vector ``s``
+    along ``tangent[k]``, its tangent when it formed, which resists the
+    slide of one tip around the other (``k_f`` large: the contact keeps its
+    direction, as in a welded bundle).  Any
     other pair attracts as in :func:`pair_terms` (``coef`` 0: not at all),
     down to the gap at which the curvature of the attraction reaches
     ``curv_cap``; below it the energy is continued by its second-order
@@ -913,6 +917,23 @@ def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_
             energy += (tension[k] + 0.5 * k_c * ext) * ext
             dphi = tension[k] + k_c * ext
             d2phi = k_c
+            if k_f > 0.0:
+                tx = tangent[k, 0]
+                ty = tangent[k, 1]
+                st = dx * tx + dy * ty
+                energy += 0.5 * k_f * st * st
+                fx = k_f * st * tx
+                fy = k_f * st * ty
+                if row[i] >= 0:
+                    grad[row[i], 0] += fx
+                    grad[row[i], 1] += fy
+                if row[j] >= 0:
+                    grad[row[j], 0] -= fx
+                    grad[row[j], 1] -= fy
+                if want_hessian:
+                    hess[k, 0] += k_f * tx * tx
+                    hess[k, 1] += k_f * tx * ty
+                    hess[k, 2] += k_f * ty * ty
         else:
             a = coef[k]
             if a == 0.0 or g >= g_on + width:
@@ -946,9 +967,9 @@ def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_
             grad[rj, 1] -= dphi * ny
         if want_hessian:
             t = dphi / r
-            hess[k, 0] = d2phi * nx * nx + t * (1.0 - nx * nx)
-            hess[k, 1] = (d2phi - t) * nx * ny
-            hess[k, 2] = d2phi * ny * ny + t * (1.0 - ny * ny)
+            hess[k, 0] += d2phi * nx * nx + t * (1.0 - nx * nx)
+            hess[k, 1] += (d2phi - t) * nx * ny
+            hess[k, 2] += d2phi * ny * ny + t * (1.0 - ny * ny)
     return energy, grad, hess, gap
 
 

@@ -145,6 +145,8 @@ class ArrayModel:
         self.k_ref = float(physics.cantilever_stiffness(self.l_ref, p.radius,
                                                         p.youngs_modulus))
         self.q = self.l_ref / self.g0
+        # a contact's tangential stiffness in units of k_ref (sliding model)
+        self.k_f = float(p.contact_friction) / self.k_ref
         self._coef = None
 
     def force_unit(self) -> float:

@@ -21,7 +21,7 @@ __all__ = ["DEFAULT_OPTIONS", "MechanicsOptions", "resolve_options"]
 #: Fields that are a positive, finite float.
 _POSITIVE = ("contact_eps", "kick", "noise_step", "skin", "welded_trust", "cg_rtol_newton",
              "cg_rtol_flow", "sliding_trust", "contact_stiffness", "curvature_cap",
-             "project_tol", "rounding_step", "contact_tol")
+             "project_tol", "rounding_step", "contact_tol", "tension_limit")
 #: Fields that are a float in (0, 1].
 _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_sigma_decrease")
 
@@ -162,6 +162,11 @@ class MechanicsOptions:
         within this (g0); the augmented-Lagrangian updates stop there...
     al_rounds : int
         ...or after this many updates in one relaxation.
+    tension_limit : float
+        Sliding: no contact's multiplier exceeds the force that compresses
+        its spring by this (g0).  In normal runs the largest is about 2e-4
+        g0 (paper preset, 20 x 20 to t = 13); a multiplier far beyond the
+        contact distance would pull the tips through each other's hard core.
     sliding_dense_max : int
         Sliding: systems of at most this many unknowns are factorised
         densely (LAPACK), larger ones sparsely (CHOLMOD if scikit-sparse is
@@ -233,6 +238,7 @@ class MechanicsOptions:
     rounding_step: float = 1e-9
     contact_tol: float = 1e-7
     al_rounds: int = 8
+    tension_limit: float = 0.1
     sliding_dense_max: int = 96
     simplicial_max: int = 4000
     local_min: int = 256

@@ -179,6 +179,9 @@ class ContactLog:
     def __init__(self):
         self.items: list[tuple[int, int, float]] = []
         self.pairs: set[tuple[int, int]] = set()
+        # (i, j) -> unit tangent of the contact when it formed (sliding model
+        # with contact friction only): the direction its friction spring holds
+        self.tangents: dict[tuple[int, int], tuple[float, float]] = {}
         self.neighbours: dict[int, list[int]] = {}
         self._keys = np.zeros(0, np.int64)  # i * n + j of the first contacts
         self._keys_n = 0
@@ -193,12 +196,14 @@ class ContactLog:
             self._keys = np.concatenate([self._keys, new])
         return self._keys
 
-    def add(self, i: int, j: int, t: float) -> bool:
+    def add(self, i: int, j: int, t: float, tangent=None) -> bool:
         key = (min(i, j), max(i, j))
         if key in self.pairs:
             return False
         self.pairs.add(key)
         self.items.append((key[0], key[1], t))
+        if tangent is not None:
+            self.tangents[key] = (float(tangent[0]), float(tangent[1]))
         self.neighbours.setdefault(key[0], []).append(key[1])
         self.neighbours.setdefault(key[1], []).append(key[0])
         return True
@@ -209,6 +214,7 @@ class ContactLog:
         while len(self.items) > n:
             i, j, _ = self.items.pop()
             self.pairs.discard((i, j))
+            self.tangents.pop((i, j), None)
             for a, b in ((i, j), (j, i)):
                 partners = self.neighbours[a]
                 partners.remove(b)

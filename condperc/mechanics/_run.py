@@ -534,6 +534,7 @@ class _SavedState:
         self.bundles = bundles.state()
         self.base = base
         self.items = contacts.items[base:]
+        self.tangents = [contacts.tangents.get((i, j)) for i, j, _ in self.items]
         self.rng = gen.bit_generator.state
 
     @property
@@ -545,8 +546,8 @@ class _SavedState:
         u[:] = self.u
         bundles.restore(self.bundles)
         contacts.truncate(self.base)
-        for i, j, t_on in self.items:
-            contacts.add(i, j, t_on)
+        for (i, j, t_on), tangent in zip(self.items, self.tangents, strict=True):
+            contacts.add(i, j, t_on, tangent)
         gen.bit_generator.state = self.rng
         model.set_time(self.t)
         model.update_list(u)
@@ -676,6 +677,8 @@ class _EtchCheckpoint:
         roots = np.array(sorted(members) if members else [], dtype=np.int64)
         lists = [np.asarray(members[r], dtype=np.int64) for r in roots.tolist()]
         ci, cj, ct = _log_arrays(contacts)
+        tangents = np.array([contacts.tangents.get((i, j), (np.nan, np.nan))
+                             for i, j, _ in contacts.items], dtype=float).reshape(-1, 2)
         arrays = dict(
             format=np.array(self.FORMAT), params_json=np.array(json.dumps(
                 self.params.to_dict(), sort_keys=True)),
@@ -686,7 +689,8 @@ class _EtchCheckpoint:
             has_members=np.array(members is not None), member_roots=roots,
             member_counts=np.array([m.size for m in lists], dtype=np.int64),
             member_wires=np.concatenate(lists) if lists else np.empty(0, np.int64),
-            contact_i=ci, contact_j=cj, contact_t=ct, rng_state=np.array(json.dumps(gen.bit_generator.state)),
+            contact_i=ci, contact_j=cj, contact_t=ct, contact_tangent=tangents,
+            rng_state=np.array(json.dumps(gen.bit_generator.state)),
             list_pi=model.pi, list_pj=model.pj, list_u=model._list_u,
             history_t=np.array([h[0] for h in history], dtype=float),
             history_u=np.array([h[1] for h in history]).reshape(len(history), *u.shape),
@@ -711,9 +715,13 @@ class _EtchCheckpoint:
             members = {int(r): m.tolist() for r, m in zip(
                 state["member_roots"], np.split(state["member_wires"], cuts), strict=True)}
         bundles.restore((state["label"], state["size"], state["fixed"], members))
-        for i, j, t_on in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
-                              state["contact_t"].tolist(), strict=True):
-            contacts.add(i, j, t_on)
+        n_saved = state["contact_i"].size
+        # a checkpoint without tangents was written before contacts had friction
+        tangents = state.get("contact_tangent", np.full((n_saved, 2), np.nan))
+        for i, j, t_on, tangent in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
+                                       state["contact_t"].tolist(), tangents.tolist(),
+                                       strict=True):
+            contacts.add(i, j, t_on, None if np.isnan(tangent[0]) else tangent)
         gen.bit_generator.state = json.loads(str(state["rng_state"]))
         model.pi = np.ascontiguousarray(state["list_pi"])
         model.pj = np.ascontiguousarray(state["list_pj"])

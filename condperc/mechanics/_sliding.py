@@ -69,6 +69,10 @@ from ._relax import Bundles, ContactLog, RelaxInfo, _factor
 
 __all__ = ["relax_sliding"]
 
+#: An open pair found this fraction of the contact distance inside it has
+#: passed through the hard core (the steps stop at d0 (1 - 1e-9)).
+_OVERLAP_TOL = 1e-3
+
 def contact_stiffness(model: ArrayModel) -> float:
     """The radial stiffness of a contact at the model's current time (k_ref units).
 
@@ -121,6 +125,17 @@ class _System:
         self.key = key
         self.n_contacts = len(contacts)
         self.set_tensions()
+        # the tangent each contact had when it formed, for its friction spring
+        self.tangent = np.zeros((key.size, 2))
+        if model.k_f > 0.0:
+            for k in np.flatnonzero(self.contact).tolist():
+                i, j = int(self.pi[k]), int(self.pj[k])
+                self.tangent[k] = contacts.tangents[(min(i, j), max(i, j))]
+
+    def bounded(self, tension: np.ndarray) -> np.ndarray:
+        """Multipliers clipped to ``options.tension_limit`` times the contact stiffness."""
+        limit = self.options.tension_limit * self.k_c
+        return np.clip(tension, -limit, limit)
 
     def set_tensions(self) -> None:
         self.tension = np.zeros(self.key.size)
@@ -148,7 +163,7 @@ class _System:
             self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
             self.coef, model.two_r, self.rest, self.k_c, self.tension,
             self.curvature_cap * self.k_c, model.g_on, model.width,
-            want_hessian, self.row, self.active.size)
+            want_hessian, self.row, self.active.size, model.k_f, self.tangent)
         return e_s + e_p, g_s + g_p, h_s, h_p, gap
 
 
@@ -256,10 +271,24 @@ def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundle
     """Make the open pairs of ``system`` within ``contact_eps`` of contact contacts."""
     gap = system.evaluate(model, u, want_hessian=False)[4]
     near = (~system.contact) & (gap < model.d0 + model.options.contact_eps)
+    # an open pair is never let through the contact distance (the steps stop
+    # at contact events), so a deep overlap means the state is broken: say so
+    # now rather than relax a heap of overlapping tips for the whole budget
+    deep = near & (gap < model.d0 - _OVERLAP_TOL * model.d0)
+    if deep.any():
+        k = int(np.flatnonzero(deep)[np.argmin(gap[deep])])
+        raise ConvergenceError(
+            f"relaxation: the tips of wires {int(system.pi[k])} and {int(system.pj[k])} "
+            f"overlap at etch time {t:g} (gap {gap[k] * model.g0 * 1e9:.3g} nm, contact "
+            f"distance {model.d0 * model.g0 * 1e9:.3g} nm)")
     formed = 0
     for k in np.flatnonzero(near):
         i, j = int(system.pi[k]), int(system.pj[k])
-        if contacts.add(i, j, t):
+        tangent = None
+        if model.k_f > 0.0:  # contact friction holds the direction it forms in
+            sep, r = _contact_vectors(model, u, np.array([i]), np.array([j]))
+            tangent = (-sep[0, 1] / r[0], sep[0, 0] / r[0])
+        if contacts.add(i, j, t, tangent):
             bundles.union(i, j)
             formed += 1
     if formed:
@@ -319,7 +348,7 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     if not np.isfinite(left) or np.linalg.norm(balanced) > 2.0 * np.linalg.norm(grad) + 1e-300:
         return float(np.max(np.abs(grad)))
     current = system.tension[idx]
-    new = current + system.k_c * ext + delta
+    new = system.bounded(current + system.k_c * ext + delta)
     for k, value in zip(system.key[idx].tolist(), new.tolist(), strict=True):
         system.tensions[k] = value
     system.set_tensions()
@@ -354,8 +383,11 @@ class _Multipliers:
             return False
         self.rounds += 1
         self.last = worst
-        for k, e in zip(system.key[system.contact].tolist(), ext.tolist(), strict=True):
-            system.tensions[k] = system.tensions.get(k, 0.0) + system.k_c * e
+        keys = system.key[system.contact].tolist()
+        new = system.bounded(np.array([system.tensions.get(k, 0.0) for k in keys])
+                             + system.k_c * ext)
+        for k, value in zip(keys, new.tolist(), strict=True):
+            system.tensions[k] = value
         system.set_tensions()
         return True
 
