@@ -10,12 +10,12 @@ import time
 import numpy as np
 
 from .._deprecation import warn_deprecated
-from .._errors import ParameterError
+from .._errors import ConvergenceError, ParameterError
 from .._params import Params
 from .._record import RunRecord, check_times, size_fractions, step_grid
 from .._seeds import as_seed_sequence, circuit_seed
 from ..circuit import conductance_history
-from ..mechanics import simulate_etch
+from ..mechanics import MechanicsOptions, simulate_etch
 from ..percolation import history_stats
 
 __all__ = ["CHECKPOINT_INTERVAL", "run_one"]
@@ -31,8 +31,8 @@ _NOT_GIVEN = object()
 
 
 def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = "kirchhoff",
-            progress: bool = False, checkpoint: str | None = None,
-            seed=_NOT_GIVEN) -> RunRecord:
+            mechanics_options: MechanicsOptions | None = None, progress: bool = False,
+            checkpoint: str | None = None, seed=_NOT_GIVEN) -> RunRecord:
     """Run ``k`` of an ensemble: etch, cluster statistics and conductance at ``times``.
 
     Parameters
@@ -49,6 +49,9 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
         Snapshot etch times; default ``1, 2, ..., floor(t_max)``.
     backend : {"kirchhoff", "ngspice"}
         Circuit solver.
+    mechanics_options : MechanicsOptions, optional
+        The relaxation's solver options (``simulate_etch(options=...)``);
+        default ``MechanicsOptions()``.
     progress : bool
         Show the etch's own progress bar (over its steps) on stderr.
     checkpoint : str, optional
@@ -67,6 +70,8 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     ------
     ParameterError
         For a missing or negative ``k``, bad ``times`` or a bad ``rng``.
+    ConvergenceError
+        If a relaxation of the etch fails; the message starts with ``run k:``.
 
     See Also
     --------
@@ -101,9 +106,12 @@ def run_one(params: Params, *args, k=None, rng=None, times=None, backend: str = 
     times = check_times(times, params)
     seq = as_seed_sequence(rng)
     t0 = time.perf_counter()
-    run = simulate_etch(params, rng=np.random.default_rng(seq), times=times,
-                        progress=progress, checkpoint=checkpoint,
-                        checkpoint_interval=CHECKPOINT_INTERVAL)
+    try:
+        run = simulate_etch(params, rng=np.random.default_rng(seq), times=times,
+                            options=mechanics_options, progress=progress,
+                            checkpoint=checkpoint, checkpoint_interval=CHECKPOINT_INTERVAL)
+    except ConvergenceError as exc:  # which run of an ensemble failed
+        raise ConvergenceError(f"run {int(k)}: {exc}") from None
     t1 = time.perf_counter()
     stats = history_stats(run, times)
     t2 = time.perf_counter()

@@ -21,7 +21,7 @@ __all__ = ["DEFAULT_OPTIONS", "MechanicsOptions", "resolve_options"]
 #: Fields that are a positive, finite float.
 _POSITIVE = ("contact_eps", "kick", "noise_step", "skin", "welded_trust", "cg_rtol_newton",
              "cg_rtol_flow", "sliding_trust", "contact_stiffness", "curvature_cap",
-             "project_tol", "rounding_step", "contact_tol")
+             "project_tol", "rounding_step", "contact_tol", "tension_limit")
 #: Fields that are a float in (0, 1].
 _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_sigma_decrease")
 
@@ -162,6 +162,11 @@ class MechanicsOptions:
         within this (g0); the augmented-Lagrangian updates stop there...
     al_rounds : int
         ...or after this many updates in one relaxation.
+    tension_limit : float
+        Sliding: no contact's multiplier exceeds the force that compresses
+        its spring by this (g0).  In normal runs the largest is about 2e-4
+        g0 (paper preset, 20 x 20 to t = 13); a multiplier far beyond the
+        contact distance would pull the tips through each other's hard core.
     sliding_dense_max : int
         Sliding: systems of at most this many unknowns are factorised
         densely (LAPACK), larger ones sparsely (CHOLMOD if scikit-sparse is
@@ -233,6 +238,7 @@ class MechanicsOptions:
     rounding_step: float = 1e-9
     contact_tol: float = 1e-7
     al_rounds: int = 8
+    tension_limit: float = 0.1
     sliding_dense_max: int = 96
     simplicial_max: int = 4000
     local_min: int = 256
@@ -259,8 +265,51 @@ class MechanicsOptions:
         return dataclasses.replace(self, **changes)
 
     def to_json(self) -> str:
-        """The fields as a JSON object (sorted keys), to store with a checkpoint."""
+        """The fields as a JSON object (sorted keys), to store with a run or checkpoint."""
         return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, fields: dict) -> MechanicsOptions:
+        """Options from a mapping of field names to values (missing: the default).
+
+        Values may be strings, as on a command line (``"0.25"``, ``"4000"``).
+
+        Raises
+        ------
+        ParameterError
+            For a name that is not a field, or a value that is not valid for it.
+
+        Examples
+        --------
+        >>> from condperc.mechanics import MechanicsOptions
+        >>> MechanicsOptions.from_dict({"sliding_trust": "0.25"})
+        MechanicsOptions(sliding_trust=0.25)
+        """
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        values = {}
+        for name, value in dict(fields).items():
+            if name not in names:
+                raise ParameterError(f"{name}: not a mechanics option; the options are "
+                                     f"{', '.join(sorted(names))}")
+            if isinstance(value, str):
+                try:
+                    value = int(value) if names[name].type == "int" else float(value)
+                except ValueError:
+                    kind = "an integer" if names[name].type == "int" else "a number"
+                    raise ParameterError(f"{name}: must be {kind}, got {value!r}") from None
+            values[name] = value
+        return cls(**values)
+
+    @classmethod
+    def from_json(cls, text: str) -> MechanicsOptions:
+        """The inverse of :meth:`to_json` (fields it does not hold take their defaults)."""
+        try:
+            fields = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ParameterError(f"mechanics options: not a JSON object ({exc})") from None
+        if not isinstance(fields, dict):
+            raise ParameterError("mechanics options: not a JSON object")
+        return cls.from_dict(fields)
 
     def __repr__(self) -> str:
         """Only the fields that differ from the defaults."""

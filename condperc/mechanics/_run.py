@@ -60,6 +60,8 @@ class EtchRun(ContactHistory):
         Whether every relaxation up to that snapshot reached its tolerance
         (a run that fails raises :class:`ConvergenceError` instead, so this
         is all True for a run that exists).
+    options : MechanicsOptions
+        The solver options the run was relaxed with (saved with it).
 
     See Also
     --------
@@ -89,11 +91,14 @@ class EtchRun(ContactHistory):
     min_gap: np.ndarray = field(default_factory=lambda: np.empty(0))
     iterations: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     converged: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    options: MechanicsOptions = DEFAULT_OPTIONS
 
     def __post_init__(self):
         super().__post_init__()
         if not isinstance(self.params, Params):
             raise CondpercError("params: an EtchRun needs its Params")
+        if not isinstance(self.options, MechanicsOptions):
+            raise CondpercError("options: an EtchRun's options must be a MechanicsOptions")
         n, nt = self.rows * self.cols, self.times.size
         arrays = dict(
             length_factors=(np.float64, (n,)),
@@ -168,12 +173,14 @@ class EtchRun(ContactHistory):
 
         Read it back with :func:`condperc.load_run`; the file is a plain zip
         of ``.npy`` arrays plus the parameters as JSON, readable with
-        ``numpy.load(path, allow_pickle=False)``.
+        ``numpy.load(path, allow_pickle=False)``; the solver options are
+        stored as JSON too.
         """
         path = Path(path)
         arrays = dict(
             format=np.array(_FORMAT), format_version=np.array(_FORMAT_VERSION),
             params_json=np.array(json.dumps(self.params.to_dict(), sort_keys=True)),
+            options_json=np.array(self.options.to_json()),
             rows=np.array(self.rows), cols=np.array(self.cols),
             boundary=np.array(self.boundary),
             contact_i=self.contacts.i, contact_j=self.contacts.j,
@@ -239,12 +246,16 @@ def load_run(path: str | os.PathLike) -> EtchRun:
                 raise InputFileError(f"{path}: unsupported etch-run format version "
                                      f"{int(z['format_version'])}")
             params = params_from_dict(json.loads(str(z["params_json"])))
+            # a file without options was written by a version that had only the defaults
+            options = (MechanicsOptions.from_json(str(z["options_json"]))
+                       if "options_json" in z.files else DEFAULT_OPTIONS)
             return EtchRun(
                 rows=int(z["rows"]), cols=int(z["cols"]), boundary=str(z["boundary"]),
                 contacts=Contacts(z["contact_i"], z["contact_j"], z["contact_t_on"]),
                 times=z["times"], params=params, length_factors=z["length_factors"],
                 displacements=z["displacements"], residual=z["residual"],
                 min_gap=z["min_gap"], iterations=z["iterations"], converged=z["converged"],
+                options=options,
             )
     except InputFileError:
         raise
@@ -340,7 +351,9 @@ def simulate_etch(params: Params, *, rng=None, times=None,
         when the etch starts, the etch resumes from it (it must come from
         the same parameters, length factors and snapshot times) and gives
         the history an uninterrupted etch gives, bit for bit.  Deleted
-        once the etch is complete.  For etches of hours (10^6 wires).
+        once the etch is complete.  For etches of hours (10^6 wires).  It is
+        also written when a relaxation fails (:class:`ConvergenceError`):
+        the state before the failing step, so the same call repeats it.
     checkpoint_interval : float
         Seconds between checkpoints.
 
@@ -454,10 +467,15 @@ def simulate_etch(params: Params, *, rng=None, times=None,
             info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
                             float(t), params.contact_time_resolution, guess)
         except BaseException as exc:
-            if last is not None and _interrupted(exc):
+            failed = isinstance(exc, ConvergenceError)
+            if last is not None and (failed or _interrupted(exc)):
                 last.restore(model, u, bundles, contacts, gen)
                 saver.save(done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
                            outputs)
+                if failed:  # the step can be repeated from the file, to look into it
+                    raise ConvergenceError(
+                        f"{exc}; the state before the step to t = {float(t):g} is saved in "
+                        f"{saver.path} (the same call resumes there)") from None
             raise
         t_done = float(t)
         history = [] if len(contacts) != ncont else [*history[-1:], (float(t), u.copy())]
@@ -486,7 +504,8 @@ def simulate_etch(params: Params, *, rng=None, times=None,
     return EtchRun(rows=params.rows, cols=params.cols, boundary=params.boundary,
                    contacts=Contacts(ci, cj, ct), times=snapshots, params=params,
                    length_factors=s, displacements=disp, residual=residual,
-                   min_gap=min_gap, iterations=iterations, converged=converged)
+                   min_gap=min_gap, iterations=iterations, converged=converged,
+                   options=options)
 
 
 def _interrupted(exc: BaseException) -> bool:
@@ -515,6 +534,7 @@ class _SavedState:
         self.bundles = bundles.state()
         self.base = base
         self.items = contacts.items[base:]
+        self.tangents = [contacts.tangents.get((i, j)) for i, j, _ in self.items]
         self.rng = gen.bit_generator.state
 
     @property
@@ -526,8 +546,8 @@ class _SavedState:
         u[:] = self.u
         bundles.restore(self.bundles)
         contacts.truncate(self.base)
-        for i, j, t_on in self.items:
-            contacts.add(i, j, t_on)
+        for (i, j, t_on), tangent in zip(self.items, self.tangents, strict=True):
+            contacts.add(i, j, t_on, tangent)
         gen.bit_generator.state = self.rng
         model.set_time(self.t)
         model.update_list(u)
@@ -657,6 +677,8 @@ class _EtchCheckpoint:
         roots = np.array(sorted(members) if members else [], dtype=np.int64)
         lists = [np.asarray(members[r], dtype=np.int64) for r in roots.tolist()]
         ci, cj, ct = _log_arrays(contacts)
+        tangents = np.array([contacts.tangents.get((i, j), (np.nan, np.nan))
+                             for i, j, _ in contacts.items], dtype=float).reshape(-1, 2)
         arrays = dict(
             format=np.array(self.FORMAT), params_json=np.array(json.dumps(
                 self.params.to_dict(), sort_keys=True)),
@@ -667,7 +689,8 @@ class _EtchCheckpoint:
             has_members=np.array(members is not None), member_roots=roots,
             member_counts=np.array([m.size for m in lists], dtype=np.int64),
             member_wires=np.concatenate(lists) if lists else np.empty(0, np.int64),
-            contact_i=ci, contact_j=cj, contact_t=ct, rng_state=np.array(json.dumps(gen.bit_generator.state)),
+            contact_i=ci, contact_j=cj, contact_t=ct, contact_tangent=tangents,
+            rng_state=np.array(json.dumps(gen.bit_generator.state)),
             list_pi=model.pi, list_pj=model.pj, list_u=model._list_u,
             history_t=np.array([h[0] for h in history], dtype=float),
             history_u=np.array([h[1] for h in history]).reshape(len(history), *u.shape),
@@ -692,9 +715,13 @@ class _EtchCheckpoint:
             members = {int(r): m.tolist() for r, m in zip(
                 state["member_roots"], np.split(state["member_wires"], cuts), strict=True)}
         bundles.restore((state["label"], state["size"], state["fixed"], members))
-        for i, j, t_on in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
-                              state["contact_t"].tolist(), strict=True):
-            contacts.add(i, j, t_on)
+        n_saved = state["contact_i"].size
+        # a checkpoint without tangents was written before contacts had friction
+        tangents = state.get("contact_tangent", np.full((n_saved, 2), np.nan))
+        for i, j, t_on, tangent in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
+                                       state["contact_t"].tolist(), tangents.tolist(),
+                                       strict=True):
+            contacts.add(i, j, t_on, None if np.isnan(tangent[0]) else tangent)
         gen.bit_generator.state = json.loads(str(state["rng_state"]))
         model.pi = np.ascontiguousarray(state["list_pi"])
         model.pj = np.ascontiguousarray(state["list_pj"])
