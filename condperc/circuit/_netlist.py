@@ -27,6 +27,7 @@ from .._errors import CondpercError, NetlistError
 from .._history import ContactHistory
 from .._io import atomic_write_text
 from .._version import __version__
+from ._deckscan import DeckScan, scan_deck
 from ._network import (
     ResistorNetwork,
     _default_params,
@@ -522,10 +523,59 @@ def _resistances(tokens: list[str], names: list[str], lines: list[int]) -> np.nd
     return values
 
 
+def _from_scan(scan: DeckScan) -> Netlist | None:
+    """The Netlist of a scanned deck, or None when a value or source needs the line reader."""
+    try:
+        distinct = np.array([parse_value(t) for t in scan.value_tokens], dtype=np.float64)
+    except NetlistError:
+        return None
+    if not np.all(np.isfinite(distinct) & (distinct > 0)):
+        return None
+    vsrc = None
+    isrc = []
+    for kind, name, a, b, words in scan.sources:
+        rest = words[3:]
+        if rest and rest[0].lower() == "dc":
+            rest = rest[1:]
+        if len(rest) != 1:
+            return None
+        try:
+            value = parse_value(rest[0])
+        except NetlistError:
+            return None
+        if not math.isfinite(value):
+            return None
+        if kind == "v":
+            if vsrc is not None or a == b or value == 0:
+                return None
+            vsrc = (name, a, b, value)
+        else:
+            isrc.append((name, a, b, value))
+    if vsrc is None:
+        return None
+    vname, p, m, v = vsrc
+    net = ResistorNetwork(max(len(scan.node_names), 2), scan.edges,
+                          1.0 / distinct[scan.value_index], p, m)
+    return Netlist(net, scan.title, v, vname, tuple(scan.node_names),
+                   tuple(scan.resistor_names), tuple(isrc), scan.ground)
+
+
 def parse_netlist(text: str, name: str = "netlist") -> Netlist:
     """Parse deck text; see :func:`read_netlist`."""
     if "\x00" in text:
         raise NetlistError(f"{name}: not a text file")
+    # a plain deck (what condperc writes) in one vectorised pass; anything else,
+    # including every deck with an error, line by line
+    scan = scan_deck(text)
+    if scan is not None:
+        nl = _from_scan(scan)
+        if nl is not None:
+            return nl
+    return _parse_lines(text, name)
+
+
+def _parse_lines(text: str, name: str) -> Netlist:
+    """Parse deck text line by line, naming the line of any error."""
     lines = text.splitlines()
     if not lines:
         raise NetlistError(f"{name}: empty deck")
