@@ -31,6 +31,7 @@ Run from the repository root: ``python benchmarks/circuits.py [--quick]``
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import shutil
 import subprocess
@@ -46,6 +47,7 @@ from scipy.sparse.csgraph import connected_components
 
 import condperc
 from condperc.circuit import (
+    SolverOptions,
     build_network,
     conductance_history,
     read_netlist,
@@ -176,6 +178,13 @@ def bench_history(size: int = 300, n_times: int = 100) -> dict:
     t_last, _ = _timed(solve, last, repeat=3)
     t_cp, curve = _timed(conductance_history, hist, times=times, params=params, repeat=2)
     t_last = min(t_last, _timed(solve, last, repeat=3)[0])
+    # the same last network factorised (the complete lattice at t = 13 is solved by
+    # spectral PCG in one iteration, cheaper than any factorisation of the history): the
+    # history's cost in factorisations of that lattice, printed beside the ratio
+    factored = ""
+    if importlib.util.find_spec("sksparse") is not None:
+        t_chol, _ = _timed(solve, last, options=SolverOptions(method="cholmod"), repeat=3)
+        factored = f"; = {t_cp / t_chol:.0f} CHOLMOD solves of that network ({t_chol:.3f} s)"
     check = times[::9]
     ref = np.array([solve(build_network(hist, t, params)).conductance for t in check])
     g = curve.conductance[::9]
@@ -186,7 +195,7 @@ def bench_history(size: int = 300, n_times: int = 100) -> dict:
                 check=f"{curve.n_solves} systems solved, "
                       f"{int(np.count_nonzero(curve.conductance == 0))} times G = 0; max rel. "
                       f"diff vs fresh solves at {check.size} times "
-                      f"{np.max(np.abs(g[nz] / ref[nz] - 1)):.1e}")
+                      f"{np.max(np.abs(g[nz] / ref[nz] - 1)):.1e}{factored}")
 
 
 SOLVER = """
@@ -232,7 +241,6 @@ _MODULE = {"cholmod": "sksparse", "qdldl": "qdldl", "cholespy": "cholespy",
 
 def bench_solvers(net) -> list[dict]:
     """Each factorisation on the reduced Laplacian of ``net``, each in a new process."""
-    import importlib.util
 
     from condperc.circuit._kirchhoff import _assemble, _reduce
 
