@@ -351,7 +351,9 @@ def simulate_etch(params: Params, *, rng=None, times=None,
         when the etch starts, the etch resumes from it (it must come from
         the same parameters, length factors and snapshot times) and gives
         the history an uninterrupted etch gives, bit for bit.  Deleted
-        once the etch is complete.  For etches of hours (10^6 wires).
+        once the etch is complete.  For etches of hours (10^6 wires).  It is
+        also written when a relaxation fails (:class:`ConvergenceError`):
+        the state before the failing step, so the same call repeats it.
     checkpoint_interval : float
         Seconds between checkpoints.
 
@@ -465,10 +467,15 @@ def simulate_etch(params: Params, *, rng=None, times=None,
             info = _advance(model, u, bundles, contacts, gen, params.relax_tolerance, t_done,
                             float(t), params.contact_time_resolution, guess)
         except BaseException as exc:
-            if last is not None and _interrupted(exc):
+            failed = isinstance(exc, ConvergenceError)
+            if last is not None and (failed or _interrupted(exc)):
                 last.restore(model, u, bundles, contacts, gen)
                 saver.save(done, t_done, iters, ok, history, model, u, bundles, contacts, gen,
                            outputs)
+                if failed:  # the step can be repeated from the file, to look into it
+                    raise ConvergenceError(
+                        f"{exc}; the state before the step to t = {float(t):g} is saved in "
+                        f"{saver.path} (the same call resumes there)") from None
             raise
         t_done = float(t)
         history = [] if len(contacts) != ncont else [*history[-1:], (float(t), u.copy())]
@@ -527,6 +534,7 @@ class _SavedState:
         self.bundles = bundles.state()
         self.base = base
         self.items = contacts.items[base:]
+        self.tangents = [contacts.tangents.get((i, j)) for i, j, _ in self.items]
         self.rng = gen.bit_generator.state
 
     @property
@@ -538,8 +546,8 @@ class _SavedState:
         u[:] = self.u
         bundles.restore(self.bundles)
         contacts.truncate(self.base)
-        for i, j, t_on in self.items:
-            contacts.add(i, j, t_on)
+        for (i, j, t_on), tangent in zip(self.items, self.tangents, strict=True):
+            contacts.add(i, j, t_on, tangent)
         gen.bit_generator.state = self.rng
         model.set_time(self.t)
         model.update_list(u)
@@ -669,6 +677,8 @@ class _EtchCheckpoint:
         roots = np.array(sorted(members) if members else [], dtype=np.int64)
         lists = [np.asarray(members[r], dtype=np.int64) for r in roots.tolist()]
         ci, cj, ct = _log_arrays(contacts)
+        tangents = np.array([contacts.tangents.get((i, j), (np.nan, np.nan))
+                             for i, j, _ in contacts.items], dtype=float).reshape(-1, 2)
         arrays = dict(
             format=np.array(self.FORMAT), params_json=np.array(json.dumps(
                 self.params.to_dict(), sort_keys=True)),
@@ -679,7 +689,8 @@ class _EtchCheckpoint:
             has_members=np.array(members is not None), member_roots=roots,
             member_counts=np.array([m.size for m in lists], dtype=np.int64),
             member_wires=np.concatenate(lists) if lists else np.empty(0, np.int64),
-            contact_i=ci, contact_j=cj, contact_t=ct, rng_state=np.array(json.dumps(gen.bit_generator.state)),
+            contact_i=ci, contact_j=cj, contact_t=ct, contact_tangent=tangents,
+            rng_state=np.array(json.dumps(gen.bit_generator.state)),
             list_pi=model.pi, list_pj=model.pj, list_u=model._list_u,
             history_t=np.array([h[0] for h in history], dtype=float),
             history_u=np.array([h[1] for h in history]).reshape(len(history), *u.shape),
@@ -704,9 +715,13 @@ class _EtchCheckpoint:
             members = {int(r): m.tolist() for r, m in zip(
                 state["member_roots"], np.split(state["member_wires"], cuts), strict=True)}
         bundles.restore((state["label"], state["size"], state["fixed"], members))
-        for i, j, t_on in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
-                              state["contact_t"].tolist(), strict=True):
-            contacts.add(i, j, t_on)
+        n_saved = state["contact_i"].size
+        # a checkpoint without tangents was written before contacts had friction
+        tangents = state.get("contact_tangent", np.full((n_saved, 2), np.nan))
+        for i, j, t_on, tangent in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
+                                       state["contact_t"].tolist(), tangents.tolist(),
+                                       strict=True):
+            contacts.add(i, j, t_on, None if np.isnan(tangent[0]) else tangent)
         gen.bit_generator.state = json.loads(str(state["rng_state"]))
         model.pi = np.ascontiguousarray(state["list_pi"])
         model.pj = np.ascontiguousarray(state["list_pj"])
