@@ -16,8 +16,9 @@ APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev chromium-headless-shel
 .PHONY: run test docs setup system-packages clean
 
 # The paper's constants and its 20 x 20 array with sliding contacts (the
-# default model).  Nothing spans within the paper's window t <= 13, so the
-# etch goes on to t = 20, where P_span has risen and G(t) with it.
+# default model).  Few runs span within the paper's window t <= 13 (3 of
+# the first 20), so the etch goes on to t = 20, where P_span has risen and
+# G(t) with it.
 RUNS    ?= 50
 WORKERS ?= 2
 T_MAX   ?= 20
