@@ -88,3 +88,25 @@ def test_cli_run_takes_mechanics_options(tmp_path, capsys):
             "--mechanics", "sliding_trust=0.25"]
     assert main(argv) == 0
     assert cp.load_run(out / "contacts" / "run-00000.npz").options == HALF
+
+
+def test_tension_limit_bounds_the_contact_multipliers():
+    # with the multipliers clipped to nothing, the contact springs alone carry
+    # the contact forces and the contacts sit further from D0 (force / k_c)
+    # than with the augmented-Lagrangian multipliers (default limit 0.1 g0,
+    # 500 times the largest multiplier of normal runs)
+    params = cp.preset("paper", rows=6, cols=6, t_max=8)
+
+    def worst_offset(options):
+        run = cp.simulate_etch(params, rng=1, options=options)
+        x, e = run.tip_positions(8.0), run.edges(8.0)
+        gaps = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - 2 * params.radius
+        assert run.converged.all() and len(e) > 0
+        return float(np.abs(gaps - params.contact_distance).max())
+
+    default = worst_offset(MechanicsOptions())
+    clipped = worst_offset(MechanicsOptions(tension_limit=1e-9))
+    assert clipped > 2 * default
+    assert clipped < 1e-12  # still far inside the model's 1e-3 nm
+    with pytest.raises(ParameterError, match="tension_limit: must be a positive number"):
+        MechanicsOptions(tension_limit=0)
