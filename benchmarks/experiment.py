@@ -5,8 +5,8 @@
 
 Prints, from one run of the script:
 
-* the mean time per 20 x 20 run of the paper preset, split into mechanics,
-  statistics and circuits (the experiment's own timers);
+* the mean time per 20 x 20 run of the paper preset (``--size``), split
+  into mechanics, statistics and circuits (the experiment's own timers);
 * a sweep of 8 parameter points on a Dask ``LocalCluster`` with 2 workers
   against the same cluster with 1 worker, and their ratio (the speed-up).
 """
@@ -20,14 +20,15 @@ import time
 import condperc as cp
 
 
-def split(runs: int) -> None:
-    params = cp.preset("paper")
+def split(runs: int, size: int = 20) -> None:
+    params = cp.preset("paper", rows=size, cols=size)
     t0 = time.perf_counter()
     res = cp.run_experiment(params, runs=runs, rng=1, progress=False)
     wall = time.perf_counter() - t0
     t = res.timings
     total = sum(t.values())
-    print(f"20x20 paper preset, {runs} runs serial: {wall:.1f} s wall, {wall / runs:.2f} s per run")
+    print(f"{size}x{size} paper preset, {runs} runs serial: {wall:.1f} s wall, "
+          f"{wall / runs:.2f} s per run")
     for key, value in t.items():
         print(f"  {key:11s} {value * 1e3:9.1f} ms per run ({100 * value / total:5.1f} %)")
 
@@ -54,11 +55,12 @@ def sweep(points: int, runs: int, size: int) -> None:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--size", type=int, default=20, help="array size of the split (20)")
     ap.add_argument("--points", type=int, default=8)
     ap.add_argument("--sweep-runs", type=int, default=100)
     ap.add_argument("--sweep-size", type=int, default=10)
     args = ap.parse_args(argv)
-    split(args.runs)
+    split(args.runs, args.size)
     sweep(args.points, args.sweep_runs, args.sweep_size)
 
 

@@ -110,8 +110,9 @@ def test_labdata_benchmark(tmp_path):
 
 @pytest.mark.slow
 def test_experiment_benchmark(tmp_path):
-    out = run_script("benchmarks/experiment.py", "--runs", "2", "--points", "2",
+    out = run_script("benchmarks/experiment.py", "--runs", "2", "--size", "6", "--points", "2",
                      "--sweep-runs", "1", "--sweep-size", "4", cwd=tmp_path)
+    assert "6x6 paper preset, 2 runs serial" in out
     assert "2 workers" in out and "speed-up" in out
 
 
