@@ -21,6 +21,7 @@ from .._params import Params
 from .._record import VARIABLES, ExperimentResult, RunRecord, check_times, default_times
 from .._seeds import root_seed_sequence, run_seeds
 from ..mechanics import MechanicsOptions
+from ..mechanics._options import resolve_options
 from . import _output, _scheduler
 from ._budget import check_budget
 from ._task import run_one
@@ -145,11 +146,7 @@ def run_experiment(
         raise ParameterError("boundary: a periodic array has no electrodes; the experiment "
                              "needs 'rigid' or 'free'")
     times = check_times(times, params)
-    if mechanics_options is None:
-        mechanics_options = MechanicsOptions()
-    elif not isinstance(mechanics_options, MechanicsOptions):
-        raise ParameterError("mechanics_options: expected a condperc.mechanics.MechanicsOptions"
-                             f", got {type(mechanics_options).__name__}")
+    mechanics_options = resolve_options(mechanics_options, "mechanics_options")
     cores = os.cpu_count() or 1
     if workers is not None and workers > cores and client is None:
         logging.getLogger("condperc").warning(

@@ -75,16 +75,23 @@ __all__ = ["RunStore", "atomic_path", "make_dataset", "make_summary", "wilson_in
 OWN_NAMES = (MANIFEST, "params.toml", "summary.csv", "runs.nc", "contacts", "runs", "figures")
 
 
+def options_identity(mechanics_options) -> dict:
+    """The identity entry of a folder's mechanics options: ``{}`` for the defaults.
+
+    Only options other than the defaults are recorded, so that a folder
+    written without them (or before there were options) is still the same
+    experiment.
+    """
+    if mechanics_options is None or mechanics_options == MechanicsOptions():
+        return {}
+    return {"mechanics_options": json.loads(mechanics_options.to_json())}
+
+
 def _identity(params: Params, root: np.random.SeedSequence, times, backend,
               mechanics_options=None) -> dict:
-    identity = dict(condperc=__version__, params=params.to_dict(), seed=str(root.entropy),
-                    spawn_key=list(root.spawn_key), times=[float(t) for t in times],
-                    backend=backend)
-    # only options other than the defaults, so that a folder written without
-    # them (or before there were options) is still the same experiment
-    if mechanics_options is not None and mechanics_options != MechanicsOptions():
-        identity["mechanics_options"] = json.loads(mechanics_options.to_json())
-    return identity
+    return dict(condperc=__version__, params=params.to_dict(), seed=str(root.entropy),
+                spawn_key=list(root.spawn_key), times=[float(t) for t in times],
+                backend=backend, **options_identity(mechanics_options))
 
 
 class RunStore:

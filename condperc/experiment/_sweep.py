@@ -23,9 +23,9 @@ from .._io import (
 from .._params import Params, preset
 from .._record import check_times
 from .._seeds import root_seed_sequence
-from ..mechanics import MechanicsOptions
 from ._budget import check_budget
 from ._engine import run_experiment
+from ._output import options_identity
 
 __all__ = ["point_params", "run_sweep", "sweep_points"]
 
@@ -155,13 +155,10 @@ def _check_sweep_folder(out: Path, identity: dict, folders: list[str], *,
 
 def _sweep_identity(base, grid, rng, backend, mechanics_options=None) -> dict:
     root = root_seed_sequence(rng)
-    identity = dict(base=base if isinstance(base, str) else base.to_dict(),
-                    grid={k: [str(v) for v in vals] for k, vals in grid.items()},
-                    seed=str(root.entropy), spawn_key=list(root.spawn_key), backend=backend)
-    # as in an experiment folder: only options other than the defaults
-    if mechanics_options is not None and mechanics_options != MechanicsOptions():
-        identity["mechanics_options"] = json.loads(mechanics_options.to_json())
-    return identity
+    return dict(base=base if isinstance(base, str) else base.to_dict(),
+                grid={k: [str(v) for v in vals] for k, vals in grid.items()},
+                seed=str(root.entropy), spawn_key=list(root.spawn_key), backend=backend,
+                **options_identity(mechanics_options))
 
 
 def run_sweep(base: Params | str, grid: dict[str, list], *, runs: int, rng=1,

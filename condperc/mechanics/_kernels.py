@@ -912,6 +912,8 @@ def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_
         gap[k] = g
         nx = dx / r
         ny = dy / r
+        fx = 0.0  # the friction force along the contact's tangent
+        fy = 0.0
         if contact[k]:
             ext = r - rest
             energy += (tension[k] + 0.5 * k_c * ext) * ext
@@ -924,16 +926,10 @@ def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_
                 energy += 0.5 * k_f * st * st
                 fx = k_f * st * tx
                 fy = k_f * st * ty
-                if row[i] >= 0:
-                    grad[row[i], 0] += fx
-                    grad[row[i], 1] += fy
-                if row[j] >= 0:
-                    grad[row[j], 0] -= fx
-                    grad[row[j], 1] -= fy
                 if want_hessian:
-                    hess[k, 0] += k_f * tx * tx
-                    hess[k, 1] += k_f * tx * ty
-                    hess[k, 2] += k_f * ty * ty
+                    hess[k, 0] = k_f * tx * tx
+                    hess[k, 1] = k_f * tx * ty
+                    hess[k, 2] = k_f * ty * ty
         else:
             a = coef[k]
             if a == 0.0 or g >= g_on + width:
@@ -960,11 +956,11 @@ def sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r, rest, k_
         ri = row[i]
         rj = row[j]
         if ri >= 0:
-            grad[ri, 0] += dphi * nx
-            grad[ri, 1] += dphi * ny
+            grad[ri, 0] += dphi * nx + fx
+            grad[ri, 1] += dphi * ny + fy
         if rj >= 0:
-            grad[rj, 0] -= dphi * nx
-            grad[rj, 1] -= dphi * ny
+            grad[rj, 0] -= dphi * nx + fx
+            grad[rj, 1] -= dphi * ny + fy
         if want_hessian:
             t = dphi / r
             hess[k, 0] += d2phi * nx * nx + t * (1.0 - nx * nx)

@@ -322,11 +322,15 @@ class MechanicsOptions:
 DEFAULT_OPTIONS = MechanicsOptions()
 
 
-def resolve_options(options: MechanicsOptions | None) -> MechanicsOptions:
-    """``options``, or :data:`DEFAULT_OPTIONS` for None; anything else is refused."""
+def resolve_options(options: MechanicsOptions | None,
+                    name: str = "options") -> MechanicsOptions:
+    """``options``, or :data:`DEFAULT_OPTIONS` for None; anything else is refused.
+
+    ``name`` is the argument's name in the error.
+    """
     if options is None:
         return DEFAULT_OPTIONS
     if not isinstance(options, MechanicsOptions):
-        raise ParameterError(f"options: expected a condperc.mechanics.MechanicsOptions, got "
+        raise ParameterError(f"{name}: expected a condperc.mechanics.MechanicsOptions, got "
                              f"{type(options).__name__}")
     return options
