@@ -1003,6 +1003,45 @@ def sliding_fractions(pi, pj, contact, sites, u, d, row, box_x, box_y, contact_r
 
 
 @njit(cache=True)
+def contact_mismatch(ci, cj, sites, u, box_x, box_y, length):
+    """Unit vectors from tip ``cj[k]`` to tip ``ci[k]`` and the mismatch ``r - length[k]``.
+
+    Returns ``n (m, 2)``, ``c (m,)`` and the largest ``|c|``.
+    """
+    m = ci.shape[0]
+    n = np.empty((m, 2))
+    c = np.empty(m)
+    worst = 0.0
+    for k in range(m):
+        dx, dy = _separation_sliding(sites, u, ci[k], cj[k], box_x, box_y)
+        r = np.sqrt(dx * dx + dy * dy)
+        n[k, 0] = dx / r
+        n[k, 1] = dy / r
+        c[k] = r - length[k]
+        if abs(c[k]) > worst:
+            worst = abs(c[k])
+    return n, c, worst
+
+
+@njit(cache=True)
+def move_along_contacts(ci, cj, row, n, mu, u):
+    """``u -= J^T mu`` in place: tip ``ci[k]`` by ``-mu[k] n[k]``, ``cj[k]`` by ``+mu[k] n[k]``.
+
+    ``J`` holds the gradients of the contacts' centre distances; a tip with
+    ``row < 0`` is held.
+    """
+    for k in range(ci.shape[0]):
+        i = ci[k]
+        j = cj[k]
+        if row[i] >= 0:
+            u[i, 0] -= mu[k] * n[k, 0]
+            u[i, 1] -= mu[k] * n[k, 1]
+        if row[j] >= 0:
+            u[j, 0] += mu[k] * n[k, 0]
+            u[j, 1] += mu[k] * n[k, 1]
+
+
+@njit(cache=True)
 def project_contacts(ci, cj, row, sites, u, box_x, box_y, rest, tol, maxit):
     """Put every contact (``ci[k]``, ``cj[k]``) at the centre distance ``rest[k]``, in place.
 

@@ -152,8 +152,12 @@ class MechanicsOptions:
     project_tol : float
         Sliding: the projection of a trial point back onto the contacts
         stops at this mismatch (g0)...
+    project_newton : int
+        ...or after this many Gauss-Newton iterations on the contact
+        distances (quadratic convergence; 0: sweeps alone)...
     project_sweeps : int
-        ...or after this many Gauss-Seidel sweeps.
+        ...followed by at most this many Gauss-Seidel sweeps over the
+        contacts, for what the iterations leave.
     rounding_step : float
         Sliding: a Newton step that moves no tip further than this (g0) is
         an equilibrium to the precision of the arithmetic.
@@ -235,6 +239,7 @@ class MechanicsOptions:
     curvature_cap: float = 0.1
     project_tol: float = 1e-11
     project_sweeps: int = 30
+    project_newton: int = 6
     rounding_step: float = 1e-9
     contact_tol: float = 1e-7
     al_rounds: int = 8

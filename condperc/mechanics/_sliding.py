@@ -57,7 +57,9 @@ from .._errors import ConvergenceError
 from ._kernels import (
     add_contact_forces,
     assemble_hessian,
+    contact_mismatch,
     contact_normal_equations,
+    move_along_contacts,
     project_contacts,
     select_pairs,
     sliding_fractions,
@@ -105,7 +107,17 @@ class _System:
         self.tensions = tension  # contact key -> its multiplier
         self._kappa = None
         self.pattern = None
+        self._projector = None
+        self.model = model
         self.update(model, contacts)
+
+    def projector(self, ci: np.ndarray, cj: np.ndarray) -> _Projector:
+        """The projection onto the contacts ``ci``, ``cj`` (those of this system)."""
+        p = self._projector
+        if p is None or p.ci.size != ci.size or not (np.array_equal(p.ci, ci)
+                                                     and np.array_equal(p.cj, cj)):
+            p = self._projector = _Projector(self.model, self.row, self.active.size, ci, cj)
+        return p
 
     def update(self, model: ArrayModel, contacts: ContactLog) -> None:
         """Follow a rebuilt neighbour list or new contacts."""
@@ -415,12 +427,93 @@ class _Path:
         # halve the step ten times.
         end = np.where(row[self.ci] >= 0, row[self.ci], row[self.cj])
         length = self.r0 + np.minimum(steps[end], 1.0) * self.dr
-        opts = model.options
-        project_contacts(self.ci, self.cj, row, model.sites, u, model.box[0], model.box[1],
-                         length, opts.project_tol, opts.project_sweeps)
+        self.system.projector(self.ci, self.cj)(u, length)
         out = self.system.evaluate(model, u, want_hessian=False)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
+
+
+class _Projector:
+    """Puts a set of contacts at given centre distances: Gauss-Newton on the distances.
+
+    Each iteration moves the tips by the smallest displacement (``row >= 0``:
+    the tip may move) that corrects every mismatch ``c`` to first order,
+    ``du = -J^T (J J^T)^-1 c``, with ``J`` the gradients of the distances.
+    It converges quadratically, where Gauss-Seidel sweeps over the contacts
+    (SHAKE) take hundreds of sweeps in a cluster of many contacts; redundant
+    contacts share the correction by the minimum-norm rule (a shift of
+    1e-12 of the diagonal).  The sparsity of ``J J^T`` depends only on
+    which tips the contacts share, so it and CHOLMOD's symbolic analysis
+    are made once for every projection onto the same contacts.
+    ``options.project_sweeps`` sweeps polish what ``options.project_newton``
+    iterations leave above ``options.project_tol`` (contacts that cannot
+    all be at their lengths at once).
+    """
+
+    def __init__(self, model: ArrayModel, row: np.ndarray, nrow: int, ci: np.ndarray,
+                 cj: np.ndarray):
+        self.model, self.row, self.ci, self.cj = model, row, ci, cj
+        self.ri, self.rj = row[ci], row[cj]
+        self.nrow = nrow
+        m = self.m = ci.size
+        self.zero = np.zeros((nrow, 2))
+        self.dense = m <= model.options.sliding_dense_max
+        self.analysis = None
+        if m == 0 or self.dense:
+            return
+        rows, cols, _, _ = contact_normal_equations(self.ri, self.rj, np.zeros((m, 2)),
+                                                    self.zero, nrow)
+        lin = cols * m + rows  # CSC order; the kernel writes no duplicates
+        order = np.argsort(lin)
+        self.order = order
+        indices = (lin[order] % m).astype(np.int32)
+        indptr = np.searchsorted(lin[order] // m, np.arange(m + 1)).astype(np.int32)
+        self.matrix = sp.csc_matrix((np.zeros(lin.size), indices, indptr), shape=(m, m))
+
+    def _solve(self, rows, cols, vals, c):
+        m = self.m
+        shift = 1e-12 * float(vals[:m].max())
+        if self.dense:
+            normal = np.zeros((m, m))
+            normal[rows, cols] = vals
+            normal[np.arange(m), np.arange(m)] += shift
+            try:
+                return cho_solve(cho_factor(normal, lower=True, check_finite=False), c,
+                                 check_finite=False)
+            except np.linalg.LinAlgError:
+                return np.linalg.lstsq(normal, c, rcond=None)[0]
+        self.matrix.data = vals[self.order]
+        cholmod = _cholmod()
+        if cholmod is not None:
+            if self.analysis is None:
+                self.analysis = cholmod.analyze(self.matrix, mode="simplicial")
+            try:
+                return self.analysis.cholesky(self.matrix, beta=shift).solve_A(c)
+            except cholmod.CholmodNotPositiveDefiniteError:
+                pass
+        a = self.matrix + sp.identity(m, format="csc") * shift
+        return sp.linalg.spsolve(a, c)
+
+    def __call__(self, u: np.ndarray, length: np.ndarray) -> None:
+        """Move the tips of ``u`` (in place) until every contact has its ``length``."""
+        if self.m == 0:
+            return
+        model = self.model
+        opts = model.options
+        box_x, box_y = model.box
+        for _ in range(opts.project_newton):
+            n, c, worst = contact_mismatch(self.ci, self.cj, model.sites, u, box_x, box_y,
+                                           length)
+            if worst <= opts.project_tol:
+                return
+            rows, cols, vals, _ = contact_normal_equations(self.ri, self.rj, n, self.zero,
+                                                           self.nrow)
+            mu = self._solve(rows, cols, vals, c)
+            if not np.all(np.isfinite(mu)):
+                break
+            move_along_contacts(self.ci, self.cj, self.row, n, mu, u)
+        project_contacts(self.ci, self.cj, self.row, model.sites, u, box_x, box_y,
+                         length, opts.project_tol, opts.project_sweeps)
 
 
 def _cluster_stops(model: ArrayModel, system: _System, label: np.ndarray,
