@@ -454,6 +454,7 @@ class _Projector:
                  cj: np.ndarray):
         self.model, self.row, self.ci, self.cj = model, row, ci, cj
         self.ri, self.rj = row[ci], row[cj]
+        self.touched = np.unique(np.concatenate((ci, cj)))
         self.nrow = nrow
         m = self.m = ci.size
         self.zero = np.zeros((nrow, 2))
@@ -501,11 +502,21 @@ class _Projector:
         model = self.model
         opts = model.options
         box_x, box_y = model.box
-        for _ in range(opts.project_newton):
+        prev, saved = np.inf, None
+        for k in range(opts.project_newton + 1):
             n, c, worst = contact_mismatch(self.ci, self.cj, model.sites, u, box_x, box_y,
                                            length)
             if worst <= opts.project_tol:
                 return
+            if worst >= prev:
+                # no better than before this iteration: contacts that cannot
+                # all be at their lengths (Gauss-Newton on an inconsistent set
+                # can run away); undo it and leave the rest to the sweeps
+                u[self.touched] = saved
+                break
+            if k == opts.project_newton:
+                break
+            prev, saved = worst, u[self.touched]
             rows, cols, vals, _ = contact_normal_equations(self.ri, self.rj, n, self.zero,
                                                            self.nrow)
             mu = self._solve(rows, cols, vals, c)
