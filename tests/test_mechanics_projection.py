@@ -98,7 +98,7 @@ def test_impossible_contacts_do_not_run_away():
     row = np.array([-1, 0, -1])
     ci, cj, length = np.array([0, 1]), np.array([1, 2]), np.full(2, rest)
     before = _mismatch(model, u, ci, cj, length)[2]
-    assert before == pytest.approx(model.pitch - rest, rel=1e-12)
+    assert before == pytest.approx(model.pitch - rest, rel=1e-6)  # 1e-3 g0 off the line
     start = u.copy()
     _Projector(model, row, 1, ci, cj)(u, length)
     assert _mismatch(model, u, ci, cj, length)[2] <= before
