@@ -210,6 +210,7 @@ class _Pattern:
         if not self.dense:
             self.matrix = sp.csc_matrix((np.zeros(self.nnz), indices, indptr), shape=(m, m))
         self.analysis = None
+        self.factor = None
 
 
 class _Hessian:
@@ -255,7 +256,12 @@ class _Hessian:
                 pattern.analysis = cholmod.analyze(
                     self.a, mode="simplicial" if simplicial else "supernodal")
             try:  # supernodal LL^T fails exactly when not positive definite
-                factor = pattern.analysis.cholesky(self.a, beta=sigma)
+                factor = pattern.factor
+                if factor is None:
+                    factor = pattern.analysis.cholesky(self.a, beta=sigma)
+                    pattern.factor = factor
+                else:  # the numeric factorisation again, in the same storage
+                    factor.cholesky_inplace(self.a, beta=sigma)
             except cholmod.CholmodNotPositiveDefiniteError:
                 return None
             if simplicial and not np.all(factor.D() > 0.0):  # LDL^T does not fail
@@ -460,6 +466,7 @@ class _Projector:
         self.zero = np.zeros((nrow, 2))
         self.dense = m <= model.options.sliding_dense_max
         self.analysis = None
+        self.factor = None
         if m == 0 or self.dense:
             return
         rows, cols, _, _ = contact_normal_equations(self.ri, self.rj, np.zeros((m, 2)),
@@ -489,9 +496,13 @@ class _Projector:
             if self.analysis is None:
                 self.analysis = cholmod.analyze(self.matrix, mode="simplicial")
             try:
-                return self.analysis.cholesky(self.matrix, beta=shift).solve_A(c)
+                if self.factor is None:
+                    self.factor = self.analysis.cholesky(self.matrix, beta=shift)
+                else:
+                    self.factor.cholesky_inplace(self.matrix, beta=shift)
+                return self.factor.solve_A(c)
             except cholmod.CholmodNotPositiveDefiniteError:
-                pass
+                self.factor = None
         a = self.matrix + sp.identity(m, format="csc") * shift
         return sp.linalg.spsolve(a, c)
 
