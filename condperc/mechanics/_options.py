@@ -141,10 +141,13 @@ class MechanicsOptions:
         stiffest cantilever) and the van der Waals scale ``lambda_ref / 3``.
         The multipliers carry the contact forces; the stiffness bounds how
         far a contact strays from the contact distance within one
-        relaxation: with 1e6 a cluster held by the rigid ring could close
-        a set of contacts that cannot all sit at the contact distance
-        (0.028 nm off in 6 of 20 paper-preset runs by t = 20), with 1e8
-        every contact of those runs sits there within 1e-6 nm.
+        relaxation, and so how far off it the others are when a new one
+        closes: a cluster could close a set of contacts that cannot all
+        sit at the contact distance (with 1e6, 0.028 nm off in 6 of 20
+        paper-preset runs by t = 20; with 1e8 and trial points projected
+        by Gauss-Seidel sweeps, 0.004-0.005 nm off in 2 of 9 free 32 x 32
+        runs to t = 24).  With 1e10 every contact of 20 paper-preset runs
+        to t = 20 sits there within 2e-8 nm, for the same iterations as 1e8.
     curvature_cap : float
         Sliding: the curvature of an open pair's attraction is capped at
         this fraction of the contact stiffness, so that the contacts stay
@@ -235,7 +238,7 @@ class MechanicsOptions:
     # sliding contacts: every wire its own unknown
     sliding_trust: float = 0.5
     sliding_sigma_decrease: float = 0.05
-    contact_stiffness: float = 1e8
+    contact_stiffness: float = 1e10
     curvature_cap: float = 0.1
     project_tol: float = 1e-11
     project_sweeps: int = 30
