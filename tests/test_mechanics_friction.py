@@ -28,7 +28,11 @@ def _system_with_contacts(friction: float):
     """A 3 x 3 free array with two contacts at slightly stretched lengths, tips displaced."""
     params = PAPER.replace(rows=3, cols=3, boundary="free", contact_friction=friction)
     rng = np.random.default_rng(4)
-    model = ArrayModel(params, rng.uniform(0.85, 1.0, 9), MechanicsOptions())
+    # contacts 100x softer than the default: the stretched contacts' energy
+    # (k_c ext^2 / 2, ~1e6 here with 1e10) would leave the 4e-4 of friction
+    # energy only 8 significant digits in the difference of two totals
+    model = ArrayModel(params, rng.uniform(0.85, 1.0, 9),
+                       MechanicsOptions(contact_stiffness=1e8))
     model.set_time(8.0)
     u = 0.05 * rng.standard_normal((9, 2))
     # wires 0 and 1 (a row) and 0 and 3 (a column) pulled to touching distance

@@ -104,8 +104,11 @@ def test_tension_limit_bounds_the_contact_multipliers():
         assert run.converged.all() and len(e) > 0
         return float(np.abs(gaps - params.contact_distance).max())
 
-    default = worst_offset(MechanicsOptions())
-    clipped = worst_offset(MechanicsOptions(tension_limit=1e-9))
+    # with contacts 100x softer than the default (1e8), so that force / k_c
+    # stands out of the rounding of the positions (with 1e10 both are 4e-19 m)
+    soft = MechanicsOptions(contact_stiffness=1e8)
+    default = worst_offset(soft)
+    clipped = worst_offset(soft.replace(tension_limit=1e-9))
     assert clipped > 2 * default
     assert clipped < 1e-12  # still far inside the model's 1e-3 nm
     with pytest.raises(ParameterError, match="tension_limit: must be a positive number"):
