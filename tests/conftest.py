@@ -3,7 +3,13 @@
 import os
 
 import pytest
-from _shared import PAPER_STUDY_ARGS, once_per_session
+from _shared import (
+    FREE_EXPERIMENT,
+    FREE_EXPERIMENT_RUNS,
+    FREE_EXPERIMENT_SEED,
+    PAPER_STUDY_ARGS,
+    once_per_session,
+)
 
 # Figures are drawn off-screen in the tests.
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -87,3 +93,22 @@ def paper_study(tmp_path_factory):
         folder.with_suffix(".out").write_text(printed.getvalue(), encoding="utf-8")
 
     return once_per_session(tmp_path_factory, "paper-study", make)
+
+
+@pytest.fixture(scope="session")
+def free_experiment(tmp_path_factory):
+    """``(result, folder)`` of the ``FREE_EXPERIMENT`` ensemble, with the figures users get.
+
+    Read by tests/test_experiment.py and tests/test_plotting.py, which run as one
+    xdist group ("experiment"), so the worker that runs them computes it once; a
+    test that changes the folder works on a copy.
+    """
+    import condperc as cp
+
+    out = tmp_path_factory.mktemp("free-experiment") / "out"
+    with pytest.MonkeyPatch.context() as mp:  # the files users get (full figures)
+        mp.delenv("CONDPERC_FIGURES", raising=False)
+        result = cp.run_experiment(cp.preset("paper", **FREE_EXPERIMENT),
+                                   runs=FREE_EXPERIMENT_RUNS, rng=FREE_EXPERIMENT_SEED,
+                                   out=out, figures=True)
+    return result, out

@@ -7,30 +7,22 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+from _shared import FREE_EXPERIMENT, FREE_EXPERIMENT_RUNS, FREE_EXPERIMENT_SEED
 
 import condperc as cp
 from condperc.experiment import wilson_interval
 
-# one xdist worker runs this module (pytest --dist loadgroup), so its
-# module-scoped results are computed once
+# one xdist worker runs this module and tests/test_plotting.py (pytest --dist
+# loadgroup), so their shared experiment (tests/conftest.py) is computed once
 pytestmark = pytest.mark.xdist_group("experiment")
 
-# A small free-boundary array that spans within the etch (measured: P_span
-# rises from 0 at t = 10 to 1 at t = 14 with seed 3), so both sides of every
-# invariant are exercised.
-# wire resistance off: with it G(t) may fall as the edge wires lengthen, and the
-# monotonicity test below is about the contacts
-PARAMS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0, wire_resistance=False)
-RUNS, SEED = 4, 3
+PARAMS = cp.preset("paper", **FREE_EXPERIMENT)
+RUNS, SEED = FREE_EXPERIMENT_RUNS, FREE_EXPERIMENT_SEED
 
 
 @pytest.fixture(scope="module")
-def experiment(tmp_path_factory):
-    out = tmp_path_factory.mktemp("exp") / "out"
-    with pytest.MonkeyPatch.context() as mp:  # the files users get (tests/conftest.py)
-        mp.delenv("CONDPERC_FIGURES", raising=False)
-        result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, figures=True)
-    return result, out
+def experiment(free_experiment):
+    return free_experiment
 
 
 def test_output_files_follow_the_contract(experiment):

@@ -13,6 +13,7 @@ import networkx as nx
 import numpy as np
 import pandas as pd
 import pytest
+from _shared import FREE_EXPERIMENT
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.patches import Rectangle
@@ -24,24 +25,20 @@ from condperc.plotting._array import SPANNING
 from condperc.plotting._current import contact_currents
 from condperc.plotting._style import si_prefix
 
-# one xdist worker runs this module (pytest --dist loadgroup), so its
-# module-scoped results are computed once
-pytestmark = pytest.mark.xdist_group("plotting")
+# one xdist worker runs this module and tests/test_experiment.py (pytest --dist
+# loadgroup), so their shared experiment (tests/conftest.py) is computed once
+pytestmark = pytest.mark.xdist_group("experiment")
 
-# The free-boundary array of test_experiment: P_span rises from 0 at t = 10 to
-# 1 at t = 14 (seed 3), so G > 0 late in the etch.
-CONDUCTS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0)
+# The free-boundary array of test_experiment (tests/_shared.py): P_span rises
+# from 0 at t = 10 to 1 at t = 14 (seed 3), so G > 0 late in the etch.
+CONDUCTS = cp.preset("paper", **FREE_EXPERIMENT)
 # The paper preset in the paper's window: nothing spans by t = 13.
 STILL = cp.preset("paper", rows=5, cols=5)
 
 
 @pytest.fixture(scope="module")
-def experiment(tmp_path_factory):
-    out = tmp_path_factory.mktemp("plot") / "free"
-    with pytest.MonkeyPatch.context() as mp:  # the files users get (tests/conftest.py)
-        mp.delenv("CONDPERC_FIGURES", raising=False)
-        result = cp.run_experiment(CONDUCTS, runs=4, rng=3, out=out, figures=True)
-    return result, out
+def experiment(free_experiment):
+    return free_experiment
 
 
 @pytest.fixture(scope="module")
