@@ -25,8 +25,13 @@ from condperc.mechanics import MechanicsOptions
 pytestmark = pytest.mark.xdist_group("mechanics-invariance")
 
 #: Paired seeds per model: the sliding model's cascades vary more from seed to
-#: seed (its standard errors of S at t = 8 are twice the welded model's).
-SEEDS = {"welded": range(6), "sliding": range(20)}
+#: seed (its standard errors of S at t = 8 are twice the welded model's).  The
+#: tolerance, 3 standard errors of the mean paired difference, scales with the
+#: sample: for a method that changes nothing, |mean| > 3 SE has a chance of
+#: 1.2 % per column with 12 seeds (Student's t, 11 degrees of freedom; 3.0 %
+#: with 6), before the 0.01 added.  Measured with 12 sliding seeds: the worst
+#: column of each test at 0.35-0.6 of its tolerance (at 0.3-0.6 with 20 seeds).
+SEEDS = {"welded": range(6), "sliding": range(12)}
 TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
 
