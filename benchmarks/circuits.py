@@ -150,13 +150,15 @@ print(json.dumps(dict(t=time.perf_counter() - t0, g=sol.conductance, method=sol.
 """
 
 
-def bench_first_call(size: int, t_user: float, g_user: float, method: str) -> dict:
+def bench_first_call(size: int, t_user: float, g_user: float, method: str,
+                     repeat: int = 3) -> dict:
     """The first solve of a new process (after import condperc) against spsolve.
 
-    Best of 3 new processes, as condperc's other times are the best of 3 calls.
+    Best of ``repeat`` new processes (3, as condperc's other times are the best
+    of 3 calls; ``--small`` starts one).
     """
     runs = []
-    for _ in range(3):
+    for _ in range(repeat):
         out = subprocess.run([sys.executable, "-c", FIRST_CALL, str(size), method],
                              capture_output=True, text=True, check=True)
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
@@ -308,7 +310,8 @@ def main(argv=None) -> list[dict]:
     _print(rows[-1])
     t_user, g_user = rows[-1]["other"], rows[-1]["g_user"]
     for method in ("auto", "qdldl"):  # qdldl: the factorisation without scikit-sparse
-        rows.append(bench_first_call(dilute, t_user, g_user, method))
+        rows.append(bench_first_call(dilute, t_user, g_user, method,
+                                     repeat=1 if args.small else 3))
         _print(rows[-1])
     if args.solvers:
         rows += bench_solvers(net)

@@ -104,7 +104,7 @@ def test_circuits_benchmark(tmp_path):
 
 @pytest.mark.slow
 def test_labdata_benchmark(tmp_path):
-    out = run_script("benchmarks/bench_labdata.py", cwd=tmp_path)
+    out = run_script("benchmarks/bench_labdata.py", "--small", cwd=tmp_path)
     assert "labdata.fit" in out and "curve_fit" in out
 
 
