@@ -27,9 +27,11 @@ from condperc.cli.main import main
 # module-scoped results are computed once
 pytestmark = pytest.mark.xdist_group("checkpoints")
 
-# 5 x 5 free arrays to t = 20: every run conducts by the end (mean G 10.8 mS)
+# 5 x 5 free arrays to t = 20 in etch steps of 0.1 (half the steps of the default
+# 0.05, and each damaged checkpoint costs its run's etch again): every run conducts
+# by the end (measured: G(20) 10.5 to 14 mS, mean 12.4 mS)
 ARGS = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
-        "--quiet", "--no-figures", "--runs", "6", "--rng", "11"]
+        "--set", "dt=0.1", "--quiet", "--no-figures", "--runs", "6", "--rng", "11"]
 
 
 @pytest.fixture(scope="module")
