@@ -154,7 +154,9 @@ def test_a_locked_folder_is_refused_naming_the_holder(holder, capsys, command):
 def test_two_processes_on_one_folder(tmp_path, capsys):
     # the issue: a second process started 7 s later deleted the first's temporary file
     # (the first crashed), and --runs 20 beside --runs 10 left a manifest of 10 beside
-    # a summary of 20
+    # a summary of 20; here --runs 6 beside --runs 3 (the first's six etches, some
+    # seconds, hold the folder long past the second's refusal, which takes
+    # milliseconds once the lock is seen)
     import subprocess
     import sys
     import time
@@ -168,7 +170,7 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     import condperc
 
     env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
-    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "20",
+    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "6",
                               "--out", str(folder)], stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE, text=True, env=env)
     lock = folder / ".lock"
@@ -176,10 +178,10 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     while not (lock.exists() and lock.read_text().strip()) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert lock.read_text().strip() == str(first.pid)
-    assert main([*args, "--runs", "10", "--out", str(folder)]) == 2
+    assert main([*args, "--runs", "3", "--out", str(folder)]) == 2
     assert f"(pid {first.pid})" in _one_line(capsys)
     assert first.wait(timeout=600) == 0
     with first.stderr:
         assert first.stderr.read() == ""
-    assert json.loads((folder / "manifest.json").read_text())["runs"] == 20
-    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {20}
+    assert json.loads((folder / "manifest.json").read_text())["runs"] == 6
+    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {6}

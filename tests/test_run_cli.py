@@ -14,6 +14,8 @@ from condperc.cli.main import main
 
 SETTINGS = ["--set", "rows=8", "--set", "cols=5", "--set", "boundary=free",
             "--set", "t_max=16", "--rng", "3"]
+KILLED = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
+          "--set", "dt=0.1", "--rng", "11"]
 
 
 def test_run_prints_the_table_and_paths(tmp_path, capsys):
@@ -29,12 +31,14 @@ def test_run_prints_the_table_and_paths(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_sigkill_then_resume_gives_the_uninterrupted_files(tmp_path):
+    # 4 runs of a 5 x 5 free array to t = 20 (steps of 0.1, G > 0 by the end): killed
+    # once 2 are checkpointed, in the etch of the third
     reference = tmp_path / "reference"
-    assert main(["run", *SETTINGS, "--runs", "5", "--out", str(reference), "--quiet",
+    assert main(["run", *KILLED, "--runs", "4", "--out", str(reference), "--quiet",
                  "--no-figures"]) == 0
 
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "condperc", "run", *SETTINGS, "--runs", "5", "--out",
+    cmd = [sys.executable, "-m", "condperc", "run", *KILLED, "--runs", "4", "--out",
            str(out), "--quiet", "--no-figures"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
@@ -49,7 +53,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_files(tmp_path):
     assert proc.returncode == -signal.SIGKILL, "the ensemble finished before it could be killed"
     assert not (out / "runs.nc").exists()
 
-    assert main(["run", *SETTINGS, "--runs", "5", "--out", str(out), "--quiet",
+    assert main(["run", *KILLED, "--runs", "4", "--out", str(out), "--quiet",
                  "--no-figures"]) == 0
     with xr.open_dataset(reference / "runs.nc") as a, xr.open_dataset(out / "runs.nc") as b:
         xr.testing.assert_identical(a.load(), b.load())
