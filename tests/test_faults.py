@@ -329,20 +329,23 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
 def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, paper_study):
     # temporaries left by a process killed while drawing are removed under the lock;
     # the report folder is a copy of the session's study (tests/conftest.py), whose
-    # ensembles are resumed, so the study redraws its figures without etching again
+    # main ensembles are resumed (the sliding model's, without the finite-size part:
+    # --sizes ""), so the study redraws their figures without etching again
     import fcntl
 
     from _shared import PAPER_STUDY_ARGS
 
     out = tmp_path / "report"
     shutil.copytree(paper_study, out)
-    (out / "figures" / "sliding" / "fss.png").unlink()
-    stale = out / "figures" / "sliding" / ".fss.png.4242.0badcafe.tmp.png"
+    (out / "figures" / "sliding" / "fig6_paper.png").unlink()
+    stale = out / "figures" / "sliding" / ".fig6_paper.png.4242.0badcafe.tmp.png"
     stale.write_bytes(b"half a png")
     top = out / "figures" / ".models.png.4242.0badcafe.tmp.png"
     top.write_bytes(b"half a png")
-    small = ["paper", *PAPER_STUDY_ARGS, "--contact-model", "sliding", "--out", str(out),
-             "--quiet"]
+    runs_and_size = PAPER_STUDY_ARGS[:4]
+    assert runs_and_size[0::2] == ("--runs", "--size")
+    small = ["paper", *runs_and_size, "--sizes", "", "--contact-model", "sliding",
+             "--out", str(out), "--quiet"]
     fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
     try:  # another process (here: another open file) is writing the report
         fcntl.flock(fd, fcntl.LOCK_EX)
@@ -354,7 +357,7 @@ def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, p
         os.close(fd)
     assert _status(small) == 0
     assert not stale.exists() and not top.exists()
-    assert (out / "figures" / "sliding" / "fss.png").exists()
+    assert (out / "figures" / "sliding" / "fig6_paper.png").exists()
 
 
 @pytest.mark.slow
