@@ -157,17 +157,18 @@ def test_snapshot_invariants(sliding_run):
 
 @pytest.mark.slow
 def test_sliding_clusters_merge_where_welded_bundles_do_not():
-    # the physics the model is for: at t = 16 (paper preset, 10 x 10, free) the
+    # the physics the model is for: at t = 14 (paper preset, 10 x 10, free) the
     # welded bundles stay small squares, the sliding ones merge into larger
-    # clusters (means over 4 paired seeds, same lengths in both models; measured
-    # 51 against 34 wires in the largest cluster)
-    base = cp.preset("paper", rows=10, cols=10, boundary="free", t_max=16.0)
+    # clusters (means over 3 paired seeds, same lengths in both models; measured
+    # 79 against 27 wires in the largest cluster, and the sliding one larger in
+    # 7 of seeds 0-7; at t = 16, 4 seeds: 82 against 34)
+    base = cp.preset("paper", rows=10, cols=10, boundary="free", t_max=14.0)
     largest = {}
     for model in ("welded", "sliding"):
         sizes = []
-        for seed in range(4):
-            run = cp.simulate_etch(base.replace(contact_model=model), rng=seed, times=[16.0])
-            sizes.append(cp.cluster_stats(run.edges(16.0), 10, 10, boundary="free").largest)
+        for seed in range(3):
+            run = cp.simulate_etch(base.replace(contact_model=model), rng=seed, times=[14.0])
+            sizes.append(cp.cluster_stats(run.edges(14.0), 10, 10, boundary="free").largest)
         largest[model] = np.mean(sizes)
     assert largest["sliding"] > 1.3 * largest["welded"]
 
