@@ -9,6 +9,10 @@ import xarray as xr
 import condperc as cp
 from condperc.cli.main import main
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped folder is computed once
+pytestmark = pytest.mark.xdist_group("experiment-netlist")
+
 # Log-normal junctions, so the export must redraw each run's resistances exactly.
 PARAMS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0,
                    contact_resistance_model="lognormal", contact_resistance_sigma=0.8)

@@ -24,6 +24,9 @@ import condperc
 from condperc.cli.main import main
 
 ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+#: The tests of ``saved_run`` run on one xdist worker (pytest --dist loadgroup), so
+#: the module-scoped run is computed once.
+SAVED_RUN = pytest.mark.xdist_group("faults-saved-run")
 
 
 def _one_line(capsys):
@@ -115,6 +118,7 @@ def _netlist(saved_run, target):
     return _status(["netlist", str(saved_run), "--t", "20", "-o", str(target)])
 
 
+@SAVED_RUN
 @pytest.mark.parametrize("where, reason", [
     ("missing/deck.cir", "No such file or directory"),
     ("a_file/deck.cir", "Not a directory"),
@@ -132,6 +136,7 @@ def test_netlist_to_a_path_that_cannot_be_written(tmp_path, capsys, saved_run, w
     assert (tmp_path / "a_file").read_text() == "mine\n"
 
 
+@SAVED_RUN
 def test_netlist_into_a_read_only_folder(tmp_path, capsys, saved_run):
     if ROOT:  # root writes through permissions: a read-only mount
         ctx, reason = _tmpfs(tmp_path / "ro", "ro,size=64k"), "Read-only file system"
@@ -165,6 +170,7 @@ def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
         assert list(disk.rglob(".*.tmp*")) == []  # no temporary file survives
 
 
+@SAVED_RUN
 @pytest.mark.parametrize("extra, message", [
     (["--t", "50"], "--t: must lie in [0, t_max = 20] of the run, got 50.0"),
     (["--transient", "--bias", "nan"], "--bias: must be finite and non-zero, got nan"),
@@ -481,6 +487,7 @@ def test_ctrl_c_inside_a_compiled_kernel_is_one_line(monkeypatch, capsys):
         main(["audit"])
 
 
+@SAVED_RUN
 def test_a_run_file_declaring_a_huge_array_is_one_line(tmp_path, capsys, saved_run):
     # displacements' header declares 10^9 x 16 x 2 float64 (238 GiB) over 64 bytes:
     # refused in one line (out of memory, or naming the file where the allocation passes
@@ -507,6 +514,7 @@ def test_compare_reads_only_regular_lab_files_of_bounded_size(tmp_path, capsys, 
     assert not (tmp_path / "model").exists()
 
 
+@SAVED_RUN
 def test_load_run_checks_shapes_before_reading(tmp_path, saved_run):
     import numpy as np
 

@@ -19,6 +19,10 @@ import condperc as cp
 from condperc import physics
 from condperc.mechanics import MechanicsOptions
 
+# one xdist worker runs this module (pytest --dist loadgroup), so each of its
+# module-scoped runs (array_run) is computed once
+pytestmark = pytest.mark.xdist_group("mechanics")
+
 PAPER = cp.preset("paper", contact_model="welded")
 #: Stated tolerance on gaps: no gap below the contact distance by more than
 #: this, and every contact at the contact distance within it (metres).

@@ -14,6 +14,10 @@ import condperc as cp
 from condperc.plotting import plot_array, plot_snapshots
 from condperc.plotting._array import LARGEST, SPANNING
 
+# one xdist worker runs this module (pytest --dist loadgroup), so its
+# module-scoped run is computed once
+pytestmark = pytest.mark.xdist_group("mechanics-plotting")
+
 
 @pytest.fixture(scope="module")
 def run():
