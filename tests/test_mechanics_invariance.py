@@ -36,11 +36,12 @@ TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
 
 
-def _stats(params, trust=None, parts=False, since=TIMES[0]):
+def _stats(params, trust=None, parts=False, since=TIMES[0], seeds=None):
     """p and S at each of TIMES from ``since`` on, one row per seed.
 
     ``trust``: the trust radius of the contact model times this;
-    ``parts``: every snap relaxed on a model of its region alone.
+    ``parts``: every snap relaxed on a model of its region alone;
+    ``seeds``: the first this many of the model's SEEDS (default all).
     """
     options = MechanicsOptions()
     if trust is not None:
@@ -50,7 +51,7 @@ def _stats(params, trust=None, parts=False, since=TIMES[0]):
         options = options.replace(extract_min=0, adjacency_min=0)
     bonds = 2 * BASE.rows * (BASE.cols - 1)
     out = []
-    for seed in SEEDS[params.contact_model]:
+    for seed in list(SEEDS[params.contact_model])[:seeds]:
         run = cp.simulate_etch(params, rng=seed, times=TIMES, options=options)
         row = []
         for t in TIMES:
@@ -113,6 +114,10 @@ def test_snaps_relaxed_on_cut_out_regions():
 
 @pytest.mark.slow
 def test_snaps_timed_within_the_etch_step(reference):
-    # each snap taken at its own time (bisection to 1e-3) instead of the next step
+    # each snap taken at its own time (bisection to 1e-3) instead of the next step;
+    # the sliding model's timed etches cost three untimed ones, so they are paired on
+    # the first 8 of its seeds (|mean| > 3 SE by chance: 2.0 % per column, Student's
+    # t with 7 degrees of freedom; measured: the worst column at 0.4 of the tolerance)
     params, stats = reference
-    _assert_same(stats, _stats(params.replace(contact_time_resolution=1e-3)))
+    n = 8 if params.contact_model == "sliding" else None
+    _assert_same(stats[:n], _stats(params.replace(contact_time_resolution=1e-3), seeds=n))
