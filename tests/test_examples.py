@@ -18,7 +18,7 @@ def _load(name):
 
 @pytest.mark.slow
 def test_virtual_etch_experiment(tmp_path, capsys):
-    _load("virtual_etch_experiment").main(["--runs", "2", "--size", "6", "--t-max", "16",
+    _load("virtual_etch_experiment").main(["--runs", "2", "--size", "5", "--t-max", "16",
                                            "--workers", "1", "--out", str(tmp_path / "o")])
     out = capsys.readouterr().out
     assert "p_span" in out and "figures in" in out

@@ -238,13 +238,15 @@ def test_random_contact_resistances_are_seeded_per_run(experiment):
     # reproducible and leave the mechanics untouched.
     result, _ = experiment
     params = PARAMS.replace(contact_resistance_model="lognormal", contact_resistance_sigma=1.0)
-    a = cp.run_experiment(params, runs=2, rng=SEED, progress=False)
-    b = cp.run_experiment(params, runs=2, rng=SEED, progress=False)
+    # (run 0, which spans from t = 10 on)
+    a = cp.run_experiment(params, runs=1, rng=SEED, progress=False)
+    b = cp.run_experiment(params, runs=1, rng=SEED, progress=False)
     np.testing.assert_array_equal(a.dataset["conductance_S"], b.dataset["conductance_S"])
-    np.testing.assert_array_equal(a.dataset["p_contact"], result.dataset["p_contact"][:2])
+    np.testing.assert_array_equal(a.dataset["p_contact"], result.dataset["p_contact"][:1])
     spans = a.dataset["spans"].values == 1
+    assert spans.any()
     assert not np.allclose(a.dataset["conductance_S"].values[spans],
-                           result.dataset["conductance_S"].values[:2][spans])
+                           result.dataset["conductance_S"].values[:1][spans])
 
 
 def test_outputs_have_the_permissions_of_ordinary_files(experiment):

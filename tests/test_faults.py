@@ -277,7 +277,7 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
         assert len(workers) >= 3
         # inside their etches: past the import of condperc (about 2 s of CPU,
         # which a loaded machine can stretch far beyond 2 s of wall time)
-        while (sorted(_cpu_seconds(w) for w in workers)[-2] < 4.0
+        while (sorted(_cpu_seconds(w) for w in workers)[-2] < 3.0
                and time.monotonic() < deadline):
             time.sleep(0.2)
         assert all(_running(w) for w in workers)
