@@ -66,9 +66,8 @@ def test_two_by_two_bundle_shears_into_a_rhombus_of_two_equilateral_triangles():
     for seed in range(3):
         run = cp.simulate_etch(params, rng=seed, times=[9.0, 10.0, 12.0, 14.0])
         assert run.contacts.count_at(9.0) == 4
-        run = cp.simulate_etch(params, rng=seed, times=[10.0, 12.0, 14.0])
         assert len(run.contacts) == 5
-        for t in run.times:
+        for t in run.times[1:]:
             gaps = all_gaps(run, t)
             e = run.edges(t)
             assert len(e) == 5
