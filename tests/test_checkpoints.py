@@ -29,7 +29,7 @@ pytestmark = pytest.mark.xdist_group("checkpoints")
 
 # 5 x 5 free arrays to t = 20 in etch steps of 0.1 (half the steps of the default
 # 0.05, and each damaged checkpoint costs its run's etch again): every run conducts
-# by the end (measured: G(20) 10.5 to 14 mS, mean 12.4 mS)
+# by the end (measured: G(20) 11.9 to 15.3 mS, mean 13.7 mS)
 ARGS = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
         "--set", "dt=0.1", "--quiet", "--no-figures", "--runs", "6", "--rng", "11"]
 

@@ -238,7 +238,7 @@ def test_random_contact_resistances_are_seeded_per_run(experiment):
     # reproducible and leave the mechanics untouched.
     result, _ = experiment
     params = PARAMS.replace(contact_resistance_model="lognormal", contact_resistance_sigma=1.0)
-    # (run 0, which spans from t = 10 on)
+    # (run 0, which spans from t = 11 on)
     a = cp.run_experiment(params, runs=1, rng=SEED, progress=False)
     b = cp.run_experiment(params, runs=1, rng=SEED, progress=False)
     np.testing.assert_array_equal(a.dataset["conductance_S"], b.dataset["conductance_S"])

@@ -30,7 +30,7 @@ pytestmark = pytest.mark.xdist_group("mechanics-invariance")
 #: sample: for a method that changes nothing, |mean| > 3 SE has a chance of
 #: 1.2 % per column with 12 seeds (Student's t, 11 degrees of freedom; 3.0 %
 #: with 6), before the 0.01 added.  Measured with 12 sliding seeds: the worst
-#: column of each test at 0.35-0.6 of its tolerance (at 0.3-0.6 with 20 seeds).
+#: column of each test at 0.4-0.6 of its tolerance (welded, 6 seeds: 0-0.44).
 SEEDS = {"welded": range(6), "sliding": range(12)}
 TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
@@ -117,7 +117,7 @@ def test_snaps_timed_within_the_etch_step(reference):
     # each snap taken at its own time (bisection to 1e-3) instead of the next step;
     # the sliding model's timed etches cost three untimed ones, so they are paired on
     # the first 8 of its seeds (|mean| > 3 SE by chance: 2.0 % per column, Student's
-    # t with 7 degrees of freedom; measured: the worst column at 0.4 of the tolerance)
+    # t with 7 degrees of freedom; measured: the worst column at 0.5 of the tolerance)
     params, stats = reference
     n = 8 if params.contact_model == "sliding" else None
     _assert_same(stats[:n], _stats(params.replace(contact_time_resolution=1e-3), seeds=n))

@@ -159,8 +159,8 @@ def test_sliding_clusters_merge_where_welded_bundles_do_not():
     # the physics the model is for: at t = 14 (paper preset, 10 x 10, free) the
     # welded bundles stay small squares, the sliding ones merge into larger
     # clusters (means over 3 paired seeds, same lengths in both models; measured
-    # 79 against 27 wires in the largest cluster, and the sliding one larger in
-    # 7 of seeds 0-7; at t = 16, 4 seeds: 82 against 34)
+    # 60 against 27 wires in the largest cluster, and the sliding one larger in
+    # 7 of seeds 0-7; at t = 16, 4 seeds: 72 against 34)
     base = cp.preset("paper", rows=10, cols=10, boundary="free", t_max=14.0)
     largest = {}
     for model in ("welded", "sliding"):

@@ -29,8 +29,8 @@ from condperc.plotting._style import si_prefix
 # loadgroup), so their shared experiment (tests/conftest.py) is computed once
 pytestmark = pytest.mark.xdist_group("experiment")
 
-# The free-boundary array of test_experiment (tests/_shared.py): P_span rises
-# from 0 at t = 10 to 1 at t = 14 (seed 3), so G > 0 late in the etch.
+# The free-boundary array of test_experiment (tests/_shared.py): it spans late
+# in the etch, so G > 0 there.
 CONDUCTS = cp.preset("paper", **FREE_EXPERIMENT)
 # The paper preset in the paper's window: nothing spans by t = 13.
 STILL = cp.preset("paper", rows=5, cols=5)
