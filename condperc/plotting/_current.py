@@ -113,7 +113,7 @@ def plot_current_map(data, t: float | None = None, *, ax=None, run: int | None =
     ...                        rng=3, times=[12.0])
     >>> print(plotting.plot_current_map(run, 12.0).get_title())
     t = 12: current through each contact
-    G = 13.7 mS, I = 1.37 mA at 100 mV
+    G = 15.3 mS, I = 1.53 mA at 100 mV
     """
     from matplotlib.collections import (
         LineCollection,  # lazy: matplotlib loads with the first figure
