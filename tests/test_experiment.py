@@ -7,30 +7,22 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+from _shared import FREE_EXPERIMENT, FREE_EXPERIMENT_RUNS, FREE_EXPERIMENT_SEED
 
 import condperc as cp
 from condperc.experiment import wilson_interval
 
-# one xdist worker runs this module (pytest --dist loadgroup), so its
-# module-scoped results are computed once
+# one xdist worker runs this module and tests/test_plotting.py (pytest --dist
+# loadgroup), so their shared experiment (tests/conftest.py) is computed once
 pytestmark = pytest.mark.xdist_group("experiment")
 
-# A small free-boundary array that spans within the etch (measured: P_span
-# rises from 0 at t = 10 to 1 at t = 14 with seed 3), so both sides of every
-# invariant are exercised.
-# wire resistance off: with it G(t) may fall as the edge wires lengthen, and the
-# monotonicity test below is about the contacts
-PARAMS = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0, wire_resistance=False)
-RUNS, SEED = 4, 3
+PARAMS = cp.preset("paper", **FREE_EXPERIMENT)
+RUNS, SEED = FREE_EXPERIMENT_RUNS, FREE_EXPERIMENT_SEED
 
 
 @pytest.fixture(scope="module")
-def experiment(tmp_path_factory):
-    out = tmp_path_factory.mktemp("exp") / "out"
-    with pytest.MonkeyPatch.context() as mp:  # the files users get (tests/conftest.py)
-        mp.delenv("CONDPERC_FIGURES", raising=False)
-        result = cp.run_experiment(PARAMS, runs=RUNS, rng=SEED, out=out, figures=True)
-    return result, out
+def experiment(free_experiment):
+    return free_experiment
 
 
 def test_output_files_follow_the_contract(experiment):
@@ -246,13 +238,15 @@ def test_random_contact_resistances_are_seeded_per_run(experiment):
     # reproducible and leave the mechanics untouched.
     result, _ = experiment
     params = PARAMS.replace(contact_resistance_model="lognormal", contact_resistance_sigma=1.0)
-    a = cp.run_experiment(params, runs=2, rng=SEED, progress=False)
-    b = cp.run_experiment(params, runs=2, rng=SEED, progress=False)
+    # (run 0, which spans from t = 11 on)
+    a = cp.run_experiment(params, runs=1, rng=SEED, progress=False)
+    b = cp.run_experiment(params, runs=1, rng=SEED, progress=False)
     np.testing.assert_array_equal(a.dataset["conductance_S"], b.dataset["conductance_S"])
-    np.testing.assert_array_equal(a.dataset["p_contact"], result.dataset["p_contact"][:2])
+    np.testing.assert_array_equal(a.dataset["p_contact"], result.dataset["p_contact"][:1])
     spans = a.dataset["spans"].values == 1
+    assert spans.any()
     assert not np.allclose(a.dataset["conductance_S"].values[spans],
-                           result.dataset["conductance_S"].values[:2][spans])
+                           result.dataset["conductance_S"].values[:1][spans])
 
 
 def test_outputs_have_the_permissions_of_ordinary_files(experiment):

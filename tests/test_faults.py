@@ -24,6 +24,9 @@ import condperc
 from condperc.cli.main import main
 
 ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+#: The tests of ``saved_run`` run on one xdist worker (pytest --dist loadgroup), so
+#: the module-scoped run is computed once.
+SAVED_RUN = pytest.mark.xdist_group("faults-saved-run")
 
 
 def _one_line(capsys):
@@ -115,6 +118,7 @@ def _netlist(saved_run, target):
     return _status(["netlist", str(saved_run), "--t", "20", "-o", str(target)])
 
 
+@SAVED_RUN
 @pytest.mark.parametrize("where, reason", [
     ("missing/deck.cir", "No such file or directory"),
     ("a_file/deck.cir", "Not a directory"),
@@ -132,6 +136,7 @@ def test_netlist_to_a_path_that_cannot_be_written(tmp_path, capsys, saved_run, w
     assert (tmp_path / "a_file").read_text() == "mine\n"
 
 
+@SAVED_RUN
 def test_netlist_into_a_read_only_folder(tmp_path, capsys, saved_run):
     if ROOT:  # root writes through permissions: a read-only mount
         ctx, reason = _tmpfs(tmp_path / "ro", "ro,size=64k"), "Read-only file system"
@@ -165,6 +170,7 @@ def test_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys):
         assert list(disk.rglob(".*.tmp*")) == []  # no temporary file survives
 
 
+@SAVED_RUN
 @pytest.mark.parametrize("extra, message", [
     (["--t", "50"], "--t: must lie in [0, t_max = 20] of the run, got 50.0"),
     (["--transient", "--bias", "nan"], "--bias: must be finite and non-zero, got nan"),
@@ -271,7 +277,7 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
         assert len(workers) >= 3
         # inside their etches: past the import of condperc (about 2 s of CPU,
         # which a loaded machine can stretch far beyond 2 s of wall time)
-        while (sorted(_cpu_seconds(w) for w in workers)[-2] < 4.0
+        while (sorted(_cpu_seconds(w) for w in workers)[-2] < 3.0
                and time.monotonic() < deadline):
             time.sleep(0.2)
         assert all(_running(w) for w in workers)
@@ -329,20 +335,23 @@ def test_solve_reads_only_regular_files_of_bounded_size(tmp_path, capsys, monkey
 def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, paper_study):
     # temporaries left by a process killed while drawing are removed under the lock;
     # the report folder is a copy of the session's study (tests/conftest.py), whose
-    # ensembles are resumed, so the study redraws its figures without etching again
+    # main ensembles are resumed (the sliding model's, without the finite-size part:
+    # --sizes ""), so the study redraws their figures without etching again
     import fcntl
 
     from _shared import PAPER_STUDY_ARGS
 
     out = tmp_path / "report"
     shutil.copytree(paper_study, out)
-    (out / "figures" / "sliding" / "fss.png").unlink()
-    stale = out / "figures" / "sliding" / ".fss.png.4242.0badcafe.tmp.png"
+    (out / "figures" / "sliding" / "fig6_paper.png").unlink()
+    stale = out / "figures" / "sliding" / ".fig6_paper.png.4242.0badcafe.tmp.png"
     stale.write_bytes(b"half a png")
     top = out / "figures" / ".models.png.4242.0badcafe.tmp.png"
     top.write_bytes(b"half a png")
-    small = ["paper", *PAPER_STUDY_ARGS, "--contact-model", "sliding", "--out", str(out),
-             "--quiet"]
+    runs_and_size = PAPER_STUDY_ARGS[:4]
+    assert runs_and_size[0::2] == ("--runs", "--size")
+    small = ["paper", *runs_and_size, "--sizes", "", "--contact-model", "sliding",
+             "--out", str(out), "--quiet"]
     fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
     try:  # another process (here: another open file) is writing the report
         fcntl.flock(fd, fcntl.LOCK_EX)
@@ -354,7 +363,7 @@ def test_paper_removes_stale_temporaries_and_respects_a_lock(tmp_path, capsys, p
         os.close(fd)
     assert _status(small) == 0
     assert not stale.exists() and not top.exists()
-    assert (out / "figures" / "sliding" / "fss.png").exists()
+    assert (out / "figures" / "sliding" / "fig6_paper.png").exists()
 
 
 @pytest.mark.slow
@@ -478,6 +487,7 @@ def test_ctrl_c_inside_a_compiled_kernel_is_one_line(monkeypatch, capsys):
         main(["audit"])
 
 
+@SAVED_RUN
 def test_a_run_file_declaring_a_huge_array_is_one_line(tmp_path, capsys, saved_run):
     # displacements' header declares 10^9 x 16 x 2 float64 (238 GiB) over 64 bytes:
     # refused in one line (out of memory, or naming the file where the allocation passes
@@ -504,6 +514,7 @@ def test_compare_reads_only_regular_lab_files_of_bounded_size(tmp_path, capsys, 
     assert not (tmp_path / "model").exists()
 
 
+@SAVED_RUN
 def test_load_run_checks_shapes_before_reading(tmp_path, saved_run):
     import numpy as np
 
