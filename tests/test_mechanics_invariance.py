@@ -36,8 +36,8 @@ TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
 
 
-def _stats(params, trust=None, parts=False, since=TIMES[0], seeds=None):
-    """p and S at each of TIMES from ``since`` on, one row per seed.
+def _stats(params, trust=None, parts=False, seeds=None):
+    """p and S at each of TIMES, one row per seed.
 
     ``trust``: the trust radius of the contact model times this;
     ``parts``: every snap relaxed on a model of its region alone;
@@ -55,8 +55,6 @@ def _stats(params, trust=None, parts=False, since=TIMES[0], seeds=None):
         run = cp.simulate_etch(params, rng=seed, times=TIMES, options=options)
         row = []
         for t in TIMES:
-            if t < since:
-                continue
             sizes = [len(c) for c in nx.connected_components(run.graph(t))]
             row += [run.contacts.count_at(t) / bonds, float(np.mean(sizes))]
         out.append(row)
@@ -77,11 +75,6 @@ def _assert_same(a, b):
     assert a[:, -2].mean() > 0.3
 
 
-def _from(stats, t):
-    """The columns of ``stats`` (p and S at each of TIMES) from time ``t`` on."""
-    return stats[:, 2 * TIMES.index(t):]
-
-
 @pytest.mark.slow
 def test_half_the_etch_step(reference):
     params, stats = reference
@@ -91,12 +84,12 @@ def test_half_the_etch_step(reference):
 @pytest.mark.slow
 def test_half_the_trust_radius(reference):
     params, stats = reference
-    # the sliding model's onset cascade (t = 5, where most wires pair up within
-    # one etch step) depends on the path of the damped flow: with half the trust
-    # radius p(5) is 0.151 against 0.202 and S(5) 1.30 against 1.45 (20 paired
-    # seeds, 3.1 and 3.4 standard errors); from t = 6 on the statistics agree
-    since = 6.0 if params.contact_model == "sliding" else TIMES[0]
-    _assert_same(_from(stats, since), _stats(params, trust=0.5, since=since))
+    # every column, the sliding model's onset cascade at t = 5 included (most
+    # wires pair up within one etch step there): with trial points projected
+    # by sweeps that left the contacts 1e-3 g0 off, p(5) moved from 0.202 to
+    # 0.151 with half the trust radius (3.1 standard errors); with Gauss-Newton
+    # the worst column is at 0.86 of the tolerance (12 paired seeds)
+    _assert_same(stats, _stats(params, trust=0.5))
 
 
 @pytest.mark.slow
