@@ -85,10 +85,9 @@ def test_half_the_etch_step(reference):
 def test_half_the_trust_radius(reference):
     params, stats = reference
     # every column, the sliding model's onset cascade at t = 5 included (most
-    # wires pair up within one etch step there): with trial points projected
-    # by sweeps that left the contacts 1e-3 g0 off, p(5) moved from 0.202 to
-    # 0.151 with half the trust radius (3.1 standard errors); with Gauss-Newton
-    # the worst column is at 0.86 of the tolerance (12 paired seeds)
+    # wires pair up within one etch step there, the column most sensitive to
+    # the path of the damped flow); measured: the worst column at 0.86 of the
+    # tolerance (12 paired seeds)
     _assert_same(stats, _stats(params, trust=0.5))
 
 

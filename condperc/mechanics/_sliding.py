@@ -111,13 +111,12 @@ class _System:
         self.model = model
         self.update(model, contacts)
 
-    def projector(self, ci: np.ndarray, cj: np.ndarray) -> _Projector:
-        """The projection onto the contacts ``ci``, ``cj`` (those of this system)."""
-        p = self._projector
-        if p is None or p.ci.size != ci.size or not (np.array_equal(p.ci, ci)
-                                                     and np.array_equal(p.cj, cj)):
-            p = self._projector = _Projector(self.model, self.row, self.active.size, ci, cj)
-        return p
+    def projector(self) -> _Projector:
+        """The projection onto this system's contacts, kept until they change."""
+        if self._projector is None:
+            self._projector = _Projector(self.model, self.row, self.active.size,
+                                         self.pi[self.contact], self.pj[self.contact])
+        return self._projector
 
     def update(self, model: ArrayModel, contacts: ContactLog) -> None:
         """Follow a rebuilt neighbour list or new contacts."""
@@ -134,6 +133,10 @@ class _System:
             self.pattern = None
         key = self.pi * model.n + self.pj
         self.contact = np.isin(key, contacts.keys(model.n))
+        p = self._projector  # a rebuilt list can list the same contacts
+        if p is not None and not (np.array_equal(p.ci, self.pi[self.contact])
+                                  and np.array_equal(p.cj, self.pj[self.contact])):
+            self._projector = None
         self.key = key
         self.n_contacts = len(contacts)
         self.set_tensions()
@@ -433,7 +436,7 @@ class _Path:
         # halve the step ten times.
         end = np.where(row[self.ci] >= 0, row[self.ci], row[self.cj])
         length = self.r0 + np.minimum(steps[end], 1.0) * self.dr
-        self.system.projector(self.ci, self.cj)(u, length)
+        self.system.projector()(u, length)  # onto self.ci, self.cj
         out = self.system.evaluate(model, u, want_hessian=False)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
@@ -472,10 +475,10 @@ class _Projector:
         rows, cols, _, _ = contact_normal_equations(self.ri, self.rj, np.zeros((m, 2)),
                                                     self.zero, nrow)
         lin = cols * m + rows  # CSC order; the kernel writes no duplicates
-        order = np.argsort(lin)
-        self.order = order
-        indices = (lin[order] % m).astype(np.int32)
-        indptr = np.searchsorted(lin[order] // m, np.arange(m + 1)).astype(np.int32)
+        self.order = np.argsort(lin)
+        lin = lin[self.order]
+        indices = (lin % m).astype(np.int32)
+        indptr = np.searchsorted(lin // m, np.arange(m + 1)).astype(np.int32)
         self.matrix = sp.csc_matrix((np.zeros(lin.size), indices, indptr), shape=(m, m))
 
     def _solve(self, rows, cols, vals, c):
