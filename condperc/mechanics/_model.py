@@ -130,6 +130,10 @@ class ArrayModel:
         self.pj = np.empty(0, np.int64)
         self._adjacency = None
         self.parent = None  # an ArrayModel.subset: the model it was cut from
+        # solver state kept between relaxations (the sliding solver's system of
+        # all free wires: its Hessian's pattern and symbolic factorisation
+        # last as long as the neighbour list)
+        self.solver_cache: dict = {}
         self.set_time(1.0)
 
     # -- time dependence --------------------------------------------------
@@ -249,6 +253,7 @@ class ArrayModel:
         sub.pj = np.empty(0, np.int64)
         sub._coef = None
         sub._adjacency = None
+        sub.solver_cache = {}
         sub.parent = self
         sub.update_list(u, force=True)
         return sub

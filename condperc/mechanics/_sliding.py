@@ -111,6 +111,22 @@ class _System:
         self.model = model
         self.update(model, contacts)
 
+    def at_time(self, model: ArrayModel, contacts: ContactLog, tension: dict) -> None:
+        """The same wires at the model's current etch time, with these multipliers.
+
+        The lengths (springs, attraction coefficients, contact stiffness)
+        follow the time; the pairs, the Hessian's pattern with its symbolic
+        factorisation and the projector are kept while the neighbour list and
+        the contacts last.
+        """
+        self.k_c = contact_stiffness(model)
+        self.tensions = tension
+        self._kappa = None
+        if self.list_id == model.list_id:
+            self.coef = model.coef()[self.sel]
+        self.n_contacts = -1  # the contacts and their multipliers again
+        self.update(model, contacts)
+
     def projector(self) -> _Projector:
         """The projection onto this system's contacts, kept until they change."""
         if self._projector is None:
@@ -620,7 +636,13 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     model.update_list(u)
     tension: dict[int, float] = {}  # augmented-Lagrangian multiplier of each contact
     multipliers = _Multipliers(opts)
-    system = _System(model, contacts, free, False, tension)
+    # the system of all free wires, kept on the model from one relaxation to the next
+    whole = model.solver_cache.get("sliding")
+    if whole is None:
+        whole = model.solver_cache["sliding"] = _System(model, contacts, free, False, tension)
+    else:
+        whole.at_time(model, contacts, tension)
+    system = whole
     info.contacts += _register(model, u, system, bundles, contacts, t)
     _estimate_tensions(model, u, system)
     sigma = sigma_mem = 0.0
@@ -635,7 +657,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         hess = _Hessian(system, h_s, h_p)
         if res < tol:
             if system.local:  # the region is settled: check the whole array
-                system = _System(model, contacts, free, False, tension)
+                system = whole
                 sigma = 0.0
                 continue
             if hess.solve(np.zeros_like(grad), 0.0) is not None:
@@ -672,7 +694,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             # has removed the soft part of the residual
             u[system.active] += d
             if system.local:
-                system = _System(model, contacts, free, False, tension)
+                system = whole
                 continue
             if multipliers.update(model, u, system):
                 continue
