@@ -83,3 +83,20 @@ def test_contact_normal_equations_equal_the_sparse_products():
     force = rng.standard_normal(m)
     np.testing.assert_allclose(add_contact_forces(ri, rj, n, force, grad).ravel(),
                                grad.ravel() + jac.T @ force, rtol=0, atol=1e-14)
+
+
+def test_csc_pattern_matches_unique():
+    # reference: the CSC pattern np.unique gives on column-major keys, which the
+    # kernel replaces; triplets with duplicates, in no order, and empty columns
+    from condperc.mechanics._kernels import csc_pattern
+
+    rng = np.random.default_rng(5)
+    m = 40
+    rows = rng.integers(0, m, 900)
+    cols = rng.integers(0, m - 3, 900)
+    uniq, slot = np.unique(cols * m + rows, return_inverse=True)
+    indptr, indices, got = csc_pattern(rows, cols, m)
+    np.testing.assert_array_equal(got, slot)
+    np.testing.assert_array_equal(indices, uniq % m)
+    np.testing.assert_array_equal(indptr, np.searchsorted(uniq // m, np.arange(m + 1)))
+    assert indptr.dtype == indices.dtype == np.int32

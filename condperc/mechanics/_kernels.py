@@ -196,6 +196,54 @@ def assemble_hessian(dspring, qi, qj, qh):
     return rows[:m], cols[:m], vals[:m]
 
 
+@njit(cache=True)
+def csc_pattern(rows, cols, m):
+    """The CSC pattern of ``m x m`` COO triplets, and where each triplet lands.
+
+    Returns ``indptr``, ``indices`` (int32; rows sorted within each column,
+    duplicates merged) and ``slot`` (int64): triplet ``k`` adds to
+    ``data[slot[k]]``.  The same as ``np.unique(cols * m + rows,
+    return_inverse=True)`` on the column-major keys, in O(triplets) time:
+    a counting sort by column, then an insertion sort of the few rows of
+    each column.
+    """
+    t = rows.shape[0]
+    count = np.zeros(m + 1, np.int64)
+    for k in range(t):
+        count[cols[k] + 1] += 1
+    for c in range(m):
+        count[c + 1] += count[c]
+    order = np.empty(t, np.int64)
+    fill = count[:m].copy()
+    for k in range(t):
+        c = cols[k]
+        order[fill[c]] = k
+        fill[c] += 1
+    slot = np.empty(t, np.int64)
+    indices = np.empty(t, np.int32)
+    indptr = np.zeros(m + 1, np.int32)
+    nnz = 0
+    for c in range(m):
+        lo, hi = count[c], count[c + 1]
+        for a in range(lo + 1, hi):  # insertion sort of the column's triplets by row
+            k = order[a]
+            b = a - 1
+            while b >= lo and rows[order[b]] > rows[k]:
+                order[b + 1] = order[b]
+                b -= 1
+            order[b + 1] = k
+        last = -1
+        for a in range(lo, hi):
+            k = order[a]
+            if rows[k] != last:
+                last = rows[k]
+                indices[nnz] = last
+                nnz += 1
+            slot[k] = nnz - 1
+        indptr[c + 1] = nnz
+    return indptr, indices[:nnz].copy(), slot
+
+
 @njit(cache=True, inline="always")
 def _touch_fraction(rx, ry, dx, dy, c2, amax):
     """First ``a`` in ``[0, amax]`` at which ``|r + a d|^2 = c2`` (approaching), else inf."""

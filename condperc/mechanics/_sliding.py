@@ -59,6 +59,7 @@ from ._kernels import (
     assemble_hessian,
     contact_mismatch,
     contact_normal_equations,
+    csc_pattern,
     move_along_contacts,
     project_contacts,
     select_pairs,
@@ -216,16 +217,13 @@ class _Pattern:
         h_s = np.zeros((system.active.size, 3))
         h_p = np.zeros((self.keep.size, 3))
         rows, cols, _ = assemble_hessian(h_s, qi[self.keep], qj[self.keep], h_p)
-        lin = cols * m + rows  # CSC order: by column, then by row
-        uniq, self.slot = np.unique(lin, return_inverse=True)
-        self.nnz = uniq.size
+        indptr, indices, self.slot = csc_pattern(rows, cols, m)
+        self.nnz = indices.size
         self.dense = m <= system.options.sliding_dense_max
         if self.dense:
             self.flat = rows * m + cols
         self.qi = np.ascontiguousarray(qi[self.keep])
         self.qj = np.ascontiguousarray(qj[self.keep])
-        indices = (uniq % m).astype(np.int32)
-        indptr = np.searchsorted(uniq // m, np.arange(m + 1)).astype(np.int32)
         if not self.dense:
             self.matrix = sp.csc_matrix((np.zeros(self.nnz), indices, indptr), shape=(m, m))
         self.analysis = None
