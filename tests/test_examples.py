@@ -3,8 +3,12 @@
 import importlib.util
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 import pytest
+from _shared import FREE_EXPERIMENT, FREE_EXPERIMENT_SEED
+
+import condperc as cp
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -72,3 +76,38 @@ def test_sheet_conductance_fss_example(capsys):
     for _, g_sheet, _, p_span in found.values():
         np.testing.assert_array_equal(g_sheet > 0, p_span > 0)
     assert all(found[name, 6][3][-1] == 1.0 for name in ("paper", "gold"))
+
+
+def test_spanning_times(tmp_path, capsys):
+    # the shared free experiment's array and seed: every run spans between t = 10
+    # and 11 (tests/_shared.py), so P_span(13) = 1
+    out = tmp_path / "a"
+    cp.run_experiment(cp.preset("paper", **FREE_EXPERIMENT), runs=3, rng=FREE_EXPERIMENT_SEED,
+                      out=out, progress=False, figures=False)
+    example = _load("spanning_times")
+    rows = example.main([str(out), "--figure", str(tmp_path / "st.png"), "--bootstrap", "20"])
+    printed = capsys.readouterr().out
+    (params, times, width, error), = rows
+    assert times.shape == (3,) and np.all((10.0 < times) & (times <= 11.0))
+    assert "   1.00   1.00   1.00" in printed
+    assert np.isclose(width, example.iqr(times)) and np.isfinite(error)
+    assert (tmp_path / "st.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # oracle: networkx on each run's contact graph, which joins the first and the
+    # last column at the spanning time and not at the contact time before it
+    cols = params.cols
+    for f, t_span in zip(sorted((out / "contacts").glob("run-*.npz")), times, strict=True):
+        run = cp.load_run(f)
+
+        def spans(t, run=run):
+            g = run.graph(t)
+            left = [w for w in g if w % cols == 0]
+            right = {w for w in g if w % cols == cols - 1}
+            return any(right & nx.node_connected_component(g, w) for w in left)
+
+        before = run.contacts.t_on[run.contacts.t_on < t_span].max()
+        assert spans(t_span) and not spans(before)
+
+
+def test_spanning_times_needs_runs(tmp_path):
+    with pytest.raises(SystemExit, match="no runs"):
+        _load("spanning_times").main([str(tmp_path)])
