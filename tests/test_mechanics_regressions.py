@@ -86,3 +86,45 @@ def test_newton_steps_below_the_energy_noise_are_taken(tag):
     assert len(log) >= n_contacts
     gaps = part.gaps(u)[0]
     assert gaps.min() >= part.d0 * (1.0 - 1e-9)  # no overlap (docs/mechanics.md)
+
+
+MISSED_FORCE = Path(__file__).parent / "data" / "sliding_free48_t20.55.npz"
+
+
+@pytest.mark.slow
+def test_a_region_that_misses_the_largest_force_is_widened():
+    # Run 1 of the free 48 x 48 ensemble (rng 1, sliding, paper preset), the
+    # equilibrium at t = 20.55 as its etch checkpoint held it.  At t = 20.6 the
+    # whole array's Hessian is indefinite (a snap), and the damped step picks the
+    # region of the wires it moves most; the largest force (2.7e5 k_ref g0) sits on
+    # a stiff contact outside it, whose tips that step hardly moves.  The region
+    # settled, the whole array came back with exactly the same largest force, and
+    # the same region was picked again: the step hung until its budget of 46,080
+    # iterations (5,000 failed in 7 minutes).  A region that leaves the largest
+    # force exactly as it was is now followed by one that takes the wires where the
+    # force is; the step converges in a few hundred iterations.
+    from condperc.mechanics._sliding import relax_sliding
+
+    state = np.load(MISSED_FORCE)
+    params = cp.preset("paper", rows=48, cols=48, boundary="free", t_max=24)
+    model = ArrayModel(params, state["length_factors"])
+    u = state["u"].copy()
+    bundles = _relax.Bundles(model.fixed, model.options)
+    bundles.restore((state["label"], state["size"], model.fixed, None))
+    contacts = ContactLog()
+    for i, j, t_on in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
+                          state["contact_t"].tolist(), strict=True):
+        contacts.add(i, j, t_on)
+    # the neighbour list the etch had (a list rebuilt here would order the sums
+    # differently and take another path)
+    model.pi = state["list_pi"].astype(np.int64)
+    model.pj = state["list_pj"].astype(np.int64)
+    model._list_u = state["list_u"].copy()
+    model.list_id += 1
+    gen = np.random.default_rng()
+    gen.bit_generator.state = json.loads(str(state["rng_state"]))
+    model.set_time(20.6)
+    info = relax_sliding(model, u, bundles, 20.6, contacts, gen, params.relax_tolerance,
+                         budget=2000)
+    assert info.converged and info.iterations < 2000
+    assert len(contacts) >= 4662

@@ -586,12 +586,21 @@ def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.nda
     return r0, np.einsum("ij,ij->i", sep, rel) / r0
 
 
-def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray):
-    """The free wires moving by more than ``local_fraction`` of the largest move, plus rings."""
+def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray,
+            force: np.ndarray | None = None):
+    """The free wires moving by more than ``local_fraction`` of the largest move, plus rings.
+
+    With ``force`` (rows of ``system.active``), also the wires whose force
+    exceeds ``local_fraction`` of the largest.
+    """
     opts = model.options
     move = np.zeros(model.n)
     move[system.active] = np.sqrt((d * d).sum(1))
     inside = move > opts.local_fraction * move.max()
+    if force is not None:
+        size = np.zeros(model.n)
+        size[system.active] = np.abs(force).max(1)
+        inside |= size > opts.local_fraction * size.max()
     for _ in range(opts.local_hops):
         grow = select_pairs(model.pi, model.pj, inside, False)
         inside[model.pi[grow]] = True
@@ -644,6 +653,8 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     info.contacts += _register(model, u, system, bundles, contacts, t)
     _estimate_tensions(model, u, system)
     sigma = sigma_mem = 0.0
+    handed = np.inf  # the whole array's residual when it last handed over to a region
+    missed = False
     while info.iterations < budget:
         if stop_at_contact and info.contacts:
             return info
@@ -652,6 +663,11 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         energy, grad, h_s, h_p, _ = system.evaluate(model, u)
         res = float(np.max(np.abs(grad)))
         info.residual = res
+        if system is whole and handed < np.inf:
+            # back from the regions: if the largest force is exactly what it was,
+            # they never reached it (a stiff contact's force moves its tips too
+            # little for a damped step to include them), so the next region does
+            missed, handed = res == handed, np.inf
         hess = _Hessian(system, h_s, h_p)
         if res < tol:
             if system.local:  # the region is settled: check the whole array
@@ -700,8 +716,9 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             info.converged = True
             return info
         if not newton and not system.local and free.size >= opts.local_min:
-            region = _region(model, system, d, free_mask)
+            region = _region(model, system, d, free_mask, grad if missed else None)
             if 0 < region.size <= opts.local_max * free.size:
+                handed, missed = res, False
                 system = _System(model, contacts, region, True, tension)
                 continue
         trust = opts.sliding_trust
