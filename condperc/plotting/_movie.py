@@ -13,6 +13,7 @@ from ._array import plot_array
 from ._data import as_result, as_run
 from ._style import (
     DRAFT_DPI,
+    DRAFT_FRAMES,
     OKABE_ITO,
     draft_figures,
     new_figure,
@@ -53,7 +54,8 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     run : int, optional
         Which run of an experiment (as :func:`plot_array`).
     times : sequence of float, optional
-        Frame times (default: every snapshot time of the run).
+        Frame times (default: every snapshot time of the run; for a draft,
+        at most ``DRAFT_FRAMES`` of them, evenly spread from the first to the last).
     fps : float
         Frames per second.
     width_px : int
@@ -71,7 +73,8 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     -----
     Files are written to a temporary name and renamed into place.  With
     ``CONDPERC_FIGURES=draft`` in the environment the frames are drawn at
-    40 dpi whatever ``width_px`` (as the test suite does).
+    40 dpi whatever ``width_px``, and by default at most 4 of the snapshots
+    are shown (as the test suite does).
 
     Raises
     ------
@@ -97,7 +100,11 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     import matplotlib.animation as animation  # lazy: matplotlib loads with the first figure
 
     r, index = as_run(data, run)
-    times = np.asarray(r.times if times is None else times, dtype=float)
+    if times is None:
+        times = np.asarray(r.times, dtype=float)
+        if draft_figures() and times.size > DRAFT_FRAMES:
+            times = times[np.unique(np.linspace(0, times.size - 1, DRAFT_FRAMES).round().astype(int))]
+    times = np.asarray(times, dtype=float)
     g = _run_conductance(data, r, index, times)
     width_px = max(int(width_px), 800)
     path = Path(path)

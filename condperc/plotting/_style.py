@@ -19,7 +19,7 @@ import numpy as np
 from .._io import atomic_path
 from .._version import __version__
 
-__all__ = ["COLUMN_WIDTH", "DRAFT_DPI", "FIGURES_ENV", "OKABE_ITO", "PNG_DPI", "SEQUENTIAL",
+__all__ = ["COLUMN_WIDTH", "DRAFT_DPI", "DRAFT_FRAMES", "FIGURES_ENV", "OKABE_ITO", "PNG_DPI", "SEQUENTIAL",
            "draft_figures", "save_figure", "si_format", "time_label"]
 
 #: Okabe & Ito (2008), "Color universal design": black, orange, sky blue,
@@ -34,12 +34,18 @@ COLUMN_WIDTH = 8.5 / 2.54
 PNG_DPI = 200
 #: Environment variable that selects draft figures when set to ``draft``:
 #: :func:`save_figure` writes the PNG alone at :data:`DRAFT_DPI`, without the
-#: vector copy, and :func:`save_movie` draws its frames at that resolution.
-#: Drawing is unchanged; only the files are smaller and quicker to write
-#: (the test suite sets it; unset, every figure is written in full).
+#: vector copy, :func:`save_movie` draws at most :data:`DRAFT_FRAMES` frames
+#: at that resolution, and
+#: new figures are not laid out by matplotlib's constrained layout (which
+#: takes about as long as drawing them; a label may then overlap a
+#: neighbouring panel).  What is drawn is unchanged; the files are smaller
+#: and quicker to write (the test suite sets it; unset, every figure is
+#: written in full).
 FIGURES_ENV = "CONDPERC_FIGURES"
 #: Resolution of draft figures.
 DRAFT_DPI = 40
+#: Frames of a draft movie at most (the first and last snapshot and some between).
+DRAFT_FRAMES = 4
 
 _CYCLE = [OKABE_ITO[k] for k in ("blue", "orange", "green", "vermillion", "purple", "sky",
                                  "black", "yellow")]
@@ -98,14 +104,19 @@ def new_axes(ax=None, *, width: float = 1.0, aspect: float = 0.75):
     from matplotlib.figure import Figure  # lazy: matplotlib loads with the first figure
 
     w = COLUMN_WIDTH * width
-    return Figure(figsize=(w, w * aspect), layout="constrained").add_subplot()
+    return Figure(figsize=(w, w * aspect), layout=_layout()).add_subplot()
 
 
 def new_figure(width: float = 1.0, height: float = 0.75):
     """A new figure ``width`` columns wide and ``height`` columns high."""
     from matplotlib.figure import Figure  # lazy: matplotlib loads with the first figure
 
-    return Figure(figsize=(COLUMN_WIDTH * width, COLUMN_WIDTH * height), layout="constrained")
+    return Figure(figsize=(COLUMN_WIDTH * width, COLUMN_WIDTH * height), layout=_layout())
+
+
+def _layout() -> str | None:
+    """The layout engine of a new figure: constrained, except for drafts (:data:`FIGURES_ENV`)."""
+    return None if draft_figures() else "constrained"
 
 
 _PREFIXES = {-15: "f", -12: "p", -9: "n", -6: "µ", -3: "m", 0: "", 3: "k", 6: "M", 9: "G"}
