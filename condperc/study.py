@@ -143,7 +143,7 @@ def analyse(name: str, result) -> PresetAnalysis:
                           problems)
 
 
-def _check_study_args(runs, sizes, fss_runs):
+def _check_study_args(runs, sizes, fss_runs, n_bootstrap=2):
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
         raise ParameterError(f"runs: must be an integer >= 2, got {runs!r}")
     sizes = tuple(sizes)
@@ -153,6 +153,8 @@ def _check_study_args(runs, sizes, fss_runs):
         raise ParameterError(f"sizes: each size once, got {sizes!r}")
     if fss_runs is not None and (not isinstance(fss_runs, int) or fss_runs < 2):
         raise ParameterError(f"fss_runs: must be an integer >= 2, got {fss_runs!r}")
+    if isinstance(n_bootstrap, bool) or not isinstance(n_bootstrap, int) or n_bootstrap < 2:
+        raise ParameterError(f"n_bootstrap: must be an integer >= 2, got {n_bootstrap!r}")
     return sizes
 
 
@@ -199,7 +201,8 @@ def _check_study_folder(out: Path) -> None:
 
 def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                     fss_runs: int | None = None, fss_boundary: str = "free",
-                    fss_t_max: float = 30.0, contact_models=CONTACT_MODELS,
+                    fss_t_max: float = 30.0, n_bootstrap: int = 200,
+                    contact_models=CONTACT_MODELS,
                     out: str | os.PathLike = "paper", rng: int = 1, workers: int | None = None,
                     client=None, progress: bool = False, force: bool = False) -> PaperStudy:
     """Reproduce the paper's numerical study and write ``out/report.md`` and ``.html``.
@@ -222,6 +225,9 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
         span (the ring pins the edge wires and the clusters between them),
         so no onset can be located; the default goes beyond the paper, with
         a free boundary etched to t = 30, and the report says so.
+    n_bootstrap : int
+        Bootstrap resamples of the runs behind the errors of the data
+        collapse (:func:`condperc.scaling.fit_collapse`), at least 2.
     contact_models : sequence of {"sliding", "welded"}
         The contact models whose studies are set side by side (default both:
         every ensemble is run once per model, on the same wire lengths).
@@ -270,7 +276,7 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
     True
     """
 
-    sizes = _check_study_args(runs, sizes, fss_runs)
+    sizes = _check_study_args(runs, sizes, fss_runs, n_bootstrap)
     models = _check_models(contact_models)
     if isinstance(size, bool) or not isinstance(size, int) or size < 3:
         raise ParameterError(f"size: must be an integer >= 3, got {size!r}")
@@ -315,7 +321,8 @@ def run_paper_study(*, runs: int = 500, size: int = 20, sizes=(16, 32, 64),
                                          sigma=_binomial_sigma(p_span, n),
                                          absolute_sigma=True)
             try:
-                collapse[m] = scaling.fit_collapse(list(sizes), times, crossings, rng=rng)
+                collapse[m] = scaling.fit_collapse(list(sizes), times, crossings,
+                                                    n_bootstrap=n_bootstrap, rng=rng)
             except IllPosedFitError as exc:
                 collapse[m] = str(exc)
         _figures(make_folder(figs / m), m, analyses[m], fss_results, collapse[m])
@@ -487,7 +494,7 @@ def _numbers(analyses, collapse, size_onsets, t_range=(-math.inf, math.inf),
     if collapse is not None and not isinstance(collapse, str):
         out["fss"] = dict(t_c=[collapse.p_c, collapse.p_c_err], nu=[collapse.nu, collapse.nu_err],
                           chi2_per_dof=collapse.chi2_per_dof, sizes=list(collapse.sizes),
-                          t_range=list(t_range))
+                          t_range=list(t_range), n_bootstrap=collapse.n_bootstrap)
     elif isinstance(collapse, str):
         out["fss"] = dict(problem=collapse)
     out["onset_by_size"] = {str(L): _val(f, "t_c") for L, f in size_onsets.items()}
@@ -614,8 +621,9 @@ def _write_report(study: PaperStudy, runs: int, size: int, sizes, fss_boundary: 
                        "themselves are off), so these are not estimates of t_c and nu")
             rep.paragraph(f"{m} contacts: data collapse of P_span(t) over L = "
                           f"{', '.join(map(str, sizes))}: t_c = {_fmt(fss['t_c'])}, "
-                          f"ν = {_fmt(fss['nu'])}, χ²/dof = {fss['chi2_per_dof']:.2f}: "
-                          f"{verdict}. Exact 2D percolation has ν = 4/3 = 1.333.")
+                          f"ν = {_fmt(fss['nu'])}, χ²/dof = {fss['chi2_per_dof']:.2f} "
+                          f"(errors from {fss['n_bootstrap']} bootstrap resamples of the "
+                          f"runs): {verdict}. Exact 2D percolation has ν = 4/3 = 1.333.")
             rep.figure(f"figures/{m}/fss.png", f"P_span(t) for several sizes, {m} contacts")
         elif fss:
             rep.paragraph(f"{m} contacts: the collapse is ill-posed: {fss['problem']}")

@@ -6,8 +6,10 @@ import fcntl
 import os
 
 #: The small paper study that tests/test_study.py, test_faults.py and
-#: test_examples.py read: ``condperc paper`` with these arguments, both models.
-PAPER_STUDY_ARGS = ("--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3")
+#: test_examples.py read: ``condperc paper`` with these arguments, both models;
+#: 20 bootstrap resamples, as no test reads the collapse errors' values.
+PAPER_STUDY_ARGS = ("--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
+                    "--bootstrap", "20")
 
 #: The experiment that tests/test_experiment.py and tests/test_plotting.py read
 #: (the ``free_experiment`` fixture of tests/conftest.py): a small free-boundary

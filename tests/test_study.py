@@ -17,7 +17,7 @@ MODELS = ("sliding", "welded")
 
 @pytest.fixture(scope="module")
 def study(paper_study):
-    """The study ``condperc paper --runs 3 --size 6 --sizes 5,6 --fss-runs 3`` writes.
+    """The study ``condperc paper --runs 3 --size 6 --sizes 5,6 --fss-runs 3 --bootstrap 20``.
 
     (tests/conftest.py: written once per session through examples/paper_study.py,
     the same ``run_paper_study`` call; tests/test_faults.py runs ``condperc paper``
@@ -63,6 +63,16 @@ def test_ill_posed_fits_are_said_not_invented(study):
                 assert "no onset" in data[model][name]["problems"]["onset"]
 
 
+def test_the_collapse_errors_come_from_the_asked_resamples(study):
+    # --bootstrap 20 (tests/_shared.py) reaches the collapse fit and the report says so
+    data = json.loads((study / "report.json").read_text())
+    text = (study / "report.md").read_text()
+    for model in MODELS:
+        if "t_c" in data[model]["fss"]:
+            assert data[model]["fss"]["n_bootstrap"] == 20
+            assert "errors from 20 bootstrap resamples of the runs" in text
+
+
 def test_models_side_by_side_on_the_same_lengths(study):
     # both models etch the same wire lengths (same root seed); the side-by-side
     # table reads its numbers off the two summaries
@@ -97,6 +107,7 @@ def test_gold_and_paper_presets_clump_identically(study):
     (["--fss-t-max", "-3"], "t_max: must lie in (0, 1e+06]"),
     (["--fss-t-max", "nan"], "t_max: must be finite"),
     (["--fss-boundary", "periodic"], "invalid choice"),
+    (["--bootstrap", "1"], "n_bootstrap: must be an integer >= 2"),
     (["--contact-model", "glued"], "invalid choice"),
 ])
 def test_bad_input(tmp_path, capsys, argv, message):

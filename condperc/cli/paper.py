@@ -34,6 +34,8 @@ def add_arguments(parser):
                         help="boundary of the finite-size-scaling ensembles (free)")
     parser.add_argument("--fss-t-max", type=float, default=30.0,
                         help="last etch time of the finite-size-scaling ensembles (30)")
+    parser.add_argument("--bootstrap", type=positive_int, default=200, metavar="B",
+                        help="bootstrap resamples for the errors of the data collapse (200)")
     parser.add_argument("--contact-model", choices=("sliding", "welded", "both"), default="both",
                         help="contact model(s) whose studies are set side by side (both)")
     parser.add_argument("--out", type=non_empty_path, default="paper", help="report folder (paper)")
@@ -72,7 +74,7 @@ def run(args) -> int:
             _clean_temporaries(out)
         study = run_paper_study(runs=args.runs, size=args.size, sizes=args.sizes,
                                 fss_runs=args.fss_runs, fss_boundary=args.fss_boundary,
-                                fss_t_max=args.fss_t_max,
+                                fss_t_max=args.fss_t_max, n_bootstrap=args.bootstrap,
                                 contact_models=(("sliding", "welded")
                                                 if args.contact_model == "both"
                                                 else (args.contact_model,)),
