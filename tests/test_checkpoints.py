@@ -28,10 +28,13 @@ from condperc.cli.main import main
 pytestmark = pytest.mark.xdist_group("checkpoints")
 
 # 5 x 5 free arrays to t = 20 in etch steps of 0.1 (half the steps of the default
-# 0.05, and each damaged checkpoint costs its run's etch again): every run conducts
-# by the end (measured: G(20) 11.9 to 15.3 mS, mean 13.7 mS)
+# 0.05, and each damaged checkpoint costs its run's etch again), welded contacts
+# (the checkpoints and contact files hold the same arrays in both contact models,
+# and a welded etch takes a fifth of the time): every run conducts by the end
+# (measured: G(20) 8.4 to 10.4 mS, mean 9.9 mS)
 ARGS = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
-        "--set", "dt=0.1", "--quiet", "--no-figures", "--runs", "6", "--rng", "11"]
+        "--set", "dt=0.1", "--set", "contact_model=welded", "--quiet", "--no-figures",
+        "--runs", "6", "--rng", "11"]
 
 
 @pytest.fixture(scope="module")
