@@ -139,10 +139,16 @@ def test_summary_is_the_mean_of_the_runs(experiment):
     np.testing.assert_allclose(s["p_span_high"], ci.high)
 
 
-def test_run_k_depends_only_on_seed_and_k(experiment):
+@pytest.fixture(scope="module")
+def first_two():
+    """An ensemble of 2 runs with the experiment's parameters and seed, in memory."""
+    return cp.run_experiment(PARAMS, runs=2, rng=SEED, progress=False)
+
+
+def test_run_k_depends_only_on_seed_and_k(experiment, first_two):
     # SeedSequence(seed).spawn(runs)[k]: a smaller ensemble repeats the first runs exactly
     result, _ = experiment
-    small = cp.run_experiment(PARAMS, runs=2, rng=SEED, progress=False)
+    small = first_two
     for var in ("conductance_S", "p_contact", "largest"):
         np.testing.assert_array_equal(small.dataset[var].values,
                                       result.dataset[var].values[:2])
@@ -317,15 +323,15 @@ def test_large_arrays_show_the_etch_steps(monkeypatch, capsys, threshold, shown)
     assert ("320/320" in err) is shown
 
 
-def test_an_interrupted_etch_resumes_inside_the_run(tmp_path, monkeypatch):
+def test_an_interrupted_etch_resumes_inside_the_run(tmp_path, monkeypatch, first_two):
     # a run of hours (10^6 wires) keeps its etch's state in runs/run-K.etch.npz:
     # interrupted in the middle of run 0 (step 150 of 320), the experiment run
-    # again goes on from there and ends with the uninterrupted numbers
+    # again goes on from there and ends with the uninterrupted numbers (first_two)
     from condperc.experiment import _task
     from condperc.mechanics import _run
 
     monkeypatch.setattr(_task, "CHECKPOINT_INTERVAL", 0.0)  # a checkpoint every step
-    whole = cp.run_experiment(PARAMS, runs=2, rng=SEED, progress=False)
+    whole = first_two
     original, calls = _run._advance, []
 
     def advance(*args, **kwargs):
