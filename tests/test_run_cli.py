@@ -14,8 +14,10 @@ from condperc.cli.main import main
 
 SETTINGS = ["--set", "rows=8", "--set", "cols=5", "--set", "boundary=free",
             "--set", "t_max=16", "--rng", "3"]
+# welded contacts: the kill and the resume are about the run files, which are the same
+# in both contact models, and a welded etch takes a fifth of the time
 KILLED = ["--set", "rows=5", "--set", "cols=5", "--set", "boundary=free", "--set", "t_max=20",
-          "--set", "dt=0.1", "--rng", "11"]
+          "--set", "dt=0.1", "--set", "contact_model=welded", "--rng", "11"]
 
 
 def test_run_prints_the_table_and_paths(tmp_path, capsys):
