@@ -136,6 +136,11 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
             dot.set_data([times[k]], [g[k]])
             return ()
 
+        # laid out once, on the last frame (the most clusters), and then held: every
+        # frame has its panels in the same place, and none pays for the layout again
+        frame(len(times) - 1)
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
         anim = animation.FuncAnimation(fig, frame, frames=len(times), blit=False)
         out = {}
         with atomic_path(path) as tmp:
