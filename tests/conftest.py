@@ -99,9 +99,9 @@ def paper_study(tmp_path_factory):
 def free_experiment(tmp_path_factory):
     """``(result, folder)`` of the ``FREE_EXPERIMENT`` ensemble, with the figures users get.
 
-    Read by tests/test_experiment.py and tests/test_plotting.py, which run as one
-    xdist group ("experiment"), so the worker that runs them computes it once; a
-    test that changes the folder works on a copy.
+    Read by tests/test_experiment.py, test_plotting.py and test_report.py, which run
+    as one xdist group ("experiment"), so the worker that runs them computes it once;
+    a test that changes the folder works on a copy.
     """
     import condperc as cp
 

@@ -12,8 +12,8 @@ from _shared import FREE_EXPERIMENT, FREE_EXPERIMENT_RUNS, FREE_EXPERIMENT_SEED
 import condperc as cp
 from condperc.experiment import wilson_interval
 
-# one xdist worker runs this module and tests/test_plotting.py (pytest --dist
-# loadgroup), so their shared experiment (tests/conftest.py) is computed once
+# one xdist worker runs this module, tests/test_plotting.py and test_report.py (pytest
+# --dist loadgroup), so their shared experiment (tests/conftest.py) is computed once
 pytestmark = pytest.mark.xdist_group("experiment")
 
 PARAMS = cp.preset("paper", **FREE_EXPERIMENT)

@@ -25,8 +25,8 @@ from condperc.plotting._array import SPANNING
 from condperc.plotting._current import contact_currents
 from condperc.plotting._style import si_prefix
 
-# one xdist worker runs this module and tests/test_experiment.py (pytest --dist
-# loadgroup), so their shared experiment (tests/conftest.py) is computed once
+# one xdist worker runs this module, tests/test_experiment.py and test_report.py (pytest
+# --dist loadgroup), so their shared experiment (tests/conftest.py) is computed once
 pytestmark = pytest.mark.xdist_group("experiment")
 
 # The free-boundary array of test_experiment (tests/_shared.py): it spans late

@@ -2,22 +2,28 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 from _browser import needs_browser, open_in_browser
 
 import condperc as cp
 from condperc.cli.main import main
 
-# one xdist worker runs this module (pytest --dist loadgroup), so its
-# module-scoped results are computed once
-pytestmark = pytest.mark.xdist_group("report")
+# with tests/test_experiment.py and test_plotting.py, on one xdist worker (pytest
+# --dist loadgroup): the report is of their experiment (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("experiment")
 
 
 @pytest.fixture(scope="module")
-def folder(tmp_path_factory):
+def folder(free_experiment, tmp_path_factory):
+    """A copy of the session's experiment folder (seed 3, t = 1..16) without its figures.
+
+    The array conducts, so the report draws all five figures and the movie.
+    """
     out = tmp_path_factory.mktemp("report") / "run"
-    params = cp.preset("paper", rows=8, cols=5, boundary="free", t_max=16.0)
-    cp.run_experiment(params, runs=3, rng=3, out=out, progress=False)
+    shutil.copytree(free_experiment[1], out)
+    shutil.rmtree(out / "figures")
     return out
 
 
