@@ -143,7 +143,7 @@ def analyse(name: str, result) -> PresetAnalysis:
                           problems)
 
 
-def _check_study_args(runs, sizes, fss_runs, n_bootstrap=2):
+def _check_study_args(runs, sizes, fss_runs, n_bootstrap):
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
         raise ParameterError(f"runs: must be an integer >= 2, got {runs!r}")
     sizes = tuple(sizes)

@@ -103,7 +103,8 @@ def save_movie(data, path: str | os.PathLike, *, run: int | None = None, times=N
     if times is None:
         times = np.asarray(r.times, dtype=float)
         if draft_figures() and times.size > DRAFT_FRAMES:
-            times = times[np.unique(np.linspace(0, times.size - 1, DRAFT_FRAMES).round().astype(int))]
+            pick = np.linspace(0, times.size - 1, DRAFT_FRAMES).round().astype(int)
+            times = times[np.unique(pick)]
     times = np.asarray(times, dtype=float)
     g = _run_conductance(data, r, index, times)
     width_px = max(int(width_px), 800)

@@ -19,8 +19,8 @@ import numpy as np
 from .._io import atomic_path
 from .._version import __version__
 
-__all__ = ["COLUMN_WIDTH", "DRAFT_DPI", "DRAFT_FRAMES", "FIGURES_ENV", "OKABE_ITO", "PNG_DPI", "SEQUENTIAL",
-           "draft_figures", "save_figure", "si_format", "time_label"]
+__all__ = ["COLUMN_WIDTH", "DRAFT_DPI", "DRAFT_FRAMES", "FIGURES_ENV", "OKABE_ITO", "PNG_DPI",
+           "SEQUENTIAL", "draft_figures", "save_figure", "si_format", "time_label"]
 
 #: Okabe & Ito (2008), "Color universal design": black, orange, sky blue,
 #: bluish green, yellow, blue, vermillion, reddish purple.
@@ -35,12 +35,11 @@ PNG_DPI = 200
 #: Environment variable that selects draft figures when set to ``draft``:
 #: :func:`save_figure` writes the PNG alone at :data:`DRAFT_DPI`, without the
 #: vector copy, :func:`save_movie` draws at most :data:`DRAFT_FRAMES` frames
-#: at that resolution, and
-#: new figures are not laid out by matplotlib's constrained layout (which
-#: takes about as long as drawing them; a label may then overlap a
-#: neighbouring panel).  What is drawn is unchanged; the files are smaller
-#: and quicker to write (the test suite sets it; unset, every figure is
-#: written in full).
+#: at that resolution, and new figures are not laid out by matplotlib's
+#: constrained layout (which takes about as long as drawing them; a label
+#: may then overlap a neighbouring panel).  What is drawn is unchanged; the
+#: files are smaller and quicker to write (the test suite sets it; unset,
+#: every figure is written in full).
 FIGURES_ENV = "CONDPERC_FIGURES"
 #: Resolution of draft figures.
 DRAFT_DPI = 40
