@@ -123,7 +123,7 @@ def test_every_script_is_covered(path):
     # a new script gets a test here (or in test_examples.py / test_labdata_example.py)
     covered = {"examples/fit_lab_curve.py", "examples/virtual_etch_experiment.py",
                "examples/paper_study.py", "examples/make_netlists.py",
-               "examples/sheet_conductance_fss.py",
+               "examples/sheet_conductance_fss.py", "examples/spanning_times.py",
                "benchmarks/mechanics.py", "benchmarks/memory.py", "benchmarks/percolation.py",
                "benchmarks/circuits.py", "benchmarks/bench_labdata.py",
                "benchmarks/experiment.py"}
