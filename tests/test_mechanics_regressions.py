@@ -93,16 +93,15 @@ MISSED_FORCE = Path(__file__).parent / "data" / "sliding_free48_t20.55.npz"
 
 @pytest.mark.slow
 def test_a_region_that_misses_the_largest_force_is_widened():
-    # Run 1 of the free 48 x 48 ensemble (rng 1, sliding, paper preset), the
-    # equilibrium at t = 20.55 as its etch checkpoint held it.  At t = 20.6 the
+    # Run 1 of the free 48 x 48 ensemble (rng 1, sliding, paper preset): the
+    # equilibrium at t = 20.55 as its etch checkpoint holds it.  At t = 20.6 the
     # whole array's Hessian is indefinite (a snap), and the damped step picks the
     # region of the wires it moves most; the largest force (2.7e5 k_ref g0) sits on
-    # a stiff contact outside it, whose tips that step hardly moves.  The region
-    # settled, the whole array came back with exactly the same largest force, and
-    # the same region was picked again: the step hung until its budget of 46,080
-    # iterations (5,000 failed in 7 minutes).  A region that leaves the largest
-    # force exactly as it was is now followed by one that takes the wires where the
-    # force is; the step converges in a few hundred iterations.
+    # a stiff contact outside it, whose tips that step hardly moves.  Relaxing that
+    # region leaves the largest force exactly as it was, so picking the same region
+    # again never ends (no equilibrium within 2,000 iterations, nor within the
+    # default budget of 46,080); the next region must take the wires where the
+    # force is, and then the step converges in a few hundred iterations (345).
     from condperc.mechanics._sliding import relax_sliding
 
     state = np.load(MISSED_FORCE)

@@ -488,12 +488,9 @@ class _Projector:
             return
         rows, cols, _, _ = contact_normal_equations(self.ri, self.rj, np.zeros((m, 2)),
                                                     self.zero, nrow)
-        lin = cols * m + rows  # CSC order; the kernel writes no duplicates
-        self.order = np.argsort(lin)
-        lin = lin[self.order]
-        indices = (lin % m).astype(np.int32)
-        indptr = np.searchsorted(lin // m, np.arange(m + 1)).astype(np.int32)
-        self.matrix = sp.csc_matrix((np.zeros(lin.size), indices, indptr), shape=(m, m))
+        # the kernel writes no duplicates, so each triplet has a slot of its own
+        indptr, indices, self.slot = csc_pattern(rows, cols, m)
+        self.matrix = sp.csc_matrix((np.zeros(indices.size), indices, indptr), shape=(m, m))
 
     def _solve(self, rows, cols, vals, c):
         m = self.m
@@ -507,7 +504,7 @@ class _Projector:
                                  check_finite=False)
             except np.linalg.LinAlgError:
                 return np.linalg.lstsq(normal, c, rcond=None)[0]
-        self.matrix.data = vals[self.order]
+        self.matrix.data[self.slot] = vals
         cholmod = _cholmod()
         if cholmod is not None:
             if self.analysis is None:
