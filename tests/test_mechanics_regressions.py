@@ -101,8 +101,8 @@ def test_a_region_that_misses_the_largest_force_is_widened():
     # region leaves the largest force exactly as it was, so picking the same region
     # again goes round in circles (no equilibrium within 2,000 iterations; with the
     # default budget of 46,080 the etch ran for half an hour without one); the
-    # next region must take the wires where the
-    # force is, and then the step converges in a few hundred iterations (345).
+    # next region must take the wires where the force is, and then the step
+    # converges in a few hundred iterations (345).
     from condperc.mechanics._sliding import relax_sliding
 
     state = np.load(MISSED_FORCE)
