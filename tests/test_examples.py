@@ -111,3 +111,16 @@ def test_spanning_times(tmp_path, capsys):
 def test_spanning_times_needs_runs(tmp_path):
     with pytest.raises(SystemExit, match="no runs"):
         _load("spanning_times").main([str(tmp_path)])
+
+
+def test_spanning_times_refuses_a_periodic_array(tmp_path):
+    # a periodic array has no electrodes (README, boundary), so no experiment
+    # writes one; a run saved by hand into a folder is refused and nothing drawn
+    (tmp_path / "p" / "contacts").mkdir(parents=True)
+    run = cp.simulate_etch(cp.preset("paper", rows=10, cols=10, boundary="periodic",
+                                     t_max=2.0), rng=1)
+    run.save(tmp_path / "p" / "contacts" / "run-00000.npz")
+    out = tmp_path / "p"
+    with pytest.raises(SystemExit, match="periodic array has no electrodes"):
+        _load("spanning_times").main([str(out), "--figure", str(tmp_path / "st.png")])
+    assert not (tmp_path / "st.png").exists()
