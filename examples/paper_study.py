@@ -19,6 +19,8 @@ def main(argv=None) -> None:
     ap.add_argument("--size", type=int, default=20, help="main ensembles' array size")
     ap.add_argument("--sizes", default="12,16,24")
     ap.add_argument("--fss-runs", type=int, default=None)
+    ap.add_argument("--fss-t-max", type=float, default=30.0,
+                    help="last etch time of the finite-size-scaling ensembles")
     ap.add_argument("--bootstrap", type=int, default=200,
                     help="bootstrap resamples for the errors of the data collapse")
     ap.add_argument("--workers", type=int, default=2)
@@ -26,7 +28,8 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     sizes = tuple(int(s) for s in args.sizes.split(",") if s)
     study = run_paper_study(runs=args.runs, size=args.size, sizes=sizes,
-                            fss_runs=args.fss_runs, n_bootstrap=args.bootstrap,
+                            fss_runs=args.fss_runs, fss_t_max=args.fss_t_max,
+                            n_bootstrap=args.bootstrap,
                             out=args.out, workers=args.workers, progress=True)
     print((study.out / "report.md").read_text(encoding="utf-8"))
 

@@ -7,9 +7,13 @@ import os
 
 #: The small paper study that tests/test_study.py, test_faults.py and
 #: test_examples.py read: ``condperc paper`` with these arguments, both models;
-#: 20 bootstrap resamples, as no test reads the collapse errors' values.
+#: 20 bootstrap resamples, as no test reads the collapse errors' values; the
+#: finite-size ensembles etched to t = 16, not 30: the welded model's collapse
+#: is still fitted (t_c = 13.0 from 5 x 5 and 6 x 6), the sliding model's is
+#: refused for too few crossing points at both t_max, and the study costs
+#: 15 % less.
 PAPER_STUDY_ARGS = ("--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs", "3",
-                    "--bootstrap", "20")
+                    "--fss-t-max", "16", "--bootstrap", "20")
 
 #: The experiment that tests/test_experiment.py and tests/test_plotting.py read
 #: (the ``free_experiment`` fixture of tests/conftest.py): a small free-boundary
