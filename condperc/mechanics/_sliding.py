@@ -51,7 +51,7 @@ import functools
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from .._errors import ConvergenceError
 from ._kernels import (
@@ -65,6 +65,7 @@ from ._kernels import (
     select_pairs,
     sliding_fractions,
     sliding_terms,
+    spring_terms,
 )
 from ._model import ArrayModel
 from ._options import MechanicsOptions
@@ -75,6 +76,21 @@ __all__ = ["relax_sliding"]
 #: An open pair found this fraction of the contact distance inside it has
 #: passed through the hard core (the steps stop at d0 (1 - 1e-9)).
 _OVERLAP_TOL = 1e-3
+
+
+def _cholesky_solve(a: np.ndarray, rhs: np.ndarray, overwrite: bool = False):
+    """``a^-1 rhs`` by a dense Cholesky factorisation, or None unless ``a`` is positive definite.
+
+    LAPACK's ``potrf`` and ``potrs``, called as ``scipy.linalg.cho_factor``
+    and ``cho_solve`` call them (the same bits), without the checks of their
+    wrappers, which cost more than factorising the small systems of a
+    relaxation.  ``overwrite``: ``a`` may be overwritten.
+    """
+    c, info = dpotrf(a, lower=1, overwrite_a=int(overwrite), clean=0)
+    if info != 0:
+        return None
+    return dpotrs(c, rhs, lower=1)[0]
+
 
 def contact_stiffness(model: ArrayModel) -> float:
     """The radial stiffness of a contact at the model's current time (k_ref units).
@@ -107,6 +123,7 @@ class _System:
         self.rest = model.two_r + model.d0
         self.tensions = tension  # contact key -> its multiplier
         self._kappa = None
+        self._h_s = self._scale = None
         self.pattern = None
         self._projector = None
         self.model = model
@@ -122,7 +139,7 @@ class _System:
         """
         self.k_c = contact_stiffness(model)
         self.tensions = tension
-        self._kappa = None
+        self._kappa = self._h_s = self._scale = None
         if self.list_id == model.list_id:
             self.coef = model.coef()[self.sel]
         self.n_contacts = -1  # the contacts and their multipliers again
@@ -184,9 +201,23 @@ class _System:
             self._h_s = np.zeros((self.active.size, 3))
             self._h_s[:, 0] = self._kappa
             self._h_s[:, 2] = self._kappa
-        ua = u[self.active]
-        energy = 0.5 * float(np.sum(self._kappa * np.einsum("ij,ij->i", ua, ua)))
-        return energy, self._kappa[:, None] * ua, self._h_s
+        energy, grad = spring_terms(u, self.active, self._kappa, True)
+        return energy, grad, self._h_s
+
+    def damping_scale(self, h_s: np.ndarray) -> float:
+        """The mean cantilever stiffness of the blocks ``h_s``, the unit of the damping.
+
+        Worked out once per relaxation for linear cantilevers, whose blocks
+        stay the same.
+        """
+        if h_s.shape[0] == 0:
+            return 1.0
+        if h_s is self._h_s and self._scale is not None:
+            return self._scale
+        scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0
+        if h_s is self._h_s:
+            self._scale = scale
+        return scale
 
     def evaluate(self, model: ArrayModel, u: np.ndarray, want_hessian: bool = True):
         """Energy, gradient (rows of ``active``), spring and pair blocks, gaps."""
@@ -253,18 +284,17 @@ class _Hessian:
             self.a = pattern.matrix
             self.a.data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
         # the damping is measured against the cantilevers, not the contacts
-        self.scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0 if m else 1.0
+        self.scale = system.damping_scale(h_s)
 
     def solve(self, rhs: np.ndarray, sigma: float):
         """``(H + sigma I)^-1 rhs`` (rows, 2), or None unless that matrix is positive definite."""
         m = self.m
         if self.dense:
-            a = self.a + sigma * np.eye(m) if sigma else self.a
-            try:
-                factor = cho_factor(a, lower=True, check_finite=False)
-            except np.linalg.LinAlgError:
-                return None
-            return cho_solve(factor, rhs.ravel(), check_finite=False).reshape(-1, 2)
+            if sigma:
+                x = _cholesky_solve(self.a + sigma * np.eye(m), rhs.ravel(), overwrite=True)
+            else:
+                x = _cholesky_solve(self.a, rhs.ravel())
+            return None if x is None else x.reshape(-1, 2)
         cholmod = _cholmod()
         if cholmod is not None:
             pattern = self.pattern
@@ -302,9 +332,13 @@ def _cholmod():
 
 
 def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundles,
-              contacts: ContactLog, t: float) -> int:
-    """Make the open pairs of ``system`` within ``contact_eps`` of contact contacts."""
-    gap = system.evaluate(model, u, want_hessian=False)[4]
+              contacts: ContactLog, t: float, gap: np.ndarray | None = None) -> int:
+    """Make the open pairs of ``system`` within ``contact_eps`` of contact contacts.
+
+    ``gap``: the gaps of the system's pairs at ``u``, if already evaluated.
+    """
+    if gap is None:
+        gap = system.evaluate(model, u, want_hessian=False)[4]
     near = (~system.contact) & (gap < model.d0 + model.options.contact_eps)
     # an open pair is never let through the contact distance (the steps stop
     # at contact events), so a deep overlap means the state is broken: say so
@@ -332,7 +366,7 @@ def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundle
 
 
 def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
-                       update: bool = True) -> float:
+                       update: bool = True, grad: np.ndarray | None = None) -> float:
     """First-order multiplier estimate: the contact forces that best balance the rest.
 
     The contacts' tensions become the least-squares solution of
@@ -347,8 +381,11 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
 
     Returns the largest force left on a tip with those contact forces: the
     residual of the constrained equilibrium (``update=False``: only that).
+    ``grad``: the gradient at ``u`` with the current multipliers, if already
+    evaluated.
     """
-    _, grad, _, _, _ = system.evaluate(model, u, want_hessian=False)
+    if grad is None:
+        grad = system.evaluate(model, u, want_hessian=False)[1]
     idx = np.flatnonzero(system.contact)
     if idx.size == 0:
         return float(np.max(np.abs(grad))) if grad.size else 0.0
@@ -365,11 +402,9 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     if m <= model.options.sliding_dense_max:
         normal = np.zeros((m, m))
         normal[rows, cols] = vals
-        try:
-            delta = -cho_solve(cho_factor(normal, lower=True, check_finite=False), rhs,
-                               check_finite=False)
-        except np.linalg.LinAlgError:  # round-off below the shift: LU copes
-            delta = None
+        delta = _cholesky_solve(normal, rhs, overwrite=True)
+        if delta is not None:  # else round-off below the shift: LU copes
+            delta = -delta
     if delta is None:
         normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
         delta = -sp.linalg.spsolve(normal, rhs)
@@ -409,9 +444,14 @@ class _Multipliers:
         self.rounds = 0
         self.last = np.inf
 
-    def update(self, model: ArrayModel, u: np.ndarray, system: _System) -> bool:
-        """True if the multipliers were updated (relax again), False if done."""
-        gap = system.evaluate(model, u, want_hessian=False)[4]
+    def update(self, model: ArrayModel, u: np.ndarray, system: _System,
+               gap: np.ndarray | None = None) -> bool:
+        """True if the multipliers were updated (relax again), False if done.
+
+        ``gap``: the gaps of the system's pairs at ``u``, if already evaluated.
+        """
+        if gap is None:
+            gap = system.evaluate(model, u, want_hessian=False)[4]
         ext = gap[system.contact] - model.d0
         worst = float(np.max(np.abs(ext))) if ext.size else 0.0
         if worst <= self.tol or self.rounds >= self.max_rounds or worst > 0.5 * self.last:
@@ -499,11 +539,8 @@ class _Projector:
             normal = np.zeros((m, m))
             normal[rows, cols] = vals
             normal[np.arange(m), np.arange(m)] += shift
-            try:
-                return cho_solve(cho_factor(normal, lower=True, check_finite=False), c,
-                                 check_finite=False)
-            except np.linalg.LinAlgError:
-                return np.linalg.lstsq(normal, c, rcond=None)[0]
+            x = _cholesky_solve(normal, c)
+            return np.linalg.lstsq(normal, c, rcond=None)[0] if x is None else x
         self.matrix.data[self.slot] = vals
         cholmod = _cholmod()
         if cholmod is not None:
@@ -647,8 +684,11 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     else:
         whole.at_time(model, contacts, tension)
     system = whole
-    info.contacts += _register(model, u, system, bundles, contacts, t)
-    _estimate_tensions(model, u, system)
+    first = system.evaluate(model, u, want_hessian=False)
+    formed = _register(model, u, system, bundles, contacts, t, first[4])
+    info.contacts += formed
+    # new contacts change the terms: the multipliers' estimate evaluates again
+    _estimate_tensions(model, u, system, grad=None if formed else first[1])
     sigma = sigma_mem = 0.0
     handed = np.inf  # the whole array's residual when it last handed over to a region
     missed = False
@@ -657,7 +697,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             return info
         model.update_list(u, wires=system.active)
         system.update(model, contacts)
-        energy, grad, h_s, h_p, _ = system.evaluate(model, u)
+        energy, grad, h_s, h_p, gap = system.evaluate(model, u)
         res = float(np.max(np.abs(grad)))
         info.residual = res
         if system is whole and handed < np.inf:
@@ -672,9 +712,9 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 sigma = 0.0
                 continue
             if hess.solve(np.zeros_like(grad), 0.0) is not None:
-                if multipliers.update(model, u, system):
+                if multipliers.update(model, u, system, gap):
                     continue
-                info.residual = _estimate_tensions(model, u, system, update=False)
+                info.residual = _estimate_tensions(model, u, system, update=False, grad=grad)
                 info.converged = True
                 return info
             u[free] += opts.kick * rng.standard_normal((free.size, 2))  # off a saddle
@@ -707,9 +747,10 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             if system.local:
                 system = whole
                 continue
-            if multipliers.update(model, u, system):
+            last = system.evaluate(model, u, want_hessian=False)
+            if multipliers.update(model, u, system, last[4]):
                 continue
-            info.residual = _estimate_tensions(model, u, system, update=False)
+            info.residual = _estimate_tensions(model, u, system, update=False, grad=last[1])
             info.converged = True
             return info
         if not newton and not system.local and free.size >= opts.local_min:
