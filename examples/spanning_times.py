@@ -41,17 +41,19 @@ PAPER_WINDOW = 13.0
 def spanning_times(folder: Path) -> tuple[cp.Params, np.ndarray]:
     """The parameters of an experiment folder and the spanning time of each finished run.
 
-    A run that did not span within the etch has the time ``inf``.
+    A run that did not span within the etch has the time ``inf``.  A
+    folder without runs, or with a run of a periodic array (no electrodes),
+    is a ValueError.
     """
     files = sorted((folder / "contacts").glob("run-*.npz"))
     if not files:
-        raise SystemExit(f"{folder}: no runs (contacts/run-*.npz) in this folder")
+        raise ValueError(f"{folder}: no runs (contacts/run-*.npz) in this folder")
     times = []
     params = None
     for f in files:
         run = cp.load_run(f)
         if run.boundary == "periodic":
-            raise SystemExit(f"{f}: a periodic array has no electrodes, so no spanning time")
+            raise ValueError(f"{f}: a periodic array has no electrodes, so no spanning time")
         params = run.params
         t_on = np.asarray(run.contacts.t_on)
         spans = cp.percolation.history_stats(run, t_on).spans if t_on.size else []
@@ -140,7 +142,10 @@ def main(argv=None) -> list:
     rng = np.random.default_rng(0)
     rows = []
     for folder in args.folders:
-        params, t = spanning_times(folder)
+        try:
+            params, t = spanning_times(folder)
+        except ValueError as exc:  # bad input: one line, exit status 2, nothing drawn
+            ap.exit(2, f"{ap.prog}: {exc}\n")
         rows.append((params, t, iqr(t), bootstrap_iqr(t, args.bootstrap, rng)))
     rows.sort(key=lambda r: r[0].rows * r[0].cols)
     print(f"{'array':>9} {'runs':>4} {'spanned':>7} {'P(13)':>6} {'P(16)':>6} {'P(20)':>6} "

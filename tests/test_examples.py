@@ -108,12 +108,17 @@ def test_spanning_times(tmp_path, capsys):
         assert spans(t_span) and not spans(before)
 
 
-def test_spanning_times_needs_runs(tmp_path):
-    with pytest.raises(SystemExit, match="no runs"):
+def test_spanning_times_needs_runs(tmp_path, capsys):
+    # bad input: exit status 2 and one line naming the folder, as every command
+    with pytest.raises(SystemExit) as exit_:
         _load("spanning_times").main([str(tmp_path)])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].endswith(f"{tmp_path}: no runs (contacts/run-*.npz) "
+                                             "in this folder")
 
 
-def test_spanning_times_refuses_a_periodic_array(tmp_path):
+def test_spanning_times_refuses_a_periodic_array(tmp_path, capsys):
     # a periodic array has no electrodes (README, boundary), so no experiment
     # writes one; a run saved by hand into a folder is refused and nothing drawn
     (tmp_path / "p" / "contacts").mkdir(parents=True)
@@ -121,6 +126,9 @@ def test_spanning_times_refuses_a_periodic_array(tmp_path):
                                      t_max=2.0), rng=1)
     run.save(tmp_path / "p" / "contacts" / "run-00000.npz")
     out = tmp_path / "p"
-    with pytest.raises(SystemExit, match="periodic array has no electrodes"):
+    with pytest.raises(SystemExit) as exit_:
         _load("spanning_times").main([str(out), "--figure", str(tmp_path / "st.png")])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "a periodic array has no electrodes, so no spanning time" in err[0]
     assert not (tmp_path / "st.png").exists()
