@@ -103,26 +103,18 @@ def test_a_region_that_misses_the_largest_force_is_widened():
     # default budget of 46,080 the etch ran for half an hour without one); the
     # next region must take the wires where the force is, and then the step
     # converges in a few hundred iterations (345).
+    from condperc.mechanics._run import restore_state
     from condperc.mechanics._sliding import relax_sliding
 
-    state = np.load(MISSED_FORCE)
+    with np.load(MISSED_FORCE, allow_pickle=False) as z:
+        state = {k: z[k] for k in z.files}  # the arrays of the etch's checkpoint
     params = cp.preset("paper", rows=48, cols=48, boundary="free", t_max=24)
     model = ArrayModel(params, state["length_factors"])
-    u = state["u"].copy()
+    u = np.zeros_like(state["u"])
     bundles = _relax.Bundles(model.fixed, model.options)
-    bundles.restore((state["label"], state["size"], model.fixed, None))
     contacts = ContactLog()
-    for i, j, t_on in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
-                          state["contact_t"].tolist(), strict=True):
-        contacts.add(i, j, t_on)
-    # the neighbour list the etch had (a list rebuilt here would order the sums
-    # differently and take another path)
-    model.pi = state["list_pi"].astype(np.int64)
-    model.pj = state["list_pj"].astype(np.int64)
-    model._list_u = state["list_u"].copy()
-    model.list_id += 1
     gen = np.random.default_rng()
-    gen.bit_generator.state = json.loads(str(state["rng_state"]))
+    restore_state(state, model, u, bundles, contacts, gen)
     model.set_time(20.6)
     info = relax_sliding(model, u, bundles, 20.6, contacts, gen, params.relax_tolerance,
                          budget=2000)

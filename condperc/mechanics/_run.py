@@ -708,27 +708,7 @@ class _EtchCheckpoint:
         state = self._load()
         if state is None:
             return None
-        u[:] = state["u"]
-        members = None
-        if bool(state["has_members"]):
-            cuts = np.cumsum(state["member_counts"])[:-1]
-            members = {int(r): m.tolist() for r, m in zip(
-                state["member_roots"], np.split(state["member_wires"], cuts), strict=True)}
-        bundles.restore((state["label"], state["size"], state["fixed"], members))
-        n_saved = state["contact_i"].size
-        # a checkpoint without tangents was written before contacts had friction
-        tangents = state.get("contact_tangent", np.full((n_saved, 2), np.nan))
-        for i, j, t_on, tangent in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
-                                       state["contact_t"].tolist(), tangents.tolist(),
-                                       strict=True):
-            contacts.add(i, j, t_on, None if np.isnan(tangent[0]) else tangent)
-        gen.bit_generator.state = json.loads(str(state["rng_state"]))
-        model.pi = np.ascontiguousarray(state["list_pi"])
-        model.pj = np.ascontiguousarray(state["list_pj"])
-        model._list_u = state["list_u"].copy()
-        model._coef = None
-        model._adjacency = None
-        model.list_id += 1
+        restore_state(state, model, u, bundles, contacts, gen)
         for name, out in outputs.items():
             out[:] = state[name]
         history = [(float(t), x.copy()) for t, x in zip(state["history_t"], state["history_u"],
@@ -738,6 +718,41 @@ class _EtchCheckpoint:
 
     def remove(self) -> None:
         self.path.unlink(missing_ok=True)
+
+
+def restore_state(state: dict, model: ArrayModel, u: np.ndarray, bundles: Bundles,
+                  contacts: ContactLog, gen: np.random.Generator) -> None:
+    """Put the saved state of an etch into its objects, in place.
+
+    ``state`` holds the arrays of an etch checkpoint (:class:`_EtchCheckpoint`):
+    the displacements ``u``, the bundles (``label``, ``size``; ``fixed`` and
+    the member lists are optional), the contacts (``contact_i``, ``_j``,
+    ``_t``; ``contact_tangent`` optional, absent before contact friction),
+    the generator's ``rng_state`` and the neighbour list (``list_pi``,
+    ``list_pj``, ``list_u``).  The list is put back as it was, not rebuilt:
+    a rebuilt list orders the pair sums differently, and the etch would take
+    another path.
+    """
+    u[:] = state["u"]
+    members = None
+    if bool(state.get("has_members", False)):
+        cuts = np.cumsum(state["member_counts"])[:-1]
+        members = {int(r): m.tolist() for r, m in zip(
+            state["member_roots"], np.split(state["member_wires"], cuts), strict=True)}
+    bundles.restore((state["label"], state["size"], state.get("fixed", model.fixed), members))
+    n_saved = state["contact_i"].size
+    tangents = state.get("contact_tangent", np.full((n_saved, 2), np.nan))
+    for i, j, t_on, tangent in zip(state["contact_i"].tolist(), state["contact_j"].tolist(),
+                                   state["contact_t"].tolist(), tangents.tolist(),
+                                   strict=True):
+        contacts.add(i, j, t_on, None if np.isnan(tangent[0]) else tangent)
+    gen.bit_generator.state = json.loads(str(state["rng_state"]))
+    model.pi = np.ascontiguousarray(state["list_pi"], dtype=np.int64)
+    model.pj = np.ascontiguousarray(state["list_pj"], dtype=np.int64)
+    model._list_u = state["list_u"].copy()
+    model._coef = None
+    model._adjacency = None
+    model.list_id += 1
 
 
 def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: ContactLog) -> bool:
