@@ -17,8 +17,9 @@ PAPER_STUDY_ARGS = ("--runs", "3", "--size", "6", "--sizes", "5,6", "--fss-runs"
 
 #: The experiment that tests/test_experiment.py and tests/test_plotting.py read
 #: (the ``free_experiment`` fixture of tests/conftest.py): a small free-boundary
-#: array that spans within the etch (measured: P_span is 0 to t = 10 and 1 from
-#: t = 11 on with seed 3), so both sides of every invariant are exercised; wire
+#: array that spans within the etch (measured with seed 3: P_span is 0 to t = 9,
+#: 0.25 at t = 10 and 1 from t = 11 on; the runs span at t = 9.95, 10.35, 10.85
+#: and later), so both sides of every invariant are exercised; wire
 #: resistance off: with it G(t) may fall as the edge wires lengthen, and
 #: test_experiment's monotonicity test is about the contacts.
 FREE_EXPERIMENT = dict(rows=8, cols=5, boundary="free", t_max=16.0, wire_resistance=False)

@@ -79,8 +79,8 @@ def test_sheet_conductance_fss_example(capsys):
 
 
 def test_spanning_times(tmp_path, capsys):
-    # the shared free experiment's array and seed: every run spans between t = 10
-    # and 11 (tests/_shared.py), so P_span(13) = 1
+    # the shared free experiment's array and seed: its first three runs span
+    # between t = 9.95 and 10.85 (tests/_shared.py), so P_span(13) = 1
     out = tmp_path / "a"
     cp.run_experiment(cp.preset("paper", **FREE_EXPERIMENT), runs=3, rng=FREE_EXPERIMENT_SEED,
                       out=out, progress=False, figures=False)
@@ -88,7 +88,7 @@ def test_spanning_times(tmp_path, capsys):
     rows = example.main([str(out), "--figure", str(tmp_path / "st.png"), "--bootstrap", "20"])
     printed = capsys.readouterr().out
     (params, times, width, error), = rows
-    assert times.shape == (3,) and np.all((10.0 < times) & (times <= 11.0))
+    assert times.shape == (3,) and np.all((9.9 < times) & (times <= 11.0))
     assert "   1.00   1.00   1.00" in printed
     assert np.isclose(width, example.iqr(times)) and np.isfinite(error)
     assert (tmp_path / "st.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -100,3 +100,53 @@ def test_csc_pattern_matches_unique():
     np.testing.assert_array_equal(indices, uniq % m)
     np.testing.assert_array_equal(indptr, np.searchsorted(uniq // m, np.arange(m + 1)))
     assert indptr.dtype == indices.dtype == np.int32
+
+
+def _dense_hessian(h_s, qi, qj, h_p):
+    """The Hessian that assemble_hessian's triplets describe, as a dense matrix."""
+    from condperc.mechanics._kernels import assemble_hessian
+
+    m = 2 * h_s.shape[0]
+    rows, cols, vals = assemble_hessian(h_s, qi, qj, h_p)
+    return np.bincount(rows * m + cols, vals, minlength=m * m).reshape(m, m)
+
+
+def test_hessian_bound_is_exact_for_one_free_pair():
+    # two free wires, cantilevers kappa, one pair block diag(beta, tau) with
+    # beta < 0: the relative motion along the pair has curvature kappa + 2 beta,
+    # the lowest eigenvalue, which is what the bound gives (worked by hand)
+    from condperc.mechanics._kernels import hessian_lower_bound
+
+    kappa, beta, tau = 1.3, -5.0, 0.2
+    h_s = np.array([[kappa, 0.0, kappa]] * 2)
+    h_p = np.array([[beta, 0.0, tau]])
+    qi, qj = np.array([0]), np.array([1])
+    low = hessian_lower_bound(h_s, qi, qj, h_p)
+    assert low == pytest.approx(kappa + 2 * beta, rel=1e-14)
+    assert np.linalg.eigvalsh(_dense_hessian(h_s, qi, qj, h_p)).min() == pytest.approx(
+        kappa + 2 * beta, rel=1e-12)
+
+
+def test_hessian_bound_holds_and_its_damping_factorises():
+    # random sparse pair blocks, some indefinite, some pairs with a held partner
+    # (-1): the bound never exceeds the true lowest eigenvalue (numpy's eigvalsh),
+    # and H + sigma I at the damping it gives is positive definite (a Cholesky
+    # factorisation succeeds)
+    from condperc.mechanics._kernels import hessian_lower_bound
+
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        nb, p = 12, 30
+        kappa = rng.uniform(0.5, 2.0, nb)
+        h_s = np.column_stack((kappa, np.zeros(nb), kappa))
+        qi = rng.integers(-1, nb, p)
+        qj = rng.integers(0, nb, p)
+        qi[qi == qj] = -1
+        a = rng.standard_normal((p, 2, 2)) * np.exp(2.0 * rng.standard_normal((p, 1, 1)))
+        b = 0.5 * (a + a.transpose(0, 2, 1))
+        h_p = np.column_stack((b[:, 0, 0], b[:, 0, 1], b[:, 1, 1]))
+        low = hessian_lower_bound(h_s, qi, qj, h_p)
+        h = _dense_hessian(h_s, qi, qj, h_p)
+        assert low <= np.linalg.eigvalsh(h).min() + 1e-12 * np.abs(h).max()
+        sigma = max(0.0, -low) * (1 + 1e-6) + 1e-9
+        np.linalg.cholesky(h + sigma * np.eye(2 * nb))  # raises unless positive definite

@@ -197,6 +197,44 @@ def assemble_hessian(dspring, qi, qj, qh):
 
 
 @njit(cache=True)
+def hessian_lower_bound(dspring, qi, qj, qh):
+    """A lower bound on the lowest eigenvalue of the Hessian that :func:`assemble_hessian` builds.
+
+    With ``x`` the moves of the unknowns, ``x^T H x = sum_b x_b^T S_b x_b +
+    sum_k (x_i - x_j)^T B_k (x_i - x_j)`` (``x_j = 0`` for a held partner).
+    Each pair block is at least its lowest eigenvalue ``beta_k`` times the
+    identity, and ``|x_i - x_j|^2 <= 2 |x_i|^2 + 2 |x_j|^2``, so
+    ``x^T H x >= sum_b (s_b + 2 sum_{k at b} min(beta_k, 0)) |x_b|^2`` with
+    ``s_b`` the lowest eigenvalue of ``S_b``: the smallest of these
+    coefficients bounds the spectrum from below (a Gershgorin-type bound
+    over the 2 x 2 blocks).  Minus it, where negative, is a damping that
+    makes ``H + sigma I`` positive definite.
+    """
+    nb = dspring.shape[0]
+    coef = np.empty(nb)
+    for b in range(nb):
+        a = dspring[b, 0]
+        c = dspring[b, 2]
+        h = 0.5 * (a - c)
+        coef[b] = 0.5 * (a + c) - np.sqrt(h * h + dspring[b, 1] * dspring[b, 1])
+    for k in range(qi.shape[0]):
+        a = qh[k, 0]
+        c = qh[k, 2]
+        h = 0.5 * (a - c)
+        beta = 0.5 * (a + c) - np.sqrt(h * h + qh[k, 1] * qh[k, 1])
+        if beta < 0.0:
+            if qi[k] >= 0:
+                coef[qi[k]] += 2.0 * beta
+            if qj[k] >= 0:
+                coef[qj[k]] += 2.0 * beta
+    low = np.inf
+    for b in range(nb):
+        if coef[b] < low:
+            low = coef[b]
+    return low
+
+
+@njit(cache=True)
 def csc_pattern(rows, cols, m):
     """The CSC pattern of ``m x m`` COO triplets, and where each triplet lands.
 

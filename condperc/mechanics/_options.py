@@ -24,6 +24,8 @@ _POSITIVE = ("contact_eps", "kick", "noise_step", "skin", "welded_trust", "cg_rt
              "project_tol", "rounding_step", "contact_tol", "tension_limit")
 #: Fields that are a float in (0, 1].
 _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_sigma_decrease")
+#: Fields that are a float in [0, 1].
+_CLOSED_FRACTION = ("sliding_bound_start",)
 
 
 @dataclass(frozen=True)
@@ -136,6 +138,15 @@ class MechanicsOptions:
         of a snap: (0.5, 0.05) takes two thirds of the iterations of
         (0.2, 0.25) on 20 x 20 paper-preset etches, with the same
         statistics.
+    sliding_bound_start : float
+        Sliding: a factorisation that fails raises the damping 4x, but
+        never beyond ``sigma_safe``, minus a lower bound on the Hessian's
+        lowest eigenvalue from its 2 x 2 blocks, at which the damped matrix
+        is positive definite; and the first damping tried after a failed
+        one is at least this fraction of ``sigma_safe``.  0: no bound
+        (each snap's damping found by raising it 4x from its last value).
+        Paper preset to t = 13, seed 1 (0.25 against 0): 20 x 20, 5 % less
+        CPU and 30 % fewer factorisations; 40 x 40, 11 % less CPU.
     contact_stiffness : float
         Sliding: radial stiffness of a contact over the larger of 1 (the
         stiffest cantilever) and the van der Waals scale ``lambda_ref / 3``.
@@ -238,6 +249,7 @@ class MechanicsOptions:
     # sliding contacts: every wire its own unknown
     sliding_trust: float = 0.5
     sliding_sigma_decrease: float = 0.05
+    sliding_bound_start: float = 0.25
     contact_stiffness: float = 1e10
     curvature_cap: float = 0.1
     project_tol: float = 1e-11
@@ -264,6 +276,8 @@ class MechanicsOptions:
                 raise ParameterError(f"{f.name}: must be a finite number, got {x!r}")
             if f.name in _FRACTION and not 0 < x <= 1:
                 raise ParameterError(f"{f.name}: must be a number in (0, 1], got {x!r}")
+            if f.name in _CLOSED_FRACTION and not 0 <= x <= 1:
+                raise ParameterError(f"{f.name}: must be a number in [0, 1], got {x!r}")
             if f.name in _POSITIVE and not x > 0:
                 raise ParameterError(f"{f.name}: must be a positive number, got {x!r}")
             object.__setattr__(self, f.name, float(x))

@@ -60,6 +60,7 @@ from ._kernels import (
     contact_mismatch,
     contact_normal_equations,
     csc_pattern,
+    hessian_lower_bound,
     move_along_contacts,
     project_contacts,
     select_pairs,
@@ -285,6 +286,19 @@ class _Hessian:
             self.a.data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
         # the damping is measured against the cantilevers, not the contacts
         self.scale = system.damping_scale(h_s)
+        self._blocks = (h_s, h_p)
+        self._safe = None
+
+    def safe_damping(self) -> float:
+        """A damping at which ``H + sigma I`` is positive definite (:func:`hessian_lower_bound`)."""
+        if self._safe is None:
+            h_s, h_p = self._blocks
+            p = self.pattern
+            low = hessian_lower_bound(np.ascontiguousarray(h_s), p.qi, p.qj,
+                                      np.ascontiguousarray(h_p[p.keep]))
+            # a margin for the rounding of the factorisation
+            self._safe = max(0.0, -low) * (1.0 + 1e-6) + 1e-9 * self.scale
+        return self._safe
 
     def solve(self, rhs: np.ndarray, sigma: float):
         """``(H + sigma I)^-1 rhs`` (rows, 2), or None unless that matrix is positive definite."""
@@ -724,12 +738,19 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         scale = hess.scale
         if 0.0 < sigma < 4e-3 * scale:
             sigma = 0.0
+        bound = opts.sliding_bound_start
         while True:
             d = hess.solve(-grad, sigma)
             if d is not None:
                 break
+            last = sigma
             sigma = (max(4.0 * sigma, 1e-3 * scale) if sigma
                      else max(0.25 * sigma_mem, 1e-3 * scale))
+            if bound:
+                # never past a damping known to work, and from a fraction of it
+                safe = hess.safe_damping()
+                if last < safe:
+                    sigma = min(max(sigma, bound * safe), safe)
         if sigma:
             sigma_mem = sigma
         newton = sigma == 0.0
