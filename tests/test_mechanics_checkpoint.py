@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -81,6 +83,30 @@ def test_a_checkpoint_of_another_etch_is_refused(tmp_path, monkeypatch):
     path.write_bytes(b"not a zip")
     with pytest.raises(cp.CondpercError, match="not a readable etch checkpoint"):
         cp.simulate_etch(PARAMS, rng=4, checkpoint=path)
+
+
+def test_a_checkpoint_from_before_the_damping_bound_resumes_only_without_it(tmp_path,
+                                                                            monkeypatch):
+    # a checkpoint whose options lack sliding_bound_start was written by the
+    # solver without the bound: an etch with the default bound is another etch,
+    # one with sliding_bound_start = 0 resumes it and gives its uninterrupted history
+    off = MechanicsOptions(sliding_bound_start=0.0)
+    path = tmp_path / "etch.ckpt.npz"
+    with monkeypatch.context() as mp:
+        _interrupt_after(mp, 130)
+        with pytest.raises(Interrupted):
+            cp.simulate_etch(PARAMS, rng=4, options=off, checkpoint=path,
+                             checkpoint_interval=0.0)
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    fields = json.loads(str(arrays["options_json"]))
+    del fields["sliding_bound_start"]
+    arrays["options_json"] = np.array(json.dumps(fields, sort_keys=True))
+    np.savez(path, **arrays)
+    with pytest.raises(cp.CondpercError, match="another etch"):
+        cp.simulate_etch(PARAMS, rng=4, checkpoint=path)
+    resumed = cp.simulate_etch(PARAMS, rng=4, options=off, checkpoint=path)
+    _same(cp.simulate_etch(PARAMS, rng=4, options=off), resumed)
 
 
 def test_ctrl_c_in_a_step_checkpoints_the_last_completed_one(tmp_path, monkeypatch):

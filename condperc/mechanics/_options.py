@@ -26,6 +26,10 @@ _POSITIVE = ("contact_eps", "kick", "noise_step", "skin", "welded_trust", "cg_rt
 _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_sigma_decrease")
 #: Fields that are a float in [0, 1].
 _CLOSED_FRACTION = ("sliding_bound_start",)
+#: Fields added after runs and checkpoints began to record their options,
+#: with the value that reproduces the solver that wrote a record without
+#: them (read by :meth:`MechanicsOptions.from_json`).
+_ADDED = {"sliding_bound_start": 0.0}
 
 
 @dataclass(frozen=True)
@@ -324,14 +328,19 @@ class MechanicsOptions:
 
     @classmethod
     def from_json(cls, text: str) -> MechanicsOptions:
-        """The inverse of :meth:`to_json` (fields it does not hold take their defaults)."""
+        """The inverse of :meth:`to_json`.
+
+        A field the text does not hold takes its default, except a field
+        added to the solver since (``sliding_bound_start``): it takes the
+        value that reproduces the solver that wrote the text (0, no bound).
+        """
         try:
             fields = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ParameterError(f"mechanics options: not a JSON object ({exc})") from None
         if not isinstance(fields, dict):
             raise ParameterError("mechanics options: not a JSON object")
-        return cls.from_dict(fields)
+        return cls.from_dict({**_ADDED, **fields})
 
     def __repr__(self) -> str:
         """Only the fields that differ from the defaults."""

@@ -660,11 +660,12 @@ class _EtchCheckpoint:
         if str(state.get("format", "")) != self.FORMAT:
             raise InputFileError(f"{self.path}: not an etch checkpoint")
         # a checkpoint without options was written with the defaults
-        options = str(state.get("options_json", DEFAULT_OPTIONS.to_json()))
+        options = (MechanicsOptions.from_json(str(state["options_json"]))
+                   if "options_json" in state else DEFAULT_OPTIONS)
         same = (json.loads(str(state["params_json"])) == self.params.to_dict()
                 and np.array_equal(state["length_factors"], self.s)
                 and np.array_equal(state["snapshots"], self.snapshots)
-                and json.loads(options) == json.loads(self.options.to_json()))
+                and options == self.options)
         if not same:
             raise InputFileError(f"{self.path}: a checkpoint of another etch (parameters, "
                                  "seed, snapshot times or solver options differ); remove "
