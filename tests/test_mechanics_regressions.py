@@ -102,14 +102,18 @@ def test_a_region_that_misses_the_largest_force_is_widened():
     # again goes round in circles (no equilibrium within 2,000 iterations; with the
     # default budget of 46,080 the etch ran for half an hour without one); the
     # next region must take the wires where the force is, and then the step
-    # converges in a few hundred iterations (345).
+    # converges in a few hundred iterations (345).  Without the damping bound
+    # (sliding_bound_start = 0, the solver the state comes from): with the bound
+    # the step converges in 15 iterations whether or not the rule acts, so the
+    # rule would go untested.
     from condperc.mechanics._run import restore_state
     from condperc.mechanics._sliding import relax_sliding
 
     with np.load(MISSED_FORCE, allow_pickle=False) as z:
         state = {k: z[k] for k in z.files}  # the arrays of the etch's checkpoint
     params = cp.preset("paper", rows=48, cols=48, boundary="free", t_max=24)
-    model = ArrayModel(params, state["length_factors"])
+    model = ArrayModel(params, state["length_factors"],
+                       MechanicsOptions(sliding_bound_start=0.0))
     u = np.zeros_like(state["u"])
     bundles = _relax.Bundles(model.fixed, model.options)
     contacts = ContactLog()
@@ -118,5 +122,5 @@ def test_a_region_that_misses_the_largest_force_is_widened():
     model.set_time(20.6)
     info = relax_sliding(model, u, bundles, 20.6, contacts, gen, params.relax_tolerance,
                          budget=2000)
-    assert info.converged and info.iterations < 2000
+    assert info.converged and info.iterations < 2000, info.iterations
     assert len(contacts) >= 4662
