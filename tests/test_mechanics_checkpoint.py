@@ -31,6 +31,15 @@ def _interrupt_after(monkeypatch, steps: int):
     monkeypatch.setattr(_run, "_advance", advance)
 
 
+def _checkpoint_at(monkeypatch, path, steps: int, **kwargs) -> None:
+    """Etch ``PARAMS`` with seed 4 until it is stopped after ``steps`` steps, leaving ``path``."""
+    with monkeypatch.context() as mp:
+        _interrupt_after(mp, steps)
+        with pytest.raises(Interrupted):
+            cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=0.0,
+                             **kwargs)
+
+
 def _same(a: cp.EtchRun, b: cp.EtchRun) -> None:
     for name in ("i", "j", "t_on"):
         np.testing.assert_array_equal(getattr(a.contacts, name), getattr(b.contacts, name))
@@ -46,12 +55,8 @@ def test_resumed_etch_is_bit_identical(tmp_path, monkeypatch, large):
                if large else None)
     whole = cp.simulate_etch(PARAMS, rng=4, options=options)
     path = tmp_path / "etch.ckpt.npz"
-    with monkeypatch.context() as mp:
-        # stop in the middle of the clumping (t = 6.5: steps 130 of 180)
-        _interrupt_after(mp, 130)
-        with pytest.raises(Interrupted):
-            cp.simulate_etch(PARAMS, rng=4, options=options, checkpoint=path,
-                             checkpoint_interval=0.0)
+    # stop in the middle of the clumping (t = 6.5: steps 130 of 180)
+    _checkpoint_at(monkeypatch, path, 130, options=options)
     assert path.exists()
     with np.load(path, allow_pickle=False) as z:
         assert int(z["done"]) == 130 and len(z["contact_i"]) > 0
@@ -67,10 +72,7 @@ def test_resumed_etch_is_bit_identical(tmp_path, monkeypatch, large):
 
 def test_a_checkpoint_of_another_etch_is_refused(tmp_path, monkeypatch):
     path = tmp_path / "etch.ckpt.npz"
-    with monkeypatch.context() as mp:
-        _interrupt_after(mp, 100)
-        with pytest.raises(Interrupted):
-            cp.simulate_etch(PARAMS, rng=4, checkpoint=path, checkpoint_interval=0.0)
+    _checkpoint_at(monkeypatch, path, 100)
     before = path.read_bytes()
     with pytest.raises(cp.CondpercError, match="another etch"):
         cp.simulate_etch(PARAMS, rng=5, checkpoint=path)  # other length factors
@@ -92,11 +94,7 @@ def test_a_checkpoint_from_before_the_damping_bound_resumes_only_without_it(tmp_
     # one with sliding_bound_start = 0 resumes it and gives its uninterrupted history
     off = MechanicsOptions(sliding_bound_start=0.0)
     path = tmp_path / "etch.ckpt.npz"
-    with monkeypatch.context() as mp:
-        _interrupt_after(mp, 130)
-        with pytest.raises(Interrupted):
-            cp.simulate_etch(PARAMS, rng=4, options=off, checkpoint=path,
-                             checkpoint_interval=0.0)
+    _checkpoint_at(monkeypatch, path, 130, options=off)
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     fields = json.loads(str(arrays["options_json"]))

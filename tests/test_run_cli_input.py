@@ -32,6 +32,8 @@ from condperc.cli.main import main
         (["--mechanics", "sliding_trust=-1"], "--mechanics sliding_trust: must be a positive"),
         (["--mechanics", "max_iterations=lots"], "--mechanics max_iterations: must be an integer"),
         (["--mechanics", "kick"], "--mechanics: expected KEY=VALUE"),
+        (["--mechanics", "sliding_bound_start=1.5"],
+         "--mechanics sliding_bound_start: must be a number in [0, 1], got 1.5"),
     ],
 )
 def test_bad_input(tmp_path, monkeypatch, capsys, argv, message):

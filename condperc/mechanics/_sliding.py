@@ -270,8 +270,10 @@ class _Hessian:
         if pattern is None:
             pattern = system.pattern = _Pattern(system, system.row[system.pi],
                                                 system.row[system.pj])
-        _, _, vals = assemble_hessian(np.ascontiguousarray(h_s), pattern.qi, pattern.qj,
-                                      np.ascontiguousarray(h_p[pattern.keep]))
+        # the blocks of the wires and of the pattern's pairs, also for safe_damping
+        self._blocks = (np.ascontiguousarray(h_s), np.ascontiguousarray(h_p[pattern.keep]))
+        _, _, vals = assemble_hessian(self._blocks[0], pattern.qi, pattern.qj,
+                                      self._blocks[1])
         m = pattern.m
         self.m = m
         self.pattern = pattern
@@ -286,16 +288,13 @@ class _Hessian:
             self.a.data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
         # the damping is measured against the cantilevers, not the contacts
         self.scale = system.damping_scale(h_s)
-        self._blocks = (h_s, h_p)
         self._safe = None
 
     def safe_damping(self) -> float:
         """A damping at which ``H + sigma I`` is positive definite (:func:`hessian_lower_bound`)."""
         if self._safe is None:
-            h_s, h_p = self._blocks
-            p = self.pattern
-            low = hessian_lower_bound(np.ascontiguousarray(h_s), p.qi, p.qj,
-                                      np.ascontiguousarray(h_p[p.keep]))
+            low = hessian_lower_bound(self._blocks[0], self.pattern.qi, self.pattern.qj,
+                                      self._blocks[1])
             # a margin for the rounding of the factorisation
             self._safe = max(0.0, -low) * (1.0 + 1e-6) + 1e-9 * self.scale
         return self._safe
@@ -704,6 +703,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     # new contacts change the terms: the multipliers' estimate evaluates again
     _estimate_tensions(model, u, system, grad=None if formed else first[1])
     sigma = sigma_mem = 0.0
+    bound = opts.sliding_bound_start  # damping climbs start from this share of the safe one
     handed = np.inf  # the whole array's residual when it last handed over to a region
     missed = False
     while info.iterations < budget:
@@ -738,7 +738,6 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         scale = hess.scale
         if 0.0 < sigma < 4e-3 * scale:
             sigma = 0.0
-        bound = opts.sliding_bound_start
         while True:
             d = hess.solve(-grad, sigma)
             if d is not None:
