@@ -227,13 +227,18 @@ if __name__ == "__main__":
 """
 
 
-def _children(pid: int) -> list[int]:
-    out = []
+def _descendants(pid: int) -> tuple[list[int], list[int]]:
+    """The processes below ``pid`` (children, theirs, ...) and those of them without children."""
+    parent_of = {}
     for stat in Path("/proc").glob("[0-9]*/stat"):
         fields = _stat(int(stat.parent.name))
-        if fields is not None and int(fields[1]) == pid:
-            out.append(int(stat.parent.name))
-    return out
+        if fields is not None:
+            parent_of[int(stat.parent.name)] = int(fields[1])
+    below, level = [], [pid]
+    while level:
+        level = [p for p, pp in parent_of.items() if pp in level]
+        below += level
+    return below, [p for p in below if p not in parent_of.values()]
 
 
 def _stat(pid: int) -> list[str] | None:
@@ -270,17 +275,16 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
     parent = subprocess.Popen([sys.executable, str(script)], env=env, stderr=subprocess.DEVNULL)
     workers: list[int] = []
     try:
+        # the pool's processes: its fork server, the workers forked from it and the
+        # resource tracker; wait until two of them are inside their etches (past the
+        # import of condperc, about 2 s of CPU, which the fork server alone pays)
         deadline = time.monotonic() + 120
-        while len(workers) < 3 and time.monotonic() < deadline:  # 2 workers + resource tracker
+        while time.monotonic() < deadline:
+            workers, leaves = _descendants(parent.pid)
+            if sum(_cpu_seconds(w) > 1.0 for w in leaves) >= 2:
+                break
             time.sleep(0.2)
-            workers = _children(parent.pid)
-        assert len(workers) >= 3
-        # inside their etches: past the import of condperc (about 2 s of CPU,
-        # which a loaded machine can stretch far beyond 2 s of wall time)
-        while (sorted(_cpu_seconds(w) for w in workers)[-2] < 3.0
-               and time.monotonic() < deadline):
-            time.sleep(0.2)
-        assert all(_running(w) for w in workers)
+        assert len(workers) >= 3 and all(_running(w) for w in workers)
     finally:
         parent.send_signal(signal.SIGKILL)
         parent.wait(timeout=30)

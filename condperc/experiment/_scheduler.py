@@ -66,35 +66,74 @@ def execute(params, seeds: Sequence[np.random.SeedSequence], times: np.ndarray,
         bar.close()
 
 
-def _exit_with_parent(parent: int) -> None:
-    """Pool-worker initializer: end this worker when its parent dies, kill -9 included.
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (a zombie counts: its parent has yet to reap it)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover (someone else's process)
+        return True
+    return True
 
-    On Linux the kernel sends SIGKILL to the worker when the parent exits
+
+def _exit_with_parent(parent: int) -> None:
+    """Pool-worker initializer: end this worker when ``parent`` dies, kill -9 included.
+
+    ``parent`` is the process that runs the ensemble.  The worker's own
+    parent is the pool's fork server, which ends when ``parent`` does.  On
+    Linux the kernel sends SIGKILL to the worker when the fork server exits
     (``prctl(PR_SET_PDEATHSIG)``), at once even inside a compiled kernel;
-    elsewhere, and as a second line, a daemon thread checks the parent pid
-    every second.  Without this a worker deep in an etch of hours would run
-    on after its parent was killed, with no one to take its result.
+    elsewhere, and as a second line, a daemon thread checks every second
+    that the worker's parent is the same and ``parent`` is alive.  Without
+    this a worker deep in an etch of hours would run on after its parent
+    was killed, with no one to take its result.
     """
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
     except (OSError, AttributeError):  # pragma: no cover (not Linux)
         pass
-    if os.getppid() != parent:  # the parent died before the line above
+    server = os.getppid()
+    if not _alive(parent):  # the parent died before the line above
         os._exit(1)
 
     def watch():
         while True:
             time.sleep(1.0)
-            if os.getppid() != parent:
+            if os.getppid() != server or not _alive(parent):
                 os._exit(1)
 
     threading.Thread(target=watch, name="condperc-parent-watch", daemon=True).start()
 
 
+def _context():
+    """The pool's start method: a fork server that has imported condperc.
+
+    The workers are forked from a server process started fresh (as 'spawn'
+    starts them), so they hold none of the parent's threads (numba, BLAS,
+    PySpice); the server imports condperc and loads its compiled kernels
+    once, and each worker starts with them, where a spawned worker paid
+    about 2.5 s of CPU to import condperc again.  The server does not import
+    the parent's ``__main__``: each worker still runs it as 'spawn' does, so
+    a script without a main guard fails the same way.  Where there is no
+    fork server (Windows), 'spawn'.
+    """
+    if "forkserver" not in mp.get_all_start_methods():  # pragma: no cover (Windows)
+        return mp.get_context("spawn")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload([__name__])
+    return ctx
+
+
 def _pool(workers, params, seeds, todo, common, bar, checkpoints):
-    # 'spawn' keeps the workers free of the parent's threads (numba, BLAS, PySpice).
-    ctx = mp.get_context("spawn")
+    if getattr(mp.current_process(), "_inheriting", False):
+        # a worker re-importing a script without a main guard: its pool would fail
+        # to start anyway (multiprocessing refuses), after creating the locks of its
+        # queues, which the resource tracker then reports as leaked
+        raise CondpercError("workers: the ensemble was started while a worker imported "
+                            "the script; start it under 'if __name__ == \"__main__\":'")
+    ctx = _context()
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_exit_with_parent,
                              initargs=(os.getpid(),)) as pool:
         pending = {pool.submit(run_one, params, k=k, rng=seeds[k],
