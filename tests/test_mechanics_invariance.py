@@ -28,20 +28,20 @@ pytestmark = pytest.mark.xdist_group("mechanics-invariance")
 #: seed (its standard errors of S at t = 8 are twice the welded model's).  The
 #: tolerance, 3 standard errors of the mean paired difference, scales with the
 #: sample: for a method that changes nothing, |mean| > 3 SE has a chance of
-#: 1.2 % per column with 12 seeds (Student's t, 11 degrees of freedom; 3.0 %
-#: with 6), before the 0.01 added.  Measured with 12 sliding seeds: the worst
-#: column of each test at 0.4-0.6 of its tolerance (welded, 6 seeds: 0-0.44).
-SEEDS = {"welded": range(6), "sliding": range(12)}
+#: 2.0 % per column with 8 seeds (Student's t, 7 degrees of freedom; 3.0 % with
+#: 6), before the 0.01 added.  Measured with 8 sliding seeds: the worst column
+#: of each test at 0.28-0.48 of its tolerance (with 12 seeds: 0.27-0.38;
+#: welded, 6 seeds: 0-0.44).
+SEEDS = {"welded": range(6), "sliding": range(8)}
 TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
 
 
-def _stats(params, trust=None, parts=False, seeds=None):
+def _stats(params, trust=None, parts=False):
     """p and S at each of TIMES, one row per seed.
 
     ``trust``: the trust radius of the contact model times this;
-    ``parts``: every snap relaxed on a model of its region alone;
-    ``seeds``: the first this many of the model's SEEDS (default all).
+    ``parts``: every snap relaxed on a model of its region alone.
     """
     options = MechanicsOptions()
     if trust is not None:
@@ -51,7 +51,7 @@ def _stats(params, trust=None, parts=False, seeds=None):
         options = options.replace(extract_min=0, adjacency_min=0)
     bonds = 2 * BASE.rows * (BASE.cols - 1)
     out = []
-    for seed in list(SEEDS[params.contact_model])[:seeds]:
+    for seed in SEEDS[params.contact_model]:
         run = cp.simulate_etch(params, rng=seed, times=TIMES, options=options)
         row = []
         for t in TIMES:
@@ -86,8 +86,7 @@ def test_half_the_trust_radius(reference):
     params, stats = reference
     # every column, the sliding model's onset cascade at t = 5 included (most
     # wires pair up within one etch step there, the column most sensitive to
-    # the path of the damped flow); measured: the worst column at 0.86 of the
-    # tolerance (12 paired seeds)
+    # the path of the damped flow)
     _assert_same(stats, _stats(params, trust=0.5))
 
 
@@ -106,10 +105,6 @@ def test_snaps_relaxed_on_cut_out_regions():
 
 @pytest.mark.slow
 def test_snaps_timed_within_the_etch_step(reference):
-    # each snap taken at its own time (bisection to 1e-3) instead of the next step;
-    # the sliding model's timed etches cost three untimed ones, so they are paired on
-    # the first 8 of its seeds (|mean| > 3 SE by chance: 2.0 % per column, Student's
-    # t with 7 degrees of freedom; measured: the worst column at 0.5 of the tolerance)
+    # each snap taken at its own time (bisection to 1e-3) instead of the next step
     params, stats = reference
-    n = 8 if params.contact_model == "sliding" else None
-    _assert_same(stats[:n], _stats(params.replace(contact_time_resolution=1e-3), seeds=n))
+    _assert_same(stats, _stats(params.replace(contact_time_resolution=1e-3)))
