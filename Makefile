@@ -4,14 +4,16 @@
 # and the documentation site: make docs (docs/_build/html, warnings are errors)
 # Set-up: a virtualenv in .venv with condperc and every extra installed, and
 # Debian's ngspice (the second circuit backend) and SuiteSparse (for the
-# optional CHOLMOD solver), installed with apt-get when running as root,
+# optional CHOLMOD solver) with a single-threaded OpenBLAS as the system BLAS
+# it calls (Debian's default, the reference BLAS, makes CHOLMOD's supernodal
+# factorisations of large arrays 1.5x slower), installed with apt-get when running as root,
 # otherwise named in one line.  If scikit-sparse does not build, condperc is
 # installed without it (one line says so) and the CHOLMOD tests are skipped.
 
 PYTHON ?= python3
 VENV   ?= .venv
 OUT    ?= out
-APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev chromium-headless-shell
+APT_PACKAGES = ngspice libngspice0-dev libsuitesparse-dev libopenblas0-serial chromium-headless-shell
 
 .PHONY: run test docs setup system-packages clean
 
