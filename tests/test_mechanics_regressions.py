@@ -102,7 +102,9 @@ def test_a_region_that_misses_the_largest_force_is_widened():
     # again goes round in circles (no equilibrium within 2,000 iterations; with the
     # default budget of 46,080 the etch ran for half an hour without one); the
     # next region must take the wires where the force is, and then the step
-    # converges in a few hundred iterations (345).  Without the damping bound
+    # converges in a few hundred iterations (522 with OpenBLAS under CHOLMOD, as make
+    # installs it; 345 with Debian's reference BLAS, which rounds its supernodal
+    # factorisations differently; without the rule: none).  Without the damping bound
     # (sliding_bound_start = 0, the solver the state comes from): with the bound
     # the step converges in 15 iterations whether or not the rule acts, so the
     # rule would go untested.
