@@ -18,7 +18,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import pandas as pd
 
 #: Longest token (bytes) the scan handles; longer ones go to the line-by-line reader.
 MAX_TOKEN = 64
@@ -180,6 +179,8 @@ def scan_deck(text: str) -> DeckScan | None:
         nodes[gnd] = 0
         nodes[gnd, 0] = ord("0")
         keys = _keys(nodes)
+    import pandas as pd  # heavy (0.4 s): its hash factorisation, loaded by the first deck
+
     codes, distinct = pd.factorize(keys)
     node_rows = nodes[_first_rows(codes, len(distinct))]
     if not np.all(_NODE_BYTE[node_rows]):

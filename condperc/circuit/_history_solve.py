@@ -7,9 +7,7 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import pandas as pd
 import scipy.sparse as sp
-import xarray as xr
 
 from .._deprecation import warn_deprecated
 from .._errors import CondpercError
@@ -221,13 +219,15 @@ class ConductanceCurve:
         return (f"ConductanceCurve({g.size} times, G(t_last) = {last}, "
                 f"{self.n_solves} solves, {self.backend})")
 
-    def to_dataframe(self) -> pd.DataFrame:
+    def to_dataframe(self):
         """A :class:`pandas.DataFrame` indexed by ``t``: ``conductance_S`` and ``current_A``."""
+        import pandas as pd  # heavy (0.4 s): loaded by the first table, not with condperc
+
         return pd.DataFrame({"conductance_S": self.conductance.ravel(),
                              "current_A": self.current.ravel()},
                             index=pd.Index(self.times.ravel(), name="t"))
 
-    def to_xarray(self) -> xr.Dataset:
+    def to_xarray(self):
         """The same as :meth:`to_dataframe`, as an :class:`xarray.Dataset` over ``t``."""
         ds = self.to_dataframe().to_xarray()
         ds["conductance_S"].attrs.update(units="S", long_name="conductance between the "

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import pandas as pd
 
 from .._errors import CondpercError, ConvergenceError
 from ..units import format_si
@@ -98,6 +97,8 @@ class CircuitSolution:
         conductance (S) and, for networks built from a contact history, the
         (row, col) of the wire at each end (-1 for an electrode).
         """
+        import pandas as pd  # heavy (0.4 s): loaded by the first table, not with condperc
+
         cols = {"current_A": np.asarray(self.currents)}
         if network is not None:
             if network.n_resistors != self.currents.size:

@@ -48,7 +48,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -350,6 +349,8 @@ class TransientCurrent(TupleCompat):
 
     def to_dataframe(self):
         """A :class:`pandas.DataFrame` indexed by ``time``: current (A), conductance (S)."""
+        import pandas as pd  # heavy (0.4 s): loaded by the first table, not with condperc
+
         return pd.DataFrame({"current_A": self.current, "conductance_S": self.conductance},
                             index=pd.Index(self.times, name="time"))
 
