@@ -150,3 +150,42 @@ def test_hessian_bound_holds_and_its_damping_factorises():
         assert low <= np.linalg.eigvalsh(h).min() + 1e-12 * np.abs(h).max()
         sigma = max(0.0, -low) * (1 + 1e-6) + 1e-9
         np.linalg.cholesky(h + sigma * np.eye(2 * nb))  # raises unless positive definite
+
+
+def test_contact_rates_kernel_matches_numpy():
+    # the compiled distances and rates of the sliding line search are the NumPy
+    # expressions they replaced, to the last bit (rigid ring, free and periodic
+    # boxes; held tips, row -1, contribute no step)
+    from condperc.mechanics._kernels import contact_rates
+
+    rng = np.random.default_rng(7)
+    sites = rng.uniform(0.0, 20.0, (30, 2))
+    u = rng.normal(0.0, 0.3, (30, 2))
+    ci, cj = rng.integers(0, 30, 40), rng.integers(0, 30, 40)
+    keep = ci != cj
+    ci, cj = ci[keep], cj[keep]
+    row = np.full(30, -1)
+    moving = np.flatnonzero(rng.random(30) < 0.7)
+    row[moving] = np.arange(moving.size)
+    d = rng.normal(0.0, 0.1, (moving.size, 2))
+    for box in ((0.0, 0.0), (20.0, 20.0)):
+        r, dr = contact_rates(ci, cj, row, sites, u, d, box[0], box[1])
+        sep = (sites[ci] - sites[cj]) + (u[ci] - u[cj])
+        if box[0] > 0:
+            sep -= np.array(box) * np.rint(sep / np.array(box))
+        r0 = np.hypot(sep[:, 0], sep[:, 1])
+        di, dj = row[ci], row[cj]
+        rel = np.where(di[:, None] >= 0, d[np.maximum(di, 0)], 0.0) - np.where(
+            dj[:, None] >= 0, d[np.maximum(dj, 0)], 0.0)
+        assert np.array_equal(r, r0)
+        assert np.array_equal(dr, np.einsum("ij,ij->i", sep, rel) / r0)
+
+
+def test_is_member_is_isin():
+    from condperc.mechanics._sliding import is_member
+
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 7, 300):
+        table = rng.integers(0, 500, n)
+        keys = rng.integers(-10, 510, 400)
+        assert np.array_equal(is_member(keys, table), np.isin(keys, table))

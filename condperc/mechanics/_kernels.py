@@ -1110,6 +1110,32 @@ def contact_mismatch(ci, cj, sites, u, box_x, box_y, length):
 
 
 @njit(cache=True)
+def contact_rates(ci, cj, row, sites, u, d, box_x, box_y):
+    """Centre distance ``r`` of each contact and its rate ``dr`` along the step ``d``.
+
+    ``d`` holds one row per moving wire (``row[i]``; a tip with ``row < 0``
+    is held).  ``r = hypot`` of the minimum-image separation, ``dr`` its
+    projection on the tips' relative step over ``r``.
+    """
+    m = ci.shape[0]
+    r = np.empty(m)
+    dr = np.empty(m)
+    for k in range(m):
+        i = ci[k]
+        j = cj[k]
+        dx, dy = _separation_sliding(sites, u, i, j, box_x, box_y)
+        ri = row[i]
+        rj = row[j]
+        ex = d[ri, 0] if ri >= 0 else 0.0
+        ey = d[ri, 1] if ri >= 0 else 0.0
+        fx = d[rj, 0] if rj >= 0 else 0.0
+        fy = d[rj, 1] if rj >= 0 else 0.0
+        r[k] = np.hypot(dx, dy)
+        dr[k] = (dx * (ex - fx) + dy * (ey - fy)) / r[k]
+    return r, dr
+
+
+@njit(cache=True)
 def move_along_contacts(ci, cj, row, n, mu, u):
     """``u -= J^T mu`` in place: tip ``ci[k]`` by ``-mu[k] n[k]``, ``cj[k]`` by ``+mu[k] n[k]``.
 

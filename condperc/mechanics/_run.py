@@ -20,7 +20,7 @@ from .._params import Params, params_from_dict
 from ._model import ArrayModel
 from ._options import DEFAULT_OPTIONS, MechanicsOptions, resolve_options
 from ._relax import Bundles, ContactLog, RelaxInfo, relax
-from ._sliding import relax_sliding
+from ._sliding import is_member, relax_sliding
 
 #: The relaxation of each contact model (``Params.contact_model``).
 _RELAX = {"welded": relax, "sliding": relax_sliding}
@@ -767,7 +767,7 @@ def _gaps_ok(model: ArrayModel, u: np.ndarray, bundles: Bundles, contacts: Conta
         lab = bundles.label
         open_ = lab[model.pi] != lab[model.pj]
     else:
-        open_ = ~np.isin(model.pi * model.n + model.pj, contacts.keys(model.n))
+        open_ = ~is_member(model.pi * model.n + model.pj, contacts.keys(model.n))
     return not np.any(open_ & (gap < 2.0 * model.d0))
 
 

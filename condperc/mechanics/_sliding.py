@@ -59,6 +59,7 @@ from ._kernels import (
     assemble_hessian,
     contact_mismatch,
     contact_normal_equations,
+    contact_rates,
     csc_pattern,
     hessian_lower_bound,
     move_along_contacts,
@@ -91,6 +92,19 @@ def _cholesky_solve(a: np.ndarray, rhs: np.ndarray, overwrite: bool = False):
     if info != 0:
         return None
     return dpotrs(c, rhs, lower=1)[0]
+
+
+def is_member(keys: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """``np.isin(keys, table)`` for integer keys, by binary search in the sorted table.
+
+    (``np.isin`` sorts both arrays together, which costs several times more
+    for the few hundred pairs of a relaxation, called at every new contact.)
+    """
+    table = np.sort(table)
+    if table.size == 0:
+        return np.zeros(keys.shape, bool)
+    at = np.minimum(np.searchsorted(table, keys), table.size - 1)
+    return table[at] == keys
 
 
 def contact_stiffness(model: ArrayModel) -> float:
@@ -167,7 +181,7 @@ class _System:
             self.list_id = model.list_id
             self.pattern = None
         key = self.pi * model.n + self.pj
-        self.contact = np.isin(key, contacts.keys(model.n))
+        self.contact = is_member(key, contacts.keys(model.n))
         p = self._projector  # a rebuilt list can list the same contacts
         if p is not None and not (np.array_equal(p.ci, self.pi[self.contact])
                                   and np.array_equal(p.cj, self.pj[self.contact])):
@@ -626,11 +640,7 @@ def _contact_vectors(model: ArrayModel, u: np.ndarray, ci: np.ndarray, cj: np.nd
 def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
                    cj: np.ndarray, d: np.ndarray):
     """Centre distance of each contact and its rate of change along the step ``d``."""
-    sep, r0 = _contact_vectors(model, u, ci, cj)
-    di, dj = system.row[ci], system.row[cj]
-    rel = np.where(di[:, None] >= 0, d[np.maximum(di, 0)], 0.0) - np.where(
-        dj[:, None] >= 0, d[np.maximum(dj, 0)], 0.0)
-    return r0, np.einsum("ij,ij->i", sep, rel) / r0
+    return contact_rates(ci, cj, system.row, model.sites, u, d, model.box[0], model.box[1])
 
 
 def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray,
