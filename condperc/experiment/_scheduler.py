@@ -111,13 +111,14 @@ def _context():
     """The pool's start method: a fork server that has imported condperc.
 
     The workers are forked from a server process started fresh (as 'spawn'
-    starts them), so they hold none of the parent's threads (numba, BLAS,
-    PySpice); the server imports condperc and loads its compiled kernels
-    once, and each worker starts with them, where a spawned worker paid
-    about 2.5 s of CPU to import condperc again.  The server does not import
-    the parent's ``__main__``: each worker still runs it as 'spawn' does, so
-    a script without a main guard fails the same way.  Where there is no
-    fork server (Windows), 'spawn'.
+    starts its workers), so they hold none of the parent's threads (numba,
+    BLAS, PySpice), and they start with condperc and its compiled kernels
+    loaded, which a worker would otherwise import again (about 2.5 s of CPU
+    each).  The server is started by the first pool of the process and
+    lives as long as it; workers inherit its environment variables, those
+    of that moment.  It does not import the parent's ``__main__``: each
+    worker runs it as 'spawn' does, so a script without a main guard fails
+    the same way.  Where there is no fork server (Windows): 'spawn'.
     """
     if "forkserver" not in mp.get_all_start_methods():  # pragma: no cover (Windows)
         return mp.get_context("spawn")
