@@ -14,6 +14,7 @@ Prints, from one run of the script:
 from __future__ import annotations
 
 import argparse
+import importlib
 import tempfile
 import time
 
@@ -39,15 +40,21 @@ def sweep(points: int, runs: int, size: int) -> None:
     base = cp.preset("paper", rows=size, cols=size)
     spreads = [f"{0.05 + 0.2 * k / (points - 1):.3f}" for k in range(points)]
     times = {}
-    for workers in (1, 2):
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client, \
-                tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            cp.experiment.run_sweep(base, {"length_spread": spreads}, runs=runs, rng=1,
-                                    out=tmp, client=client, progress=False)
-            times[workers] = time.perf_counter() - t0
-    print(f"sweep: {points} points x {runs} runs of {size}x{size} on a Dask LocalCluster")
+    # one cluster, scaled from 1 to 2 workers; each worker has imported condperc
+    # before the clock starts, so the ratio is the sweep's, not the start-up's
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        for workers in (1, 2):
+            cluster.scale(workers)
+            client.wait_for_workers(workers)
+            client.run(importlib.import_module, "condperc")
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                cp.experiment.run_sweep(base, {"length_spread": spreads}, runs=runs, rng=1,
+                                        out=tmp, client=client, progress=False)
+                times[workers] = time.perf_counter() - t0
+    print(f"sweep: {points} points x {runs} runs of {size}x{size} on a Dask LocalCluster "
+          f"(workers started and condperc imported before timing)")
     print(f"  1 worker  {times[1]:7.1f} s")
     print(f"  2 workers {times[2]:7.1f} s   speed-up {times[1] / times[2]:.2f}x")
 

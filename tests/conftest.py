@@ -25,8 +25,15 @@ def full_figures(monkeypatch):
     monkeypatch.delenv("CONDPERC_FIGURES", raising=False)
 
 
+#: The doctests whose examples list the files a figure is written to (the PDF
+#: beside the PNG), which only full figures have; the other examples run with
+#: drafts like the tests, and show the same output either way.
+FULL_FIGURE_DOCTESTS = ("condperc.plotting._style.save_figure",
+                        "condperc.labdata._plot.save_figures")
+
+
 def _with_full_figures(runtest):
-    """``runtest`` with figures written in full: a docstring's example shows what users get."""
+    """``runtest`` with figures written in full, as users get them."""
 
     def run():
         draft = os.environ.pop("CONDPERC_FIGURES", None)
@@ -40,7 +47,7 @@ def _with_full_figures(runtest):
 
 
 def pytest_collection_modifyitems(config, items):
-    """Doctests write full figures; long tests first; no ``ngspice`` tests without ngspice.
+    """Full figures for FULL_FIGURE_DOCTESTS; long tests first; no ``ngspice`` tests without ngspice.
 
     (This hook sees every item, also the doctests in ``condperc/``, which no
     fixture of this folder reaches.)  The ``ngspice`` tests are skipped except in CI.
@@ -52,7 +59,7 @@ def pytest_collection_modifyitems(config, items):
     from condperc.circuit import ngspice_available
 
     for item in items:
-        if isinstance(item, pytest.DoctestItem):
+        if isinstance(item, pytest.DoctestItem) and item.name in FULL_FIGURE_DOCTESTS:
             item.runtest = _with_full_figures(item.runtest)
     # the long tests first (those marked slow and the modules run as one xdist group),
     # so that the two workers of ``make test`` finish together instead of one waiting

@@ -281,7 +281,7 @@ def test_pool_workers_end_with_a_killed_parent(tmp_path):
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
             workers, leaves = _descendants(parent.pid)
-            if sum(_cpu_seconds(w) > 1.0 for w in leaves) >= 2:
+            if sum(_cpu_seconds(w) > 0.5 for w in leaves) >= 2:
                 break
             time.sleep(0.2)
         assert len(workers) >= 3 and all(_running(w) for w in workers)
