@@ -153,9 +153,9 @@ def test_hessian_bound_holds_and_its_damping_factorises():
 
 
 def test_contact_rates_kernel_matches_numpy():
-    # the compiled distances and rates of the sliding line search are the NumPy
-    # expressions they replaced, to the last bit (rigid ring, free and periodic
-    # boxes; held tips, row -1, contribute no step)
+    # the compiled distances and rates of the sliding line search equal the NumPy
+    # expressions of the same formulas to the last bit (open and periodic boxes;
+    # held tips, row -1, contribute no step), so the line search is unchanged
     from condperc.mechanics._kernels import contact_rates
 
     rng = np.random.default_rng(7)

@@ -637,12 +637,6 @@ def _contact_vectors(model: ArrayModel, u: np.ndarray, ci: np.ndarray, cj: np.nd
     return sep, np.hypot(sep[:, 0], sep[:, 1])
 
 
-def _contact_rates(model: ArrayModel, u: np.ndarray, system: _System, ci: np.ndarray,
-                   cj: np.ndarray, d: np.ndarray):
-    """Centre distance of each contact and its rate of change along the step ``d``."""
-    return contact_rates(ci, cj, system.row, model.sites, u, d, model.box[0], model.box[1])
-
-
 def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray,
             force: np.ndarray | None = None):
     """The free wires moving by more than ``local_fraction`` of the largest move, plus rings.
@@ -800,7 +794,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         # the contact lengths the linearised step predicts: the projection
         # removes only the second-order stretch of a straight step
         ci, cj = system.pi[system.contact], system.pj[system.contact]
-        r0, dr = _contact_rates(model, u, system, ci, cj, d)
+        r0, dr = contact_rates(ci, cj, system.row, model.sites, u, d, *model.box)
         is_open = ~system.contact
         crossing = model.d0 * (1.0 - 1e-9)
         close = model.d0 + 0.5 * opts.contact_eps
