@@ -239,7 +239,8 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     Each file is written under a temporary name in its folder and renamed
     into place (:func:`condperc._io.atomic_path`), so a reader never sees
     half a figure.  With ``CONDPERC_FIGURES=draft`` in the environment the
-    PNG alone is written, at ``min(dpi, 40)`` (as the test suite does).
+    PNG alone is written, at ``min(dpi, 40)`` and with the figure's own
+    margins (as the test suite does).
 
     Raises
     ------
@@ -263,9 +264,14 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     (['pdf', 'png'], 'A straight line.')
     """
 
+    from matplotlib import rc_context  # lazy: matplotlib loads with the first figure
+
     path = Path(path)
+    # a draft keeps the figure's own margins: trimming them to the tight
+    # bounding box draws the figure twice ("standard": the whole canvas)
+    bbox = "tight"
     if draft_figures():
-        vector, dpi = None, min(dpi, DRAFT_DPI)
+        vector, dpi, bbox = None, min(dpi, DRAFT_DPI), "standard"
     caption = " ".join(str(caption).split())
     software = f"condperc {__version__}"
     out = {}
@@ -276,10 +282,11 @@ def save_figure(fig, path: str | os.PathLike, *, caption: str,
     if vector is not None:
         formats.append((vector, path.with_suffix("." + vector)))
     for fmt, p in formats:
-        kwargs = dict(format=fmt, metadata=meta.get(fmt), bbox_inches="tight", pad_inches=0.03)
+        kwargs = dict(format=fmt, metadata=meta.get(fmt), pad_inches=0.03)
         if fmt == "png":
             kwargs["dpi"] = dpi
-        with style(), atomic_path(p) as tmp:  # style: TrueType text in the PDF
+        # style: TrueType text in the PDF; the margins as the rc setting says
+        with style(), rc_context({"savefig.bbox": bbox}), atomic_path(p) as tmp:
             fig.savefig(tmp, **kwargs)
         out[fmt] = p
     return out
