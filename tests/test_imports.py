@@ -10,6 +10,7 @@ an import of a module of another subpackage is an edge to that subpackage's
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -61,8 +62,16 @@ def _function_local(tree: ast.AST) -> set[int]:
     return inside
 
 
-def _imports(module: str):
-    """(imported module, statement, is function-local) of every import in ``module``."""
+@functools.cache
+def _imports(module: str) -> tuple[tuple[str, str, bool], ...]:
+    """(imported module, statement, is function-local) of every import in ``module``.
+
+    Parsed once per session: four tests walk every module.
+    """
+    return tuple(_parse_imports(module))
+
+
+def _parse_imports(module: str):
     path, is_package = MODULES[module]
     source = path.read_text(encoding="utf-8")
     tree = ast.parse(source)

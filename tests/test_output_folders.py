@@ -154,8 +154,8 @@ def test_a_locked_folder_is_refused_naming_the_holder(holder, capsys, command):
 def test_two_processes_on_one_folder(tmp_path, capsys):
     # the issue: a second process started 7 s later deleted the first's temporary file
     # (the first crashed), and --runs 20 beside --runs 10 left a manifest of 10 beside
-    # a summary of 20; here --runs 12 beside --runs 3 (the first's twelve welded
-    # etches, a few seconds, hold the folder long past the second's refusal, which
+    # a summary of 20; here --runs 6 beside --runs 3 (the first's six welded
+    # etches, about a second, hold the folder long past the second's refusal, which
     # takes milliseconds once the lock is seen)
     import subprocess
     import sys
@@ -170,7 +170,7 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     import condperc
 
     env = {**os.environ, "PYTHONPATH": str(Path(condperc.__file__).parents[1])}
-    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "12",
+    first = subprocess.Popen([sys.executable, "-m", "condperc", *args, "--runs", "6",
                               "--out", str(folder)], stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE, text=True, env=env)
     lock = folder / ".lock"
@@ -183,5 +183,5 @@ def test_two_processes_on_one_folder(tmp_path, capsys):
     assert first.wait(timeout=600) == 0
     with first.stderr:
         assert first.stderr.read() == ""
-    assert json.loads((folder / "manifest.json").read_text())["runs"] == 12
-    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {12}
+    assert json.loads((folder / "manifest.json").read_text())["runs"] == 6
+    assert set(pd.read_csv(folder / "summary.csv")["runs"]) == {6}
