@@ -189,3 +189,213 @@ def test_is_member_is_isin():
         table = rng.integers(0, 500, n)
         keys = rng.integers(-10, 510, 400)
         assert np.array_equal(is_member(keys, table), np.isin(keys, table))
+
+
+# -- the fused kernels of the sliding iteration, against the NumPy expressions
+# they replace in condperc.mechanics._sliding (equality, not closeness)
+
+
+def _sliding_case(seed, periodic=False, nwire=40, npair=120):
+    """Random tips, pairs (some contacts, some with a held tip) and row numbers."""
+    rng = np.random.default_rng(seed)
+    sites = rng.uniform(0.0, 20.0, (nwire, 2))
+    u = rng.normal(0.0, 0.3, (nwire, 2))
+    pi, pj = rng.integers(0, nwire, npair), rng.integers(0, nwire, npair)
+    keep = pi != pj
+    pi, pj = np.minimum(pi, pj)[keep], np.maximum(pi, pj)[keep]
+    active = np.sort(rng.choice(nwire, 3 * nwire // 4, replace=False))
+    row = np.full(nwire, -1)
+    row[active] = np.arange(active.size)
+    moving = (row[pi] >= 0) | (row[pj] >= 0)
+    pi, pj = pi[moving], pj[moving]
+    contact = rng.random(pi.size) < 0.3
+    box = (20.0, 20.0) if periodic else (0.0, 0.0)
+    return rng, sites, u, pi, pj, active, row, contact, box
+
+
+def test_max_abs_is_numpy_max_abs():
+    from condperc.mechanics._kernels import max_abs
+
+    rng = np.random.default_rng(2)
+    for shape in [(1,), (7,), (30, 2), (1, 2)]:
+        a = rng.standard_normal(shape)
+        # reference: the reduction it replaces
+        assert max_abs(a) == float(np.max(np.abs(a)))
+        a.flat[-1] = np.inf
+        assert max_abs(a) == np.inf
+        a.flat[0] = np.nan
+        assert np.isnan(max_abs(a)) and np.isnan(np.max(np.abs(a)))
+    assert max_abs(np.zeros((0, 2))) == 0.0
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_sliding_evaluate_is_springs_plus_pairs(periodic):
+    from condperc.mechanics._kernels import sliding_evaluate, sliding_terms
+
+    rng, sites, u, pi, pj, active, row, contact, box = _sliding_case(8, periodic)
+    kappa = rng.uniform(1.0, 1.5, active.size) ** -3
+    coef = rng.uniform(0.0, 0.1, pi.size)
+    tension = np.where(contact, rng.normal(0.0, 0.5, pi.size), 0.0)
+    tangent = rng.standard_normal((pi.size, 2))
+    for k_f in (0.0, 0.7):
+        for want in (False, True):
+            pairs = (pi, pj, contact, sites)
+            terms = (box[0], box[1], coef, 0.5, 0.6, 40.0, tension, 400.0, 3.0, 1.0, want, row)
+            energy, grad, hess, gap, gmax = sliding_evaluate(u, active, kappa, *pairs, *terms,
+                                                             k_f, tangent)
+            # reference: _System.evaluate's sums of the two kernels' terms
+            e_s, g_s = spring_terms(u, active, kappa, True)
+            e_p, g_p, h_p, gap_p = sliding_terms(*pairs, u, *terms, active.size, k_f, tangent)
+            assert energy == e_s + e_p
+            np.testing.assert_array_equal(grad, g_s + g_p)
+            np.testing.assert_array_equal(hess, h_p)
+            np.testing.assert_array_equal(gap, gap_p)
+            assert gmax == float(np.max(np.abs(g_s + g_p)))
+
+
+def test_open_gap_min_answers_the_open_pair_tests():
+    from condperc.mechanics._kernels import open_gap_min
+
+    rng = np.random.default_rng(4)
+    gap = rng.uniform(0.0, 1.0, 50)
+    gap[3] = np.nan
+    contact = rng.random(50) < 0.4
+    for x in np.concatenate((gap, [-1.0, 0.5, 2.0])):
+        # reference: the mask tests of the line search
+        assert (open_gap_min(gap, contact) < x) == bool(np.any(~contact & (gap < x)))
+    assert open_gap_min(gap, np.ones(50, bool)) == np.inf
+
+
+def test_cluster_stops_match_minimum_at():
+    from condperc.mechanics._kernels import cluster_stops
+
+    rng = np.random.default_rng(6)
+    n = 30
+    label = rng.integers(0, 8, n)
+    pi, pj = rng.integers(0, n, 80), rng.integers(0, n, 80)
+    active_label = label[np.sort(rng.choice(n, 20, replace=False))]
+    for alpha in (0.01, 0.3, 1.0):
+        frac = np.where(rng.random(80) < 0.3, rng.uniform(0.0, 1.0, 80), np.inf)
+        steps, low, high = cluster_stops(frac, alpha, pi, pj, label, active_label, n)
+        # reference: the NumPy version of the line search's stops
+        hits = np.flatnonzero(frac <= alpha)
+        stop = np.full(n, alpha)
+        np.minimum.at(stop, label[pi[hits]], frac[hits])
+        np.minimum.at(stop, label[pj[hits]], frac[hits])
+        ref = stop[active_label]
+        np.testing.assert_array_equal(steps, ref)
+        assert (low, high) == (ref.min(), ref.max())
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_trial_point_matches_numpy(periodic):
+    from condperc.mechanics._kernels import contact_mismatch, trial_point
+
+    rng, sites, u, pi, pj, active, row, contact, box = _sliding_case(9, periodic)
+    ci, cj = pi[contact], pj[contact]
+    u0 = u[active]
+    d = rng.normal(0.0, 0.2, (active.size, 2))
+    end = np.where(row[ci] >= 0, row[ci], row[cj])
+    r0, dr = rng.uniform(0.5, 0.7, ci.size), rng.normal(0.0, 0.1, ci.size)
+    steps = rng.uniform(0.0, 1.6, active.size)
+    got = u.copy()
+    length, n, c, worst = trial_point(got, active, u0, steps, d, end, r0, dr, ci, cj, sites,
+                                      box[0], box[1])
+    # reference: the NumPy expressions of the trial point and contact_mismatch there
+    ref = u.copy()
+    ref[active] = u0 + steps[:, None] * d
+    ref_length = r0 + np.minimum(steps[end], 1.0) * dr
+    np.testing.assert_array_equal(got, ref)
+    np.testing.assert_array_equal(length, ref_length)
+    ref_n, ref_c, ref_worst = contact_mismatch(ci, cj, sites, ref, box[0], box[1], ref_length)
+    np.testing.assert_array_equal(n, ref_n)
+    np.testing.assert_array_equal(c, ref_c)
+    assert worst == ref_worst
+
+
+def test_hessian_values_are_bincount_of_the_triplets():
+    from condperc.mechanics._kernels import assemble_hessian, csc_pattern, hessian_values
+
+    rng = np.random.default_rng(12)
+    nb, p = 15, 50
+    h_s = rng.standard_normal((nb, 3))
+    qi = rng.integers(-1, nb, p)
+    qj = rng.integers(0, nb, p)
+    qi[qi == qj] = -1
+    h_p = rng.standard_normal((p + 10, 3)) * np.exp(3.0 * rng.standard_normal((p + 10, 1)))
+    keep = np.sort(rng.choice(p + 10, p, replace=False))
+    m = 2 * nb
+    rows, cols, vals = assemble_hessian(h_s, qi, qj, h_p[keep])
+    _, _, slot = csc_pattern(rows, cols, m)
+    # reference: _Hessian's bincount of the assembled triplets, dense and CSC
+    for index, size in ((rows * m + cols, m * m), (slot, slot.max() + 1)):
+        got = hessian_values(h_s, qi, qj, h_p, keep, index, size)
+        np.testing.assert_array_equal(got, np.bincount(index, vals, minlength=size))
+
+
+def _contact_rows(seed, nrow=9, m=14):
+    rng = np.random.default_rng(seed)
+    pairs = set()
+    while len(pairs) < m:
+        i, j = sorted(rng.choice(nrow + 3, 2, replace=False))
+        pairs.add((int(i), int(j)))
+    ends = np.array(sorted(pairs))
+    ri = np.where(ends[:, 0] < nrow, ends[:, 0], -1)  # rows >= nrow: held tips
+    rj = np.where(ends[:, 1] < nrow, ends[:, 1], -1)
+    return rng, ends, ri, rj
+
+
+def test_contact_gram_is_the_shifted_normal_matrix():
+    from condperc.mechanics._kernels import contact_gram, contact_normal_equations
+
+    rng, _, ri, rj = _contact_rows(3)
+    nrow, m = 9, ri.size
+    ang = rng.uniform(0, 2 * np.pi, m)
+    n = np.column_stack([np.cos(ang), np.sin(ang)])
+    # reference: the projector's NumPy assembly of J J^T + shift I
+    rows, cols, vals, _ = contact_normal_equations(ri, rj, n, np.zeros((nrow, 2)), nrow)
+    shift_ref = 1e-12 * float(vals[:m].max())
+    ref = np.zeros((m, m))
+    ref[rows, cols] = vals
+    ref[np.arange(m), np.arange(m)] += shift_ref
+    shift, normal, r2, c2, v2 = contact_gram(ri, rj, n, nrow, True)
+    assert shift == shift_ref
+    np.testing.assert_array_equal(normal, ref)
+    for a, b in ((r2, rows), (c2, cols), (v2, vals)):
+        np.testing.assert_array_equal(a, b)
+    assert contact_gram(ri, rj, n, nrow, False)[1].shape == (0, 0)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_contact_least_squares_matches_numpy(periodic):
+    from condperc.mechanics._kernels import contact_least_squares, contact_normal_equations
+
+    _, ends, _, _ = _contact_rows(5, nrow=30, m=25)
+    rng = np.random.default_rng(5)
+    ci, cj = ends[:, 0], ends[:, 1]
+    nwire, nrow = 33, 30
+    sites = rng.uniform(0.0, 20.0, (nwire, 2))
+    u = rng.normal(0.0, 0.3, (nwire, 2))
+    row = np.where(np.arange(nwire) < nrow, np.arange(nwire), -1)
+    grad = rng.standard_normal((nrow, 2))
+    box = (20.0, 20.0) if periodic else (0.0, 0.0)
+    rest = 0.55
+    got = contact_least_squares(ci, cj, row, sites, u, box[0], box[1], rest, grad, nrow, True)
+    # reference: the NumPy expressions of _estimate_tensions
+    sep = (sites[ci] - sites[cj]) + (u[ci] - u[cj])
+    if box[0] > 0:
+        sep -= np.array(box) * np.rint(sep / np.array(box))
+    r = np.hypot(sep[:, 0], sep[:, 1])
+    n = sep / r[:, None]
+    ri, rj = row[ci], row[cj]
+    m = ci.size
+    rows, cols, vals, rhs = contact_normal_equations(ri, rj, n, grad, nrow)
+    vals[:m] += 1e-12 * float(vals[:m].max())
+    normal = np.zeros((m, m))
+    normal[rows, cols] = vals
+    for a, b in zip(got, (n, ri, rj, r - rest, rows, cols, vals, rhs, normal), strict=True):
+        np.testing.assert_array_equal(a, b)
+    sparse = contact_least_squares(ci, cj, row, sites, u, box[0], box[1], rest, grad, nrow,
+                                   False)
+    assert sparse[-1].shape == (0, 0)
+    np.testing.assert_array_equal(sparse[6], vals)

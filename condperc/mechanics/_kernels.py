@@ -1266,3 +1266,213 @@ def add_contact_forces(ri, rj, n, force, grad):
             out[rj[a], 0] -= force[a] * n[a, 0]
             out[rj[a], 1] -= force[a] * n[a, 1]
     return out
+
+
+# -- the sliding model's iteration: fused steps, each the same arithmetic as the
+# NumPy expressions it stands for (the etch histories stay bit for bit the same)
+
+
+@njit(cache=True)
+def max_abs(a):
+    """``np.max(np.abs(a))`` of a non-empty array: NaN if ``a`` holds one (0 if empty)."""
+    worst = 0.0
+    nan = False
+    for x in a.flat:
+        y = abs(x)
+        if y > worst:
+            worst = y
+        elif y != y:
+            nan = True
+    return np.nan if nan else worst
+
+
+@njit(cache=True)
+def sliding_evaluate(u, wires, kappa, pi, pj, contact, sites, box_x, box_y, coef, two_r, rest,
+                     k_c, tension, curv_cap, g_on, width, want_hessian, row, k_f, tangent):
+    """Linear cantilevers of ``wires`` (stiffness ``kappa``) plus :func:`sliding_terms`.
+
+    The moving wires are ``wires`` in the order of their rows.  Returns
+    ``energy, grad, hess, gap`` as ``e_s + e_p``, ``g_s + g_p`` of
+    :func:`spring_terms` and :func:`sliding_terms` (the same sums), and
+    ``max |grad|``.
+    """
+    e_s, g_s = spring_terms(u, wires, kappa, True)
+    e_p, grad, hess, gap = sliding_terms(pi, pj, contact, sites, u, box_x, box_y, coef, two_r,
+                                         rest, k_c, tension, curv_cap, g_on, width,
+                                         want_hessian, row, kappa.shape[0], k_f, tangent)
+    for r in range(grad.shape[0]):
+        grad[r, 0] = g_s[r, 0] + grad[r, 0]
+        grad[r, 1] = g_s[r, 1] + grad[r, 1]
+    return e_s + e_p, grad, hess, gap, max_abs(grad)
+
+
+@njit(cache=True)
+def open_gap_min(gap, contact):
+    """The smallest gap of the pairs that are not contacts (NaN skipped; inf if none).
+
+    ``np.any(~contact & (gap < x))`` is ``open_gap_min(gap, contact) < x``.
+    """
+    low = np.inf
+    for k in range(gap.shape[0]):
+        if not contact[k] and gap[k] < low:
+            low = gap[k]
+    return low
+
+
+@njit(cache=True)
+def cluster_stops(frac, alpha, pi, pj, label, active_label, n):
+    """Step of each active wire: ``alpha``, or the least ``frac <= alpha`` of its cluster's pairs.
+
+    ``label`` is the cluster of every wire (``n`` of them), ``active_label``
+    that of each active wire; a pair's fraction stops both of its clusters.
+    Returns the steps and their smallest and largest values.
+    """
+    stop = np.full(n, alpha)
+    for k in range(frac.shape[0]):
+        f = frac[k]
+        if f <= alpha:
+            a = label[pi[k]]
+            b = label[pj[k]]
+            if f < stop[a]:
+                stop[a] = f
+            if f < stop[b]:
+                stop[b] = f
+    q = active_label.shape[0]
+    steps = np.empty(q)
+    low = np.inf
+    high = -np.inf
+    for k in range(q):
+        s = stop[active_label[k]]
+        steps[k] = s
+        if s < low:
+            low = s
+        if s > high:
+            high = s
+    return steps, low, high
+
+
+@njit(cache=True)
+def trial_point(u, active, u0, steps, d, end, r0, dr, ci, cj, sites, box_x, box_y):
+    """Move the active wires to ``u0 + steps d`` (in place) and measure their contacts.
+
+    ``u[active[q]] = u0[q] + steps[q] d[q]``; contact ``k`` is to have the
+    length ``r0[k] + min(steps[end[k]], 1) dr[k]``.  Returns that
+    ``length`` and :func:`contact_mismatch` of the contacts ``ci``, ``cj``
+    there.
+    """
+    for q in range(active.shape[0]):
+        w = active[q]
+        u[w, 0] = u0[q, 0] + steps[q] * d[q, 0]
+        u[w, 1] = u0[q, 1] + steps[q] * d[q, 1]
+    m = ci.shape[0]
+    length = np.empty(m)
+    for k in range(m):
+        s = steps[end[k]]
+        if s > 1.0:
+            s = 1.0
+        length[k] = r0[k] + s * dr[k]
+    n, c, worst = contact_mismatch(ci, cj, sites, u, box_x, box_y, length)
+    return length, n, c, worst
+
+
+@njit(cache=True)
+def hessian_values(dspring, qi, qj, qh, keep, index, size):
+    """``np.bincount(index, vals, minlength=size)`` of the triplets of :func:`assemble_hessian`.
+
+    The pair blocks are ``qh[keep]``.  The values are added in the order of
+    the triplets, as ``bincount`` adds them, so the sums are the same: with
+    ``index = rows * m + cols`` the dense ``m x m`` Hessian, with the
+    ``slot`` of :func:`csc_pattern` its CSC data.
+    """
+    out = np.zeros(size)
+    t = 0
+    for b in range(dspring.shape[0]):
+        out[index[t]] += dspring[b, 0]
+        out[index[t + 1]] += dspring[b, 1]
+        out[index[t + 2]] += dspring[b, 1]
+        out[index[t + 3]] += dspring[b, 2]
+        t += 4
+    for k in range(qi.shape[0]):
+        bi = qi[k]
+        bj = qj[k]
+        h0 = qh[keep[k], 0]
+        h1 = qh[keep[k], 1]
+        h2 = qh[keep[k], 2]
+        for a in range(2):
+            ba = bi if a == 0 else bj
+            if ba < 0:
+                continue
+            for c in range(2):
+                bc = bi if c == 0 else bj
+                if bc < 0:
+                    continue
+                sign = 1.0 if a == c else -1.0
+                out[index[t]] += sign * h0
+                out[index[t + 1]] += sign * h1
+                out[index[t + 2]] += sign * h1
+                out[index[t + 3]] += sign * h2
+                t += 4
+    return out
+
+
+@njit(cache=True)
+def contact_gram(ri, rj, n, nrow, dense):
+    """``J J^T`` of :func:`contact_normal_equations` plus ``1e-12`` of its largest diagonal.
+
+    Returns the shift, the shifted matrix (``dense``, else an empty array)
+    and the triplets of the unshifted matrix.
+    """
+    m = ri.shape[0]
+    rows, cols, vals, _ = contact_normal_equations(ri, rj, n, np.zeros((nrow, 2)), nrow)
+    top = vals[0] if m else 0.0
+    for a in range(1, m):
+        if vals[a] > top:
+            top = vals[a]
+    shift = 1e-12 * top
+    normal = np.zeros((m, m) if dense else (0, 0))
+    if dense:
+        for e in range(rows.shape[0]):
+            normal[rows[e], cols[e]] = vals[e]
+        for a in range(m):
+            normal[a, a] += shift
+    return shift, normal, rows, cols, vals
+
+
+@njit(cache=True)
+def contact_least_squares(ci, cj, row, sites, u, box_x, box_y, rest, grad, nrow, dense):
+    """The normal equations of the contact forces that best balance ``grad``.
+
+    With ``n`` the unit vectors from tip ``cj`` to tip ``ci`` (minimum
+    image, the rest sites subtracted first) and ``ri = row[ci]``,
+    ``rj = row[cj]``: :func:`contact_normal_equations` of them with the
+    diagonal of ``J J^T`` shifted by ``1e-12`` of its largest entry.
+    Returns ``n``, ``ri``, ``rj``, the extensions ``r - rest``, the
+    triplets (shifted), ``J grad`` and, with ``dense``, the shifted ``m x m``
+    matrix (else an empty array).
+    """
+    m = ci.shape[0]
+    n = np.empty((m, 2))
+    ext = np.empty(m)
+    ri = np.empty(m, np.int64)
+    rj = np.empty(m, np.int64)
+    for k in range(m):
+        dx, dy = _separation_sliding(sites, u, ci[k], cj[k], box_x, box_y)
+        r = np.hypot(dx, dy)
+        n[k, 0] = dx / r
+        n[k, 1] = dy / r
+        ext[k] = r - rest
+        ri[k] = row[ci[k]]
+        rj[k] = row[cj[k]]
+    rows, cols, vals, rhs = contact_normal_equations(ri, rj, n, grad, nrow)
+    top = vals[0] if m else 0.0
+    for a in range(1, m):
+        if vals[a] > top:
+            top = vals[a]
+    shift = 1e-12 * top
+    for a in range(m):
+        vals[a] += shift
+    normal = np.zeros((m, m) if dense else (0, 0))
+    if dense:
+        for e in range(rows.shape[0]):
+            normal[rows[e], cols[e]] = vals[e]
+    return n, ri, rj, ext, rows, cols, vals, rhs, normal

@@ -57,17 +57,25 @@ from .._errors import ConvergenceError
 from ._kernels import (
     add_contact_forces,
     assemble_hessian,
+    cluster_stops,
+    contact_gram,
+    contact_least_squares,
     contact_mismatch,
     contact_normal_equations,
     contact_rates,
     csc_pattern,
     hessian_lower_bound,
+    hessian_values,
+    max_abs,
     move_along_contacts,
+    open_gap_min,
     project_contacts,
     select_pairs,
+    sliding_evaluate,
     sliding_fractions,
     sliding_terms,
     spring_terms,
+    trial_point,
 )
 from ._model import ArrayModel
 from ._options import MechanicsOptions
@@ -164,7 +172,7 @@ class _System:
         """The projection onto this system's contacts, kept until they change."""
         if self._projector is None:
             self._projector = _Projector(self.model, self.row, self.active.size,
-                                         self.pi[self.contact], self.pj[self.contact])
+                                         self.ci, self.cj)
         return self._projector
 
     def update(self, model: ArrayModel, contacts: ContactLog) -> None:
@@ -182,9 +190,12 @@ class _System:
             self.pattern = None
         key = self.pi * model.n + self.pj
         self.contact = is_member(key, contacts.keys(model.n))
+        # the contacts among the pairs, kept for the iterations until they change
+        self.contact_idx = np.flatnonzero(self.contact)
+        self.ci, self.cj = self.pi[self.contact_idx], self.pj[self.contact_idx]
         p = self._projector  # a rebuilt list can list the same contacts
-        if p is not None and not (np.array_equal(p.ci, self.pi[self.contact])
-                                  and np.array_equal(p.cj, self.pj[self.contact])):
+        if p is not None and not (np.array_equal(p.ci, self.ci)
+                                  and np.array_equal(p.cj, self.cj)):
             self._projector = None
         self.key = key
         self.n_contacts = len(contacts)
@@ -205,19 +216,23 @@ class _System:
         self.tension = np.zeros(self.key.size)
         t = self.tensions
         if t:
-            idx = np.flatnonzero(self.contact)
+            idx = self.contact_idx
             self.tension[idx] = [t.get(k, 0.0) for k in self.key[idx].tolist()]
 
     def springs(self, model: ArrayModel, u: np.ndarray, want_hessian: bool):
         if model.elastica is not None:
             return model.springs(u, want_hessian, wires=self.active)
-        if self._kappa is None:  # lengths are fixed during one relaxation
+        self._linear(model)
+        energy, grad = spring_terms(u, self.active, self._kappa, True)
+        return energy, grad, self._h_s
+
+    def _linear(self, model: ArrayModel) -> None:
+        """The stiffness and blocks of linear cantilevers (lengths are fixed during one relaxation)."""
+        if self._kappa is None:
             self._kappa = model.ell[self.active] ** -3
             self._h_s = np.zeros((self.active.size, 3))
             self._h_s[:, 0] = self._kappa
             self._h_s[:, 2] = self._kappa
-        energy, grad = spring_terms(u, self.active, self._kappa, True)
-        return energy, grad, self._h_s
 
     def damping_scale(self, h_s: np.ndarray) -> float:
         """The mean cantilever stiffness of the blocks ``h_s``, the unit of the damping.
@@ -236,13 +251,30 @@ class _System:
 
     def evaluate(self, model: ArrayModel, u: np.ndarray, want_hessian: bool = True):
         """Energy, gradient (rows of ``active``), spring and pair blocks, gaps."""
+        return self.terms(model, u, want_hessian)[:5]
+
+    def terms(self, model: ArrayModel, u: np.ndarray, want_hessian: bool = True):
+        """:meth:`evaluate` and the largest component of the gradient.
+
+        Linear cantilevers and the pairs are one compiled call
+        (:func:`sliding_evaluate`).
+        """
+        if model.elastica is None:
+            self._linear(model)
+            energy, grad, h_p, gap, gmax = sliding_evaluate(
+                u, self.active, self._kappa, self.pi, self.pj, self.contact, model.sites,
+                model.box[0], model.box[1], self.coef, model.two_r, self.rest, self.k_c,
+                self.tension, self.curvature_cap * self.k_c, model.g_on, model.width,
+                want_hessian, self.row, model.k_f, self.tangent)
+            return energy, grad, self._h_s, h_p, gap, gmax
         e_s, g_s, h_s = self.springs(model, u, want_hessian)
         e_p, g_p, h_p, gap = sliding_terms(
             self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
             self.coef, model.two_r, self.rest, self.k_c, self.tension,
             self.curvature_cap * self.k_c, model.g_on, model.width,
             want_hessian, self.row, self.active.size, model.k_f, self.tangent)
-        return e_s + e_p, g_s + g_p, h_s, h_p, gap
+        grad = g_s + g_p
+        return e_s + e_p, grad, h_s, h_p, gap, max_abs(grad)
 
 
 class _Pattern:
@@ -266,8 +298,11 @@ class _Pattern:
         indptr, indices, self.slot = csc_pattern(rows, cols, m)
         self.nnz = indices.size
         self.dense = m <= system.options.sliding_dense_max
+        # where each triplet adds: the flat dense matrix, or the CSC data
         if self.dense:
-            self.flat = rows * m + cols
+            self.index, self.size = rows * m + cols, m * m
+        else:
+            self.index, self.size = self.slot, self.nnz
         self.qi = np.ascontiguousarray(qi[self.keep])
         self.qj = np.ascontiguousarray(qj[self.keep])
         if not self.dense:
@@ -284,22 +319,22 @@ class _Hessian:
         if pattern is None:
             pattern = system.pattern = _Pattern(system, system.row[system.pi],
                                                 system.row[system.pj])
-        # the blocks of the wires and of the pattern's pairs, also for safe_damping
-        self._blocks = (np.ascontiguousarray(h_s), np.ascontiguousarray(h_p[pattern.keep]))
-        _, _, vals = assemble_hessian(self._blocks[0], pattern.qi, pattern.qj,
-                                      self._blocks[1])
+        # the blocks of the wires and of all pairs (the pattern's are h_p[keep])
+        self._h_s, self._h_p = np.ascontiguousarray(h_s), h_p
+        vals = hessian_values(self._h_s, pattern.qi, pattern.qj, h_p, pattern.keep,
+                              pattern.index, pattern.size)
         m = pattern.m
         self.m = m
         self.pattern = pattern
         self.simplicial_max = system.options.simplicial_max
         self.dense = pattern.dense
         if self.dense:
-            self.a = np.bincount(pattern.flat, vals, minlength=m * m).reshape(m, m)
+            self.a = vals.reshape(m, m)
         else:
             # one matrix per pattern, its values replaced: building a checked
             # csc_matrix per iteration cost as much as factorising it
             self.a = pattern.matrix
-            self.a.data = np.bincount(pattern.slot, vals, minlength=pattern.nnz)
+            self.a.data = vals
         # the damping is measured against the cantilevers, not the contacts
         self.scale = system.damping_scale(h_s)
         self._safe = None
@@ -307,8 +342,8 @@ class _Hessian:
     def safe_damping(self) -> float:
         """A damping at which ``H + sigma I`` is positive definite (:func:`hessian_lower_bound`)."""
         if self._safe is None:
-            low = hessian_lower_bound(self._blocks[0], self.pattern.qi, self.pattern.qj,
-                                      self._blocks[1])
+            low = hessian_lower_bound(self._h_s, self.pattern.qi, self.pattern.qj,
+                                      np.ascontiguousarray(self._h_p[self.pattern.keep]))
             # a margin for the rounding of the factorisation
             self._safe = max(0.0, -low) * (1.0 + 1e-6) + 1e-9 * self.scale
         return self._safe
@@ -366,6 +401,8 @@ def _register(model: ArrayModel, u: np.ndarray, system: _System, bundles: Bundle
     """
     if gap is None:
         gap = system.evaluate(model, u, want_hessian=False)[4]
+    if not open_gap_min(gap, system.contact) < model.d0 + model.options.contact_eps:
+        return 0  # no open pair near contact
     near = (~system.contact) & (gap < model.d0 + model.options.contact_eps)
     # an open pair is never let through the contact distance (the steps stop
     # at contact events), so a deep overlap means the state is broken: say so
@@ -413,22 +450,18 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     """
     if grad is None:
         grad = system.evaluate(model, u, want_hessian=False)[1]
-    idx = np.flatnonzero(system.contact)
+    idx = system.contact_idx
     if idx.size == 0:
-        return float(np.max(np.abs(grad))) if grad.size else 0.0
-    ci, cj = system.pi[idx], system.pj[idx]
-    sep, r = _contact_vectors(model, u, ci, cj)
-    n = sep / r[:, None]
-    ri, rj = system.row[ci], system.row[cj]
+        return max_abs(grad)
     m = idx.size
-    ext = r - system.rest
-    rows, cols, vals, rhs = contact_normal_equations(ri, rj, n, grad, system.active.size)
-    # a small shift makes redundant contacts share their load by minimum norm
-    vals[:m] += 1e-12 * float(vals[:m].max())
+    # the normal equations, with a small shift of the diagonal that makes
+    # redundant contacts share their load by minimum norm
+    dense = m <= model.options.sliding_dense_max
+    n, ri, rj, ext, rows, cols, vals, rhs, normal = contact_least_squares(
+        system.ci, system.cj, system.row, model.sites, u, model.box[0], model.box[1],
+        system.rest, grad, system.active.size, dense)
     delta = None
-    if m <= model.options.sliding_dense_max:
-        normal = np.zeros((m, m))
-        normal[rows, cols] = vals
+    if dense:
         delta = _cholesky_solve(normal, rhs, overwrite=True)
         if delta is not None:  # else round-off below the shift: LU copes
             delta = -delta
@@ -436,7 +469,7 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
         normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
         delta = -sp.linalg.spsolve(normal, rhs)
     balanced = add_contact_forces(ri, rj, n, delta, grad)
-    left = float(np.max(np.abs(balanced)))
+    left = max_abs(balanced)
     if not update:
         return left
     # the least-squares estimate cannot leave more force than no change
@@ -500,13 +533,18 @@ class _Path:
     def __init__(self, model, u, system, active, u0, d, ci, cj, r0, dr):
         self.model, self.u, self.system, self.active = model, u, system, active
         self.u0, self.d, self.ci, self.cj, self.r0, self.dr = u0, d, ci, cj, r0, dr
+        # the row whose step each contact takes (both its tips share one)
+        row = system.row
+        self.end = np.where(row[ci] >= 0, row[ci], row[cj])
+        self.projector = system.projector()  # onto ci, cj
 
     def at(self, steps) -> np.ndarray:
         """Move each active wire by its step (a number or one per wire), in place;
         the gaps of the system's pairs there."""
-        model, u, row = self.model, self.u, self.system.row
-        steps = np.broadcast_to(np.asarray(steps, dtype=float), (self.active.size,))
-        u[self.active] = self.u0 + steps[:, None] * self.d
+        model, u = self.model, self.u
+        steps = np.asarray(steps, dtype=float)
+        if steps.ndim == 0:
+            steps = np.full(self.active.size, float(steps))
         # a straight step along a contact's tangent stretches it at second
         # order: slide the tips back to the lengths the step predicts (both
         # tips of a contact are in one cluster, so they share their step).
@@ -515,10 +553,11 @@ class _Path:
         # step's own length (fraction 1): scaled up with the step, it would
         # load the stiff contacts with energies that make the line search
         # halve the step ten times.
-        end = np.where(row[self.ci] >= 0, row[self.ci], row[self.cj])
-        length = self.r0 + np.minimum(steps[end], 1.0) * self.dr
-        self.system.projector()(u, length)  # onto self.ci, self.cj
-        out = self.system.evaluate(model, u, want_hessian=False)
+        length, n, c, worst = trial_point(u, self.active, self.u0, steps, self.d, self.end,
+                                          self.r0, self.dr, self.ci, self.cj, model.sites,
+                                          model.box[0], model.box[1])
+        self.projector(u, length, (n, c, worst))
+        out = self.system.terms(model, u, want_hessian=False)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
 
@@ -559,13 +598,11 @@ class _Projector:
         indptr, indices, self.slot = csc_pattern(rows, cols, m)
         self.matrix = sp.csc_matrix((np.zeros(indices.size), indices, indptr), shape=(m, m))
 
-    def _solve(self, rows, cols, vals, c):
+    def _solve(self, n, c):
+        """``(J J^T + shift I)^-1 c`` for the contacts' unit vectors ``n``."""
         m = self.m
-        shift = 1e-12 * float(vals[:m].max())
+        shift, normal, _, _, vals = contact_gram(self.ri, self.rj, n, self.nrow, self.dense)
         if self.dense:
-            normal = np.zeros((m, m))
-            normal[rows, cols] = vals
-            normal[np.arange(m), np.arange(m)] += shift
             x = _cholesky_solve(normal, c)
             return np.linalg.lstsq(normal, c, rcond=None)[0] if x is None else x
         self.matrix.data[self.slot] = vals
@@ -584,8 +621,11 @@ class _Projector:
         a = self.matrix + sp.identity(m, format="csc") * shift
         return sp.linalg.spsolve(a, c)
 
-    def __call__(self, u: np.ndarray, length: np.ndarray) -> None:
-        """Move the tips of ``u`` (in place) until every contact has its ``length``."""
+    def __call__(self, u: np.ndarray, length: np.ndarray, mismatch=None) -> None:
+        """Move the tips of ``u`` (in place) until every contact has its ``length``.
+
+        ``mismatch``: :func:`contact_mismatch` at ``u``, if already computed.
+        """
         if self.m == 0:
             return
         model = self.model
@@ -593,8 +633,10 @@ class _Projector:
         box_x, box_y = model.box
         prev, saved = np.inf, None
         for k in range(opts.project_newton + 1):
-            n, c, worst = contact_mismatch(self.ci, self.cj, model.sites, u, box_x, box_y,
-                                           length)
+            if k or mismatch is None:
+                mismatch = contact_mismatch(self.ci, self.cj, model.sites, u, box_x, box_y,
+                                            length)
+            n, c, worst = mismatch
             if worst <= opts.project_tol:
                 return
             if worst >= prev:
@@ -606,26 +648,12 @@ class _Projector:
             if k == opts.project_newton:
                 break
             prev, saved = worst, u[self.touched]
-            rows, cols, vals, _ = contact_normal_equations(self.ri, self.rj, n, self.zero,
-                                                           self.nrow)
-            mu = self._solve(rows, cols, vals, c)
-            if not np.all(np.isfinite(mu)):
+            mu = self._solve(n, c)
+            if not np.isfinite(max_abs(mu)):
                 break
             move_along_contacts(self.ci, self.cj, self.row, n, mu, u)
         project_contacts(self.ci, self.cj, self.row, model.sites, u, box_x, box_y,
                          length, opts.project_tol, opts.project_sweeps)
-
-
-def _cluster_stops(model: ArrayModel, system: _System, label: np.ndarray,
-                   active_label: np.ndarray, frac: np.ndarray, alpha: float) -> np.ndarray:
-    """Step of each active wire: ``alpha``, or less where its cluster's first contact forms."""
-    hits = np.flatnonzero(frac <= alpha)
-    if hits.size == 0:
-        return np.full(active_label.size, alpha)
-    stop = np.full(model.n, alpha)
-    np.minimum.at(stop, label[system.pi[hits]], frac[hits])
-    np.minimum.at(stop, label[system.pj[hits]], frac[hits])
-    return stop[active_label]
 
 
 def _contact_vectors(model: ArrayModel, u: np.ndarray, ci: np.ndarray, cj: np.ndarray):
@@ -715,8 +743,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             return info
         model.update_list(u, wires=system.active)
         system.update(model, contacts)
-        energy, grad, h_s, h_p, gap = system.evaluate(model, u)
-        res = float(np.max(np.abs(grad)))
+        energy, grad, h_s, h_p, gap, res = system.terms(model, u)
         info.residual = res
         if system is whole and handed < np.inf:
             # back from the regions: if the largest force is exactly what it was,
@@ -757,7 +784,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if sigma:
             sigma_mem = sigma
         newton = sigma == 0.0
-        dmax = float(np.max(np.abs(d)))
+        dmax = max_abs(d)
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
@@ -787,15 +814,15 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         alpha = min(1.0, trust / dmax) if newton else trust / dmax
         alpha = min(alpha, 0.25 * model.skin / dmax)
         active = system.active
-        u0 = u[active].copy()
+        u0 = u[active]
         frac = sliding_fractions(system.pi, system.pj, system.contact, model.sites, u, d,
                                  system.row, model.box[0], model.box[1],
                                  model.two_r + model.d0, alpha)
         # the contact lengths the linearised step predicts: the projection
         # removes only the second-order stretch of a straight step
-        ci, cj = system.pi[system.contact], system.pj[system.contact]
+        ci, cj = system.ci, system.cj
         r0, dr = contact_rates(ci, cj, system.row, model.sites, u, d, *model.box)
-        is_open = ~system.contact
+        contact = system.contact
         crossing = model.d0 * (1.0 - 1e-9)
         close = model.d0 + 0.5 * opts.contact_eps
 
@@ -806,33 +833,34 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         for _ in range(40):  # backtracking line search with contact events
             # each cluster of touching tips stops where its first new contact forms,
             # so separate snaps in different places go on at their own pace
-            steps = _cluster_stops(model, system, bundles.label, label, frac, alpha)
-            hit = bool(steps.min() < alpha)
+            steps, low, largest = cluster_stops(frac, alpha, system.pi, system.pj,
+                                                bundles.label, label, model.n)
+            hit = low < alpha
             gap_t = path.at(steps)
-            if np.any(is_open & (gap_t < crossing)):
+            if open_gap_min(gap_t, contact) < crossing:
                 # the separate stops (or the projection) closed another pair:
                 # everything stops together, bisected to where it first touches
                 first = float(min(alpha, frac.min()))
                 steps = np.full(active.size, first)
                 lo, hi = 0.0, 1.0
-                if np.any(is_open & (path.at(steps) < crossing)):
+                if open_gap_min(path.at(steps), contact) < crossing:
                     while hi - lo > 1e-13:
                         mid = 0.5 * (lo + hi)
-                        gap_mid = path.at(mid * steps)
-                        if np.any(is_open & (gap_mid < crossing)):
+                        gap_mid = open_gap_min(path.at(mid * steps), contact)
+                        if gap_mid < crossing:
                             hi = mid
                         else:
                             lo = mid
-                            if np.any(is_open & (gap_mid < close)):
+                            if gap_mid < close:
                                 break  # a pair touches here and none overlaps
                     steps = lo * steps
                 hit = True
                 gap_t = path.at(steps)
+                largest = float(steps.max())
             e_t = path.energy
-            closed = is_open & (gap_t < model.d0 + opts.contact_eps)
-            hit = hit or bool(closed.any())
+            # a pair closed at this point (``_register`` makes it a contact)
+            hit = hit or open_gap_min(gap_t, contact) < model.d0 + opts.contact_eps
             tiny = abs(e_t - energy) <= 1e-12 * max(1.0, abs(energy))
-            largest = float(steps.max())
             if (e_t <= energy + 1e-4 * float(gd @ steps) or tiny or (hit and e_t <= energy)
                     or (newton and largest * dmax < opts.noise_step)):
                 break
@@ -850,7 +878,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if not newton:
             sigma *= opts.sliding_sigma_decrease
         if hit:
-            # the pairs ``closed`` found touch at this very point
+            # the pairs found closed touch at this very point
             n_new = _register(model, u, system, bundles, contacts, t)
             if n_new:
                 info.contacts += n_new
