@@ -346,24 +346,56 @@ def _contact_rows(seed, nrow=9, m=14):
 
 
 def test_contact_gram_is_the_shifted_normal_matrix():
-    from condperc.mechanics._kernels import contact_gram, contact_normal_equations
+    import scipy.sparse as sp
+
+    from condperc.mechanics._kernels import contact_gram, contact_normal_equations, csc_pattern
 
     rng, _, ri, rj = _contact_rows(3)
     nrow, m = 9, ri.size
     ang = rng.uniform(0, 2 * np.pi, m)
     n = np.column_stack([np.cos(ang), np.sin(ang)])
-    # reference: the projector's NumPy assembly of J J^T + shift I
+    # reference: the projector's NumPy assembly of J J^T + shift I, and the
+    # CSC matrix scipy makes of the triplets
     rows, cols, vals, _ = contact_normal_equations(ri, rj, n, np.zeros((nrow, 2)), nrow)
     shift_ref = 1e-12 * float(vals[:m].max())
     ref = np.zeros((m, m))
     ref[rows, cols] = vals
     ref[np.arange(m), np.arange(m)] += shift_ref
-    shift, normal, r2, c2, v2 = contact_gram(ri, rj, n, nrow, True)
+    none = np.zeros(0, np.int64)
+    shift, normal = contact_gram(ri, rj, n, nrow, True, none, np.zeros(0))
     assert shift == shift_ref
     np.testing.assert_array_equal(normal, ref)
-    for a, b in ((r2, rows), (c2, cols), (v2, vals)):
+    indptr, indices, slot = csc_pattern(rows, cols, m)
+    data = np.full(indices.size, np.nan)
+    shift, normal = contact_gram(ri, rj, n, nrow, False, slot, data)
+    assert shift == shift_ref and normal.shape == (0, 0)
+    coo = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
+    for a, b in ((data, coo.data), (indices, coo.indices), (indptr, coo.indptr)):
         np.testing.assert_array_equal(a, b)
-    assert contact_gram(ri, rj, n, nrow, False)[1].shape == (0, 0)
+
+
+def test_projector_csc_is_the_matrix_of_the_triplets():
+    # the tension estimate's sparse J J^T in the projector's pattern equals the
+    # matrix scipy converts from the triplets (the same arrays for SuperLU)
+    import scipy.sparse as sp
+
+    from condperc.mechanics._kernels import contact_normal_equations
+    from condperc.mechanics._sliding import _Projector
+
+    class _Model:  # what _Projector reads of a model
+        class options:
+            sliding_dense_max = 4
+
+    rng, ends, ri, rj = _contact_rows(7, nrow=20, m=30)
+    row = np.where(np.arange(23) < 20, np.arange(23), -1)
+    projector = _Projector(_Model(), row, 20, ends[:, 0], ends[:, 1])
+    ang = rng.uniform(0, 2 * np.pi, ri.size)
+    n = np.column_stack([np.cos(ang), np.sin(ang)])
+    rows, cols, vals, _ = contact_normal_equations(ri, rj, n, np.zeros((20, 2)), 20)
+    got = projector.csc(vals)
+    ref = sp.csc_matrix((vals, (rows, cols)), shape=(ri.size, ri.size))
+    for a, b in ((got.data, ref.data), (got.indices, ref.indices), (got.indptr, ref.indptr)):
+        np.testing.assert_array_equal(a, b)
 
 
 @pytest.mark.parametrize("periodic", [False, True])

@@ -1416,11 +1416,12 @@ def hessian_values(dspring, qi, qj, qh, keep, index, size):
 
 
 @njit(cache=True)
-def contact_gram(ri, rj, n, nrow, dense):
-    """``J J^T`` of :func:`contact_normal_equations` plus ``1e-12`` of its largest diagonal.
+def contact_gram(ri, rj, n, nrow, dense, slot, data):
+    """``J J^T`` of :func:`contact_normal_equations` and ``1e-12`` of its largest diagonal entry.
 
-    Returns the shift, the shifted matrix (``dense``, else an empty array)
-    and the triplets of the unshifted matrix.
+    Returns that shift and, with ``dense``, the matrix plus the shift on its
+    diagonal; else an empty array, and triplet ``e`` of ``J J^T`` is
+    written to ``data[slot[e]]`` (the CSC data of :func:`csc_pattern`).
     """
     m = ri.shape[0]
     rows, cols, vals, _ = contact_normal_equations(ri, rj, n, np.zeros((nrow, 2)), nrow)
@@ -1435,7 +1436,10 @@ def contact_gram(ri, rj, n, nrow, dense):
             normal[rows[e], cols[e]] = vals[e]
         for a in range(m):
             normal[a, a] += shift
-    return shift, normal, rows, cols, vals
+    else:
+        for e in range(rows.shape[0]):
+            data[slot[e]] = vals[e]
+    return shift, normal
 
 
 @njit(cache=True)

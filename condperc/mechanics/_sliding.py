@@ -47,6 +47,8 @@ The method, and why (docs/mechanics.md).  Its knobs are fields of
 from __future__ import annotations
 
 import functools
+import math
+from itertools import repeat
 
 import numpy as np
 import scipy.sparse as sp
@@ -82,6 +84,9 @@ from ._options import MechanicsOptions
 from ._relax import Bundles, ContactLog, RelaxInfo, _factor
 
 __all__ = ["relax_sliding"]
+
+#: The CSC data and slots of a dense projector's matrix (it has none).
+_NO_DATA, _NO_SLOT = np.zeros(0), np.zeros(0, np.int64)
 
 #: An open pair found this fraction of the contact distance inside it has
 #: passed through the hard core (the steps stop at d0 (1 - 1e-9)).
@@ -217,7 +222,7 @@ class _System:
         t = self.tensions
         if t:
             idx = self.contact_idx
-            self.tension[idx] = [t.get(k, 0.0) for k in self.key[idx].tolist()]
+            self.tension[idx] = list(map(t.get, self.key[idx].tolist(), repeat(0.0)))
 
     def springs(self, model: ArrayModel, u: np.ndarray, want_hessian: bool):
         if model.elastica is not None:
@@ -465,8 +470,12 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
         delta = _cholesky_solve(normal, rhs, overwrite=True)
         if delta is not None:  # else round-off below the shift: LU copes
             delta = -delta
+            normal = None
+        else:
+            normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
+    else:  # the projector's CSC pattern of these contacts: the same matrix
+        normal = system.projector().csc(vals)
     if delta is None:
-        normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
         delta = -sp.linalg.spsolve(normal, rhs)
     balanced = add_contact_forces(ri, rj, n, delta, grad)
     left = max_abs(balanced)
@@ -475,13 +484,14 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     # the least-squares estimate cannot leave more force than no change
     # (delta = 0); if rounding in a near-singular set of contacts says
     # otherwise, the estimate is garbage: keep the multipliers as they are
-    if not np.isfinite(left) or np.linalg.norm(balanced) > 2.0 * np.linalg.norm(grad) + 1e-300:
-        return float(np.max(np.abs(grad)))
+    if not math.isfinite(left) or np.linalg.norm(balanced) > 2.0 * np.linalg.norm(grad) + 1e-300:
+        return max_abs(grad)
     current = system.tension[idx]
     new = system.bounded(current + system.k_c * ext + delta)
-    for k, value in zip(system.key[idx].tolist(), new.tolist(), strict=True):
-        system.tensions[k] = value
-    system.set_tensions()
+    system.tensions.update(zip(system.key[idx].tolist(), new.tolist(), strict=True))
+    # the multipliers of the other pairs stay 0 (set_tensions with the new values)
+    system.tension = np.zeros(system.key.size)
+    system.tension[idx] = new
     return left
 
 
@@ -533,10 +543,9 @@ class _Path:
     def __init__(self, model, u, system, active, u0, d, ci, cj, r0, dr):
         self.model, self.u, self.system, self.active = model, u, system, active
         self.u0, self.d, self.ci, self.cj, self.r0, self.dr = u0, d, ci, cj, r0, dr
-        # the row whose step each contact takes (both its tips share one)
-        row = system.row
-        self.end = np.where(row[ci] >= 0, row[ci], row[cj])
         self.projector = system.projector()  # onto ci, cj
+        # the row whose step each contact takes (both its tips share one)
+        self.end = self.projector.end
 
     def at(self, steps) -> np.ndarray:
         """Move each active wire by its step (a number or one per wire), in place;
@@ -583,6 +592,7 @@ class _Projector:
                  cj: np.ndarray):
         self.model, self.row, self.ci, self.cj = model, row, ci, cj
         self.ri, self.rj = row[ci], row[cj]
+        self.end = np.where(self.ri >= 0, self.ri, self.rj)  # a moving tip's row of each
         self.touched = np.unique(np.concatenate((ci, cj)))
         self.nrow = nrow
         m = self.m = ci.size
@@ -590,6 +600,7 @@ class _Projector:
         self.dense = m <= model.options.sliding_dense_max
         self.analysis = None
         self.factor = None
+        self.slot = _NO_SLOT
         if m == 0 or self.dense:
             return
         rows, cols, _, _ = contact_normal_equations(self.ri, self.rj, np.zeros((m, 2)),
@@ -598,14 +609,28 @@ class _Projector:
         indptr, indices, self.slot = csc_pattern(rows, cols, m)
         self.matrix = sp.csc_matrix((np.zeros(indices.size), indices, indptr), shape=(m, m))
 
+    def csc(self, vals: np.ndarray) -> sp.csc_matrix:
+        """A new CSC matrix of the triplet values ``vals`` of :func:`contact_normal_equations`.
+
+        The pattern is the one ``sp.csc_matrix((vals, (rows, cols)))`` makes
+        of those triplets (rows sorted in each column), so it is that matrix,
+        without the conversion from triplets.
+        """
+        data = np.empty(self.matrix.data.size)
+        data[self.slot] = vals
+        return sp.csc_matrix((data, self.matrix.indices, self.matrix.indptr),
+                             shape=(self.m, self.m))
+
     def _solve(self, n, c):
         """``(J J^T + shift I)^-1 c`` for the contacts' unit vectors ``n``."""
         m = self.m
-        shift, normal, _, _, vals = contact_gram(self.ri, self.rj, n, self.nrow, self.dense)
+        # the dense matrix, or the values written into the CSC matrix's data
+        data = _NO_DATA if self.dense else self.matrix.data
+        shift, normal = contact_gram(self.ri, self.rj, n, self.nrow, self.dense, self.slot,
+                                     data)
         if self.dense:
             x = _cholesky_solve(normal, c)
             return np.linalg.lstsq(normal, c, rcond=None)[0] if x is None else x
-        self.matrix.data[self.slot] = vals
         cholmod = _cholmod()
         if cholmod is not None:
             if self.analysis is None:
@@ -649,7 +674,7 @@ class _Projector:
                 break
             prev, saved = worst, u[self.touched]
             mu = self._solve(n, c)
-            if not np.isfinite(max_abs(mu)):
+            if not math.isfinite(max_abs(mu)):
                 break
             move_along_contacts(self.ci, self.cj, self.row, n, mu, u)
         project_contacts(self.ci, self.cj, self.row, model.sites, u, box_x, box_y,
