@@ -431,3 +431,58 @@ def test_contact_least_squares_matches_numpy(periodic):
                                    False)
     assert sparse[-1].shape == (0, 0)
     np.testing.assert_array_equal(sparse[6], vals)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_step_setup_matches_numpy(periodic):
+    from condperc.mechanics._kernels import contact_rates, sliding_fractions, step_setup
+
+    rng, sites, u, pi, pj, active, row, contact, box = _sliding_case(10, periodic)
+    ci, cj = pi[contact], pj[contact]
+    grad = rng.standard_normal((active.size, 2))
+    d = rng.normal(0.0, 0.5, (active.size, 2))
+    grad[:4] = -0.0  # signed zeros: einsum's sums start from +0
+    d[2:6, 1] = 0.0
+    u0, frac, r0, dr, gd = step_setup(u, active, grad, d, pi, pj, contact, sites, row,
+                                      box[0], box[1], 0.6, 0.8, ci, cj)
+    # reference: the line search's NumPy expressions and the two kernels it calls
+    np.testing.assert_array_equal(u0, u[active])
+    np.testing.assert_array_equal(frac, sliding_fractions(pi, pj, contact, sites, u, d, row,
+                                                          box[0], box[1], 0.6, 0.8))
+    ref_r0, ref_dr = contact_rates(ci, cj, row, sites, u, d, box[0], box[1])
+    np.testing.assert_array_equal(r0, ref_r0)
+    np.testing.assert_array_equal(dr, ref_dr)
+    ref = np.einsum("ij,ij->i", grad, d)
+    assert np.array_equal(gd.view(np.int64), ref.view(np.int64))  # bits, signs of zeros
+
+
+def test_mean_stiffness_is_numpy_mean():
+    from condperc.mechanics._kernels import mean_stiffness
+
+    rng = np.random.default_rng(13)
+    for n in (1, 5, 8, 9, 130, 1000):
+        h_s = rng.uniform(0.2, 3.0, (n, 3)) ** -3
+        # reference: _System.damping_scale's NumPy expression
+        assert mean_stiffness(h_s) == float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0
+
+
+def test_contacts_among_is_is_member():
+    from condperc.mechanics._kernels import contacts_among
+    from condperc.mechanics._sliding import is_member
+
+    rng = np.random.default_rng(14)
+    n = 50
+    pi = rng.integers(0, n - 1, 300)
+    pj = pi + rng.integers(1, 5, 300)
+    keys = pi * n + pj
+    for size in (0, 1, 40, 200):
+        table = rng.permutation(np.concatenate((rng.choice(keys, size),
+                                                rng.integers(0, n * n, size))))
+        key, contact, idx, ci, cj = contacts_among(pi, pj, n, table)
+        # reference: the NumPy version in _System.update
+        ref = is_member(keys, table)
+        np.testing.assert_array_equal(key, keys)
+        np.testing.assert_array_equal(contact, ref)
+        np.testing.assert_array_equal(idx, np.flatnonzero(ref))
+        np.testing.assert_array_equal(ci, pi[ref])
+        np.testing.assert_array_equal(cj, pj[ref])

@@ -1480,3 +1480,69 @@ def contact_least_squares(ci, cj, row, sites, u, box_x, box_y, rest, grad, nrow,
         for e in range(rows.shape[0]):
             normal[rows[e], cols[e]] = vals[e]
     return n, ri, rj, ext, rows, cols, vals, rhs, normal
+
+
+@njit(cache=True)
+def step_setup(u, active, grad, d, pi, pj, contact, sites, row, box_x, box_y, contact_r, alpha,
+               ci, cj):
+    """What the line search along the step ``d`` starts from, in one call.
+
+    Returns ``u[active]``, :func:`sliding_fractions` (up to ``alpha``),
+    :func:`contact_rates` of the contacts ``ci``, ``cj`` and the slope of
+    each wire's share of the energy, ``np.einsum("ij,ij->i", grad, d)``
+    (summed as einsum sums, from +0: the same bits, signed zeros included).
+    """
+    q = active.shape[0]
+    u0 = np.empty((q, 2))
+    gd = np.empty(q)
+    for k in range(q):
+        w = active[k]
+        u0[k, 0] = u[w, 0]
+        u0[k, 1] = u[w, 1]
+        s = 0.0
+        s += grad[k, 0] * d[k, 0]
+        s += grad[k, 1] * d[k, 1]
+        gd[k] = s
+    frac = sliding_fractions(pi, pj, contact, sites, u, d, row, box_x, box_y, contact_r, alpha)
+    r0, dr = contact_rates(ci, cj, row, sites, u, d, box_x, box_y)
+    return u0, frac, r0, dr, gd
+
+
+@njit(cache=True)
+def mean_stiffness(h_s):
+    """``float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0`` (NumPy's pairwise sum)."""
+    n = h_s.shape[0]
+    q = np.empty(n)
+    for k in range(n):
+        q[k] = h_s[k, 0] + h_s[k, 2]
+    return _pairwise_sum(q) / n / 2.0
+
+
+@njit(cache=True)
+def contacts_among(pi, pj, n, table):
+    """Which listed pairs are contacts: ``is_member(pi * n + pj, table)`` and its indices.
+
+    Returns the keys ``pi * n + pj``, the mask, the indices of the contacts
+    among the pairs and their ends ``pi``, ``pj``.
+    """
+    p = pi.shape[0]
+    key = np.empty(p, np.int64)
+    for k in range(p):
+        key[k] = pi[k] * n + pj[k]
+    table = np.sort(table)
+    size = table.shape[0]
+    contact = np.zeros(p, np.bool_)
+    count = 0
+    if size:
+        at = np.searchsorted(table, key)
+        for k in range(p):
+            if at[k] < size and table[at[k]] == key[k]:
+                contact[k] = True
+                count += 1
+    idx = np.empty(count, np.int64)
+    count = 0
+    for k in range(p):
+        if contact[k]:
+            idx[count] = k
+            count += 1
+    return key, contact, idx, pi[idx], pj[idx]

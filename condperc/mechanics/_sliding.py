@@ -64,19 +64,20 @@ from ._kernels import (
     contact_least_squares,
     contact_mismatch,
     contact_normal_equations,
-    contact_rates,
+    contacts_among,
     csc_pattern,
     hessian_lower_bound,
     hessian_values,
     max_abs,
+    mean_stiffness,
     move_along_contacts,
     open_gap_min,
     project_contacts,
     select_pairs,
     sliding_evaluate,
-    sliding_fractions,
     sliding_terms,
     spring_terms,
+    step_setup,
     trial_point,
 )
 from ._model import ArrayModel
@@ -193,11 +194,10 @@ class _System:
             self.coef = model.coef()[self.sel]
             self.list_id = model.list_id
             self.pattern = None
-        key = self.pi * model.n + self.pj
-        self.contact = is_member(key, contacts.keys(model.n))
-        # the contacts among the pairs, kept for the iterations until they change
-        self.contact_idx = np.flatnonzero(self.contact)
-        self.ci, self.cj = self.pi[self.contact_idx], self.pj[self.contact_idx]
+        # the contacts among the pairs (is_member of their keys), kept for the
+        # iterations until they change
+        key, self.contact, self.contact_idx, self.ci, self.cj = contacts_among(
+            self.pi, self.pj, model.n, contacts.keys(model.n))
         p = self._projector  # a rebuilt list can list the same contacts
         if p is not None and not (np.array_equal(p.ci, self.ci)
                                   and np.array_equal(p.cj, self.cj)):
@@ -249,7 +249,7 @@ class _System:
             return 1.0
         if h_s is self._h_s and self._scale is not None:
             return self._scale
-        scale = float(np.mean(h_s[:, 0] + h_s[:, 2])) / 2.0
+        scale = mean_stiffness(h_s)
         if h_s is self._h_s:
             self._scale = scale
         return scale
@@ -522,13 +522,13 @@ class _Multipliers:
         """
         if gap is None:
             gap = system.evaluate(model, u, want_hessian=False)[4]
-        ext = gap[system.contact] - model.d0
-        worst = float(np.max(np.abs(ext))) if ext.size else 0.0
+        ext = gap[system.contact_idx] - model.d0
+        worst = max_abs(ext)
         if worst <= self.tol or self.rounds >= self.max_rounds or worst > 0.5 * self.last:
             return False
         self.rounds += 1
         self.last = worst
-        keys = system.key[system.contact].tolist()
+        keys = system.key[system.contact_idx].tolist()
         new = system.bounded(np.array([system.tensions.get(k, 0.0) for k in keys])
                              + system.k_c * ext)
         for k, value in zip(keys, new.tolist(), strict=True):
@@ -839,21 +839,19 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         alpha = min(1.0, trust / dmax) if newton else trust / dmax
         alpha = min(alpha, 0.25 * model.skin / dmax)
         active = system.active
-        u0 = u[active]
-        frac = sliding_fractions(system.pi, system.pj, system.contact, model.sites, u, d,
-                                 system.row, model.box[0], model.box[1],
-                                 model.two_r + model.d0, alpha)
-        # the contact lengths the linearised step predicts: the projection
-        # removes only the second-order stretch of a straight step
+        # where the open pairs touch, the contact lengths the linearised step
+        # predicts (the projection removes only the second-order stretch of a
+        # straight step) and the slope of each wire's share of the energy
         ci, cj = system.ci, system.cj
-        r0, dr = contact_rates(ci, cj, system.row, model.sites, u, d, *model.box)
+        u0, frac, r0, dr, gd = step_setup(u, active, grad, d, system.pi, system.pj,
+                                          system.contact, model.sites, system.row, model.box[0],
+                                          model.box[1], model.two_r + model.d0, alpha, ci, cj)
         contact = system.contact
         crossing = model.d0 * (1.0 - 1e-9)
         close = model.d0 + 0.5 * opts.contact_eps
 
         path = _Path(model, u, system, active, u0, d, ci, cj, r0, dr)
         label = bundles.label[active]
-        gd = np.einsum("ij,ij->i", grad, d)  # slope of each wire's share of the energy
 
         for _ in range(40):  # backtracking line search with contact events
             # each cluster of touching tips stops where its first new contact forms,
