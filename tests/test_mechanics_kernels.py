@@ -486,3 +486,62 @@ def test_contacts_among_is_is_member():
         np.testing.assert_array_equal(idx, np.flatnonzero(ref))
         np.testing.assert_array_equal(ci, pi[ref])
         np.testing.assert_array_equal(cj, pj[ref])
+
+
+def test_same_bits_tells_signed_zeros_and_nans_apart():
+    from condperc.mechanics._kernels import same_bits
+
+    rng = np.random.default_rng(15)
+    a = rng.standard_normal((20, 2))
+    a[3, 1] = 0.0
+    # reference: equality of the bit patterns
+    assert same_bits(a, a.copy())
+    for value in (-0.0, np.nextafter(a[5, 0], np.inf), np.nan):
+        b = a.copy()
+        b[3 if value == 0 else 5, 1 if value == 0 else 0] = value
+        assert not same_bits(a, b)
+    assert not same_bits(a, a[:19])
+    nan = a.copy()
+    nan[0, 0] = np.nan
+    assert not same_bits(nan, nan.copy())  # NaN: never "the same state"
+
+
+def test_kept_evaluation_is_a_fresh_one():
+    # the sliding system returns its last evaluation with the Hessian when
+    # asked at the same state; reference: a new system evaluating from scratch
+    import condperc as cp
+    from condperc.mechanics._model import ArrayModel
+    from condperc.mechanics._relax import ContactLog
+    from condperc.mechanics._sliding import _System
+
+    params = cp.preset("paper", contact_model="sliding", rows=4, cols=4, boundary="free")
+    rng = np.random.default_rng(16)
+    model = ArrayModel(params, rng.uniform(0.85, 1.0, 16))
+    model.set_time(9.0)
+    u = 0.05 * rng.standard_normal((16, 2))
+    u[1] = u[0] + np.array([model.two_r + model.d0 - model.pitch, 0.0])
+    model.update_list(u, force=True)
+    contacts = ContactLog()
+    contacts.add(0, 1, 9.0)
+    system = _System(model, contacts, np.arange(16), False, {0 * 16 + 1: 0.3})
+
+    def fresh():
+        other = _System(model, contacts, np.arange(16), False, system.tensions)
+        other.tension = system.tension.copy()
+        return other.terms(model, u)
+
+    def same(a, b):
+        assert a[0] == b[0] and a[5] == b[5]
+        for x, y in zip(a[1:5], b[1:5], strict=True):
+            np.testing.assert_array_equal(x, y)
+
+    first = system.terms(model, u)
+    assert system.terms(model, u, want_hessian=False) is first  # kept
+    same(first, fresh())
+    u[5, 0] += 1e-3  # moved in place: evaluated again
+    moved = system.terms(model, u)
+    assert moved is not first
+    same(moved, fresh())
+    system.tension = system.tension * 2.0  # new multipliers: evaluated again
+    assert system.terms(model, u) is not moved
+    same(system.terms(model, u), fresh())

@@ -1546,3 +1546,20 @@ def contacts_among(pi, pj, n, table):
             idx[count] = k
             count += 1
     return key, contact, idx, pi[idx], pj[idx]
+
+
+@njit(cache=True)
+def same_bits(a, b):
+    """True if the 2-column arrays ``a`` and ``b`` hold the same numbers, signs of zeros included.
+
+    (False for any NaN: a conservative test of "nothing has moved".)
+    """
+    if a.shape[0] != b.shape[0] or a.shape[1] != b.shape[1]:
+        return False
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            x = a[i, j]
+            y = b[i, j]
+            if not (x == y and np.signbit(x) == np.signbit(y)):
+                return False
+    return True

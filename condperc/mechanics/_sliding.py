@@ -73,6 +73,7 @@ from ._kernels import (
     move_along_contacts,
     open_gap_min,
     project_contacts,
+    same_bits,
     select_pairs,
     sliding_evaluate,
     sliding_terms,
@@ -155,6 +156,7 @@ class _System:
         self._h_s = self._scale = None
         self.pattern = None
         self._projector = None
+        self._last = None  # the last evaluation with the Hessian, and its state
         self.model = model
         self.update(model, contacts)
 
@@ -262,16 +264,32 @@ class _System:
         """:meth:`evaluate` and the largest component of the gradient.
 
         Linear cantilevers and the pairs are one compiled call
-        (:func:`sliding_evaluate`).
+        (:func:`sliding_evaluate`).  An evaluation with the Hessian is kept
+        with the state it was made at: ``u`` bit for bit, the stiffness
+        scalars and the arrays of the pairs, which are replaced (never changed
+        in place) when the pairs, contacts or multipliers change.  Asked again
+        at that state (the iteration after a line search starts at the point
+        of its last trial), it is returned as it is, which is what evaluating
+        again would give.
         """
         if model.elastica is None:
             self._linear(model)
+            last = self._last
+            if (last is not None and last[1] is self.tension and last[2] is self.contact
+                    and last[3] is self.pi and last[4] is self.coef and last[5] is self._kappa
+                    and last[6] is self.tangent and last[7] == self.k_c
+                    and last[8] == model.k_f and same_bits(u, last[0])):
+                return last[9]
             energy, grad, h_p, gap, gmax = sliding_evaluate(
                 u, self.active, self._kappa, self.pi, self.pj, self.contact, model.sites,
                 model.box[0], model.box[1], self.coef, model.two_r, self.rest, self.k_c,
                 self.tension, self.curvature_cap * self.k_c, model.g_on, model.width,
                 want_hessian, self.row, model.k_f, self.tangent)
-            return energy, grad, self._h_s, h_p, gap, gmax
+            out = energy, grad, self._h_s, h_p, gap, gmax
+            if want_hessian:
+                self._last = (u.copy(), self.tension, self.contact, self.pi, self.coef,
+                              self._kappa, self.tangent, self.k_c, model.k_f, out)
+            return out
         e_s, g_s, h_s = self.springs(model, u, want_hessian)
         e_p, g_p, h_p, gap = sliding_terms(
             self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
@@ -566,7 +584,8 @@ class _Path:
                                           self.r0, self.dr, self.ci, self.cj, model.sites,
                                           model.box[0], model.box[1])
         self.projector(u, length, (n, c, worst))
-        out = self.system.terms(model, u, want_hessian=False)
+        # with the Hessian: the next iteration starts from the accepted trial point
+        out = self.system.terms(model, u)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
 
@@ -754,7 +773,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     else:
         whole.at_time(model, contacts, tension)
     system = whole
-    first = system.evaluate(model, u, want_hessian=False)
+    first = system.evaluate(model, u)  # with the Hessian, for the first iteration
     formed = _register(model, u, system, bundles, contacts, t, first[4])
     info.contacts += formed
     # new contacts change the terms: the multipliers' estimate evaluates again
