@@ -226,6 +226,14 @@ class _System:
             idx = self.contact_idx
             self.tension[idx] = list(map(t.get, self.key[idx].tolist(), repeat(0.0)))
 
+    def trial_terms(self, model: ArrayModel, u: np.ndarray):
+        """:meth:`terms` at a point the next iteration may start from.
+
+        With the Hessian where evaluations are kept (linear cantilevers), so
+        that the iteration finds it; without it for the elastica.
+        """
+        return self.terms(model, u, want_hessian=model.elastica is None)
+
     def springs(self, model: ArrayModel, u: np.ndarray, want_hessian: bool):
         if model.elastica is not None:
             return model.springs(u, want_hessian, wires=self.active)
@@ -290,7 +298,7 @@ class _System:
                 self._last = (u.copy(), self.tension, self.contact, self.pi, self.coef,
                               self._kappa, self.tangent, self.k_c, model.k_f, out)
             return out
-        e_s, g_s, h_s = self.springs(model, u, want_hessian)
+        e_s, g_s, h_s = self.springs(model, u, want_hessian)  # the elastica: never kept
         e_p, g_p, h_p, gap = sliding_terms(
             self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
             self.coef, model.two_r, self.rest, self.k_c, self.tension,
@@ -584,8 +592,7 @@ class _Path:
                                           self.r0, self.dr, self.ci, self.cj, model.sites,
                                           model.box[0], model.box[1])
         self.projector(u, length, (n, c, worst))
-        # with the Hessian: the next iteration starts from the accepted trial point
-        out = self.system.terms(model, u)
+        out = self.system.trial_terms(model, u)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
 
@@ -773,7 +780,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     else:
         whole.at_time(model, contacts, tension)
     system = whole
-    first = system.evaluate(model, u)  # with the Hessian, for the first iteration
+    first = system.trial_terms(model, u)[:5]  # kept for the first iteration
     formed = _register(model, u, system, bundles, contacts, t, first[4])
     info.contacts += formed
     # new contacts change the terms: the multipliers' estimate evaluates again
