@@ -545,3 +545,29 @@ def test_kept_evaluation_is_a_fresh_one():
     system.tension = system.tension * 2.0  # new multipliers: evaluated again
     assert system.terms(model, u) is not moved
     same(system.terms(model, u), fresh())
+
+
+def test_balance_forces_and_updated_tensions_match_numpy():
+    from condperc.mechanics._kernels import add_contact_forces, balance_forces, updated_tensions
+
+    rng, _, ri, rj = _contact_rows(17, nrow=12, m=20)
+    ang = rng.uniform(0, 2 * np.pi, ri.size)
+    n = np.column_stack([np.cos(ang), np.sin(ang)])
+    grad = rng.standard_normal((12, 2))
+    x = rng.standard_normal(ri.size) * np.exp(2.0 * rng.standard_normal(ri.size))
+    # reference: _estimate_tensions' NumPy expressions with delta = -x
+    delta = -x
+    balanced, left = balance_forces(ri, rj, n, x, grad)
+    ref = add_contact_forces(ri, rj, n, delta, grad)
+    np.testing.assert_array_equal(balanced, ref)
+    assert left == float(np.max(np.abs(ref)))
+    tension = rng.standard_normal(40)
+    idx = np.sort(rng.choice(40, ri.size, replace=False))
+    ext = rng.standard_normal(ri.size) * 1e-3
+    for limit in (0.5, 2.0, 1e3):  # positive, as options.tension_limit * k_c is
+        new, full = updated_tensions(tension, idx, 700.0, ext, x, limit)
+        ref_new = np.clip(tension[idx] + 700.0 * ext + (-x), -limit, limit)
+        assert np.array_equal(new.view(np.int64), ref_new.view(np.int64))  # bits
+        ref_full = np.zeros(40)
+        ref_full[idx] = ref_new
+        assert np.array_equal(full.view(np.int64), ref_full.view(np.int64))

@@ -1563,3 +1563,36 @@ def same_bits(a, b):
             if not (x == y and np.signbit(x) == np.signbit(y)):
                 return False
     return True
+
+
+@njit(cache=True)
+def balance_forces(ri, rj, n, x, grad):
+    """:func:`add_contact_forces` of the forces ``-x``, and the largest component left.
+
+    Returns ``grad + J^T (-x)`` and its :func:`max_abs`.
+    """
+    out = add_contact_forces(ri, rj, n, -x, grad)
+    return out, max_abs(out)
+
+
+@njit(cache=True)
+def updated_tensions(tension, idx, k_c, ext, x, limit):
+    """The contacts' new multipliers ``clip(tension[idx] + k_c ext - x, -limit, limit)``.
+
+    Summed in that order (``(tension + k_c ext) + (-x)``) and clipped to
+    ``[-limit, limit]`` for a positive ``limit`` (``np.clip``, whose ties
+    at the bounds can only differ in the sign of a zero bound).  Returns
+    them and the array of every pair's multiplier: 0, and those at ``idx``.
+    """
+    m = idx.shape[0]
+    new = np.empty(m)
+    full = np.zeros(tension.shape[0])
+    for a in range(m):
+        v = tension[idx[a]] + k_c * ext[a] + (-x[a])
+        if v < -limit:
+            v = -limit
+        elif v > limit:
+            v = limit
+        new[a] = v
+        full[idx[a]] = v
+    return new, full

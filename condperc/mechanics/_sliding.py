@@ -57,8 +57,8 @@ from scipy.linalg.lapack import dpotrf, dpotrs
 
 from .._errors import ConvergenceError
 from ._kernels import (
-    add_contact_forces,
     assemble_hessian,
+    balance_forces,
     cluster_stops,
     contact_gram,
     contact_least_squares,
@@ -80,6 +80,7 @@ from ._kernels import (
     spring_terms,
     step_setup,
     trial_point,
+    updated_tensions,
 )
 from ._model import ArrayModel
 from ._options import MechanicsOptions
@@ -205,6 +206,7 @@ class _System:
                                   and np.array_equal(p.cj, self.cj)):
             self._projector = None
         self.key = key
+        self.contact_keys = key[self.contact_idx].tolist()
         self.n_contacts = len(contacts)
         self.set_tensions()
         # the tangent each contact had when it formed, for its friction spring
@@ -224,7 +226,7 @@ class _System:
         t = self.tensions
         if t:
             idx = self.contact_idx
-            self.tension[idx] = list(map(t.get, self.key[idx].tolist(), repeat(0.0)))
+            self.tension[idx] = list(map(t.get, self.contact_keys, repeat(0.0)))
 
     def trial_terms(self, model: ArrayModel, u: np.ndarray):
         """:meth:`terms` at a point the next iteration may start from.
@@ -491,20 +493,17 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     n, ri, rj, ext, rows, cols, vals, rhs, normal = contact_least_squares(
         system.ci, system.cj, system.row, model.sites, u, model.box[0], model.box[1],
         system.rest, grad, system.active.size, dense)
-    delta = None
+    # x: minus the change of the multipliers, delta = -x
+    x = None
     if dense:
-        delta = _cholesky_solve(normal, rhs, overwrite=True)
-        if delta is not None:  # else round-off below the shift: LU copes
-            delta = -delta
-            normal = None
-        else:
+        x = _cholesky_solve(normal, rhs, overwrite=True)
+        if x is None:  # round-off below the shift: LU copes
             normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
     else:  # the projector's CSC pattern of these contacts: the same matrix
         normal = system.projector().csc(vals)
-    if delta is None:
-        delta = -sp.linalg.spsolve(normal, rhs)
-    balanced = add_contact_forces(ri, rj, n, delta, grad)
-    left = max_abs(balanced)
+    if x is None:
+        x = sp.linalg.spsolve(normal, rhs)
+    balanced, left = balance_forces(ri, rj, n, x, grad)
     if not update:
         return left
     # the least-squares estimate cannot leave more force than no change
@@ -512,12 +511,10 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     # otherwise, the estimate is garbage: keep the multipliers as they are
     if not math.isfinite(left) or np.linalg.norm(balanced) > 2.0 * np.linalg.norm(grad) + 1e-300:
         return max_abs(grad)
-    current = system.tension[idx]
-    new = system.bounded(current + system.k_c * ext + delta)
-    system.tensions.update(zip(system.key[idx].tolist(), new.tolist(), strict=True))
-    # the multipliers of the other pairs stay 0 (set_tensions with the new values)
-    system.tension = np.zeros(system.key.size)
-    system.tension[idx] = new
+    # the other pairs' multipliers are 0 (what set_tensions makes of the new values)
+    new, system.tension = updated_tensions(system.tension, idx, system.k_c, ext, x,
+                                           system.options.tension_limit * system.k_c)
+    system.tensions.update(zip(system.contact_keys, new.tolist(), strict=True))
     return left
 
 
@@ -554,7 +551,7 @@ class _Multipliers:
             return False
         self.rounds += 1
         self.last = worst
-        keys = system.key[system.contact_idx].tolist()
+        keys = system.contact_keys
         new = system.bounded(np.array([system.tensions.get(k, 0.0) for k in keys])
                              + system.k_c * ext)
         for k, value in zip(keys, new.tolist(), strict=True):
