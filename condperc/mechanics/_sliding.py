@@ -57,8 +57,8 @@ from scipy.linalg.lapack import dpotrf, dpotrs
 
 from .._errors import ConvergenceError
 from ._kernels import (
-    add_contact_forces,
     assemble_hessian,
+    balance_forces,
     cluster_stops,
     contact_gram,
     contact_least_squares,
@@ -73,12 +73,14 @@ from ._kernels import (
     move_along_contacts,
     open_gap_min,
     project_contacts,
+    same_bits,
     select_pairs,
     sliding_evaluate,
     sliding_terms,
     spring_terms,
     step_setup,
     trial_point,
+    updated_tensions,
 )
 from ._model import ArrayModel
 from ._options import MechanicsOptions
@@ -155,6 +157,7 @@ class _System:
         self._h_s = self._scale = None
         self.pattern = None
         self._projector = None
+        self._last = None  # the last evaluation with the Hessian, and its state
         self.model = model
         self.update(model, contacts)
 
@@ -203,6 +206,7 @@ class _System:
                                   and np.array_equal(p.cj, self.cj)):
             self._projector = None
         self.key = key
+        self.contact_keys = key[self.contact_idx].tolist()
         self.n_contacts = len(contacts)
         self.set_tensions()
         # the tangent each contact had when it formed, for its friction spring
@@ -222,7 +226,15 @@ class _System:
         t = self.tensions
         if t:
             idx = self.contact_idx
-            self.tension[idx] = list(map(t.get, self.key[idx].tolist(), repeat(0.0)))
+            self.tension[idx] = list(map(t.get, self.contact_keys, repeat(0.0)))
+
+    def trial_terms(self, model: ArrayModel, u: np.ndarray):
+        """:meth:`terms` at a point the next iteration may start from.
+
+        With the Hessian where evaluations are kept (linear cantilevers), so
+        that the iteration finds it; without it for the elastica.
+        """
+        return self.terms(model, u, want_hessian=model.elastica is None)
 
     def springs(self, model: ArrayModel, u: np.ndarray, want_hessian: bool):
         if model.elastica is not None:
@@ -262,17 +274,33 @@ class _System:
         """:meth:`evaluate` and the largest component of the gradient.
 
         Linear cantilevers and the pairs are one compiled call
-        (:func:`sliding_evaluate`).
+        (:func:`sliding_evaluate`).  An evaluation with the Hessian is kept
+        with the state it was made at: ``u`` bit for bit, the stiffness
+        scalars and the arrays of the pairs, which are replaced (never changed
+        in place) when the pairs, contacts or multipliers change.  Asked again
+        at that state (the iteration after a line search starts at the point
+        of its last trial), it is returned as it is, which is what evaluating
+        again would give.
         """
         if model.elastica is None:
             self._linear(model)
+            last = self._last
+            if (last is not None and last[1] is self.tension and last[2] is self.contact
+                    and last[3] is self.pi and last[4] is self.coef and last[5] is self._kappa
+                    and last[6] is self.tangent and last[7] == self.k_c
+                    and last[8] == model.k_f and same_bits(u, last[0])):
+                return last[9]
             energy, grad, h_p, gap, gmax = sliding_evaluate(
                 u, self.active, self._kappa, self.pi, self.pj, self.contact, model.sites,
                 model.box[0], model.box[1], self.coef, model.two_r, self.rest, self.k_c,
                 self.tension, self.curvature_cap * self.k_c, model.g_on, model.width,
                 want_hessian, self.row, model.k_f, self.tangent)
-            return energy, grad, self._h_s, h_p, gap, gmax
-        e_s, g_s, h_s = self.springs(model, u, want_hessian)
+            out = energy, grad, self._h_s, h_p, gap, gmax
+            if want_hessian:
+                self._last = (u.copy(), self.tension, self.contact, self.pi, self.coef,
+                              self._kappa, self.tangent, self.k_c, model.k_f, out)
+            return out
+        e_s, g_s, h_s = self.springs(model, u, want_hessian)  # the elastica: never kept
         e_p, g_p, h_p, gap = sliding_terms(
             self.pi, self.pj, self.contact, model.sites, u, model.box[0], model.box[1],
             self.coef, model.two_r, self.rest, self.k_c, self.tension,
@@ -465,20 +493,17 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     n, ri, rj, ext, rows, cols, vals, rhs, normal = contact_least_squares(
         system.ci, system.cj, system.row, model.sites, u, model.box[0], model.box[1],
         system.rest, grad, system.active.size, dense)
-    delta = None
+    # x: minus the change of the multipliers, delta = -x
+    x = None
     if dense:
-        delta = _cholesky_solve(normal, rhs, overwrite=True)
-        if delta is not None:  # else round-off below the shift: LU copes
-            delta = -delta
-            normal = None
-        else:
+        x = _cholesky_solve(normal, rhs, overwrite=True)
+        if x is None:  # round-off below the shift: LU copes
             normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
     else:  # the projector's CSC pattern of these contacts: the same matrix
         normal = system.projector().csc(vals)
-    if delta is None:
-        delta = -sp.linalg.spsolve(normal, rhs)
-    balanced = add_contact_forces(ri, rj, n, delta, grad)
-    left = max_abs(balanced)
+    if x is None:
+        x = sp.linalg.spsolve(normal, rhs)
+    balanced, left = balance_forces(ri, rj, n, x, grad)
     if not update:
         return left
     # the least-squares estimate cannot leave more force than no change
@@ -486,12 +511,10 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
     # otherwise, the estimate is garbage: keep the multipliers as they are
     if not math.isfinite(left) or np.linalg.norm(balanced) > 2.0 * np.linalg.norm(grad) + 1e-300:
         return max_abs(grad)
-    current = system.tension[idx]
-    new = system.bounded(current + system.k_c * ext + delta)
-    system.tensions.update(zip(system.key[idx].tolist(), new.tolist(), strict=True))
-    # the multipliers of the other pairs stay 0 (set_tensions with the new values)
-    system.tension = np.zeros(system.key.size)
-    system.tension[idx] = new
+    # the other pairs' multipliers are 0 (what set_tensions makes of the new values)
+    new, system.tension = updated_tensions(system.tension, idx, system.k_c, ext, x,
+                                           system.options.tension_limit * system.k_c)
+    system.tensions.update(zip(system.contact_keys, new.tolist(), strict=True))
     return left
 
 
@@ -528,7 +551,7 @@ class _Multipliers:
             return False
         self.rounds += 1
         self.last = worst
-        keys = system.key[system.contact_idx].tolist()
+        keys = system.contact_keys
         new = system.bounded(np.array([system.tensions.get(k, 0.0) for k in keys])
                              + system.k_c * ext)
         for k, value in zip(keys, new.tolist(), strict=True):
@@ -566,7 +589,7 @@ class _Path:
                                           self.r0, self.dr, self.ci, self.cj, model.sites,
                                           model.box[0], model.box[1])
         self.projector(u, length, (n, c, worst))
-        out = self.system.terms(model, u, want_hessian=False)
+        out = self.system.trial_terms(model, u)
         self.energy = out[0]  # the energy at this trial point, from the same evaluation
         return out[4]
 
@@ -754,7 +777,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     else:
         whole.at_time(model, contacts, tension)
     system = whole
-    first = system.evaluate(model, u, want_hessian=False)
+    first = system.trial_terms(model, u)[:5]  # kept for the first iteration
     formed = _register(model, u, system, bundles, contacts, t, first[4])
     info.contacts += formed
     # new contacts change the terms: the multipliers' estimate evaluates again
