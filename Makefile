@@ -9,6 +9,8 @@
 # factorisations of large arrays 1.5x slower), installed with apt-get when running as root,
 # otherwise named in one line.  If scikit-sparse does not build, condperc is
 # installed without it (one line says so) and the CHOLMOD tests are skipped.
+# Last, the mechanics' numba kernels are compiled into numba's cache (about
+# 40 s, once), so that neither the first etch nor each test worker pays it.
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -46,6 +48,7 @@ $(VENV)/.installed: pyproject.toml
 	$(VENV)/bin/python -m pip install --quiet -e ".[all,cholmod]" 2>/dev/null || { \
 	  echo "condperc: scikit-sparse (CHOLMOD) did not build; installing without it"; \
 	  $(VENV)/bin/python -m pip install --quiet -e ".[all]"; }
+	$(VENV)/bin/python -m condperc.mechanics._warmup
 	@touch $@
 
 system-packages:
