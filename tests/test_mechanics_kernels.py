@@ -55,15 +55,8 @@ def test_contact_normal_equations_equal_the_sparse_products():
 
     from condperc.mechanics._kernels import add_contact_forces, contact_normal_equations
 
-    rng = np.random.default_rng(3)
     nrow, m = 9, 14
-    pairs = set()
-    while len(pairs) < m:
-        i, j = sorted(rng.choice(nrow + 3, 2, replace=False))
-        pairs.add((int(i), int(j)))
-    ends = np.array(sorted(pairs))
-    ri = np.where(ends[:, 0] < nrow, ends[:, 0], -1)  # rows >= nrow: held tips
-    rj = np.where(ends[:, 1] < nrow, ends[:, 1], -1)
+    rng, _, ri, rj = _contact_rows(3, nrow, m)
     ang = rng.uniform(0, 2 * np.pi, m)
     n = np.column_stack([np.cos(ang), np.sin(ang)])
     grad = rng.standard_normal((nrow, 2))
