@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 
 from .. import percolation
-from .._params import preset
+from .._params import Params, preset
 from ._options import MechanicsOptions
 from ._run import simulate_etch
 
@@ -31,18 +31,28 @@ __all__ = ["compile_kernels"]
 #: The large-array paths, taken from the first wire on.
 _LARGE = MechanicsOptions(member_lists_min=0, adjacency_min=0, extract_min=0)
 
+#: The choices of :class:`~condperc.Params` that take mechanics paths of their own.
+MECHANICS_CHOICES = ("contact_model", "boundary", "bending", "neighbours")
 
-def compile_kernels() -> float:
-    """Etch small arrays through every path of the mechanics; the CPU seconds it took."""
-    start = time.process_time()
+
+def etches() -> list[tuple[Params, MechanicsOptions | None]]:
+    """The small etches (parameters, solver options) that reach every kernel."""
     base = preset("paper", rows=6, cols=6, t_max=6.0)
     variants = [{}, {"bending": "elastica"}, {"neighbours": "lattice"}]
+    out = []
     for model in ("sliding", "welded"):
         for boundary in ("rigid", "free", "periodic"):
             for extra in variants + ([{"contact_friction": 1.0}] if model == "sliding" else []):
-                params = base.replace(contact_model=model, boundary=boundary, **extra)
-                run = simulate_etch(params, rng=0)
-        simulate_etch(base.replace(contact_model=model, rows=8, cols=8), rng=0, options=_LARGE)
+                out.append((base.replace(contact_model=model, boundary=boundary, **extra), None))
+        out.append((base.replace(contact_model=model, rows=8, cols=8), _LARGE))
+    return out
+
+
+def compile_kernels() -> float:
+    """Run :func:`etches` and the cluster statistics of one; the CPU seconds it took."""
+    start = time.process_time()
+    for params, options in etches():
+        run = simulate_etch(params, rng=0, options=options)
     percolation.history_stats(run, [2.0, 4.0, 6.0])
     return time.process_time() - start
 
