@@ -132,6 +132,19 @@ def pair_terms_rows(pi, pj, sites, u, box_x, box_y, bundle, coef, two_r, g_on, w
     return energy, grad, hess, gap, dvec
 
 
+@njit(cache=True, inline="always")
+def _pair_block(bi, bj, e):
+    """Block ``e`` (0-3) of a pair's four 2x2 Hessian blocks, in the order they are assembled.
+
+    ``(ba, bc, sign)``: the block rows ``ba`` by columns ``bc`` gets ``sign``
+    times the pair's block (+ on the diagonal blocks ``(bi, bi)``,
+    ``(bj, bj)``, - off it); skipped if either is -1 (a fixed bundle).
+    """
+    ba = bi if e < 2 else bj
+    bc = bi if e % 2 == 0 else bj
+    return ba, bc, 1.0 if e == 0 or e == 3 else -1.0
+
+
 @njit(cache=True)
 def assemble_hessian(dspring, qi, qj, qh):
     """COO triplets of the Hessian with respect to the bundle translations.
@@ -169,30 +182,25 @@ def assemble_hessian(dspring, qi, qj, qh):
         h0 = qh[k, 0]
         h1 = qh[k, 1]
         h2 = qh[k, 2]
-        for a in range(2):
-            ba = bi if a == 0 else bj
-            if ba < 0:
+        for e in range(4):
+            ba, bc, sign = _pair_block(bi, bj, e)
+            if ba < 0 or bc < 0:
                 continue
-            for c in range(2):
-                bc = bi if c == 0 else bj
-                if bc < 0:
-                    continue
-                sign = 1.0 if a == c else -1.0
-                ra = 2 * ba
-                rc = 2 * bc
-                rows[m] = ra
-                cols[m] = rc
-                vals[m] = sign * h0
-                rows[m + 1] = ra
-                cols[m + 1] = rc + 1
-                vals[m + 1] = sign * h1
-                rows[m + 2] = ra + 1
-                cols[m + 2] = rc
-                vals[m + 2] = sign * h1
-                rows[m + 3] = ra + 1
-                cols[m + 3] = rc + 1
-                vals[m + 3] = sign * h2
-                m += 4
+            ra = 2 * ba
+            rc = 2 * bc
+            rows[m] = ra
+            cols[m] = rc
+            vals[m] = sign * h0
+            rows[m + 1] = ra
+            cols[m + 1] = rc + 1
+            vals[m + 1] = sign * h1
+            rows[m + 2] = ra + 1
+            cols[m + 2] = rc
+            vals[m + 2] = sign * h1
+            rows[m + 3] = ra + 1
+            cols[m + 3] = rc + 1
+            vals[m + 3] = sign * h2
+            m += 4
     return rows[:m], cols[:m], vals[:m]
 
 
@@ -1398,20 +1406,15 @@ def hessian_values(dspring, qi, qj, qh, keep, index, size):
         h0 = qh[keep[k], 0]
         h1 = qh[keep[k], 1]
         h2 = qh[keep[k], 2]
-        for a in range(2):
-            ba = bi if a == 0 else bj
-            if ba < 0:
+        for e in range(4):
+            ba, bc, sign = _pair_block(bi, bj, e)
+            if ba < 0 or bc < 0:
                 continue
-            for c in range(2):
-                bc = bi if c == 0 else bj
-                if bc < 0:
-                    continue
-                sign = 1.0 if a == c else -1.0
-                out[index[t]] += sign * h0
-                out[index[t + 1]] += sign * h1
-                out[index[t + 2]] += sign * h1
-                out[index[t + 3]] += sign * h2
-                t += 4
+            out[index[t]] += sign * h0
+            out[index[t + 1]] += sign * h1
+            out[index[t + 2]] += sign * h1
+            out[index[t + 3]] += sign * h2
+            t += 4
     return out
 
 
