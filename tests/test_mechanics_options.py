@@ -26,9 +26,12 @@ def test_from_dict_parses_strings_and_refuses_unknown_names():
 
 def test_json_round_trip_and_defaults_for_missing_fields():
     assert MechanicsOptions.from_json(HALF.to_json()) == HALF
-    # a record from before the damping bound existed was made without it
-    assert MechanicsOptions.from_json("{}") == MechanicsOptions(sliding_bound_start=0.0)
-    assert MechanicsOptions.from_json('{"sliding_bound_start": 0.25}') == MechanicsOptions()
+    # a record from before the damping bound and the Hessian's margin existed
+    # was made without them (every listed pair in the pattern)
+    assert MechanicsOptions.from_json("{}") == MechanicsOptions(sliding_bound_start=0.0,
+                                                                hessian_margin=1e9)
+    assert MechanicsOptions.from_json(
+        '{"sliding_bound_start": 0.25, "hessian_margin": 0.5}') == MechanicsOptions()
     with pytest.raises(ParameterError, match="not a JSON object"):
         MechanicsOptions.from_json("[1, 2]")
 

@@ -1281,6 +1281,15 @@ def add_contact_forces(ri, rj, n, force, grad):
 
 
 @njit(cache=True)
+def blocks_zero(h_p, rows):
+    """Whether the 2 x 2 pair blocks ``h_p[rows]`` (xx, xy, yy) are all exactly zero."""
+    for k in rows:
+        if h_p[k, 0] != 0.0 or h_p[k, 1] != 0.0 or h_p[k, 2] != 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
 def max_abs(a):
     """``np.max(np.abs(a))`` of a non-empty array: NaN if ``a`` holds one (0 if empty)."""
     worst = 0.0

@@ -26,10 +26,12 @@ _POSITIVE = ("contact_eps", "kick", "noise_step", "skin", "welded_trust", "cg_rt
 _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_sigma_decrease")
 #: Fields that are a float in [0, 1].
 _CLOSED_FRACTION = ("sliding_bound_start",)
+#: Fields that are a non-negative, finite float.
+_NON_NEGATIVE = ("hessian_margin",)
 #: Fields added after runs and checkpoints began to record their options,
 #: with the value that reproduces the solver that wrote a record without
 #: them (read by :meth:`MechanicsOptions.from_json`).
-_ADDED = {"sliding_bound_start": 0.0}
+_ADDED = {"sliding_bound_start": 0.0, "hessian_margin": 1e9}
 
 
 @dataclass(frozen=True)
@@ -194,6 +196,12 @@ class MechanicsOptions:
         densely (LAPACK), larger ones sparsely (CHOLMOD if scikit-sparse is
         installed, else SuperLU).  Above about 100 unknowns OpenBLAS goes
         multi-threaded, which is much slower on a busy machine.
+    hessian_margin : float
+        Sliding: the Hessian's sparsity pattern holds the pairs within the
+        interaction cut-off plus this margin (g0), and is made again (with
+        its symbolic factorisation) when a pair outside it comes within the
+        cut-off.  The pairs further out, which the neighbour list holds for
+        its skin, only add fill to the factor.
     simplicial_max : int
         Sliding, with CHOLMOD: up to this many unknowns the factorisation is
         simplicial (LDL^T; twice as fast as supernodal for a few hundred
@@ -264,6 +272,7 @@ class MechanicsOptions:
     al_rounds: int = 8
     tension_limit: float = 0.1
     sliding_dense_max: int = 96
+    hessian_margin: float = 0.5
     simplicial_max: int = 4000
     local_min: int = 256
 
@@ -282,6 +291,8 @@ class MechanicsOptions:
                 raise ParameterError(f"{f.name}: must be a number in (0, 1], got {x!r}")
             if f.name in _CLOSED_FRACTION and not 0 <= x <= 1:
                 raise ParameterError(f"{f.name}: must be a number in [0, 1], got {x!r}")
+            if f.name in _NON_NEGATIVE and not x >= 0:
+                raise ParameterError(f"{f.name}: must be a non-negative number, got {x!r}")
             if f.name in _POSITIVE and not x > 0:
                 raise ParameterError(f"{f.name}: must be a positive number, got {x!r}")
             object.__setattr__(self, f.name, float(x))

@@ -59,6 +59,7 @@ from .._errors import ConvergenceError
 from ._kernels import (
     assemble_hessian,
     balance_forces,
+    blocks_zero,
     cluster_stops,
     contact_gram,
     contact_least_squares,
@@ -152,6 +153,8 @@ class _System:
         self.k_c = contact_stiffness(model)
         self.curvature_cap = model.options.curvature_cap
         self.rest = model.two_r + model.d0
+        # the pairs in the Hessian's pattern: within the cut-off plus a margin
+        self.reach = model.g_on + model.width + model.options.hessian_margin
         self.tensions = tension  # contact key -> its multiplier
         self._kappa = None
         self._h_s = self._scale = None
@@ -313,18 +316,28 @@ class _System:
 class _Pattern:
     """Sparsity of one system's Hessian, with its symbolic factorisation.
 
-    Every listed pair touching a moving wire keeps its place (a pair beyond
-    the cut-off contributes explicit zeros), so the pattern is fixed until
-    the neighbour list changes (a new contact only changes values), and
-    CHOLMOD's analysis (fill-reducing ordering, elimination tree) is done
-    once for all the Newton iterations on it.  ``slot[k]`` is where triplet ``k`` lands in the CSC
-    data array.
+    The pattern holds the pairs touching a moving wire whose gap was within
+    the interaction cut-off plus ``options.hessian_margin`` when it was
+    made (a pair that drifts beyond the cut-off contributes explicit
+    zeros).  It is kept, with CHOLMOD's analysis (fill-reducing ordering,
+    elimination tree), for every Newton iteration until the neighbour list
+    changes or a pair left out of it (``out``) comes within the cut-off
+    (:meth:`covers`); a new contact only changes values.  Leaving out the
+    listed pairs beyond the cut-off (the neighbour list's skin is there for
+    the pairs, not the Hessian) cuts the factor's fill: a 20 x 20 array at
+    t = 12 has 10,896 listed entries, 6,096 of them nonzero, and its factor
+    13,124 entries with every listed pair against 3,948 without the zeros
+    (0.32 ms against 0.07 ms per factorisation).  ``slot[k]`` is where
+    triplet ``k`` lands in the CSC data array.
     """
 
-    def __init__(self, system: _System, qi: np.ndarray, qj: np.ndarray):
+    def __init__(self, system: _System, qi: np.ndarray, qj: np.ndarray, gap: np.ndarray):
         m = 2 * system.active.size
         self.m = m
-        self.keep = np.flatnonzero((qi >= 0) | (qj >= 0))
+        moving = (qi >= 0) | (qj >= 0)
+        near = gap < system.reach
+        self.keep = np.flatnonzero(moving & near)
+        self.out = np.flatnonzero(moving & ~near)
         h_s = np.zeros((system.active.size, 3))
         h_p = np.zeros((self.keep.size, 3))
         rows, cols, _ = assemble_hessian(h_s, qi[self.keep], qj[self.keep], h_p)
@@ -343,15 +356,19 @@ class _Pattern:
         self.analysis = None
         self.factor = None
 
+    def covers(self, h_p: np.ndarray) -> bool:
+        """Whether every pair block ``h_p`` left out of the pattern is zero."""
+        return blocks_zero(h_p, self.out)
+
 
 class _Hessian:
     """``H + sigma I`` of one evaluation, factorised on demand."""
 
-    def __init__(self, system: _System, h_s: np.ndarray, h_p: np.ndarray):
+    def __init__(self, system: _System, h_s: np.ndarray, h_p: np.ndarray, gap: np.ndarray):
         pattern = system.pattern
-        if pattern is None:
+        if pattern is None or not pattern.covers(h_p):
             pattern = system.pattern = _Pattern(system, system.row[system.pi],
-                                                system.row[system.pj])
+                                                system.row[system.pj], gap)
         # the blocks of the wires and of all pairs (the pattern's are h_p[keep])
         self._h_s, self._h_p = np.ascontiguousarray(h_s), h_p
         vals = hessian_values(self._h_s, pattern.qi, pattern.qj, h_p, pattern.keep,
@@ -798,7 +815,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             # they never reached it (a stiff contact's force moves its tips too
             # little for a damped step to include them), so the next region does
             missed, handed = res == handed, np.inf
-        hess = _Hessian(system, h_s, h_p)
+        hess = _Hessian(system, h_s, h_p, gap)
         if res < tol:
             if system.local:  # the region is settled: check the whole array
                 system = whole
