@@ -517,7 +517,9 @@ def _estimate_tensions(model: ArrayModel, u: np.ndarray, system: _System,
         if x is None:  # round-off below the shift: LU copes
             normal = sp.csc_matrix((vals, (rows, cols)), shape=(m, m))
     else:  # the projector's CSC pattern of these contacts: the same matrix
-        normal = system.projector().csc(vals)
+        projector = system.projector()
+        normal = projector.csc(vals)
+        x = projector.solve_matrix(normal, rhs)
     if x is None:
         x = sp.linalg.spsolve(normal, rhs)
     balanced, left = balance_forces(ri, rj, n, x, grad)
@@ -661,6 +663,29 @@ class _Projector:
         return sp.csc_matrix((data, self.matrix.indices, self.matrix.indptr),
                              shape=(self.m, self.m))
 
+    def solve_matrix(self, matrix: sp.csc_matrix, rhs: np.ndarray):
+        """``matrix^-1 rhs`` for a positive-definite matrix of this pattern (:meth:`csc`).
+
+        CHOLMOD with this pattern's analysis; None without scikit-sparse or
+        if the matrix is not numerically positive definite.
+        """
+        cholmod = _cholmod()
+        if cholmod is None:
+            return None
+        if self.analysis is None:
+            self.analysis = cholmod.analyze(matrix, mode="simplicial")
+        try:
+            if self.factor is None:
+                self.factor = self.analysis.cholesky(matrix)
+            else:
+                self.factor.cholesky_inplace(matrix)
+        except cholmod.CholmodNotPositiveDefiniteError:
+            self.factor = None
+            return None
+        if not np.all(self.factor.D() > 0.0):  # simplicial LDL^T does not fail
+            return None
+        return self.factor.solve_A(rhs)
+
     def _solve(self, n, c):
         """``(J J^T + shift I)^-1 c`` for the contacts' unit vectors ``n``."""
         m = self.m
@@ -750,6 +775,41 @@ def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray,
         inside[model.pi[grow]] = True
         inside[model.pj[grow]] = True
     return np.flatnonzero(inside & free)
+
+
+def _first_touch(path: _Path, steps: np.ndarray, contact: np.ndarray, g_start: float,
+                 g_end: float, crossing: float, close: float) -> float:
+    """The fraction of ``steps`` at which the first open pair touches, none overlapping.
+
+    The smallest open gap along the path is ``g_start`` at 0 and ``g_end``
+    (below ``crossing``) at 1.  Regula falsi with the Illinois rule on the
+    gap minus a target between ``crossing`` and ``close`` (the gap is smooth
+    along the path, so it converges superlinearly, where bisection needs a
+    halving per bit) keeps a bracket whose lower end never overlaps, and
+    returns it as soon as a gap there is below ``close``.
+    """
+    target = 0.5 * (crossing + close)
+    lo, hi = 0.0, 1.0
+    f_lo, f_hi = g_start - target, g_end - target
+    side = 0
+    while hi - lo > 1e-13:
+        mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        if not lo < mid < hi:  # rounding at the ends of the bracket
+            mid = 0.5 * (lo + hi)
+        g_mid = open_gap_min(path.at(mid * steps), contact)
+        if g_mid < crossing:
+            hi, f_hi = mid, g_mid - target
+            if side == -1:
+                f_lo *= 0.5  # Illinois: the end kept twice counts half
+            side = -1
+        else:
+            lo, f_lo = mid, g_mid - target
+            if g_mid < close:
+                break  # a pair touches here and none overlaps
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+    return lo
 
 
 def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
@@ -905,18 +965,10 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 # everything stops together, bisected to where it first touches
                 first = float(min(alpha, frac.min()))
                 steps = np.full(active.size, first)
-                lo, hi = 0.0, 1.0
-                if open_gap_min(path.at(steps), contact) < crossing:
-                    while hi - lo > 1e-13:
-                        mid = 0.5 * (lo + hi)
-                        gap_mid = open_gap_min(path.at(mid * steps), contact)
-                        if gap_mid < crossing:
-                            hi = mid
-                        else:
-                            lo = mid
-                            if gap_mid < close:
-                                break  # a pair touches here and none overlaps
-                    steps = lo * steps
+                g_end = open_gap_min(path.at(steps), contact)
+                if g_end < crossing:
+                    steps = _first_touch(path, steps, contact, open_gap_min(gap, contact),
+                                         g_end, crossing, close) * steps
                 hit = True
                 gap_t = path.at(steps)
                 largest = float(steps.max())
