@@ -13,6 +13,8 @@ for the few seeds where the cascades at the onset differ at all.
 
 from __future__ import annotations
 
+import functools
+
 import networkx as nx
 import numpy as np
 import pytest
@@ -37,13 +39,14 @@ TIMES = (5.0, 6.0, 7.0, 8.0)
 BASE = cp.preset("paper", rows=10, cols=10, t_max=8.0)
 
 
-def _stats(params, trust=None, parts=False):
+def _stats(params, trust=None, parts=False, options=None):
     """p and S at each of TIMES, one row per seed.
 
     ``trust``: the trust radius of the contact model times this;
-    ``parts``: every snap relaxed on a model of its region alone.
+    ``parts``: every snap relaxed on a model of its region alone;
+    ``options``: the solver's options (default: the defaults).
     """
-    options = MechanicsOptions()
+    options = options or MechanicsOptions()
     if trust is not None:
         name = f"{params.contact_model}_trust"
         options = options.replace(**{name: trust * getattr(options, name)})
@@ -61,10 +64,15 @@ def _stats(params, trust=None, parts=False):
     return np.array(out)
 
 
+@functools.cache
+def _reference(model):
+    params = BASE.replace(contact_model=model)
+    return params, _stats(params)
+
+
 @pytest.fixture(scope="module", params=["sliding", "welded"])
 def reference(request):
-    params = BASE.replace(contact_model=request.param)
-    return params, _stats(params)
+    return _reference(request.param)
 
 
 def _assert_same(a, b):
@@ -101,6 +109,18 @@ def test_snaps_relaxed_on_cut_out_regions():
     # the welded model's method for large arrays (the sliding model localises in place)
     params = BASE.replace(contact_model="welded")
     _assert_same(_stats(params), _stats(params, parts=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pivots", [True, False])
+def test_sliding_snaps_relaxed_in_regions_first(pivots):
+    # the sliding model's method for large arrays (at least local_min wires):
+    # a snap relaxed on its region of the array, the rest held, before the
+    # whole array; the region of the factorisation's non-positive pivots, or
+    # of a damped step of the whole array
+    params, stats = _reference("sliding")
+    regions = MechanicsOptions(local_min=0, pivot_regions=pivots)
+    _assert_same(stats, _stats(params, options=regions))
 
 
 @pytest.mark.slow

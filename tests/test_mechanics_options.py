@@ -28,12 +28,23 @@ def test_json_round_trip_and_defaults_for_missing_fields():
     assert MechanicsOptions.from_json(HALF.to_json()) == HALF
     # a record from before the damping bound and the Hessian's margin existed
     # was made without them (every listed pair in the pattern)
-    assert MechanicsOptions.from_json("{}") == MechanicsOptions(sliding_bound_start=0.0,
-                                                                hessian_margin=1e9)
+    assert MechanicsOptions.from_json("{}") == MechanicsOptions(
+        sliding_bound_start=0.0, hessian_margin=1e9, pivot_regions=False)
     assert MechanicsOptions.from_json(
-        '{"sliding_bound_start": 0.25, "hessian_margin": 0.5}') == MechanicsOptions()
+        '{"sliding_bound_start": 0.25, "hessian_margin": 0.5, "pivot_regions": true}'
+    ) == MechanicsOptions()
     with pytest.raises(ParameterError, match="not a JSON object"):
         MechanicsOptions.from_json("[1, 2]")
+
+
+def test_boolean_fields_take_booleans_and_their_spellings():
+    assert MechanicsOptions.from_dict({"pivot_regions": "false"}).pivot_regions is False
+    assert MechanicsOptions.from_dict({"pivot_regions": "1"}).pivot_regions is True
+    assert MechanicsOptions(pivot_regions=np.bool_(False)).pivot_regions is False
+    with pytest.raises(ParameterError, match="pivot_regions: must be true or false"):
+        MechanicsOptions.from_dict({"pivot_regions": "maybe"})
+    with pytest.raises(ParameterError, match="pivot_regions: must be True or False"):
+        MechanicsOptions(pivot_regions=1)
 
 
 def test_run_records_its_options_and_the_file_keeps_them(tmp_path):

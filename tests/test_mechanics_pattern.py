@@ -119,3 +119,28 @@ def test_margin_must_not_be_negative():
     with pytest.raises(cp.ParameterError, match="hessian_margin: must be a non-negative"):
         MechanicsOptions(hessian_margin=-0.1)
     assert MechanicsOptions(hessian_margin=0.0).hessian_margin == 0.0
+
+
+def test_non_positive_pivots_count_and_locate_the_unstable_modes():
+    # at t = 3 the lattice is stable; pulling wires 14 and 15 (neighbours in
+    # a row) to a gap of 0.05 g0 makes their attraction beat the cantilevers
+    u = _displaced()
+    model, system = _system(0.5, u)
+    model.set_time(3.0)
+    system.at_time(model, ContactLog(), {})
+    hess, grad = _hessian(model, system, u)
+    assert hess.solve(-grad, 0.0) is not None and hess.unstable_wires().size == 0
+    close = 0.5 * (model.pitch - model.two_r - 0.05)
+    u[14, 0] += close
+    u[15, 0] -= close
+    hess, grad = _hessian(model, system, u)
+    assert hess.solve(-grad, 0.0) is None
+    rows = hess.unstable_wires()
+    # Sylvester's law of inertia: as many non-positive pivots as negative eigenvalues
+    w, v = np.linalg.eigh(hess.a.toarray())
+    negative = int(np.sum(w < 0))
+    assert negative >= 1 and int(np.sum(hess.pivots <= 0)) == negative
+    # and on the wires where those eigenvectors live
+    amplitude = np.hypot(v[0::2, :negative], v[1::2, :negative]).max(axis=1)
+    support = np.flatnonzero(amplitude > 0.1 * amplitude.max())
+    assert set(system.active[rows]) <= set(support) and set(support) <= {14, 15}

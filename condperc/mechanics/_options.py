@@ -14,6 +14,8 @@ import math
 import numbers
 from dataclasses import dataclass
 
+import numpy as np
+
 from .._errors import ParameterError
 
 __all__ = ["DEFAULT_OPTIONS", "MechanicsOptions", "resolve_options"]
@@ -28,10 +30,12 @@ _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_si
 _CLOSED_FRACTION = ("sliding_bound_start",)
 #: Fields that are a non-negative, finite float.
 _NON_NEGATIVE = ("hessian_margin",)
+#: How a string (a command line) spells a boolean field's value.
+_FLAGS = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}
 #: Fields added after runs and checkpoints began to record their options,
 #: with the value that reproduces the solver that wrote a record without
 #: them (read by :meth:`MechanicsOptions.from_json`).
-_ADDED = {"sliding_bound_start": 0.0, "hessian_margin": 1e9}
+_ADDED = {"sliding_bound_start": 0.0, "hessian_margin": 1e9, "pivot_regions": False}
 
 
 @dataclass(frozen=True)
@@ -209,6 +213,14 @@ class MechanicsOptions:
     local_min : int
         Sliding: arrays of at least this many wires relax a snap locally
         first (``local_fraction``, ``local_hops``, ``local_max``).
+    pivot_regions : bool
+        Sliding, with CHOLMOD's simplicial factorisation: when the whole
+        array's Hessian is not positive definite, the region relaxed first
+        is every wire whose unknowns took a non-positive pivot, with its
+        bundle and ``local_hops`` rings: every unstable mode at once, found
+        by the failed Newton factorisation itself.  If such a region is
+        stable on its own, or with False, the region is chosen from a
+        damped step of the whole array (``local_fraction``).
 
     Raises
     ------
@@ -275,10 +287,16 @@ class MechanicsOptions:
     hessian_margin: float = 0.5
     simplicial_max: int = 4000
     local_min: int = 256
+    pivot_regions: bool = True
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             x = getattr(self, f.name)
+            if f.type == "bool":
+                if not isinstance(x, (bool, np.bool_)):
+                    raise ParameterError(f"{f.name}: must be True or False, got {x!r}")
+                object.__setattr__(self, f.name, bool(x))
+                continue
             if f.type == "int":
                 if isinstance(x, bool) or not isinstance(x, numbers.Integral) or x < 0:
                     raise ParameterError(f"{f.name}: must be a non-negative integer, got {x!r}")
@@ -328,7 +346,12 @@ class MechanicsOptions:
             if name not in names:
                 raise ParameterError(f"{name}: not a mechanics option; the options are "
                                      f"{', '.join(sorted(names))}")
-            if isinstance(value, str):
+            if isinstance(value, str) and names[name].type == "bool":
+                flag = _FLAGS.get(value.strip().lower())
+                if flag is None:
+                    raise ParameterError(f"{name}: must be true or false, got {value!r}")
+                value = flag
+            elif isinstance(value, str):
                 try:
                     value = int(value) if names[name].type == "int" else float(value)
                 except ValueError:

@@ -37,9 +37,12 @@ The method, and why (docs/mechanics.md).  Its knobs are fields of
   root; each cluster of touching tips stops at its first one and the pair
   becomes a contact at D0 (all stop together if the separate stops would
   close another pair).  No open gap ever falls below D0.
-* **Localisation.**  A damped step in an array of ``local_min`` wires
-  or more relaxes only the wires that move appreciably, and their
-  neighbours, until they settle; then the whole array is checked again.
+* **Localisation.**  In an array of ``local_min`` wires or more, a
+  Newton factorisation of the whole array that finds it unstable hands
+  over to the region of its non-positive pivots (every unstable mode at
+  once, with their bundles and neighbours), or a damped step relaxes only
+  the wires it moves appreciably, and their neighbours, until they
+  settle; then the whole array is checked again.
 * A stationary point that is not a minimum (an exactly symmetric array) is
   left by a random kick of ``kick`` wall gaps from the run's generator.
 """
@@ -355,6 +358,7 @@ class _Pattern:
             self.matrix = sp.csc_matrix((np.zeros(self.nnz), indices, indptr), shape=(m, m))
         self.analysis = None
         self.factor = None
+        self.perm = None  # the factor's fill-reducing order, once asked for
 
     def covers(self, h_p: np.ndarray) -> bool:
         """Whether every pair block ``h_p`` left out of the pattern is zero."""
@@ -388,6 +392,23 @@ class _Hessian:
         # the damping is measured against the cantilevers, not the contacts
         self.scale = system.damping_scale(h_s)
         self._safe = None
+        self.pivots = None  # the last simplicial LDL^T's D, in the factor's order
+
+    def unstable_wires(self) -> np.ndarray | None:
+        """The rows whose unknowns took a non-positive pivot in the last factorisation.
+
+        The inertia of ``H`` is that of the ``D`` of its ``LDL^T``
+        (Sylvester's law), and a fill-reducing order eliminates each
+        neighbourhood's unknowns together, so the non-positive pivots sit
+        where the unstable modes live, one row of each (docs/mechanics.md).
+        None unless the last factorisation was CHOLMOD's simplicial one.
+        """
+        if self.pivots is None:
+            return None
+        pattern = self.pattern
+        if pattern.perm is None:
+            pattern.perm = pattern.factor.P()
+        return np.unique(pattern.perm[self.pivots <= 0.0] // 2)
 
     def safe_damping(self) -> float:
         """A damping at which ``H + sigma I`` is positive definite (:func:`hessian_lower_bound`)."""
@@ -423,8 +444,10 @@ class _Hessian:
                     factor.cholesky_inplace(self.a, beta=sigma)
             except cholmod.CholmodNotPositiveDefiniteError:
                 return None
-            if simplicial and not np.all(factor.D() > 0.0):  # LDL^T does not fail
-                return None
+            if simplicial:  # LDL^T does not fail: its pivots tell
+                self.pivots = factor.D()
+                if not np.all(self.pivots > 0.0):
+                    return None
             return factor.solve_A(rhs.ravel()).reshape(-1, 2)
         a = self.a
         if sigma:
@@ -755,6 +778,25 @@ def _contact_vectors(model: ArrayModel, u: np.ndarray, ci: np.ndarray, cj: np.nd
     return sep, np.hypot(sep[:, 0], sep[:, 1])
 
 
+def _unstable_region(model: ArrayModel, system: _System, rows: np.ndarray,
+                     bundles: Bundles, free: np.ndarray) -> np.ndarray:
+    """The free wires of the unstable modes at the rows ``rows`` of ``system``.
+
+    Each row's whole bundle (its tips touch: they snap together), and
+    ``local_hops`` rings of listed neighbours around them, so that the
+    region holds the modes and the pairs that pull them.
+    """
+    inside = np.zeros(model.n, bool)
+    wires = system.active[rows]
+    inside[wires] = True
+    inside |= np.isin(bundles.label, bundles.label[wires])
+    for _ in range(model.options.local_hops):
+        grow = select_pairs(model.pi, model.pj, inside, False)
+        inside[model.pi[grow]] = True
+        inside[model.pj[grow]] = True
+    return np.flatnonzero(inside & free)
+
+
 def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray,
             force: np.ndarray | None = None):
     """The free wires moving by more than ``local_fraction`` of the largest move, plus rings.
@@ -863,6 +905,8 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     bound = opts.sliding_bound_start  # damping climbs start from this share of the safe one
     handed = np.inf  # the whole array's residual when it last handed over to a region
     missed = False
+    pivot_regions = opts.pivot_regions  # regions from the factorisation's pivots
+    probe = False  # the first iteration of a region from them
     while info.iterations < budget:
         if stop_at_contact and info.contacts:
             return info
@@ -878,6 +922,8 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         hess = _Hessian(system, h_s, h_p, gap)
         if res < tol:
             if system.local:  # the region is settled: check the whole array
+                if probe:  # a region of the pivots already at rest
+                    pivot_regions = probe = False
                 system = whole
                 sigma = 0.0
                 continue
@@ -894,10 +940,20 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         scale = hess.scale
         if 0.0 < sigma < 4e-3 * scale:
             sigma = 0.0
+        region = None
         while True:
             d = hess.solve(-grad, sigma)
             if d is not None:
                 break
+            if (sigma == 0.0 and pivot_regions and not system.local
+                    and free.size >= opts.local_min):
+                # not a minimum: relax where the unstable modes are, all at once
+                rows = hess.unstable_wires()
+                if rows is not None and rows.size:
+                    region = _unstable_region(model, system, rows, bundles, free_mask)
+                    if 0 < region.size <= opts.local_max * free.size:
+                        break
+                    region = None
             last = sigma
             sigma = (max(4.0 * sigma, 1e-3 * scale) if sigma
                      else max(0.25 * sigma_mem, 1e-3 * scale))
@@ -906,6 +962,17 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
                 safe = hess.safe_damping()
                 if last < safe:
                     sigma = min(max(sigma, bound * safe), safe)
+        if region is not None:
+            handed, missed, probe = res, False, True
+            system = _System(model, contacts, region, True, tension)
+            continue
+        if probe and sigma == 0.0:
+            # the region of the pivots is stable on its own (the modes reach
+            # beyond it): back to the whole array, whose damped steps choose
+            pivot_regions = probe = False
+            system = whole
+            continue
+        probe = False
         if sigma:
             sigma_mem = sigma
         newton = sigma == 0.0
