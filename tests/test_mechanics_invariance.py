@@ -128,3 +128,12 @@ def test_snaps_timed_within_the_etch_step(reference):
     # each snap taken at its own time (bisection to 1e-3) instead of the next step
     params, stats = reference
     _assert_same(stats, _stats(params.replace(contact_time_resolution=1e-3)))
+
+
+@pytest.mark.slow
+def test_newton_stopped_at_rounding_only():
+    # settle_step 0: every relaxation runs Newton down to rounding_step
+    # (1e-9 g0) instead of stopping after a step below 1e-5 g0 that leaves
+    # the force within the tolerance
+    params, stats = _reference("sliding")
+    _assert_same(stats, _stats(params, options=MechanicsOptions(settle_step=0.0)))

@@ -29,10 +29,10 @@ def test_json_round_trip_and_defaults_for_missing_fields():
     # a record from before the damping bound and the Hessian's margin existed
     # was made without them (every listed pair in the pattern)
     assert MechanicsOptions.from_json("{}") == MechanicsOptions(
-        sliding_bound_start=0.0, hessian_margin=1e9, pivot_regions=False)
+        sliding_bound_start=0.0, hessian_margin=1e9, pivot_regions=False, settle_step=0.0)
     assert MechanicsOptions.from_json(
-        '{"sliding_bound_start": 0.25, "hessian_margin": 0.5, "pivot_regions": true}'
-    ) == MechanicsOptions()
+        '{"sliding_bound_start": 0.25, "hessian_margin": 0.5, "pivot_regions": true,'
+        ' "settle_step": 1e-5}') == MechanicsOptions()
     with pytest.raises(ParameterError, match="not a JSON object"):
         MechanicsOptions.from_json("[1, 2]")
 

@@ -29,13 +29,14 @@ _FRACTION = ("local_fraction", "local_max", "welded_sigma_decrease", "sliding_si
 #: Fields that are a float in [0, 1].
 _CLOSED_FRACTION = ("sliding_bound_start",)
 #: Fields that are a non-negative, finite float.
-_NON_NEGATIVE = ("hessian_margin",)
+_NON_NEGATIVE = ("hessian_margin", "settle_step")
 #: How a string (a command line) spells a boolean field's value.
 _FLAGS = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}
 #: Fields added after runs and checkpoints began to record their options,
 #: with the value that reproduces the solver that wrote a record without
 #: them (read by :meth:`MechanicsOptions.from_json`).
-_ADDED = {"sliding_bound_start": 0.0, "hessian_margin": 1e9, "pivot_regions": False}
+_ADDED = {"sliding_bound_start": 0.0, "hessian_margin": 1e9, "pivot_regions": False,
+          "settle_step": 0.0}
 
 
 @dataclass(frozen=True)
@@ -185,6 +186,11 @@ class MechanicsOptions:
     rounding_step : float
         Sliding: a Newton step that moves no tip further than this (g0) is
         an equilibrium to the precision of the arithmetic.
+    settle_step : float
+        Sliding: a Newton step that moves no tip further than this (g0) is
+        taken without a line search, and is the last one if the force it
+        leaves, with the least-squares contact forces, is below the
+        tolerance (Newton's error after it is of order its square).
     contact_tol : float
         Sliding: at equilibrium every contact sits at the contact distance
         within this (g0); the augmented-Lagrangian updates stop there...
@@ -280,6 +286,7 @@ class MechanicsOptions:
     project_sweeps: int = 30
     project_newton: int = 6
     rounding_step: float = 1e-9
+    settle_step: float = 1e-5
     contact_tol: float = 1e-7
     al_rounds: int = 8
     tension_limit: float = 0.1

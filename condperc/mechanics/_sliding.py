@@ -996,6 +996,24 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
             info.residual = _estimate_tensions(model, u, system, update=False, grad=last[1])
             info.converged = True
             return info
+        if newton and dmax < opts.settle_step:
+            # a small step of a Newton iteration that converges quadratically
+            # leaves an error of order dmax^2: take it, and stop if the force
+            # it leaves with the least-squares contact forces (the residual
+            # recorded) is within the tolerance
+            u[system.active] += d
+            last = system.evaluate(model, u, want_hessian=False)
+            left = _estimate_tensions(model, u, system, update=False, grad=last[1])
+            if left < tol:
+                if system.local:
+                    system = whole
+                    continue
+                if multipliers.update(model, u, system, last[4]):
+                    continue
+                info.residual = left
+                info.converged = True
+                return info
+            continue
         if not newton and not system.local and free.size >= opts.local_min:
             region = _region(model, system, d, free_mask, grad if missed else None)
             if 0 < region.size <= opts.local_max * free.size:
