@@ -214,8 +214,13 @@ class MechanicsOptions:
         its skin, only add fill to the factor.
     simplicial_max : int
         Sliding, with CHOLMOD: up to this many unknowns the factorisation is
-        simplicial (LDL^T; twice as fast as supernodal for a few hundred
-        unknowns), above it supernodal.
+        simplicial (LDL^T, whose pivots choose the regions of
+        ``pivot_regions``), above it supernodal.  Per factorisation of a
+        whole paper-preset array's Hessian, simplicial against supernodal:
+        0.07 against 0.44 ms for 648 unknowns (20 x 20), 8.7 against 14.1
+        ms for 4,608 (50 x 50), 91 against 71 ms for 19,208 (100 x 100),
+        670 against 281 ms for 78,408 (200 x 200).  A 100 x 100 etch to
+        t = 13 (seed 1) took 463 s of CPU simplicial, 625 s supernodal.
     local_min : int
         Sliding: arrays of at least this many wires relax a snap locally
         first (``local_fraction``, ``local_hops``, ``local_max``).
@@ -292,7 +297,7 @@ class MechanicsOptions:
     tension_limit: float = 0.1
     sliding_dense_max: int = 96
     hessian_margin: float = 0.5
-    simplicial_max: int = 4000
+    simplicial_max: int = 20000
     local_min: int = 256
     pivot_regions: bool = True
 
