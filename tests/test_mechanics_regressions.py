@@ -126,3 +126,33 @@ def test_a_region_that_misses_the_largest_force_is_widened():
                          budget=2000)
     assert info.converged and info.iterations < 2000, info.iterations
     assert len(contacts) >= 4662
+
+
+def test_sliding_newton_at_the_noise_floor_ends_the_relaxation():
+    # Gold preset, 20 x 20, run 476 of `condperc paper --runs 500` (root seed
+    # 1): at t = 11.65 a region of 105 wires sat where its least-squares
+    # contact forces leave 2e-8 k_ref g0 (the rounding of k_c = 3.5e10 on
+    # their lengths), above the tolerance of 1e-9, and Newton's steps of
+    # 1e-8 g0 were noise: the relaxation iterated until its budget of 8000
+    # ran out.  Four Newton steps in a row below noise_step end it now.
+    params = cp.preset("gold", rows=20, cols=20, contact_model="sliding", t_max=12.0)
+    seed = run_seeds(root_seed_sequence(1), 500)[476]
+    run = cp.simulate_etch(params, rng=np.random.default_rng(seed))
+    assert run.converged.all()
+    assert run.min_gap.min() >= params.contact_distance * (1 - 1e-3)
+
+
+def test_only_the_noise_floor_can_end_a_relaxation_that_cannot_meet_its_tolerance():
+    # The same rule on a small etch: with rounding_step and settle_step far
+    # below anything Newton can reach and a force tolerance of 1e-18 (below
+    # the rounding of the forces), the noise-floor exit is the only way out of
+    # a relaxation; without it the first one runs to its budget and raises
+    # ConvergenceError (at t = 2.75, force 1.8e-18).
+    params = cp.preset("paper", rows=6, cols=6, t_max=7.0, contact_model="sliding",
+                       relax_tolerance=1e-18)
+    options = MechanicsOptions(rounding_step=1e-300, settle_step=0.0)
+    run = cp.simulate_etch(params, rng=3, options=options)
+    assert run.converged.all() and len(run.contacts) > 0
+    # the residual recorded is the force left, not the tolerance
+    with_contacts = np.array([run.contacts.count_at(t) for t in run.times]) > 0
+    assert np.all(run.residual[with_contacts] > 0)

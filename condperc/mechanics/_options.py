@@ -67,7 +67,10 @@ class MechanicsOptions:
         A Newton step (positive-definite Hessian) that moves no tip further
         than this (g0) is taken without the energy test: the energy it gains
         is below the rounding noise of the energy sum, which would refuse
-        every trial (tests/test_mechanics_regressions.py).
+        every trial (tests/test_mechanics_regressions.py).  Sliding: four
+        such steps in a row end a relaxation, as at the rounding floor (the
+        rounding of a large cluster's contact forces can leave more force
+        than the tolerance; the residual recorded says how much).
     max_iterations : int
         Iteration budget of one relaxation: at least this many...
     iterations_per_wire : int

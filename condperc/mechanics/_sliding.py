@@ -95,6 +95,10 @@ __all__ = ["relax_sliding"]
 #: The CSC data and slots of a dense projector's matrix (it has none).
 _NO_DATA, _NO_SLOT = np.zeros(0), np.zeros(0, np.int64)
 
+#: Newton steps below ``noise_step`` in a row that end a relaxation at the
+#: rounding floor even if the force left exceeds the tolerance.
+_STALLS = 4
+
 #: An open pair found this fraction of the contact distance inside it has
 #: passed through the hard core (the steps stop at d0 (1 - 1e-9)).
 _OVERLAP_TOL = 1e-3
@@ -906,6 +910,7 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
     handed = np.inf  # the whole array's residual when it last handed over to a region
     missed = False
     pivot_regions = opts.pivot_regions  # regions from the factorisation's pivots
+    stalls, stalled_system = 0, None  # Newton steps at the noise level in a row
     probe = False  # the first iteration of a region from them
     while info.iterations < budget:
         if stop_at_contact and info.contacts:
@@ -980,12 +985,21 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         if dmax == 0.0:
             sigma = max(4.0 * sigma, 1e-3 * scale)
             continue
-        if newton and dmax < opts.rounding_step:
+        # Newton steps below noise_step in a row on this system: the rounding
+        # noise of the stiff contacts' forces, not a residual Newton can remove
+        stalls = stalls + 1 if (newton and dmax < opts.noise_step
+                                and system is stalled_system) else 0
+        stalled_system = system
+        if newton and (dmax < opts.rounding_step or stalls >= _STALLS):
             # at the rounding floor of the gradient (the contacts' stiffness
             # times the rounding of their lengths) with a positive-definite
             # Hessian: an equilibrium to the precision of the arithmetic, once
             # this last step (whose stretch of the contacts is of order dmax^2)
-            # has removed the soft part of the residual
+            # has removed the soft part of the residual.  (Newton steps that
+            # stay below noise_step without the force reaching the tolerance
+            # say the same: the rounding of a large cluster's least-squares
+            # contact forces can leave more than the tolerance, 2e-8 k_ref g0
+            # for 105 wires of a gold-preset etch, whose steps are then noise.)
             u[system.active] += d
             if system.local:
                 system = whole
