@@ -139,6 +139,7 @@ def test_sliding_newton_at_the_noise_floor_ends_the_relaxation():
     seed = run_seeds(root_seed_sequence(1), 500)[476]
     run = cp.simulate_etch(params, rng=np.random.default_rng(seed))
     assert run.converged.all()
+    # no overlap beyond the 1e-3 of D0 that the relaxation refuses (_OVERLAP_TOL)
     assert run.min_gap.min() >= params.contact_distance * (1 - 1e-3)
 
 

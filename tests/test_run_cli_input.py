@@ -34,6 +34,12 @@ from condperc.cli.main import main
         (["--mechanics", "kick"], "--mechanics: expected KEY=VALUE"),
         (["--mechanics", "sliding_bound_start=1.5"],
          "--mechanics sliding_bound_start: must be a number in [0, 1], got 1.5"),
+        (["--mechanics", "pivot_regions=maybe"],
+         "--mechanics pivot_regions: must be true or false, got 'maybe'"),
+        (["--mechanics", "hessian_margin=-0.5"],
+         "--mechanics hessian_margin: must be a non-negative number, got -0.5"),
+        (["--mechanics", "settle_step=-1"],
+         "--mechanics settle_step: must be a non-negative number, got -1.0"),
     ],
 )
 def test_bad_input(tmp_path, monkeypatch, capsys, argv, message):

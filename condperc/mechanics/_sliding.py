@@ -790,10 +790,16 @@ def _unstable_region(model: ArrayModel, system: _System, rows: np.ndarray,
     ``local_hops`` rings of listed neighbours around them, so that the
     region holds the modes and the pairs that pull them.
     """
-    inside = np.zeros(model.n, bool)
     wires = system.active[rows]
-    inside[wires] = True
-    inside |= np.isin(bundles.label, bundles.label[wires])
+    inside = np.isin(bundles.label, bundles.label[wires])  # the wires' own bundles too
+    return _with_rings(model, inside, free)
+
+
+def _with_rings(model: ArrayModel, inside: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """The free wires of the mask ``inside`` grown by ``local_hops`` rings of listed pairs.
+
+    ``inside`` is grown in place.
+    """
     for _ in range(model.options.local_hops):
         grow = select_pairs(model.pi, model.pj, inside, False)
         inside[model.pi[grow]] = True
@@ -816,11 +822,7 @@ def _region(model: ArrayModel, system: _System, d: np.ndarray, free: np.ndarray,
         size = np.zeros(model.n)
         size[system.active] = np.abs(force).max(1)
         inside |= size > opts.local_fraction * size.max()
-    for _ in range(opts.local_hops):
-        grow = select_pairs(model.pi, model.pj, inside, False)
-        inside[model.pi[grow]] = True
-        inside[model.pj[grow]] = True
-    return np.flatnonzero(inside & free)
+    return _with_rings(model, inside, free)
 
 
 def _first_touch(path: _Path, steps: np.ndarray, contact: np.ndarray, g_start: float,
@@ -990,44 +992,38 @@ def relax_sliding(model: ArrayModel, u: np.ndarray, bundles: Bundles, t: float,
         stalls = stalls + 1 if (newton and dmax < opts.noise_step
                                 and system is stalled_system) else 0
         stalled_system = system
-        if newton and (dmax < opts.rounding_step or stalls >= _STALLS):
-            # at the rounding floor of the gradient (the contacts' stiffness
-            # times the rounding of their lengths) with a positive-definite
-            # Hessian: an equilibrium to the precision of the arithmetic, once
-            # this last step (whose stretch of the contacts is of order dmax^2)
-            # has removed the soft part of the residual.  (Newton steps that
-            # stay below noise_step without the force reaching the tolerance
-            # say the same: the rounding of a large cluster's least-squares
-            # contact forces can leave more than the tolerance, 2e-8 k_ref g0
-            # for 105 wires of a gold-preset etch, whose steps are then noise.)
+        # at the rounding floor of the gradient (the contacts' stiffness times
+        # the rounding of their lengths) with a positive-definite Hessian: an
+        # equilibrium to the precision of the arithmetic, once this last step
+        # (whose stretch of the contacts is of order dmax^2) has removed the
+        # soft part of the residual.  Newton steps that stay below noise_step
+        # say the same: the rounding of a large cluster's least-squares
+        # contact forces can leave more force than the tolerance.
+        floor = newton and (dmax < opts.rounding_step or stalls >= _STALLS)
+        if floor or (newton and dmax < opts.settle_step):
+            # a small step of a Newton iteration that converges quadratically
+            # leaves an error of order dmax^2: take it; above the floor, stop
+            # only if the force it leaves with the least-squares contact
+            # forces (the residual recorded) is within the tolerance
             u[system.active] += d
+            left = None
+            if not floor:
+                last = system.evaluate(model, u, want_hessian=False)
+                left = _estimate_tensions(model, u, system, update=False, grad=last[1])
+                if left >= tol:
+                    continue
             if system.local:
                 system = whole
                 continue
-            last = system.evaluate(model, u, want_hessian=False)
+            if left is None:
+                last = system.evaluate(model, u, want_hessian=False)
             if multipliers.update(model, u, system, last[4]):
                 continue
-            info.residual = _estimate_tensions(model, u, system, update=False, grad=last[1])
+            if left is None:
+                left = _estimate_tensions(model, u, system, update=False, grad=last[1])
+            info.residual = left
             info.converged = True
             return info
-        if newton and dmax < opts.settle_step:
-            # a small step of a Newton iteration that converges quadratically
-            # leaves an error of order dmax^2: take it, and stop if the force
-            # it leaves with the least-squares contact forces (the residual
-            # recorded) is within the tolerance
-            u[system.active] += d
-            last = system.evaluate(model, u, want_hessian=False)
-            left = _estimate_tensions(model, u, system, update=False, grad=last[1])
-            if left < tol:
-                if system.local:
-                    system = whole
-                    continue
-                if multipliers.update(model, u, system, last[4]):
-                    continue
-                info.residual = left
-                info.converged = True
-                return info
-            continue
         if not newton and not system.local and free.size >= opts.local_min:
             region = _region(model, system, d, free_mask, grad if missed else None)
             if 0 < region.size <= opts.local_max * free.size:
